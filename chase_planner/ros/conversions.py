@@ -1,0 +1,398 @@
+# Copyright 2026 chase_planner developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""Messages <-> core values: poses, paths, obstacle polygons, status, diagnostics, markers.
+
+Every input is checked here before any geometry touches it (design.md section 6: a NaN point
+looks free to shapely). A message that cannot be used raises :class:`BadInput` naming why.
+"""
+
+import math
+from typing import Iterable, List, Mapping, Optional, Sequence, Tuple
+
+from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import (Point as PointMsg, Point32, PolygonInstanceStamped, Pose,
+                               PoseStamped, Quaternion)
+from nav_msgs.msg import Path
+import shapely
+from shapely.geometry import LineString, Polygon
+from shapely.geometry.base import BaseGeometry
+from shapely.ops import split, unary_union
+from std_msgs.msg import ColorRGBA, String
+from visualization_msgs.msg import Marker, MarkerArray
+
+from chase_planner.core.geometry import Point
+
+#: a quaternion shorter than this is "zero" (no orientation at all)
+MIN_QUATERNION_NORM = 1e-6
+
+
+class BadInput(ValueError):
+    """A message the nodes drop; ``kind`` says which counter it goes to.
+
+    :param kind: ``nonfinite``, ``quaternion``, ``frame`` or ``obstacle``
+    :param message: one line for the log
+    """
+
+    def __init__(self, kind: str, message: str) -> None:
+        super().__init__(message)
+        self.kind = kind
+
+
+def _frame(name: str) -> str:
+    return repr(name) if name else "'' (empty)"
+
+
+def check_frame(frame_id: str, expected: str, what: str) -> None:
+    """Raise :class:`BadInput` unless ``frame_id`` is ``expected``.
+
+    :param frame_id: the message's frame
+    :param expected: the node's ``frame_id``
+    :param what: what the message is, for the log line
+    """
+    if frame_id != expected:
+        raise BadInput('frame', f'{what} in frame {_frame(frame_id)} dropped: expected frame '
+                       f'{_frame(expected)}')
+
+
+# --- poses -----------------------------------------------------------------------------------
+
+def yaw_to_quaternion(yaw: float) -> Quaternion:
+    """Return the quaternion of a rotation by ``yaw`` about z.
+
+    :param yaw: heading, radians, counter-clockwise from x
+    """
+    return Quaternion(x=0.0, y=0.0, z=math.sin(0.5 * yaw), w=math.cos(0.5 * yaw))
+
+
+def quaternion_to_yaw(q: Quaternion) -> float:
+    """Return the heading about z of a quaternion (need not be normalized)."""
+    return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+
+
+def point_from_pose(msg: PoseStamped, frame_id: str, what: str = 'pose') -> Point:
+    """Return the (x, y) of a stamped pose after checking it.
+
+    :param msg: the pose
+    :param frame_id: the frame it must be in
+    :param what: what the pose is, for the log line
+    :return: the position
+    :raises BadInput: another frame, a non-finite value or a zero quaternion
+    """
+    check_frame(msg.header.frame_id, frame_id, what)
+    p, q = msg.pose.position, msg.pose.orientation
+    values = (p.x, p.y, p.z, q.x, q.y, q.z, q.w)
+    if not all(math.isfinite(v) for v in values):
+        raise BadInput('nonfinite', f'{what} with a non-finite value dropped: position '
+                       f'({p.x}, {p.y}, {p.z}), orientation ({q.x}, {q.y}, {q.z}, {q.w})')
+    if math.sqrt(q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w) < MIN_QUATERNION_NORM:
+        raise BadInput('quaternion', f'{what} with a zero quaternion dropped')
+    return (float(p.x), float(p.y))
+
+
+def pose(point: Sequence[float], yaw: float) -> Pose:
+    """Return a Pose at ``point`` (z = 0) heading ``yaw``."""
+    return Pose(position=PointMsg(x=float(point[0]), y=float(point[1]), z=0.0),
+                orientation=yaw_to_quaternion(yaw))
+
+
+def pose_stamped(point: Sequence[float], yaw: float, frame_id: str, stamp: Time
+                 ) -> PoseStamped:
+    """Return a PoseStamped at ``point`` heading ``yaw``.
+
+    :param point: position
+    :param yaw: heading, radians
+    :param frame_id: frame
+    :param stamp: time stamp
+    """
+    msg = PoseStamped(pose=pose(point, yaw))
+    msg.header.frame_id = frame_id
+    msg.header.stamp = stamp
+    return msg
+
+
+def heading(points: Sequence[Sequence[float]], default: float) -> float:
+    """Return the direction of the last non-zero segment of a polyline, else ``default``.
+
+    :param points: the polyline
+    :param default: heading when the polyline does not move
+    """
+    for i in range(len(points) - 1, 0, -1):
+        dx = points[i][0] - points[i - 1][0]
+        dy = points[i][1] - points[i - 1][1]
+        if dx != 0.0 or dy != 0.0:
+            return math.atan2(dy, dx)
+    return default
+
+
+def path_msg(points: Sequence[Sequence[float]], frame_id: str, stamp: Time,
+             yaw: float = 0.0) -> Path:
+    """Return a nav_msgs/Path through ``points``, each pose heading along its segment.
+
+    :param points: the polyline
+    :param frame_id: frame
+    :param stamp: time stamp of the path and of every pose
+    :param yaw: heading of a single point or of the poses of zero-length segments
+    """
+    msg = Path()
+    msg.header.frame_id = frame_id
+    msg.header.stamp = stamp
+    poses = []
+    for i, p in enumerate(points):
+        if i + 1 < len(points):
+            yaw = heading(points[i:i + 2], yaw)
+        poses.append(pose_stamped(p, yaw, frame_id, stamp))
+    msg.poses = poses
+    return msg
+
+
+# --- obstacles -------------------------------------------------------------------------------
+
+def polygons_of(geom: BaseGeometry) -> List[Polygon]:
+    """Return the polygons with area in a geometry (parts of collections included)."""
+    if geom.is_empty:
+        return []
+    if isinstance(geom, Polygon):
+        return [geom] if geom.area > 0.0 else []
+    out: List[Polygon] = []
+    for part in getattr(geom, 'geoms', ()):
+        out.extend(polygons_of(part))
+    return out
+
+
+def obstacle_from_msg(msg: PolygonInstanceStamped, frame_id: str
+                      ) -> Tuple[int, Tuple[Polygon, ...], bool]:
+    """Return ``(id, polygons, repaired)`` of one obstacle message.
+
+    An empty polygon removes the id (``polygons`` is empty). A self-intersecting ring is
+    repaired with ``make_valid`` (``repaired`` is True) and may give several polygons.
+
+    :param msg: the message
+    :param frame_id: the frame it must be in
+    :raises BadInput: another frame, a non-finite point, fewer than three distinct points or
+        no area left after repair; the message names the id
+    """
+    oid = int(msg.polygon.id)
+    what = f'obstacle {oid}'
+    check_frame(msg.header.frame_id, frame_id, what)
+    pts = msg.polygon.polygon.points
+    if len(pts) == 0:
+        return oid, (), False
+    coords = [(float(p.x), float(p.y)) for p in pts]
+    if not all(math.isfinite(x) and math.isfinite(y) for x, y in coords):
+        raise BadInput('obstacle', f'{what} rejected: a point is not finite')
+    if len(coords) > 1 and coords[0] == coords[-1]:
+        coords = coords[:-1]
+    if len(set(coords)) < 3:
+        raise BadInput('obstacle', f'{what} rejected: fewer than three distinct points')
+    poly = Polygon(coords)
+    if poly.is_valid and poly.area > 0.0:
+        return oid, (poly,), False
+    parts = polygons_of(shapely.make_valid(poly))
+    if not parts:
+        raise BadInput('obstacle', f'{what} rejected: no area (degenerate ring)')
+    return oid, tuple(parts), True
+
+
+def obstacle_msg(oid: int, polygon: Optional[Polygon], frame_id: str, stamp: Time
+                 ) -> PolygonInstanceStamped:
+    """Return the message of one hole-free obstacle, or of its removal (``polygon`` None).
+
+    :param oid: the obstacle id
+    :param polygon: a polygon without holes (its exterior ring is sent, unclosed)
+    :param frame_id: frame
+    :param stamp: time stamp
+    """
+    msg = PolygonInstanceStamped()
+    msg.header.frame_id = frame_id
+    msg.header.stamp = stamp
+    msg.polygon.id = int(oid)
+    if polygon is not None:
+        if polygon.interiors:
+            raise ValueError(f'obstacle {oid} has holes; split it first (split_holes)')
+        coords = list(polygon.exterior.coords)[:-1]
+        msg.polygon.polygon.points = [Point32(x=float(x), y=float(y), z=0.0)
+                                      for x, y in coords]
+    return msg
+
+
+def _cut(polygon: Polygon, line: LineString) -> Optional[List[Polygon]]:
+    pieces = polygons_of(split(polygon, line))
+    if len(pieces) < 2 or any(len(p.interiors) >= len(polygon.interiors) for p in pieces):
+        return None
+    return pieces
+
+
+def split_holes(polygon: Polygon) -> List[Polygon]:
+    """Split a polygon with holes into hole-free pieces whose union is the polygon.
+
+    Each hole is cut open by a vertical (else horizontal) line through a point inside it; the
+    pieces share the cut edges exactly, so their union is the original polygon.
+
+    :param polygon: a valid polygon
+    :return: hole-free polygons; ``[polygon]`` when it has no holes
+    :raises ValueError: the polygon could not be split (never seen for a valid polygon)
+    """
+    if not polygon.interiors:
+        return [polygon]
+    minx, miny, maxx, maxy = polygon.bounds
+    pad = 1.0 + (maxx - minx) + (maxy - miny)
+    hole = Polygon(polygon.interiors[0])
+    candidates = [hole.representative_point(), hole.centroid]
+    for c in candidates:
+        for line in (LineString([(c.x, miny - pad), (c.x, maxy + pad)]),
+                     LineString([(minx - pad, c.y), (maxx + pad, c.y)])):
+            if not hole.contains(c):
+                continue
+            pieces = _cut(polygon, line)
+            if pieces is not None:
+                return [q for p in pieces for q in split_holes(p)]
+    raise ValueError('polygon with holes could not be split into hole-free pieces')
+
+
+def obstacle_pieces(polygons: Iterable[Polygon]) -> List[Tuple[int, Polygon]]:
+    """Return ``(id, piece)`` for the hole-free pieces of an obstacle map's polygons.
+
+    The first piece of polygon ``i`` gets id ``i``; further pieces (from holes) get ids after
+    the last polygon, in order. The same map always gives the same ids.
+
+    :param polygons: the map's polygons in file order
+    """
+    polys = list(polygons)
+    out: List[Tuple[int, Polygon]] = []
+    extra = len(polys)
+    for i, poly in enumerate(polys):
+        pieces = split_holes(poly)
+        out.append((i, pieces[0]))
+        for piece in pieces[1:]:
+            out.append((extra, piece))
+            extra += 1
+    return out
+
+
+def union_matches(pieces: Sequence[Polygon], original: BaseGeometry, tol: float = 1e-9) -> bool:
+    """Return True when the union of ``pieces`` covers exactly ``original`` (relative ``tol``)."""
+    diff = unary_union(list(pieces)).symmetric_difference(original).area
+    return diff <= tol * max(original.area, 1.0)
+
+
+# --- status, diagnostics, markers ------------------------------------------------------------
+
+def status_msg(word: str) -> String:
+    """Return the chase/status message of one status word."""
+    return String(data=str(word))
+
+
+def diagnostics_msg(name: str, level: bytes, message: str, values: Mapping[str, object],
+                    stamp: Time, hardware_id: str = '') -> DiagnosticArray:
+    """Return a DiagnosticArray with one status.
+
+    :param name: status name (the node's fully qualified name)
+    :param level: ``DiagnosticStatus.OK``, ``WARN`` or ``ERROR`` (bytes)
+    :param message: one line
+    :param values: key -> value (formatted with ``str``; bools as true/false)
+    :param stamp: time stamp
+    :param hardware_id: hardware id
+    """
+    def text(v: object) -> str:
+        if isinstance(v, bool):
+            return 'true' if v else 'false'
+        if isinstance(v, float):
+            return f'{v:.6g}'
+        return str(v)
+
+    status = DiagnosticStatus(level=level, name=name, message=message,
+                              hardware_id=hardware_id,
+                              values=[KeyValue(key=k, value=text(v)) for k, v in values.items()])
+    msg = DiagnosticArray(status=[status])
+    msg.header.stamp = stamp
+    return msg
+
+
+def _color(r: float, g: float, b: float, a: float = 1.0) -> ColorRGBA:
+    return ColorRGBA(r=r, g=g, b=b, a=a)
+
+
+def _marker(ns: int, kind: int, frame_id: str, stamp: Time, name: str) -> Marker:
+    m = Marker()
+    m.header.frame_id = frame_id
+    m.header.stamp = stamp
+    m.ns = name
+    m.id = ns
+    m.type = kind
+    m.action = Marker.ADD
+    m.pose.orientation.w = 1.0
+    return m
+
+
+def _line_list(polygons: Iterable[Polygon]) -> List[PointMsg]:
+    pts: List[PointMsg] = []
+    for poly in polygons:
+        for ring in (poly.exterior, *poly.interiors):
+            c = list(ring.coords)
+            for a, b in zip(c, c[1:]):
+                pts.append(PointMsg(x=float(a[0]), y=float(a[1]), z=0.0))
+                pts.append(PointMsg(x=float(b[0]), y=float(b[1]), z=0.0))
+    return pts
+
+
+def markers_msg(frame_id: str, stamp: Time, obstacles: Optional[Sequence[Polygon]],
+                chaser: Optional[Sequence[float]], target: Optional[Sequence[float]],
+                chaser_trail: Sequence[Sequence[float]], target_trail: Sequence[Sequence[float]],
+                capture_radius: float = 0.3) -> MarkerArray:
+    """Return the RViz / Foxglove markers: obstacles, target, chaser and their trails.
+
+    :param frame_id: frame
+    :param stamp: time stamp
+    :param obstacles: the obstacles as planned around (None: leave the obstacle marker as is)
+    :param chaser: chaser position (None: not shown)
+    :param target: target position (None: not shown)
+    :param chaser_trail: recent chaser positions
+    :param target_trail: recent target positions
+    :param capture_radius: the capture disc drawn around the target
+    """
+    out = MarkerArray()
+    if obstacles is not None:
+        m = _marker(0, Marker.LINE_LIST, frame_id, stamp, 'obstacles')
+        m.scale.x = 0.05
+        m.color = _color(0.8, 0.2, 0.2)
+        m.points = _line_list(obstacles)
+        if not m.points:
+            m.action = Marker.DELETE
+        out.markers.append(m)
+    for ns, p, color in (('chaser', chaser, _color(0.1, 0.4, 1.0)),
+                         ('target', target, _color(1.0, 0.6, 0.0))):
+        m = _marker(0, Marker.SPHERE, frame_id, stamp, ns)
+        if p is None:
+            m.action = Marker.DELETE
+        else:
+            m.pose.position = PointMsg(x=float(p[0]), y=float(p[1]), z=0.0)
+            size = max(2.0 * capture_radius, 0.1) if ns == 'target' else 0.3
+            m.scale.x = m.scale.y = m.scale.z = size
+            m.color = color
+            if ns == 'target':
+                m.color.a = 0.6
+        out.markers.append(m)
+    for i, (trail, color) in enumerate(((chaser_trail, _color(0.1, 0.4, 1.0, 0.8)),
+                                        (target_trail, _color(1.0, 0.6, 0.0, 0.8)))):
+        m = _marker(i, Marker.LINE_STRIP, frame_id, stamp, 'trails')
+        m.scale.x = 0.03
+        m.color = color
+        m.points = [PointMsg(x=float(p[0]), y=float(p[1]), z=0.0) for p in trail]
+        if len(m.points) < 2:
+            m.action = Marker.DELETE
+            m.points = []
+        out.markers.append(m)
+    return out

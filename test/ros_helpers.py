@@ -1,0 +1,137 @@
+# Copyright 2026 chase_planner developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""Helpers for launch-free node tests: a fresh Context, an executor, bounded spinning.
+
+Generic on purpose (the node tests and the recorder tests share it): nothing here knows the
+package's topics. Never sleep in a test; spin the executor until a predicate holds.
+"""
+
+import time
+from typing import Any, Callable, Iterator, List, Optional, Sequence
+
+import rclpy
+from rclpy.context import Context
+from rclpy.executors import Executor, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import QoSProfile
+
+#: default bound of :func:`spin_until`, seconds (generous: CI machines are shared)
+DEFAULT_TIMEOUT = 10.0
+
+
+def make_context(args: Optional[Sequence[str]] = None) -> Context:
+    """Return a fresh, initialized Context (shut it down with :func:`shutdown_context`).
+
+    :param args: command line arguments for ``rclpy.init``, e.g. ``['--ros-args', ...]``
+    """
+    context = Context()
+    rclpy.init(args=list(args) if args is not None else None, context=context)
+    return context
+
+
+def make_executor(context: Context, nodes: Sequence[Node] = ()) -> SingleThreadedExecutor:
+    """Return a SingleThreadedExecutor on ``context`` with ``nodes`` added."""
+    executor = SingleThreadedExecutor(context=context)
+    for node in nodes:
+        executor.add_node(node)
+    return executor
+
+
+def shutdown_executor(executor: Executor) -> None:
+    """Destroy the executor's nodes and shut it down."""
+    for node in list(executor.get_nodes()):
+        executor.remove_node(node)
+        node.destroy_node()
+    executor.shutdown(timeout_sec=1.0)
+
+
+def shutdown_context(context: Context) -> None:
+    """Shut a context down (no error when it already is)."""
+    rclpy.try_shutdown(context=context)
+
+
+def spin_until(executor: Executor, predicate: Callable[[], Any],
+               timeout: float = DEFAULT_TIMEOUT, step: float = 0.01) -> bool:
+    """Spin ``executor`` until ``predicate()`` is true or ``timeout`` seconds have passed.
+
+    :param executor: the executor holding the nodes under test
+    :param predicate: checked before every ``spin_once``
+    :param timeout: bound, seconds
+    :param step: timeout of one ``spin_once``, seconds
+    :return: the last value of the predicate, as a bool
+    """
+    deadline = time.monotonic() + timeout
+    while True:
+        if predicate():
+            return True
+        left = deadline - time.monotonic()
+        if left <= 0.0:
+            return bool(predicate())
+        executor.spin_once(timeout_sec=min(step, left))
+
+
+def spin_for(executor: Executor, duration: float, step: float = 0.01) -> None:
+    """Spin ``executor`` for ``duration`` seconds (to show that something does not happen)."""
+    spin_until(executor, lambda: False, timeout=duration, step=step)
+
+
+class Collector:
+    """Subscribe to one topic and keep every message (optionally only those ``keep`` accepts).
+
+    :param node: the node to subscribe on
+    :param msg_type: message class
+    :param topic: topic name (relative names resolve in ``node``'s namespace)
+    :param qos: QoS profile or depth
+    :param keep: filter; messages it rejects are not kept
+    """
+
+    def __init__(self, node: Node, msg_type: Any, topic: str, qos: Any = 10,
+                 keep: Optional[Callable[[Any], bool]] = None) -> None:
+        self.msgs: List[Any] = []
+        self._keep = keep
+        self.subscription = node.create_subscription(msg_type, topic, self._on_msg,
+                                                     qos if not isinstance(qos, int) else
+                                                     QoSProfile(depth=qos))
+
+    def _on_msg(self, msg: Any) -> None:
+        if self._keep is None or self._keep(msg):
+            self.msgs.append(msg)
+
+    def __len__(self) -> int:
+        return len(self.msgs)
+
+    def __iter__(self) -> Iterator[Any]:
+        return iter(self.msgs)
+
+    @property
+    def last(self) -> Any:
+        """Return the newest message, or None."""
+        return self.msgs[-1] if self.msgs else None
+
+    def clear(self) -> None:
+        """Forget the messages received so far."""
+        self.msgs.clear()
+
+
+def wait_for_subscribers(executor: Executor, publisher: Any, count: int = 1,
+                         timeout: float = DEFAULT_TIMEOUT) -> bool:
+    """Spin until ``publisher`` has matched ``count`` subscriptions (discovery)."""
+    return spin_until(executor, lambda: publisher.get_subscription_count() >= count, timeout)
+
+
+def wait_for_publishers(executor: Executor, subscription: Any, count: int = 1,
+                        timeout: float = DEFAULT_TIMEOUT) -> bool:
+    """Spin until ``subscription`` has matched ``count`` publishers (discovery)."""
+    return spin_until(executor, lambda: subscription.get_publisher_count() >= count, timeout)
