@@ -1,0 +1,201 @@
+# Copyright 2026 chase_planner developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""The recorder node in-process: a round trip through a bag, and its refusals."""
+
+import os
+
+# In-process tests: all nodes share one Context, no discovery beyond this process.
+os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'OFF')
+
+import time  # noqa: E402
+from typing import Callable, Iterator  # noqa: E402
+
+from geometry_msgs.msg import Point32, PolygonInstanceStamped, PoseStamped  # noqa: E402
+from mcap.reader import make_reader  # noqa: E402
+import pytest  # noqa: E402
+import rclpy  # noqa: E402
+from rclpy.context import Context  # noqa: E402
+from rclpy.executors import SingleThreadedExecutor  # noqa: E402
+from rclpy.parameter import Parameter  # noqa: E402
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
+from rclpy.serialization import serialize_message  # noqa: E402
+from std_msgs.msg import String  # noqa: E402
+
+from chase_planner.errors import UsageError  # noqa: E402
+from chase_planner.io.bag import BagError, bag_topics, read_messages  # noqa: E402
+from chase_planner.ros.recorder_node import KNOWN_TOPICS, RecorderNode  # noqa: E402
+
+LATCHED = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
+                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
+RELIABLE = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+
+
+@pytest.fixture
+def context() -> Iterator[Context]:
+    ctx = Context()
+    rclpy.init(context=ctx)
+    yield ctx
+    rclpy.try_shutdown(context=ctx)
+
+
+def spin_until(executor: SingleThreadedExecutor, predicate: Callable[[], bool],
+               timeout: float = 5.0) -> bool:
+    """Spin until ``predicate()`` holds or ``timeout`` seconds passed; return the predicate."""
+    deadline = time.monotonic() + timeout
+    while not predicate():
+        if time.monotonic() > deadline:
+            return False
+        executor.spin_once(timeout_sec=0.02)
+    return True
+
+
+def _polygon(i: int) -> PolygonInstanceStamped:
+    m = PolygonInstanceStamped()
+    m.header.frame_id = 'map'
+    m.polygon.id = i
+    m.polygon.polygon.points = [Point32(x=float(i), y=0.0), Point32(x=i + 1.0, y=0.0),
+                                Point32(x=i + 1.0, y=1.0)]
+    return m
+
+
+def _pose(i: int) -> PoseStamped:
+    m = PoseStamped()
+    m.header.frame_id = 'map'
+    m.header.stamp.sec = i
+    m.pose.position.x = float(i)
+    m.pose.position.y = -float(i)
+    m.pose.orientation.w = 1.0
+    return m
+
+
+def test_round_trip(context, tmp_path):
+    """Every message published is in the bag in order, with type, QoS and type hash."""
+    out = tmp_path / 'run'
+    pub_node = rclpy.create_node('publisher', namespace='/robot', context=context)
+    # Latched topics published *before* the recorder exists: their history must be kept.
+    obstacles = pub_node.create_publisher(PolygonInstanceStamped, 'obstacles', LATCHED)
+    status = pub_node.create_publisher(String, 'chase/status', LATCHED)
+    sent_obstacles = [_polygon(i) for i in range(5)]
+    for m in sent_obstacles:
+        obstacles.publish(m)
+    status.publish(String(data='IDLE'))
+
+    rec = RecorderNode(namespace='/robot', context=context,
+                       parameter_overrides=[Parameter('output', value=str(out))])
+    ex = SingleThreadedExecutor(context=context)
+    ex.add_node(rec)
+    ex.add_node(pub_node)
+    target = pub_node.create_publisher(PoseStamped, 'target/pose', RELIABLE)
+    cmd = pub_node.create_publisher(PoseStamped, 'chaser/cmd_pose', RELIABLE)
+    assert spin_until(ex, lambda: target.get_subscription_count() == 1
+                      and cmd.get_subscription_count() == 1
+                      and rec.counts['/robot/obstacles'] == 5
+                      and rec.counts['/robot/chase/status'] == 1)
+    sent_target = [_pose(i) for i in range(200)]
+    sent_cmd = [_pose(1000 + i) for i in range(50)]
+    for i, m in enumerate(sent_target):
+        target.publish(m)
+        if i % 4 == 0:
+            cmd.publish(sent_cmd[i // 4])
+        ex.spin_once(timeout_sec=0)
+    status.publish(String(data='CHASING'))
+    assert spin_until(ex, lambda: rec.counts['/robot/target/pose'] == 200
+                      and rec.counts['/robot/chaser/cmd_pose'] == 50
+                      and rec.counts['/robot/chase/status'] == 2)
+    hashes = {t: str(pub_node.get_publishers_info_by_topic(t)[0].topic_type_hash)
+              for t in ('/robot/target/pose', '/robot/obstacles', '/robot/chase/status')}
+    rec.destroy_node()
+    pub_node.destroy_node()
+
+    expected = {
+        '/robot/obstacles': [serialize_message(m) for m in sent_obstacles],
+        '/robot/chase/status': [serialize_message(String(data=w)) for w in ('IDLE', 'CHASING')],
+        '/robot/target/pose': [serialize_message(m) for m in sent_target],
+        '/robot/chaser/cmd_pose': [serialize_message(m) for m in sent_cmd],
+    }
+    # rosbags' Reader: bytes as sent, in order per topic, type and type hash
+    got = {}
+    for m in read_messages(out):
+        got.setdefault(m.topic, []).append(m.data)
+    assert got == expected
+    conns = bag_topics(out)
+    assert conns['/robot/target/pose'].msgtype == 'geometry_msgs/msg/PoseStamped'
+    assert conns['/robot/obstacles'].msgtype == 'geometry_msgs/msg/PolygonInstanceStamped'
+    for topic, digest in hashes.items():
+        assert conns[topic].digest == digest
+    qos = {t: c.ext.offered_qos_profiles for t, c in conns.items()}
+    assert [q.durability.name for q in qos['/robot/obstacles']] == ['TRANSIENT_LOCAL']
+    assert [q.reliability.name for q in qos['/robot/chase/status']] == ['RELIABLE']
+    assert [q.durability.name for q in qos['/robot/target/pose']] == ['VOLATILE']
+    assert [m.decode().pose.position.x for m in read_messages(out, ['/robot/target/pose'])] \
+        == [float(i) for i in range(200)]
+
+    # the mcap library's reader (what Foxglove uses) reads the same bytes and metadata
+    mcap_got = {}
+    with open(out / 'run.mcap', 'rb') as f:
+        reader = make_reader(f)
+        for schema, channel, message in reader.iter_messages(log_time_order=False):
+            assert schema.encoding == 'ros2msg'
+            assert channel.message_encoding == 'cdr'
+            assert 'offered_qos_profiles' in channel.metadata
+            assert channel.metadata['topic_type_hash'] == conns[channel.topic].digest
+            mcap_got.setdefault(channel.topic, []).append(bytes(message.data))
+        assert reader.get_header().profile == 'ros2'
+    assert mcap_got == expected
+
+
+def test_default_topics_are_the_design_topics():
+    assert set(KNOWN_TOPICS) == {
+        'target/pose', 'obstacles', 'chaser/pose', 'chaser/cmd_pose', 'chaser/path',
+        'chase/status', 'diagnostics', 'chase/markers', 'chase/params'}
+
+
+def test_existing_output_is_refused(context, tmp_path):
+    out = tmp_path / 'taken'
+    out.mkdir()
+    (out / 'keep.txt').write_text('mine')
+    with pytest.raises(BagError, match='exists already'):
+        RecorderNode(context=context, parameter_overrides=[Parameter('output', value=str(out))])
+    assert sorted(p.name for p in out.iterdir()) == ['keep.txt']
+    assert (out / 'keep.txt').read_text() == 'mine'
+
+
+def test_bad_parameters_fail_at_start(context, tmp_path):
+    with pytest.raises(UsageError, match='topics'):
+        RecorderNode(context=context, parameter_overrides=[
+            Parameter('output', value=str(tmp_path / 'a')),
+            Parameter('topics', value=['ok', 'not a topic!'])])
+    assert not (tmp_path / 'a').exists()
+
+
+def test_other_topic_recorded_once_published(context, tmp_path):
+    """A topic outside the design table is subscribed when its publisher appears."""
+    out = tmp_path / 'extra'
+    rec = RecorderNode(context=context, parameter_overrides=[
+        Parameter('output', value=str(out)), Parameter('topics', value=['extra/words'])])
+    pub_node = rclpy.create_node('publisher', context=context)
+    ex = SingleThreadedExecutor(context=context)
+    ex.add_node(rec)
+    ex.add_node(pub_node)
+    pub = pub_node.create_publisher(String, 'extra/words', RELIABLE)
+    assert spin_until(ex, lambda: pub.get_subscription_count() == 1)
+    for w in ('a', 'b', 'c'):
+        pub.publish(String(data=w))
+    assert spin_until(ex, lambda: rec.message_count == 3)
+    rec.destroy_node()
+    pub_node.destroy_node()
+    msgs = list(read_messages(out))
+    assert [(m.topic, m.msgtype, m.decode().data) for m in msgs] == [
+        ('/extra/words', 'std_msgs/msg/String', w) for w in 'abc']
