@@ -1,0 +1,219 @@
+# Copyright 2026 chase_planner developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""One planning tick (design sec. 3, rules 1-7) and the chase state machine."""
+
+from dataclasses import dataclass, field
+import enum
+import logging
+import math
+from typing import Optional, Tuple
+
+from chase_planner.core import avoidance as _avoidance  # noqa: F401  (registers the methods)
+from chase_planner.core.avoidance.base import METHODS, Step, UNREACHABLE
+from chase_planner.core.geometry import as_point, dist, is_finite_point, Point
+from chase_planner.core.world import World
+
+_LOG = logging.getLogger(__name__)
+
+
+class Status(str, enum.Enum):
+    """The planner's status words (fixed interface)."""
+
+    IDLE = 'IDLE'
+    CHASING = 'CHASING'
+    AVOIDING = 'AVOIDING'
+    CAPTURED = 'CAPTURED'
+    UNREACHABLE = 'UNREACHABLE'
+    TARGET_LOST = 'TARGET_LOST'
+
+    def __str__(self) -> str:
+        return self.value
+
+
+@dataclass(frozen=True)
+class PlannerConfig:
+    """Everything one chase's planning depends on.
+
+    :param method: avoidance method, a key of ``METHODS``.
+    :param chaser_step: h, chaser step per tick, metres (> 0).
+    :param capture_radius: eps, capture when |C - T| <= eps (>= 0).
+    :param pendulum_threshold: Shortest Leap's consecutive flips before locking (0 = never).
+    :param reachability_guard: report UNREACHABLE at once when C and T are in different
+        free-space regions (ours; False gives the paper's behaviour).
+    :param grid_resolution: cell size of grid-based methods, metres (> 0).
+    """
+
+    method: str = 'shortest_leap'
+    chaser_step: float = 0.5
+    capture_radius: float = 0.3
+    pendulum_threshold: int = 5
+    reachability_guard: bool = True
+    grid_resolution: float = 0.25
+
+    def __post_init__(self) -> None:
+        if self.method not in METHODS:
+            raise ValueError(f'unknown method {self.method!r}; choose one of '
+                             f'{", ".join(sorted(METHODS))}')
+        for name in ('chaser_step', 'grid_resolution'):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise ValueError(f'{name} must be a finite number > 0, got {v!r}')
+        v = self.capture_radius
+        if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
+            raise ValueError(f'capture_radius must be a finite number >= 0, got {v!r}')
+        if not (isinstance(self.pendulum_threshold, int) and self.pendulum_threshold >= 0):
+            raise ValueError('pendulum_threshold must be an integer >= 0, got '
+                             f'{self.pendulum_threshold!r}')
+
+
+@dataclass(frozen=True)
+class TickResult:
+    """What one tick decided.
+
+    :param status: the status word after the tick.
+    :param position: chaser position at the end of the tick (the command pose).
+    :param moved: polyline travelled this tick, from the previous position; length <= h.
+    :param path: ``moved`` plus any committed detour.
+    :param target: the sensed target (None when absent).
+    :param aim: the point planned towards (the target, or the boundary point nearest it when
+        it is inside an obstacle).
+    """
+
+    status: Status
+    position: Point
+    moved: Tuple[Point, ...]
+    path: Tuple[Point, ...]
+    target: Optional[Point] = None
+    aim: Optional[Point] = None
+    target_in_obstacle: bool = False
+    pendulum_locked: bool = False
+    flags: Tuple[str, ...] = field(default=())
+
+
+class Pursuer:
+    """The chase state machine: one instance per chaser.
+
+    :param world: the obstacles.
+    :param config: planning parameters.
+    :param start: the chaser's start position (must be outside every obstacle interior).
+    """
+
+    def __init__(self, world: World, config: PlannerConfig, start: Point) -> None:
+        self._world = world
+        self._config = config
+        self._position = self._checked_start(world, start)
+        self._avoider = METHODS[config.method](world, config)
+        self._seen_target = False
+        self.ticks = 0
+
+    @staticmethod
+    def _checked_start(world: World, start: Point) -> Point:
+        if not is_finite_point(start):
+            raise ValueError(f'chaser position must be finite, got {start!r}')
+        p = as_point(start)
+        i = world.obstacle_at(p)
+        if i is not None:
+            raise ValueError(f'chaser position {p} is inside obstacle {i}')
+        return p
+
+    @property
+    def position(self) -> Point:
+        """Return the chaser position."""
+        return self._position
+
+    @property
+    def config(self) -> PlannerConfig:
+        """Return the planning parameters."""
+        return self._config
+
+    @property
+    def world(self) -> World:
+        """Return the obstacles."""
+        return self._world
+
+    @property
+    def avoider(self):
+        """Return the method object (its state is the method's business)."""
+        return self._avoider
+
+    def set_world(self, world: World) -> None:
+        """Replace the obstacles; the method's state starts afresh.
+
+        A chaser that the new obstacles cover stays where it is and holds: the tick reports
+        the obstacle rather than jumping out of it.
+        """
+        self._world = world
+        self._avoider = METHODS[self._config.method](world, self._config)
+
+    def set_config(self, config: PlannerConfig) -> None:
+        """Replace the parameters; the method's state starts afresh."""
+        self._config = config
+        self._avoider = METHODS[config.method](self._world, config)
+
+    def set_position(self, position: Point) -> None:
+        """Plan from ``position`` next tick (pose feedback from a real robot)."""
+        if not is_finite_point(position):
+            raise ValueError(f'chaser position must be finite, got {position!r}')
+        p = as_point(position)
+        if dist(p, self._position) > 1e-9:
+            self._avoider.reset()
+        self._position = p
+
+    def _hold(self, status: Status, target: Optional[Point] = None,
+              aim: Optional[Point] = None, in_obstacle: bool = False) -> TickResult:
+        c = self._position
+        return TickResult(status, c, (c,), (c,), target, aim, in_obstacle)
+
+    def tick(self, target: Optional[Point]) -> TickResult:
+        """Run one planning tick on the sensed target (None: no valid, fresh target).
+
+        Rules (design sec. 3): 1 sense, 2 capture, 7 reachability guard, 3-6 the method's step
+        (direct step eqs. 5-6, inside correction eq. 7, INSC_POINT eq. 8, avoidance). When T is
+        inside an obstacle the aim is the boundary point nearest T (``target_in_obstacle``).
+        """
+        self.ticks += 1
+        if target is None:
+            return self._hold(Status.TARGET_LOST if self._seen_target else Status.IDLE)
+        if not is_finite_point(target):
+            raise ValueError(f'target must be finite, got {target!r}')
+        t = as_point(target)
+        self._seen_target = True
+        c = self._position
+        eps = self._config.capture_radius
+        if dist(c, t) <= eps:
+            return self._hold(Status.CAPTURED, t, t)
+        aim, in_obstacle = t, False
+        inside = self._world.obstacle_at(t)
+        if inside is not None:
+            aim, in_obstacle = self._world.nearest_boundary_point(inside, t), True
+        if self._config.reachability_guard and not self._world.same_region(c, aim):
+            self._avoider.reset()
+            return self._hold(Status.UNREACHABLE, t, aim, in_obstacle)
+        step: Step = self._avoider.step(c, aim)
+        self._position = step.moved[-1]
+        if step.status == UNREACHABLE:
+            status = Status.UNREACHABLE
+        elif dist(self._position, t) <= eps:
+            status = Status.CAPTURED
+        else:
+            status = Status(step.status)
+        path = step.moved + tuple(step.plan[1:]) if step.plan else step.moved
+        flags = tuple(n for n, on in (('target_in_obstacle', in_obstacle),
+                                      ('pendulum_locked', step.pendulum_locked)) if on)
+        return TickResult(status, self._position, step.moved, path, t, aim, in_obstacle,
+                          step.pendulum_locked, flags)
+
+
+__all__ = ['PlannerConfig', 'Pursuer', 'Status', 'TickResult']

@@ -1,0 +1,105 @@
+# Copyright 2026 chase_planner developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""Headless chase loop: a world, a target motion, a pursuer, ticks -> a trace (design sec. 4)."""
+
+from dataclasses import dataclass
+import time
+from typing import Any, Callable, Dict, List, Optional
+
+from chase_planner.core.geometry import polyline_length, Point
+from chase_planner.core.pursuit import PlannerConfig, Pursuer, Status
+from chase_planner.core.target import Motion
+from chase_planner.core.world import World
+
+#: outcome words of ``chase sim``
+CAPTURED, UNREACHABLE, TIMEOUT = 'captured', 'unreachable', 'timeout'
+
+
+@dataclass(frozen=True)
+class SimResult:
+    """A finished run: the trace (fixed keys) and the per-tick planning times (seconds)."""
+
+    trace: Dict[str, Any]
+    tick_seconds: List[float]
+
+    @property
+    def outcome(self) -> str:
+        """Return captured, unreachable or timeout."""
+        return self.trace['outcome']
+
+    @property
+    def ticks(self) -> int:
+        """Return the number of ticks run (tick 0, the start, not counted)."""
+        return len(self.trace['ticks']) - 1
+
+    def summary(self) -> Dict[str, Any]:
+        """Return the one-line summary of ``chase sim``."""
+        ticks = self.trace['ticks']
+        moved = sum(polyline_length(t['moved']) for t in ticks[1:])
+        target_path = sum(polyline_length((a['target'], b['target']))
+                          for a, b in zip(ticks, ticks[1:]))
+        last = ticks[-1]
+        gap = polyline_length((last['chaser'], last['target']))
+        return {'outcome': self.outcome, 'ticks': self.ticks, 'chaser_distance': moved,
+                'target_distance': target_path, 'final_gap': gap,
+                'method': self.trace['method'], 'final_state': last['state']}
+
+
+def _pt(p: Point) -> List[float]:
+    return [float(p[0]), float(p[1])]
+
+
+def run_sim(world: World, config: PlannerConfig, chaser: Point, motion: Motion,
+            max_ticks: int, robot_radius: float = 0.0,
+            clock: Optional[Callable[[], float]] = None) -> SimResult:
+    """Run a chase until capture, an unreachable verdict or ``max_ticks``.
+
+    Each tick the chaser senses the target where it stands, plans and moves; then the target
+    takes its step (eqs. 1-2). Tick 0 records the start.
+
+    :param world: the obstacles the chaser sees (already inflated by ``robot_radius``).
+    :param config: planning parameters.
+    :param chaser: start of the chaser.
+    :param motion: the target's motion model (it may see the un-inflated obstacles).
+    :param max_ticks: the most ticks to run.
+    :param robot_radius: recorded in the trace.
+    :param clock: timer for per-tick planning time (``time.perf_counter`` by default); the
+        trace does not depend on it.
+    """
+    clock = clock or time.perf_counter
+    pursuer = Pursuer(world, config, chaser)
+    ticks = [{'tick': 0, 'target': _pt(motion.position), 'chaser': _pt(pursuer.position),
+              'state': Status.IDLE.value, 'moved': [_pt(pursuer.position)]}]
+    seconds: List[float] = []
+    outcome = TIMEOUT
+    for k in range(1, max_ticks + 1):
+        sensed = motion.position
+        t0 = clock()
+        result = pursuer.tick(sensed)
+        seconds.append(clock() - t0)
+        ticks.append({'tick': k, 'target': _pt(sensed), 'chaser': _pt(result.position),
+                      'state': result.status.value, 'moved': [_pt(p) for p in result.moved]})
+        if result.status is Status.CAPTURED:
+            outcome = CAPTURED
+            break
+        if result.status is Status.UNREACHABLE:
+            outcome = UNREACHABLE
+            break
+        motion.step()
+    trace = {'method': config.method, 'chaser_step': config.chaser_step,
+             'target_step': getattr(motion, 'max_step', 0.0),
+             'capture_radius': config.capture_radius, 'robot_radius': robot_radius,
+             'outcome': outcome, 'ticks': ticks}
+    return SimResult(trace, seconds)

@@ -1,0 +1,369 @@
+# Copyright 2026 chase_planner developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""The obstacle set: union, inflation, spatial index, boundary walks and free-space regions.
+
+Obstacles are unioned (overlapping polygons merge, which is how rings and enclosures arise) and
+inflated by the robot radius. What is left are disjoint polygons, possibly with holes; the chaser
+may slide along their boundaries but never enters an interior. Every query goes through an
+STRtree, so its cost grows with the obstacles near the query, not with all of them.
+"""
+
+from dataclasses import dataclass
+import logging
+import math
+from typing import Iterable, List, Optional, Sequence, Tuple
+
+import numpy as np
+import shapely
+from shapely.geometry import LineString, Polygon
+from shapely.geometry.base import BaseGeometry
+from shapely.geometry.polygon import orient
+from shapely.ops import unary_union
+
+from chase_planner.core.geometry import as_point, dist, EPS, Point
+
+_LOG = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class Entry:
+    """Where a segment first enters an obstacle interior (the paper's INSC_POINT)."""
+
+    index: int
+    point: Point
+    distance: float
+
+
+@dataclass(frozen=True)
+class BoundaryPos:
+    """A position on a boundary: obstacle ``index``, ring (0 = exterior), arc length ``s``."""
+
+    index: int
+    ring: int
+    s: float
+
+
+class _Ring:
+    """One closed ring with cumulative arc lengths, for walks by arc length."""
+
+    __slots__ = ('coords', 'cum', 'length', 'line')
+
+    def __init__(self, coords: np.ndarray) -> None:
+        self.coords = coords
+        seg = np.hypot(np.diff(coords[:, 0]), np.diff(coords[:, 1]))
+        self.cum = np.concatenate(([0.0], np.cumsum(seg)))
+        self.length = float(self.cum[-1])
+        self.line = LineString(coords)
+
+    def point_at(self, s: float) -> Point:
+        s = s % self.length
+        j = int(np.searchsorted(self.cum, s, side='right')) - 1
+        j = min(max(j, 0), len(self.coords) - 2)
+        seg = self.cum[j + 1] - self.cum[j]
+        f = 0.0 if seg <= 0.0 else (s - self.cum[j]) / seg
+        a, b = self.coords[j], self.coords[j + 1]
+        return (float(a[0] + f * (b[0] - a[0])), float(a[1] + f * (b[1] - a[1])))
+
+    def walk(self, s: float, d: float) -> Tuple[float, List[Point]]:
+        """Walk ``d`` (signed) from arc length ``s``; return the end and the polyline."""
+        pts = [self.point_at(s)]
+        if d == 0.0 or self.length <= 0.0:
+            return s % max(self.length, 1e-300), pts
+        n = len(self.coords) - 1
+        end = s + d
+        if d > 0:
+            k0 = math.floor(s / self.length)
+            k1 = math.floor(end / self.length)
+            for k in range(k0, k1 + 1):
+                base = k * self.length
+                for j in range(n):
+                    v = base + self.cum[j]
+                    if s < v < end:
+                        pts.append(as_point(self.coords[j]))
+        else:
+            k0 = math.floor(s / self.length)
+            k1 = math.floor(end / self.length)
+            for k in range(k0, k1 - 1, -1):
+                base = k * self.length
+                for j in range(n - 1, -1, -1):
+                    v = base + self.cum[j]
+                    if end < v < s:
+                        pts.append(as_point(self.coords[j]))
+        pts.append(self.point_at(end))
+        return end % self.length, pts
+
+
+def _polygons_of(geom: BaseGeometry) -> List[Polygon]:
+    if geom.is_empty:
+        return []
+    if isinstance(geom, Polygon):
+        return [geom]
+    out: List[Polygon] = []
+    for part in getattr(geom, 'geoms', ()):
+        out.extend(_polygons_of(part))
+    return out
+
+
+class World:
+    """Obstacles as the planner sees them: unioned, inflated by the robot radius, indexed.
+
+    :param polygons: valid shapely Polygons in the map frame (see :mod:`chase_planner.io.maps`
+        for loading and repairing them).
+    :param robot_radius: inflation of every obstacle, metres (>= 0).
+    """
+
+    def __init__(self, polygons: Iterable[Polygon] = (), robot_radius: float = 0.0) -> None:
+        if not (math.isfinite(robot_radius) and robot_radius >= 0.0):
+            raise ValueError(f'robot_radius must be finite and >= 0, got {robot_radius!r}')
+        polys = list(polygons)
+        for i, p in enumerate(polys):
+            if not isinstance(p, Polygon) or p.is_empty:
+                raise ValueError(f'obstacle {i} is not a non-empty Polygon')
+            if not np.isfinite(np.asarray(p.exterior.coords)).all():
+                raise ValueError(f'obstacle {i} has non-finite coordinates')
+            if not p.is_valid:
+                raise ValueError(f'obstacle {i} is not a valid polygon: '
+                                 f'{shapely.is_valid_reason(p)}')
+        self.robot_radius = float(robot_radius)
+        merged = unary_union(polys) if polys else Polygon()
+        if robot_radius > 0.0 and not merged.is_empty:
+            merged = merged.buffer(robot_radius)
+        parts = [orient(p, 1.0) for p in _polygons_of(merged) if p.area > 0.0]
+        self.obstacles: Tuple[Polygon, ...] = tuple(parts)
+        self._geoms = np.array(self.obstacles, dtype=object)
+        for p in self.obstacles:
+            shapely.prepare(p)
+        self._tree = shapely.STRtree(self._geoms)
+        self._boundaries = [p.boundary for p in self.obstacles]
+        for b in self._boundaries:
+            shapely.prepare(b)
+        self._rings: List[List[_Ring]] = [
+            [_Ring(np.asarray(p.exterior.coords))]
+            + [_Ring(np.asarray(h.coords)) for h in p.interiors]
+            for p in self.obstacles]
+        holes = []
+        self._hole_owner: List[Tuple[int, int]] = []
+        for i, p in enumerate(self.obstacles):
+            for j, h in enumerate(p.interiors):
+                holes.append(Polygon(h))
+                self._hole_owner.append((i, j + 1))
+        self._holes = np.array(holes, dtype=object)
+        for h in holes:
+            shapely.prepare(h)
+        self._hole_tree = shapely.STRtree(self._holes)
+        if len(self.obstacles) < len(polys):
+            _LOG.debug('%d polygons merged into %d obstacles', len(polys), len(self.obstacles))
+
+    # --- queries -----------------------------------------------------------------------------
+
+    @property
+    def empty(self) -> bool:
+        """Return True when there are no obstacles."""
+        return not self.obstacles
+
+    def __len__(self) -> int:
+        return len(self.obstacles)
+
+    def bounds(self) -> Optional[Tuple[float, float, float, float]]:
+        """Return (xmin, ymin, xmax, ymax) of all obstacles, or None without obstacles."""
+        if self.empty:
+            return None
+        b = shapely.total_bounds(self._geoms)
+        return (float(b[0]), float(b[1]), float(b[2]), float(b[3]))
+
+    def _depth_inside(self, i: int, p: Point) -> bool:
+        obs = self.obstacles[i]
+        if not shapely.contains_xy(obs, p[0], p[1]):
+            return False
+        return self._boundaries[i].distance(shapely.Point(p)) > EPS
+
+    def obstacle_at(self, p: Point) -> Optional[int]:
+        """Return the index of the obstacle whose interior holds ``p`` (ray casting), or None.
+
+        A point on a boundary, or within ``EPS`` of it, is not inside.
+        """
+        if not (math.isfinite(p[0]) and math.isfinite(p[1])):
+            raise ValueError(f'non-finite point {p!r}')
+        for i in self._tree.query(shapely.Point(p)):
+            if self._depth_inside(int(i), p):
+                return int(i)
+        return None
+
+    def is_free(self, p: Point) -> bool:
+        """Return True unless ``p`` lies inside an obstacle interior."""
+        return self.obstacle_at(p) is None
+
+    def _entry_on(self, i: int, a: Point, b: Point, line: LineString) -> Optional[float]:
+        """Return the arc length along a->b where it first enters obstacle i, or None."""
+        if not shapely.intersects(self.obstacles[i], line):
+            return None
+        length = line.length
+        cuts = {0.0, length}
+        inter = shapely.intersection(self._boundaries[i], line)
+        for x, y in shapely.get_coordinates(inter):
+            cuts.add(min(max(float(line.project(shapely.Point(x, y))), 0.0), length))
+        ts = sorted(cuts)
+        ax, ay = a
+        ux, uy = (b[0] - ax) / length, (b[1] - ay) / length
+        for t0, t1 in zip(ts, ts[1:]):
+            if t1 - t0 <= EPS:
+                continue
+            tm = 0.5 * (t0 + t1)
+            if self._depth_inside(i, (ax + tm * ux, ay + tm * uy)):
+                return t0
+        return None
+
+    def first_entry(self, a: Point, b: Point, index: Optional[int] = None) -> Optional[Entry]:
+        """Return where segment a->b first enters an obstacle interior (eq. 8), or None.
+
+        Sliding along an edge or touching a corner does not enter. With ``index`` only that
+        obstacle is considered.
+
+        :param a: start of the segment (LAST_POINT).
+        :param b: end of the segment (NEXT POINT).
+        :param index: restrict the check to one obstacle.
+        """
+        if dist(a, b) <= EPS:
+            i = self.obstacle_at(a)
+            if i is not None and (index is None or i == index):
+                return Entry(i, a, 0.0)
+            return None
+        line = LineString([a, b])
+        cands = [index] if index is not None else self._tree.query(line)
+        best: Optional[Entry] = None
+        for i in cands:
+            t = self._entry_on(int(i), a, b, line)
+            if t is not None and (best is None or t < best.distance):
+                f = t / line.length
+                best = Entry(int(i), (a[0] + f * (b[0] - a[0]), a[1] + f * (b[1] - a[1])), t)
+        return best
+
+    def segment_free(self, a: Point, b: Point, index: Optional[int] = None) -> bool:
+        """Return True when segment a->b enters no obstacle interior (only ``index`` if given)."""
+        return self.first_entry(a, b, index) is None
+
+    def polyline_free(self, points: Sequence[Point]) -> bool:
+        """Return True when no segment of the polyline enters an obstacle interior."""
+        return all(self.segment_free(p, q) for p, q in zip(points, points[1:]))
+
+    # --- boundaries --------------------------------------------------------------------------
+
+    def ring_coords(self, index: int, ring: int) -> np.ndarray:
+        """Return the closed coordinate array of a ring (0 = exterior, then the holes)."""
+        return self._rings[index][ring].coords
+
+    def ring_length(self, index: int, ring: int) -> float:
+        """Return the perimeter of a ring."""
+        return self._rings[index][ring].length
+
+    def ring_count(self, index: int) -> int:
+        """Return the number of rings of an obstacle (1 + its holes)."""
+        return len(self._rings[index])
+
+    def locate(self, index: int, p: Point) -> BoundaryPos:
+        """Return the boundary position of obstacle ``index`` nearest to ``p``."""
+        sp = shapely.Point(p)
+        best = None
+        for r, ring in enumerate(self._rings[index]):
+            d = ring.line.distance(sp)
+            if best is None or d < best[0]:
+                best = (d, r, float(ring.line.project(sp)))
+        assert best is not None
+        return BoundaryPos(index, best[1], best[2])
+
+    def point_at(self, pos: BoundaryPos) -> Point:
+        """Return the point of a boundary position."""
+        return self._rings[pos.index][pos.ring].point_at(pos.s)
+
+    def walk(self, pos: BoundaryPos, distance: float) -> Tuple[BoundaryPos, Tuple[Point, ...]]:
+        """Walk ``|distance|`` along the ring of ``pos``; positive follows the ring's order.
+
+        Exterior rings run counter-clockwise and holes clockwise, so a positive walk keeps the
+        obstacle on the left-hand side.
+
+        :returns: the end position and the polyline walked (start and end included).
+        """
+        ring = self._rings[pos.index][pos.ring]
+        s, pts = ring.walk(pos.s, distance)
+        return BoundaryPos(pos.index, pos.ring, s), tuple(pts)
+
+    def boundary_distance(self, a: BoundaryPos, b: BoundaryPos) -> float:
+        """Return the signed shortest arc length from ``a`` to ``b`` on the same ring."""
+        if (a.index, a.ring) != (b.index, b.ring):
+            raise ValueError('positions on different rings')
+        length = self._rings[a.index][a.ring].length
+        d = (b.s - a.s) % length
+        return d - length if d > 0.5 * length else d
+
+    def on_boundary(self, index: int, p: Point, tol: float = 1e-7) -> bool:
+        """Return True when ``p`` lies on the boundary of obstacle ``index`` within ``tol``."""
+        return self._boundaries[index].distance(shapely.Point(p)) <= tol
+
+    def near_obstacles(self, p: Point, tol: float = 1e-7) -> List[int]:
+        """Return the obstacles whose boundary passes within ``tol`` of ``p``."""
+        sp = shapely.Point(p)
+        return [int(i) for i in self._tree.query(sp, predicate='dwithin', distance=tol)
+                if self._boundaries[int(i)].distance(sp) <= tol]
+
+    def nearest_boundary_point(self, index: int, p: Point) -> Point:
+        """Return the point of obstacle ``index``'s boundary nearest to ``p``."""
+        return self.point_at(self.locate(index, p))
+
+    def circle_boundary_points(self, index: int, center: Point,
+                               radius: float) -> List[Tuple[Point, BoundaryPos]]:
+        """Return where the circle (center, radius) crosses the obstacle's boundary (eq. 7).
+
+        The paper checks eq. 7 on the polygon's vertices only; this solves it on every edge, so
+        a crossing in the middle of an edge is found too.
+        """
+        out: List[Tuple[Point, BoundaryPos]] = []
+        cx, cy = center
+        for r, ring in enumerate(self._rings[index]):
+            p0 = ring.coords[:-1]
+            d = ring.coords[1:] - p0
+            f = p0 - (cx, cy)
+            qa = np.einsum('ij,ij->i', d, d)
+            qb = 2.0 * np.einsum('ij,ij->i', f, d)
+            qc = np.einsum('ij,ij->i', f, f) - radius * radius
+            disc = qb * qb - 4.0 * qa * qc
+            ok = (disc >= 0.0) & (qa > 0.0)
+            for j in np.nonzero(ok)[0]:
+                sq = math.sqrt(disc[j])
+                for t in {(-qb[j] - sq) / (2 * qa[j]), (-qb[j] + sq) / (2 * qa[j])}:
+                    if 0.0 <= t <= 1.0:
+                        pt = (float(p0[j, 0] + t * d[j, 0]), float(p0[j, 1] + t * d[j, 1]))
+                        s = float(ring.cum[j] + t * (ring.cum[j + 1] - ring.cum[j]))
+                        out.append((pt, BoundaryPos(index, r, s)))
+        return out
+
+    # --- free-space regions --------------------------------------------------------------------
+
+    def region(self, p: Point) -> int:
+        """Return an id of the connected free-space region holding ``p`` (-1 = the outside).
+
+        The plane is unbounded and obstacles are disjoint after the union, so the bounded free
+        regions are exactly the holes (minus any islands in them): a point belongs to the
+        smallest hole that covers it.
+        """
+        best, best_area = -1, math.inf
+        for j in self._hole_tree.query(shapely.Point(p), predicate='covered_by'):
+            area = self._holes[int(j)].area
+            if area < best_area:
+                best, best_area = int(j), area
+        return best
+
+    def same_region(self, p: Point, q: Point) -> bool:
+        """Return True when ``p`` and ``q`` lie in the same connected free-space region."""
+        return self.region(p) == self.region(q)

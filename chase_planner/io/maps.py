@@ -1,0 +1,209 @@
+# Copyright 2026 chase_planner developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""GeoJSON obstacle maps (design sec. 4): loading, validation and repair.
+
+A map is a FeatureCollection of Polygon / MultiPolygon features in the map frame (metres, x
+east, y north), holes allowed, with an optional ``properties.id`` and an optional foreign member
+``"scenario": {"chaser": [x, y], "target": [x, y], "bounds": [xmin, ymin, xmax, ymax]}``.
+Every bad feature is rejected with a message naming it (index and id); self-intersections are
+repaired with ``make_valid`` (never ``buffer(0)``, which silently drops parts) and the repair is
+logged. A bad map never yields a silently emptier world.
+"""
+
+from dataclasses import dataclass
+import json
+import logging
+import math
+from pathlib import Path
+from typing import Any, List, Mapping, Optional, Sequence, Tuple, Union
+
+import shapely
+from shapely.geometry import Polygon
+
+from chase_planner.core.geometry import Point
+from chase_planner.errors import MapError
+
+_LOG = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A map's default chaser and target positions and the target's bounds."""
+
+    chaser: Optional[Point] = None
+    target: Optional[Point] = None
+    bounds: Optional[Tuple[float, float, float, float]] = None
+
+
+@dataclass(frozen=True)
+class Feature:
+    """One obstacle feature: its position in the file, its id and its valid polygons."""
+
+    index: int
+    id: str
+    polygons: Tuple[Polygon, ...]
+    repaired: bool = False
+
+
+@dataclass(frozen=True)
+class MapData:
+    """A loaded map."""
+
+    features: Tuple[Feature, ...]
+    scenario: Optional[Scenario] = None
+    source: str = '<map>'
+
+    def polygons(self) -> List[Polygon]:
+        """Return every obstacle polygon of the map."""
+        return [p for f in self.features for p in f.polygons]
+
+
+def _finite_xy(value: Any, what: str) -> Point:
+    if (not isinstance(value, (list, tuple)) or len(value) < 2
+            or not all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                       for v in value[:2])):
+        raise MapError(f'{what} must be [x, y] numbers, got {value!r}')
+    x, y = float(value[0]), float(value[1])
+    if not (math.isfinite(x) and math.isfinite(y)):
+        raise MapError(f'{what} has a non-finite coordinate: {value!r}')
+    return (x, y)
+
+
+def _ring(coords: Any, what: str) -> List[Point]:
+    if not isinstance(coords, list):
+        raise MapError(f'{what}: a ring must be a list of [x, y] positions')
+    pts = [_finite_xy(c, f'{what} vertex {k}') for k, c in enumerate(coords)]
+    distinct = set(pts)
+    if len(distinct) < 3:
+        raise MapError(f'{what}: a ring needs at least three distinct vertices, '
+                       f'got {len(distinct)}')
+    return pts
+
+
+def polygon_from_rings(rings: Sequence[Sequence[Point]], name: str
+                       ) -> Tuple[Tuple[Polygon, ...], bool]:
+    """Build valid polygons from a shell and holes; repair them with ``make_valid``.
+
+    :param rings: the exterior ring, then the holes, as finite (x, y) points.
+    :param name: how error messages name the obstacle, e.g. ``feature 3 (id 'rock')``.
+    :returns: the valid polygons and whether a repair was needed.
+    :raises MapError: when the rings are degenerate or ``make_valid`` leaves no area.
+    """
+    poly = Polygon(rings[0], [list(h) for h in rings[1:]])
+    if poly.is_valid and poly.area > 0.0:
+        return (poly,), False
+    reason = shapely.is_valid_reason(poly)
+    fixed = shapely.make_valid(poly)
+    parts = tuple(p for p in shapely.get_parts(fixed) if isinstance(p, Polygon) and p.area > 0)
+    if not parts and fixed.geom_type in ('GeometryCollection', 'MultiPolygon'):
+        parts = tuple(q for p in shapely.get_parts(fixed)
+                      for q in shapely.get_parts(p) if isinstance(q, Polygon) and q.area > 0)
+    if not parts:
+        raise MapError(f'{name}: not a usable polygon ({reason}) and make_valid leaves no area')
+    _LOG.warning('%s: repaired with make_valid (%s) into %d polygon(s)', name, reason,
+                 len(parts))
+    return parts, True
+
+
+def _feature_polygons(geom: Any, name: str) -> Tuple[Tuple[Polygon, ...], bool]:
+    if not isinstance(geom, Mapping):
+        raise MapError(f'{name}: missing geometry')
+    kind = geom.get('type')
+    coords = geom.get('coordinates')
+    if kind == 'Polygon':
+        polys = [coords]
+    elif kind == 'MultiPolygon':
+        if not isinstance(coords, list) or not coords:
+            raise MapError(f'{name}: MultiPolygon needs a non-empty coordinates list')
+        polys = coords
+    else:
+        raise MapError(f'{name}: geometry type {kind!r} is not Polygon or MultiPolygon')
+    out: List[Polygon] = []
+    repaired = False
+    for k, rings in enumerate(polys):
+        part = name if kind == 'Polygon' else f'{name} part {k}'
+        if not isinstance(rings, list) or not rings:
+            raise MapError(f'{part}: a polygon needs at least an exterior ring')
+        pts = [_ring(r, f'{part} ring {j}') for j, r in enumerate(rings)]
+        ps, rep = polygon_from_rings(pts, part)
+        out.extend(ps)
+        repaired = repaired or rep
+    return tuple(out), repaired
+
+
+def _scenario(obj: Any) -> Optional[Scenario]:
+    if obj is None:
+        return None
+    if not isinstance(obj, Mapping):
+        raise MapError('scenario must be an object with chaser, target and bounds')
+    chaser = _finite_xy(obj['chaser'], 'scenario.chaser') if 'chaser' in obj else None
+    target = _finite_xy(obj['target'], 'scenario.target') if 'target' in obj else None
+    bounds = None
+    if 'bounds' in obj:
+        b = obj['bounds']
+        if (not isinstance(b, list) or len(b) != 4
+                or not all(isinstance(v, (int, float)) and math.isfinite(v) for v in b)
+                or b[0] >= b[2] or b[1] >= b[3]):
+            raise MapError(f'scenario.bounds must be [xmin, ymin, xmax, ymax] finite with '
+                           f'xmin < xmax and ymin < ymax, got {b!r}')
+        bounds = (float(b[0]), float(b[1]), float(b[2]), float(b[3]))
+    return Scenario(chaser, target, bounds)
+
+
+def parse_map(obj: Any, source: str = '<map>') -> MapData:
+    """Validate a GeoJSON FeatureCollection already parsed from JSON.
+
+    :param obj: the parsed document.
+    :param source: the file name, for messages.
+    :raises MapError: naming the first bad feature (index and id).
+    """
+    if not isinstance(obj, Mapping) or obj.get('type') != 'FeatureCollection':
+        raise MapError(f'{source}: not a GeoJSON FeatureCollection')
+    feats = obj.get('features')
+    if not isinstance(feats, list):
+        raise MapError(f'{source}: "features" must be a list')
+    out = []
+    for i, f in enumerate(feats):
+        if not isinstance(f, Mapping):
+            raise MapError(f'{source}: feature {i} is not an object')
+        props = f.get('properties') or {}
+        fid = props.get('id', f.get('id', i)) if isinstance(props, Mapping) else f.get('id', i)
+        name = f'{source}: feature {i} (id {fid!r})'
+        polys, repaired = _feature_polygons(f.get('geometry'), name)
+        out.append(Feature(i, str(fid), polys, repaired))
+    try:
+        scenario = _scenario(obj.get('scenario'))
+    except (KeyError, TypeError) as exc:
+        raise MapError(f'{source}: bad scenario member: {exc}') from None
+    except MapError as exc:
+        raise MapError(f'{source}: {exc}') from None
+    return MapData(tuple(out), scenario, source)
+
+
+def load_map(path: Union[str, Path]) -> MapData:
+    """Load and validate a GeoJSON map file.
+
+    :raises MapError: when the file is missing, not JSON, or has a bad feature.
+    """
+    p = Path(path)
+    try:
+        text = p.read_text(encoding='utf-8')
+    except OSError as exc:
+        raise MapError(f'cannot read map {str(p)!r}: {exc.strerror or exc}') from None
+    try:
+        obj = json.loads(text, parse_constant=lambda c: float(c))
+    except ValueError as exc:
+        raise MapError(f'{p}: not valid JSON: {exc}') from None
+    return parse_map(obj, str(p))
