@@ -262,19 +262,22 @@ def split_holes(polygon: Polygon) -> List[Polygon]:
     raise ValueError('polygon with holes could not be split into hole-free pieces')
 
 
-def obstacle_pieces(polygons: Iterable[Polygon]) -> List[Tuple[int, Polygon]]:
-    """Return ``(id, piece)`` for the hole-free pieces of an obstacle map's polygons.
+def obstacle_pieces(features: Iterable[Sequence[Polygon]]) -> List[Tuple[int, Polygon]]:
+    """Return ``(id, piece)`` for the hole-free pieces of an obstacle map's features.
 
-    The first piece of polygon ``i`` gets id ``i``; further pieces (from holes) get ids after
-    the last polygon, in order. The same map always gives the same ids.
+    The first piece of feature ``i`` gets id ``i``; further pieces (more polygons of a
+    MultiPolygon, pieces cut out of holes) get ids after the last feature, in order. The same
+    map always gives the same ids.
 
-    :param polygons: the map's polygons in file order
+    :param features: the polygons of each feature, in file order
     """
-    polys = list(polygons)
+    groups = [list(g) for g in features]
     out: List[Tuple[int, Polygon]] = []
-    extra = len(polys)
-    for i, poly in enumerate(polys):
-        pieces = split_holes(poly)
+    extra = len(groups)
+    for i, group in enumerate(groups):
+        pieces = [q for poly in group for q in split_holes(poly)]
+        if not pieces:
+            continue
         out.append((i, pieces[0]))
         for piece in pieces[1:]:
             out.append((extra, piece))
@@ -396,3 +399,57 @@ def markers_msg(frame_id: str, stamp: Time, obstacles: Optional[Sequence[Polygon
             m.points = []
         out.markers.append(m)
     return out
+
+
+class ObstacleStore:
+    """The obstacle set a node keeps from a map file and the ``obstacles`` topic.
+
+    Topic obstacles are upserted by id; an empty polygon removes its id. A message that cannot
+    be used changes nothing (the last valid set is kept). ``version`` grows on every change, so
+    a node rebuilds its World only when the set changed.
+    """
+
+    def __init__(self) -> None:
+        self._map: Tuple[Polygon, ...] = ()
+        self._topic: dict = {}
+        self.version = 0
+
+    def set_map(self, polygons: Iterable[Polygon]) -> None:
+        """Replace the polygons that come from a map file."""
+        self._map = tuple(polygons)
+        self.version += 1
+
+    def apply(self, msg: PolygonInstanceStamped, frame_id: str) -> Optional[str]:
+        """Upsert or remove one obstacle message.
+
+        :param msg: the message
+        :param frame_id: the frame it must be in
+        :return: a log line when the polygon was repaired, else None
+        :raises BadInput: the message was rejected (the set is unchanged)
+        """
+        oid, polygons, repaired = obstacle_from_msg(msg, frame_id)
+        if not polygons:
+            if self._topic.pop(oid, None) is not None:
+                self.version += 1
+            return None
+        if self._topic.get(oid) != polygons:
+            self._topic[oid] = polygons
+            self.version += 1
+        if repaired:
+            return (f'obstacle {oid} was not a valid polygon (self-intersecting); repaired '
+                    f'with make_valid into {len(polygons)} part(s)')
+        return None
+
+    def ids(self) -> List[int]:
+        """Return the ids of the topic obstacles."""
+        return sorted(self._topic)
+
+    def polygons(self) -> List[Polygon]:
+        """Return every polygon: the map's, then the topic's in id order."""
+        out = list(self._map)
+        for oid in sorted(self._topic):
+            out.extend(self._topic[oid])
+        return out
+
+    def __len__(self) -> int:
+        return len(self._map) + sum(len(v) for v in self._topic.values())

@@ -1,0 +1,366 @@
+# Copyright 2026 chase_planner developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""The planner node: senses the target every tick, runs one core tick, publishes the result.
+
+A thin node: it converts messages, calls :class:`chase_planner.core.pursuit.Pursuer` and
+publishes. Topics, QoS and parameters are those of design.md section 4.
+"""
+
+from collections import deque
+import math
+import sys
+import time
+from typing import Dict, List, Optional, Tuple
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from geometry_msgs.msg import PolygonInstanceStamped, PoseStamped
+from nav_msgs.msg import Path
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.time import Time
+from shapely.geometry import Polygon
+from std_msgs.msg import String
+from visualization_msgs.msg import MarkerArray
+
+from chase_planner.core.geometry import Point
+from chase_planner.core.pursuit import PlannerConfig, Pursuer, Status, TickResult
+from chase_planner.core.world import World
+from chase_planner.errors import UsageError
+from chase_planner.ros import conversions as conv
+from chase_planner.ros import qos
+from chase_planner.ros.params import ParamError, ParameterSet, PLANNER_SPECS, PlannerParams
+
+#: markers are published at most this often, Hz (and only while someone listens)
+MARKER_RATE = 10.0
+#: diagnostics period, s
+DIAGNOSTICS_PERIOD = 1.0
+#: positions kept in each trail marker
+TRAIL_LENGTH = 2000
+#: a tick that comes later than this many periods after the previous one counts as late
+LATE_FACTOR = 1.5
+
+
+def load_map_polygons(path: str) -> List[Polygon]:
+    """Return the polygons of a GeoJSON map file ('' gives none).
+
+    :param path: the file
+    :raises ParamError: the file cannot be read or is not a valid map (one line)
+    """
+    if not path:
+        return []
+    from chase_planner.io.maps import load_map  # the map reader of the core's io layer
+    try:
+        return list(load_map(path).polygons())
+    except (OSError, ValueError) as exc:
+        raise ParamError(f"parameter 'map_file' = {path!r}: {exc}") from None
+
+
+def planner_config(p: PlannerParams) -> PlannerConfig:
+    """Return the core's planning configuration for the node parameters."""
+    return PlannerConfig(method=p.method, chaser_step=p.chaser_step,
+                         capture_radius=p.capture_radius,
+                         pendulum_threshold=p.pendulum_threshold,
+                         reachability_guard=p.reachability_guard)
+
+
+class PlannerNode(Node):
+    """Chase the target published on ``target/pose`` around the obstacles.
+
+    :param node_name: node name
+    :param kwargs: passed to :class:`rclpy.node.Node` (``context``, ``namespace``,
+        ``parameter_overrides``, ...)
+    :raises ParamError: a parameter value (or the map file) cannot be used
+    """
+
+    def __init__(self, node_name: str = 'planner', **kwargs) -> None:
+        super().__init__(node_name, **kwargs)
+        try:
+            self._params = ParameterSet(self, PLANNER_SPECS, PlannerParams,
+                                        check=self._check_params, on_change=self._on_params)
+            p = self._params.value
+            self._store = conv.ObstacleStore()
+            self._store.set_map(load_map_polygons(p.map_file))
+            self._world = World(self._store.polygons(), p.robot_radius)
+            self._world_version = self._store.version
+            self._world_radius = p.robot_radius
+            try:
+                self._pursuer = Pursuer(self._world, planner_config(p), start=p.start)
+            except ValueError as exc:
+                raise ParamError(f"parameters 'start_x', 'start_y' = {p.start}: {exc}") from None
+        except BaseException:
+            self.destroy_node()
+            raise
+        self._pending_map: Optional[Tuple[str, List[Polygon]]] = None
+        self._target: Optional[Point] = None
+        self._target_time: Optional[Time] = None
+        self._feedback: Optional[Point] = None
+        self._have_feedback = False
+        self._yaw = 0.0
+        self._status: Optional[str] = None
+        self._last: Optional[TickResult] = None
+        self._counts: Dict[str, int] = {k: 0 for k in (
+            'ticks', 'tick_errors', 'world_errors', 'late_ticks', 'rejected_target_nonfinite',
+            'rejected_target_quaternion', 'rejected_target_frame', 'rejected_obstacles',
+            'repaired_obstacles', 'rejected_chaser_pose')}
+        self._tick_times: List[float] = []
+        self._last_tick_wall: Optional[float] = None
+        self._last_markers = -math.inf
+        self._world_shown = -1
+        self._chaser_trail: deque = deque([self._pursuer.position], maxlen=TRAIL_LENGTH)
+        self._target_trail: deque = deque(maxlen=TRAIL_LENGTH)
+
+        self._cmd_pub = self.create_publisher(PoseStamped, 'chaser/cmd_pose', qos.CMD_QOS)
+        self._path_pub = self.create_publisher(Path, 'chaser/path', qos.PATH_QOS)
+        self._status_pub = self.create_publisher(String, 'chase/status', qos.STATUS_QOS)
+        self._diag_pub = self.create_publisher(DiagnosticArray, 'diagnostics',
+                                               qos.DIAGNOSTICS_QOS)
+        self._marker_pub = self.create_publisher(MarkerArray, 'chase/markers', qos.MARKERS_QOS)
+        self.create_subscription(PoseStamped, 'target/pose', self._on_target, qos.TARGET_SUB_QOS)
+        self.create_subscription(PolygonInstanceStamped, 'obstacles', self._on_obstacle,
+                                 qos.obstacles_qos())
+        if p.pose_feedback:
+            self.create_subscription(PoseStamped, 'chaser/pose', self._on_chaser_pose,
+                                     qos.CHASER_POSE_SUB_QOS)
+        self._tick_timer = self.create_timer(1.0 / p.tick_rate, self._on_tick)
+        self.create_timer(DIAGNOSTICS_PERIOD, self._publish_diagnostics)
+        self._set_status(Status.IDLE.value)
+        self.get_logger().info(
+            f'planning with {p.method} at {p.tick_rate:g} Hz, step {p.chaser_step:g} m, '
+            f'{len(self._store)} map obstacle(s), frame {p.frame_id!r}')
+
+    # --- state the tests and tools read ---------------------------------------------------
+
+    @property
+    def params(self) -> PlannerParams:
+        """Return the current parameters."""
+        return self._params.value
+
+    @property
+    def pursuer(self) -> Pursuer:
+        """Return the core state machine this node drives."""
+        return self._pursuer
+
+    @property
+    def world(self) -> World:
+        """Return the obstacles as last built."""
+        return self._world
+
+    @property
+    def counts(self) -> Dict[str, int]:
+        """Return a copy of the counters (ticks, errors, rejected inputs)."""
+        return dict(self._counts)
+
+    @property
+    def status(self) -> Optional[str]:
+        """Return the last published status word."""
+        return self._status
+
+    # --- parameters -----------------------------------------------------------------------
+
+    def _check_params(self, old: PlannerParams, new: PlannerParams) -> Optional[str]:
+        if new.map_file != old.map_file:
+            try:
+                self._pending_map = (new.map_file, load_map_polygons(new.map_file))
+            except ParamError as exc:
+                return str(exc)
+        return None
+
+    def _on_params(self, old: PlannerParams, new: PlannerParams) -> None:
+        if new.map_file != old.map_file:
+            if self._pending_map is not None and self._pending_map[0] == new.map_file:
+                polygons = self._pending_map[1]
+            else:
+                polygons = load_map_polygons(new.map_file)
+            self._pending_map = None
+            self._store.set_map(polygons)
+        if planner_config(new) != self._pursuer.config:
+            self._pursuer.set_config(planner_config(new))
+        if new.tick_rate != old.tick_rate:
+            self.destroy_timer(self._tick_timer)
+            self._tick_timer = self.create_timer(1.0 / new.tick_rate, self._on_tick)
+            self._last_tick_wall = None
+        self.get_logger().info(f'parameters changed: {new}')
+
+    # --- inputs ---------------------------------------------------------------------------
+
+    def _on_target(self, msg: PoseStamped) -> None:
+        try:
+            point = conv.point_from_pose(msg, self.params.frame_id, 'target pose')
+        except conv.BadInput as exc:
+            self._counts[f'rejected_target_{exc.kind}'] += 1
+            self.get_logger().warning(f'{exc}; keeping the last good target',
+                                      throttle_duration_sec=1.0)
+            return
+        self._target = point
+        self._target_time = self.get_clock().now()
+
+    def _on_chaser_pose(self, msg: PoseStamped) -> None:
+        try:
+            self._feedback = conv.point_from_pose(msg, self.params.frame_id, 'chaser pose')
+        except conv.BadInput as exc:
+            self._counts['rejected_chaser_pose'] += 1
+            self.get_logger().warning(str(exc), throttle_duration_sec=1.0)
+            return
+        self._have_feedback = True
+
+    def _on_obstacle(self, msg: PolygonInstanceStamped) -> None:
+        try:
+            note = self._store.apply(msg, self.params.frame_id)
+        except conv.BadInput as exc:
+            self._counts['rejected_obstacles'] += 1
+            self.get_logger().warning(f'{exc}; keeping the last valid obstacle set')
+            return
+        if note:
+            self._counts['repaired_obstacles'] += 1
+            self.get_logger().warning(note)
+
+    def _fresh_target(self, now: Time) -> Optional[Point]:
+        if self._target is None or self._target_time is None:
+            return None
+        age = (now - self._target_time).nanoseconds * 1e-9 if now >= self._target_time else 0.0
+        return self._target if age <= self.params.target_timeout else None
+
+    # --- the tick -------------------------------------------------------------------------
+
+    def _update_world(self) -> None:
+        p = self.params
+        if self._store.version == self._world_version and p.robot_radius == self._world_radius:
+            return
+        self._world_version, self._world_radius = self._store.version, p.robot_radius
+        try:
+            world = World(self._store.polygons(), p.robot_radius)
+        except Exception as exc:  # noqa: B902  (GEOS errors must not stop the node)
+            self._counts['world_errors'] += 1
+            self.get_logger().error(f'obstacle set not usable, keeping the last one: {exc!r}')
+            return
+        self._world = world
+        self._pursuer.set_world(world)
+
+    def _on_tick(self) -> None:
+        start = time.perf_counter()
+        if self._last_tick_wall is not None and (
+                start - self._last_tick_wall > LATE_FACTOR / self.params.tick_rate):
+            self._counts['late_ticks'] += 1
+        self._last_tick_wall = start
+        now = self.get_clock().now()
+        stamp = now.to_msg()
+        if self.params.pose_feedback and not self._have_feedback:
+            self.get_logger().info('waiting for chaser/pose before planning',
+                                   throttle_duration_sec=5.0)
+            return
+        self._counts['ticks'] += 1
+        try:
+            self._update_world()
+            if self._feedback is not None:
+                self._pursuer.set_position(self._feedback)
+                self._feedback = None
+            result = self._pursuer.tick(self._fresh_target(now))
+        except Exception as exc:  # noqa: B902  (a failing tick must not stop the node)
+            self._counts['tick_errors'] += 1
+            self.get_logger().error(f'tick failed, holding position: {exc!r}',
+                                    throttle_duration_sec=1.0)
+            self._publish_hold(stamp)
+        else:
+            self._publish(result, stamp)
+        self._tick_times.append(time.perf_counter() - start)
+
+    def _publish_hold(self, stamp) -> None:
+        c = self._pursuer.position
+        frame = self.params.frame_id
+        self._cmd_pub.publish(conv.pose_stamped(c, self._yaw, frame, stamp))
+        self._path_pub.publish(conv.path_msg([c], frame, stamp, self._yaw))
+
+    def _publish(self, r: TickResult, stamp) -> None:
+        frame = self.params.frame_id
+        self._last = r
+        self._yaw = conv.heading(r.moved, self._yaw)
+        self._cmd_pub.publish(conv.pose_stamped(r.position, self._yaw, frame, stamp))
+        self._path_pub.publish(conv.path_msg(r.path, frame, stamp, self._yaw))
+        self._set_status(str(r.status))
+        if len(r.moved) > 1:
+            self._chaser_trail.append(r.position)
+        if r.target is not None and (not self._target_trail
+                                     or self._target_trail[-1] != r.target):
+            self._target_trail.append(r.target)
+        self._publish_markers(r, stamp)
+
+    def _set_status(self, word: str) -> None:
+        if word != self._status:
+            self._status = word
+            self._status_pub.publish(conv.status_msg(word))
+            self.get_logger().info(f'status {word}')
+
+    def _publish_markers(self, r: TickResult, stamp) -> None:
+        now = time.monotonic()
+        if now - self._last_markers < 1.0 / MARKER_RATE:
+            return
+        if self._marker_pub.get_subscription_count() == 0:
+            self._world_shown = -1
+            return
+        self._last_markers = now
+        obstacles = None
+        if self._world_shown != self._world_version:
+            obstacles, self._world_shown = self._world.obstacles, self._world_version
+        self._marker_pub.publish(conv.markers_msg(
+            self.params.frame_id, stamp, obstacles, r.position, r.target,
+            list(self._chaser_trail), list(self._target_trail), self.params.capture_radius))
+
+    def _publish_diagnostics(self) -> None:
+        times, self._tick_times = self._tick_times, []
+        r = self._last
+        status = self._status or Status.IDLE.value
+        level = DiagnosticStatus.OK
+        if status in (Status.UNREACHABLE.value, Status.TARGET_LOST.value) or (
+                r is not None and r.target_in_obstacle):
+            level = DiagnosticStatus.WARN
+        values = {
+            'method': self.params.method,
+            'status': status,
+            'pendulum_locked': bool(r is not None and r.pendulum_locked),
+            'target_in_obstacle': bool(r is not None and r.target_in_obstacle),
+            'obstacles': len(self._world.obstacles),
+            'chaser_step': self.params.chaser_step,
+        }
+        values.update(self._counts)
+        if times:
+            values['tick_time_mean_ms'] = 1e3 * sum(times) / len(times)
+            values['tick_time_max_ms'] = 1e3 * max(times)
+        self._diag_pub.publish(conv.diagnostics_msg(
+            f'{self.get_fully_qualified_name()}: planner', level, status, values,
+            self.get_clock().now().to_msg()))
+
+
+def main(args: Optional[List[str]] = None) -> int:
+    """Run the planner node until shut down; exit code 2 for a bad parameter."""
+    rclpy.init(args=args)
+    try:
+        node = PlannerNode()
+    except UsageError as exc:
+        rclpy.logging.get_logger('planner').fatal(str(exc))
+        rclpy.try_shutdown()
+        return 2
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

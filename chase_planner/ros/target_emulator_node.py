@@ -1,0 +1,164 @@
+# Copyright 2026 chase_planner developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""The target_emulator node: moves a target with the core's motion models, publishes its pose.
+
+The step per tick is ``max_speed / rate``. The target avoids the obstacles of ``map_file`` and
+of the ``obstacles`` topic, stays inside ``bounds`` and, with ``stop_on_capture``, stands still
+while ``chase/status`` says CAPTURED (it keeps publishing its pose so the planner does not lose
+it).
+"""
+
+import sys
+from typing import List, Optional
+
+from geometry_msgs.msg import PolygonInstanceStamped, PoseStamped
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from std_msgs.msg import String
+
+from chase_planner.core.geometry import Point
+from chase_planner.core.target import make_motion, Motion
+from chase_planner.core.world import World
+from chase_planner.errors import UsageError
+from chase_planner.ros import conversions as conv
+from chase_planner.ros import qos
+from chase_planner.ros.params import EMULATOR_SPECS, EmulatorParams, ParamError, ParameterSet
+from chase_planner.ros.planner_node import load_map_polygons
+
+
+class TargetEmulatorNode(Node):
+    """Publish a moving target on ``target/pose``.
+
+    :param node_name: node name
+    :param kwargs: passed to :class:`rclpy.node.Node`
+    :raises ParamError: a parameter value or the map cannot be used
+    """
+
+    def __init__(self, node_name: str = 'target_emulator', **kwargs) -> None:
+        super().__init__(node_name, **kwargs)
+        try:
+            self._params = ParameterSet(self, EMULATOR_SPECS, EmulatorParams,
+                                        check=self._check_params, on_change=self._on_params)
+            p = self._params.value
+            self._store = conv.ObstacleStore()
+            self._store.set_map(load_map_polygons(p.map_file))
+            self._world_version = self._store.version
+            try:
+                self._motion: Motion = make_motion(
+                    p.motion, start=p.start, max_step=p.max_step,
+                    world=World(self._store.polygons()), bounds=p.bounds, seed=p.seed,
+                    waypoints=p.waypoint_list)
+            except ValueError as exc:
+                raise ParamError(f'target motion {p.motion!r} from {p.start}: {exc}') from None
+        except BaseException:
+            self.destroy_node()
+            raise
+        self._pending_map = None
+        self._captured = False
+        self._yaw = 0.0
+        self.rejected_obstacles = 0
+        self._pub = self.create_publisher(PoseStamped, 'target/pose', qos.TARGET_PUB_QOS)
+        self.create_subscription(PolygonInstanceStamped, 'obstacles', self._on_obstacle,
+                                 qos.obstacles_qos())
+        self.create_subscription(String, 'chase/status', self._on_status, qos.STATUS_QOS)
+        self._timer = self.create_timer(1.0 / p.rate, self._on_tick)
+
+    @property
+    def params(self) -> EmulatorParams:
+        """Return the current parameters."""
+        return self._params.value
+
+    @property
+    def motion(self) -> Motion:
+        """Return the core motion model this node drives."""
+        return self._motion
+
+    @property
+    def position(self) -> Point:
+        """Return the target position."""
+        return self._motion.position
+
+    def _check_params(self, old: EmulatorParams, new: EmulatorParams) -> Optional[str]:
+        if new.map_file != old.map_file:
+            try:
+                self._pending_map = (new.map_file, load_map_polygons(new.map_file))
+            except ParamError as exc:
+                return str(exc)
+        return None
+
+    def _on_params(self, old: EmulatorParams, new: EmulatorParams) -> None:
+        if new.map_file != old.map_file:
+            pending, self._pending_map = self._pending_map, None
+            polygons = (pending[1] if pending is not None and pending[0] == new.map_file
+                        else load_map_polygons(new.map_file))
+            self._store.set_map(polygons)
+        if hasattr(self._motion, 'max_step'):
+            self._motion.max_step = new.max_step
+        if new.rate != old.rate:
+            self.destroy_timer(self._timer)
+            self._timer = self.create_timer(1.0 / new.rate, self._on_tick)
+
+    def _on_obstacle(self, msg: PolygonInstanceStamped) -> None:
+        try:
+            note = self._store.apply(msg, self.params.frame_id)
+        except conv.BadInput as exc:
+            self.rejected_obstacles += 1
+            self.get_logger().warning(f'{exc}; keeping the last valid obstacle set')
+            return
+        if note:
+            self.get_logger().warning(note)
+
+    def _on_status(self, msg: String) -> None:
+        self._captured = msg.data == 'CAPTURED'
+
+    def _on_tick(self) -> None:
+        if self._store.version != self._world_version:
+            self._world_version = self._store.version
+            try:
+                self._motion.set_world(World(self._store.polygons()))
+            except Exception as exc:  # noqa: B902  (GEOS errors must not stop the node)
+                self.get_logger().error(f'obstacle set not usable, keeping the last one: '
+                                        f'{exc!r}')
+        before = self._motion.position
+        if not (self.params.stop_on_capture and self._captured):
+            self._motion.step()
+        after = self._motion.position
+        self._yaw = conv.heading((before, after), self._yaw)
+        self._pub.publish(conv.pose_stamped(after, self._yaw, self.params.frame_id,
+                                            self.get_clock().now().to_msg()))
+
+
+def main(args: Optional[List[str]] = None) -> int:
+    """Run the target_emulator node until shut down; exit code 2 for a bad parameter."""
+    rclpy.init(args=args)
+    try:
+        node = TargetEmulatorNode()
+    except UsageError as exc:
+        rclpy.logging.get_logger('target_emulator').fatal(str(exc))
+        rclpy.try_shutdown()
+        return 2
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
