@@ -1,0 +1,18 @@
+# Parameters of the chase_planner planner node (design.md section 4).
+# Use: ros2 run chase_planner planner --ros-args --params-file config/planner.yaml
+# Doubles must be written with a decimal point (1.0, not 1).
+/**:
+  ros__parameters:
+    method: shortest_leap        # shortest_leap | iterative_recovery
+    chaser_speed: 1.0            # m/s; step per tick h = chaser_speed / tick_rate
+    tick_rate: 10.0              # Hz
+    capture_radius: 0.3          # m
+    pendulum_threshold: 5        # direction flips before Shortest Leap locks (0: never)
+    robot_radius: 0.0            # m, obstacles are inflated by it
+    target_timeout: 1.0          # s, an older target is lost (TARGET_LOST)
+    frame_id: map
+    reachability_guard: true     # false: the paper's behaviour
+    pose_feedback: false         # true: plan from chaser/pose
+    start_x: 0.0                 # m
+    start_y: 0.0                 # m
+    map_file: ''                 # GeoJSON obstacle map ('' : obstacles topic only)
