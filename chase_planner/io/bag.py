@@ -237,7 +237,7 @@ def open_reader(path: 'os.PathLike[str] | str') -> Reader:
     try:
         reader = Reader(path)
         reader.open()
-    except ReaderError as exc:
+    except (ReaderError, FileNotFoundError) as exc:
         raise BagError(f'{path}: cannot read bag ({exc}); if the recorder was killed, '
                        f'run: chase bag-repair {path}') from exc
     return reader

@@ -1,0 +1,146 @@
+# Copyright 2026 chase_planner developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""The recorder as a process: SIGINT/SIGTERM close the bag, a SIGKILLed bag is repairable."""
+
+import os
+import random
+import signal
+import subprocess
+import sys
+import time
+from typing import Callable, Iterator, List, Tuple
+
+import pytest
+import rclpy
+from rclpy.context import Context
+from rclpy.duration import Duration
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from std_msgs.msg import String
+
+from chase_planner import cli
+from chase_planner.io.bag import BagError, read_messages
+
+RELIABLE = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+
+
+@pytest.fixture
+def domain(monkeypatch) -> int:
+    """A random domain id with discovery on this host, for this test and its subprocess."""
+    domain_id = random.Random(os.getpid() ^ time.time_ns()).randint(1, 200)
+    monkeypatch.setenv('ROS_DOMAIN_ID', str(domain_id))
+    monkeypatch.setenv('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    return domain_id
+
+
+@pytest.fixture
+def context(domain) -> Iterator[Context]:
+    ctx = Context()
+    rclpy.init(context=ctx, domain_id=domain)
+    yield ctx
+    rclpy.try_shutdown(context=ctx)
+
+
+def spin_until(executor: SingleThreadedExecutor, predicate: Callable[[], bool],
+               timeout: float = 10.0) -> bool:
+    """Spin until ``predicate()`` holds or ``timeout`` seconds passed; return the predicate."""
+    deadline = time.monotonic() + timeout
+    while not predicate():
+        if time.monotonic() > deadline:
+            return False
+        executor.spin_once(timeout_sec=0.02)
+    return True
+
+
+def start_recorder(out) -> subprocess.Popen:
+    cmd = [sys.executable, '-m', 'chase_planner.ros.recorder_node', '--ros-args',
+           '-p', f'output:={out}', '-p', 'topics:=[seq]']
+    return subprocess.Popen(cmd, env=dict(os.environ), stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True)
+
+
+def _publisher(context) -> Tuple[object, object, SingleThreadedExecutor]:
+    node = rclpy.create_node('seq_publisher', context=context)
+    pub = node.create_publisher(String, 'seq', RELIABLE)
+    ex = SingleThreadedExecutor(context=context)
+    ex.add_node(node)
+    return node, pub, ex
+
+
+def _stop(proc: subprocess.Popen) -> None:
+    if proc.poll() is None:
+        proc.kill()
+        proc.wait(10)
+
+
+@pytest.mark.parametrize('signum', [signal.SIGTERM, signal.SIGINT])
+def test_signal_leaves_complete_bag(context, tmp_path, signum):
+    out = tmp_path / 'bag'
+    node, pub, ex = _publisher(context)
+    proc = start_recorder(out)
+    try:
+        assert spin_until(ex, lambda: pub.get_subscription_count() == 1), proc.stdout
+        for i in range(300):
+            pub.publish(String(data=str(i)))
+        # every message is in the recorder's middleware queue: acknowledged by its reader
+        assert pub.wait_for_all_acked(Duration(seconds=10))
+        proc.send_signal(signum)
+        output, _ = proc.communicate(timeout=15)
+    finally:
+        _stop(proc)
+        node.destroy_node()
+    assert proc.returncode == 0, output
+    assert [m.decode().data for m in read_messages(out)] == [str(i) for i in range(300)]
+    assert (out / 'metadata.yaml').is_file()
+
+
+def test_sigkill_bag_repaired_loses_at_most_last_second(context, tmp_path, capsys):
+    out = tmp_path / 'bag'
+    node, pub, ex = _publisher(context)
+    proc = start_recorder(out)
+    sent: List[float] = []
+    try:
+        assert spin_until(ex, lambda: pub.get_subscription_count() == 1), proc.stdout
+        run_for = random.uniform(1.5, 3.0)
+        start = time.monotonic()
+        while time.monotonic() - start < run_for:
+            pub.publish(String(data=str(len(sent))))
+            sent.append(time.monotonic())
+            ex.spin_once(timeout_sec=0.005)  # about 200 messages per second
+        proc.send_signal(signal.SIGKILL)
+        killed_at = time.monotonic()
+        proc.wait(10)
+    finally:
+        _stop(proc)
+        node.destroy_node()
+    with pytest.raises(BagError):
+        list(read_messages(out))  # a killed writer leaves no readable bag ...
+    capsys.readouterr()
+    assert cli.main(['bag-repair', str(out)]) == 0  # ... until it is repaired
+    assert 'repaired' in capsys.readouterr().out
+    got = [int(m.decode().data) for m in read_messages(out)]
+    assert got == list(range(len(got)))  # a prefix, in order, nothing invented
+    older = sum(1 for t in sent if t < killed_at - 1.0)
+    assert len(got) >= older, f'{len(got)} recovered, {older} published over a second earlier'
+
+
+def test_refuses_existing_output_with_message(domain, tmp_path):
+    out = tmp_path / 'bag'
+    out.mkdir()
+    proc = start_recorder(out)
+    output, _ = proc.communicate(timeout=30)
+    assert proc.returncode != 0
+    assert 'exists already' in output
+    assert list(out.iterdir()) == []
