@@ -135,3 +135,9 @@ def wait_for_publishers(executor: Executor, subscription: Any, count: int = 1,
                         timeout: float = DEFAULT_TIMEOUT) -> bool:
     """Spin until ``subscription`` has matched ``count`` publishers (discovery)."""
     return spin_until(executor, lambda: subscription.get_publisher_count() >= count, timeout)
+
+
+def overrides(**values: Any) -> list:
+    """Return ``parameter_overrides`` for a node from keyword arguments."""
+    from rclpy.parameter import Parameter
+    return [Parameter(name, value=value) for name, value in values.items()]

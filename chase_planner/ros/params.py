@@ -299,6 +299,19 @@ def _type_hint(spec: Spec) -> str:
     return 'an array of doubles (write [1.0, 2.0])'
 
 
+def _coerce_override(overrides: Dict[str, Parameter], spec: Spec) -> None:
+    """Let an integer override of a double parameter count as a double (``-p speed:=1``)."""
+    o = overrides.get(spec.name)
+    if o is None:
+        return
+    if isinstance(spec.default, float) and o.type_ == Parameter.Type.INTEGER:
+        overrides[spec.name] = Parameter(spec.name, Parameter.Type.DOUBLE, float(o.value))
+    elif (isinstance(spec.default, list) and spec.default
+          and isinstance(spec.default[0], float) and o.type_ == Parameter.Type.INTEGER_ARRAY):
+        overrides[spec.name] = Parameter(spec.name, Parameter.Type.DOUBLE_ARRAY,
+                                         [float(v) for v in o.value])
+
+
 def declare(node: Node, specs: Sequence[Spec]) -> Dict[str, Any]:
     """Declare every parameter of ``specs`` on ``node`` and return the values.
 
@@ -306,9 +319,13 @@ def declare(node: Node, specs: Sequence[Spec]) -> Dict[str, Any]:
     :param specs: the parameter table
     :return: name -> plain value (overrides taken into account)
     :raises ParamError: an override of the wrong type or out of range, as one line
+
+    An integer given for a double parameter (``-p chaser_speed:=2``) is taken as a double.
     """
     values: Dict[str, Any] = {}
+    overrides = getattr(node, '_parameter_overrides', {})
     for spec in specs:
+        _coerce_override(overrides, spec)
         try:
             param = node.declare_parameter(spec.name, spec.default, spec.descriptor())
         except ParameterException as exc:

@@ -164,6 +164,11 @@ class PlannerNode(Node):
         return dict(self._counts)
 
     @property
+    def obstacle_ids(self) -> List[int]:
+        """Return the ids of the obstacles received on the obstacles topic."""
+        return self._store.ids()
+
+    @property
     def status(self) -> Optional[str]:
         """Return the last published status word."""
         return self._status
