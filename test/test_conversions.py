@@ -1,0 +1,218 @@
+# Copyright 2026 chase_planner developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""Message conversions: input checks, poses, paths, obstacle polygons and hole splitting."""
+
+import math
+
+from geometry_msgs.msg import Point32, PolygonInstanceStamped, PoseStamped
+from hypothesis import given, settings, strategies as st
+import pytest
+from shapely.geometry import box, Point as SPoint, Polygon
+from shapely.ops import unary_union
+
+from chase_planner.ros import conversions as conv
+
+
+def _pose(x=1.0, y=2.0, q=(0.0, 0.0, 0.0, 1.0), frame='map'):
+    msg = PoseStamped()
+    msg.header.frame_id = frame
+    msg.pose.position.x, msg.pose.position.y = x, y
+    o = msg.pose.orientation
+    o.x, o.y, o.z, o.w = q
+    return msg
+
+
+def _obstacle(oid, coords, frame='map'):
+    msg = PolygonInstanceStamped()
+    msg.header.frame_id = frame
+    msg.polygon.id = oid
+    msg.polygon.polygon.points = [Point32(x=float(x), y=float(y), z=0.0) for x, y in coords]
+    return msg
+
+
+def test_good_pose():
+    assert conv.point_from_pose(_pose(1.5, -2.0), 'map') == (1.5, -2.0)
+
+
+@pytest.mark.parametrize('msg, kind', [
+    (_pose(x=float('nan')), 'nonfinite'),
+    (_pose(y=float('inf')), 'nonfinite'),
+    (_pose(q=(0.0, 0.0, float('nan'), 1.0)), 'nonfinite'),
+    (_pose(q=(0.0, 0.0, 0.0, 0.0)), 'quaternion'),
+    (_pose(frame='odom'), 'frame'),
+    (_pose(frame=''), 'frame'),
+])
+def test_bad_pose(msg, kind):
+    with pytest.raises(conv.BadInput) as info:
+        conv.point_from_pose(msg, 'map', 'target pose')
+    assert info.value.kind == kind
+
+
+def test_frame_message_names_both_frames():
+    with pytest.raises(conv.BadInput) as info:
+        conv.point_from_pose(_pose(frame='odom'), 'map', 'target pose')
+    assert "'odom'" in str(info.value) and "'map'" in str(info.value)
+
+
+def test_unnormalized_quaternion_is_accepted():
+    assert conv.point_from_pose(_pose(q=(0.0, 0.0, 2.0, 2.0)), 'map') == (1.0, 2.0)
+
+
+@given(st.floats(-math.pi + 1e-6, math.pi - 1e-6))
+def test_yaw_round_trip(yaw):
+    assert conv.quaternion_to_yaw(conv.yaw_to_quaternion(yaw)) == pytest.approx(yaw, abs=1e-9)
+
+
+def test_heading_of_last_moving_segment():
+    assert conv.heading([(0, 0), (1, 0), (1, 1), (1, 1)], 5.0) == pytest.approx(math.pi / 2)
+    assert conv.heading([(2, 2), (2, 2)], 0.7) == 0.7
+    assert conv.heading([(2, 2)], -0.3) == -0.3
+
+
+def test_pose_stamped_and_path():
+    stamp = conv.Time(sec=3, nanosec=4)
+    msg = conv.pose_stamped((1.0, 2.0), math.pi / 2, 'map', stamp)
+    assert (msg.pose.position.x, msg.pose.position.y) == (1.0, 2.0)
+    assert conv.quaternion_to_yaw(msg.pose.orientation) == pytest.approx(math.pi / 2)
+    assert msg.header.frame_id == 'map' and msg.header.stamp == stamp
+    path = conv.path_msg([(0.0, 0.0), (0.0, 1.0), (1.0, 1.0)], 'map', stamp)
+    assert [(p.pose.position.x, p.pose.position.y) for p in path.poses] == \
+        [(0.0, 0.0), (0.0, 1.0), (1.0, 1.0)]
+    yaws = [conv.quaternion_to_yaw(p.pose.orientation) for p in path.poses]
+    assert yaws == pytest.approx([math.pi / 2, 0.0, 0.0])
+
+
+def test_obstacle_valid_and_removal():
+    oid, polys, repaired = conv.obstacle_from_msg(_obstacle(7, [(0, 0), (1, 0), (1, 1)]), 'map')
+    assert (oid, repaired) == (7, False)
+    assert polys[0].equals(Polygon([(0, 0), (1, 0), (1, 1)]))
+    assert conv.obstacle_from_msg(_obstacle(7, []), 'map') == (7, (), False)
+
+
+@pytest.mark.parametrize('coords, word', [
+    ([(0, 0), (1, 0), (float('nan'), 1)], 'finite'),
+    ([(0, 0), (1, 0)], 'three'),
+    ([(0, 0), (1, 0), (0, 0)], 'three'),
+    ([(0, 0), (1, 1), (2, 2)], 'area'),
+])
+def test_obstacle_rejected_names_id(coords, word):
+    with pytest.raises(conv.BadInput) as info:
+        conv.obstacle_from_msg(_obstacle(42, coords), 'map')
+    assert 'obstacle 42' in str(info.value) and word in str(info.value)
+
+
+def test_obstacle_in_other_frame_rejected():
+    with pytest.raises(conv.BadInput) as info:
+        conv.obstacle_from_msg(_obstacle(3, [(0, 0), (1, 0), (1, 1)], 'odom'), 'map')
+    assert info.value.kind == 'frame' and 'odom' in str(info.value)
+
+
+def test_bow_tie_repaired_keeps_both_lobes():
+    oid, polys, repaired = conv.obstacle_from_msg(
+        _obstacle(5, [(0, 0), (2, 2), (2, 0), (0, 2)]), 'map')
+    assert repaired and len(polys) == 2
+    assert unary_union(polys).area == pytest.approx(2.0)
+
+
+def test_store_keeps_last_valid_set():
+    store = conv.ObstacleStore()
+    store.apply(_obstacle(1, [(0, 0), (1, 0), (1, 1), (0, 1)]), 'map')
+    v = store.version
+    with pytest.raises(conv.BadInput):
+        store.apply(_obstacle(1, [(0, 0), (float('nan'), 0), (1, 1)]), 'map')
+    assert store.version == v and store.ids() == [1]
+    assert store.polygons()[0].equals(box(0, 0, 1, 1))
+    store.apply(_obstacle(1, [(0, 0), (1, 0), (1, 1), (0, 1)]), 'map')
+    assert store.version == v  # same polygon again: no change, no world rebuild
+    store.apply(_obstacle(1, []), 'map')
+    assert store.ids() == [] and store.version == v + 1
+
+
+def test_obstacle_msg_round_trip():
+    poly = Polygon([(0, 0), (3, 0), (3, 2), (0, 2)])
+    msg = conv.obstacle_msg(9, poly, 'map', conv.Time())
+    assert len(msg.polygon.polygon.points) == 4
+    oid, polys, _ = conv.obstacle_from_msg(msg, 'map')
+    assert oid == 9 and polys[0].equals(poly)
+    assert conv.obstacle_msg(9, None, 'map', conv.Time()).polygon.polygon.points == []
+    with pytest.raises(ValueError):
+        conv.obstacle_msg(1, box(0, 0, 4, 4).difference(box(1, 1, 2, 2)), 'map', conv.Time())
+
+
+def _holed(n_holes, seed):
+    import random
+    rnd = random.Random(seed)
+    outer = box(0, 0, 20, 20)
+    holes = []
+    for _ in range(n_holes):
+        x, y = rnd.uniform(1, 17), rnd.uniform(1, 17)
+        w, h = rnd.uniform(0.2, 2), rnd.uniform(0.2, 2)
+        holes.append(box(x, y, x + w, y + h))
+    poly = outer.difference(unary_union(holes))
+    return max(conv.polygons_of(poly), key=lambda p: p.area)
+
+
+def test_split_holes_ring():
+    ring = box(0, 0, 10, 10).difference(box(2, 2, 8, 8))
+    pieces = conv.split_holes(ring)
+    assert len(pieces) >= 2 and all(not p.interiors for p in pieces)
+    assert unary_union(pieces).symmetric_difference(ring).area < 1e-9
+    assert conv.union_matches(pieces, ring)
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(1, 12), st.integers(0, 10 ** 6))
+def test_split_holes_union_is_exact(n_holes, seed):
+    """Hole-free pieces, and their union is the polygon (symmetric difference ~ 0)."""
+    poly = _holed(n_holes, seed)
+    pieces = conv.split_holes(poly)
+    assert all(not p.interiors and p.is_valid for p in pieces)
+    assert unary_union(pieces).symmetric_difference(poly).area < 1e-9
+    assert sum(p.area for p in pieces) == pytest.approx(poly.area, rel=1e-12)
+
+
+def test_split_holes_circle_hole():
+    poly = SPoint(0, 0).buffer(5.0).difference(SPoint(0.3, 0.1).buffer(1.0))
+    pieces = conv.split_holes(poly)
+    assert all(not p.interiors for p in pieces)
+    assert unary_union(pieces).symmetric_difference(poly).area < 1e-9
+
+
+def test_obstacle_pieces_ids_stable():
+    ring = box(0, 0, 10, 10).difference(box(2, 2, 8, 8))
+    features = [[box(20, 0, 21, 1)], [ring], [box(30, 0, 31, 1), box(40, 0, 41, 1)]]
+    a = conv.obstacle_pieces(features)
+    b = conv.obstacle_pieces(features)
+    assert [i for i, _ in a] == [i for i, _ in b]
+    ids = [i for i, _ in a]
+    assert len(set(ids)) == len(ids)
+    assert ids[:2] == [0, 1] and 2 in ids  # each feature's first piece keeps its index
+    assert unary_union([p for _, p in a]).symmetric_difference(
+        unary_union([g for f in features for g in f])).area < 1e-9
+
+
+def test_markers_and_diagnostics():
+    from diagnostic_msgs.msg import DiagnosticStatus
+    arr = conv.markers_msg('map', conv.Time(), [box(0, 0, 1, 1)], (1.0, 2.0), None,
+                           [(0, 0), (1, 2)], [])
+    by_ns = {m.ns: m for m in arr.markers}
+    assert {'obstacles', 'chaser', 'target', 'trails'} <= set(by_ns)
+    assert len(by_ns['obstacles'].points) == 8  # four edges, two points each
+    assert by_ns['target'].action == by_ns['target'].DELETE
+    diag = conv.diagnostics_msg('n', DiagnosticStatus.WARN, 'TARGET_LOST',
+                                {'a': True, 'b': 1.5, 'c': 3}, conv.Time())
+    kv = {v.key: v.value for v in diag.status[0].values}
+    assert kv == {'a': 'true', 'b': '1.5', 'c': '3'}
+    assert diag.status[0].level == DiagnosticStatus.WARN
