@@ -1,0 +1,171 @@
+# Copyright 2026 chase_planner developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""Figures of a chase in the style of the paper's Figs. 6-8 (matplotlib, Agg, no display).
+
+Obstacles filled grey, the target's trail yellow, the chaser's trail sea-green, the ticks spent
+avoiding an obstacle (detours) highlighted, the capture or unreachable point marked, and a
+legend naming the method and the tick count.
+"""
+
+import logging
+from typing import Any, Dict, List, Optional, Sequence, Tuple
+
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+from matplotlib.patches import PathPatch
+from matplotlib.path import Path as MplPath
+import numpy as np
+
+logger = logging.getLogger(__name__)
+
+#: default figure size in pixels (width, height)
+DEFAULT_SIZE = (800, 600)
+DPI = 100
+TARGET_COLOR = 'gold'
+CHASER_COLOR = 'seagreen'
+DETOUR_COLOR = 'darkorange'
+OBSTACLE_COLOR = '0.6'
+
+
+def _ring_path(coords: Sequence[Tuple[float, float]]) -> Tuple[np.ndarray, List[int]]:
+    pts = np.asarray(coords, dtype=float)[:, :2]
+    codes = [MplPath.MOVETO] + [MplPath.LINETO] * (len(pts) - 2) + [MplPath.CLOSEPOLY]
+    return pts, codes
+
+
+def _polygon_patch(poly: Any) -> PathPatch:
+    """Return a patch of a shapely polygon, holes included."""
+    verts, codes = _ring_path(poly.exterior.coords)
+    all_v, all_c = [verts], list(codes)
+    for hole in poly.interiors:
+        v, c = _ring_path(hole.coords)
+        all_v.append(v)
+        all_c.extend(c)
+    path = MplPath(np.concatenate(all_v), all_c)
+    return PathPatch(path, facecolor=OBSTACLE_COLOR, edgecolor='0.35', linewidth=0.8,
+                     zorder=1)
+
+
+def _merged(obstacles: List[Any]) -> List[Any]:
+    """Return the union of the obstacles as polygons (pieces of one obstacle drawn as one)."""
+    if not obstacles:
+        return []
+    from shapely.ops import unary_union
+    union = unary_union(list(obstacles))
+    return [g for g in getattr(union, 'geoms', [union]) if g.geom_type == 'Polygon']
+
+
+def _detour_runs(ticks: Sequence[Dict[str, Any]]) -> List[List[List[float]]]:
+    """Return the polylines travelled in consecutive AVOIDING ticks."""
+    runs: List[List[List[float]]] = []
+    current: List[List[float]] = []
+    for t in ticks:
+        if t.get('state') == 'AVOIDING' and t.get('moved'):
+            pts = [list(p) for p in t['moved']]
+            current.extend(pts if not current else pts[1:])
+        elif current:
+            runs.append(current)
+            current = []
+    if current:
+        runs.append(current)
+    return [r for r in runs if len(r) > 1]
+
+
+def _chaser_polyline(ticks: Sequence[Dict[str, Any]]) -> np.ndarray:
+    pts: List[List[float]] = [list(ticks[0]['chaser'])]
+    for t in ticks[1:]:
+        moved = t.get('moved') or [t['chaser']]
+        pts.extend(list(p) for p in moved[1:] if p)
+        if not moved[1:]:
+            pts.append(list(t['chaser']))
+    return np.asarray(pts, dtype=float)
+
+
+def plot_trace(trace: Dict[str, Any], obstacles: List[Any], path: str,
+               title: Optional[str] = None,
+               size: Tuple[int, int] = DEFAULT_SIZE) -> None:
+    """Draw a chase and write it as a PNG.
+
+    :param trace: a trace with the fixed keys of design.md sec. 4
+    :param obstacles: shapely Polygons to draw (holes allowed)
+    :param path: the PNG file to write
+    :param title: figure title (default: method and outcome)
+    :param size: width and height in pixels
+    """
+    ticks = trace['ticks']
+    if not ticks:
+        raise ValueError('the trace has no ticks')
+    fig = Figure(figsize=(size[0] / DPI, size[1] / DPI), dpi=DPI)
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot(1, 1, 1)
+    for poly in _merged(obstacles):
+        ax.add_patch(_polygon_patch(poly))
+    if obstacles:
+        ax.plot([], [], 's', color=OBSTACLE_COLOR, markersize=9, label='obstacles')
+
+    target = np.asarray([t['target'] for t in ticks], dtype=float)
+    chaser = _chaser_polyline(ticks)
+    ax.plot(target[:, 0], target[:, 1], '-', color=TARGET_COLOR, linewidth=2.0,
+            label='target', zorder=3)
+    ax.plot(chaser[:, 0], chaser[:, 1], '-', color=CHASER_COLOR, linewidth=2.0,
+            label='chaser', zorder=4)
+    for i, run in enumerate(_detour_runs(ticks)):
+        d = np.asarray(run, dtype=float)
+        ax.plot(d[:, 0], d[:, 1], '-', color=DETOUR_COLOR, linewidth=3.5, alpha=0.8,
+                label='detour' if i == 0 else None, zorder=5)
+    ax.plot(*chaser[0], 'o', color=CHASER_COLOR, markeredgecolor='k', zorder=6,
+            label='chaser start')
+    ax.plot(*target[0], 'o', color=TARGET_COLOR, markeredgecolor='k', zorder=6,
+            label='target start')
+    end = chaser[-1]
+    outcome = trace.get('outcome', 'timeout')
+    if outcome == 'captured':
+        ax.plot(*end, '*', color='crimson', markersize=16, markeredgecolor='k', zorder=7,
+                label='capture')
+    elif outcome == 'unreachable':
+        ax.plot(*end, 'X', color='crimson', markersize=13, markeredgecolor='k', zorder=7,
+                label='unreachable')
+        ax.plot(*target[-1], 'x', color='k', markersize=10, zorder=7)
+
+    n = len(ticks) - 1
+    method = trace.get('method') or 'unknown'
+    ax.legend(title=f'{method}: {n} ticks, {outcome}', loc='best', fontsize='small',
+              framealpha=0.85)
+    ax.set_title(title if title is not None else f'{method} ({outcome})')
+    ax.set_aspect('equal', adjustable='datalim')
+    ax.autoscale_view()
+    ax.set_xlabel('x (m)')
+    ax.set_ylabel('y (m)')
+    ax.grid(True, linewidth=0.3, alpha=0.5)
+    fig.tight_layout()
+    fig.savefig(path, format='png', dpi=DPI)
+    logger.info('wrote %s', path)
+
+
+def plot_bag(bag: str, path: str, title: Optional[str] = None,
+             size: Tuple[int, int] = DEFAULT_SIZE) -> Dict[str, Any]:
+    """Draw a recorded chase (a bag) and return the trace it was drawn from.
+
+    :param bag: the bag directory
+    :param path: the PNG file to write
+    :param title: figure title
+    :param size: width and height in pixels
+    """
+    from chase_planner.io.bag import load_run, obstacle_polygons, trace_from_run
+
+    run = load_run(bag)
+    trace = trace_from_run(run)
+    plot_trace(trace, obstacle_polygons(run), path, title, size)
+    return trace
