@@ -64,8 +64,8 @@ class ShortestLeap(Avoider):
                 self._flips = 0
             else:
                 pos = self.world.locate(index, position)
-                _, moved = self.world.walk(pos, direction * h)
-                return Step(moved, AVOIDING, pendulum_locked=True)
+                _, walked = self.world.walk(pos, direction * h)
+                return Step((position,) + walked[1:], AVOIDING, pendulum_locked=True)
         plan = plan_direct(self.world, position, aim, h)
         if plan.entry is None:
             moved = (position, plan.next_point)
