@@ -85,6 +85,7 @@ def _bag(path) -> None:
         {'method': 'iterative_recovery', 'start_x': 0.0, 'start_y': 0.0})),
         'std_msgs/msg/String')))
     w.write(status, 3, bytes(ts.serialize_cdr(String(data='IDLE'), 'std_msgs/msg/String')))
+    w.write(status, 5, bytes(ts.serialize_cdr(String(data='CHASING'), 'std_msgs/msg/String')))
     for i in range(10):
         w.write(target, 10 * i + 10, _pose(i, 0.0, 3.0))
         w.write(cmd, 10 * i + 11, _pose(i, 1.2 if i < 8 else 0.1 * i, 0.3 * i))

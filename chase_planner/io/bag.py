@@ -451,24 +451,27 @@ class Stamped:
     :param log_ns: the recorder's log time (ns)
     :param stamp_ns: the message header stamp (ns), 0 for messages without a header
     :param value: the payload: a point, a status word, a decoded message, a polyline
+    :param msg: the decoded message (poses only)
     """
 
     log_ns: int
     stamp_ns: int
     value: Any
+    msg: Any = None
 
 
 @dataclasses.dataclass
 class Run:
     """The chase topics of a bag, decoded (each list in log-time order).
 
-    :param params: the planner's effective parameters from ``chase/params`` (None if absent)
+    :param params: the planner's first effective parameters from ``chase/params`` (or None)
     :param cmd: ``chaser/cmd_pose``, one per planner tick, value (x, y)
     :param targets: ``target/pose``, value (x, y)
     :param statuses: ``chase/status``, value the status word
     :param obstacles: ``obstacles``, value the decoded PolygonInstanceStamped
     :param paths: ``chaser/path``, value the polyline
     :param method: the planning method (from the params or the diagnostics)
+    :param param_changes: every ``chase/params`` message, value the parameters
     """
 
     params: Optional[Dict[str, Any]]
@@ -478,6 +481,7 @@ class Run:
     obstacles: List[Stamped]
     paths: List[Stamped]
     method: Optional[str] = None
+    param_changes: List[Stamped] = dataclasses.field(default_factory=list)
 
     def status_at(self, log_ns: int) -> Optional[str]:
         """Return the last status word logged at or before ``log_ns``."""
@@ -510,7 +514,7 @@ def load_run(path: 'os.PathLike[str] | str') -> Run:
         msg = m.decode()
         if rel in ('chaser/cmd_pose', 'target/pose'):
             p = msg.pose.position
-            item = Stamped(m.timestamp, _stamp_ns(msg.header), (float(p.x), float(p.y)))
+            item = Stamped(m.timestamp, _stamp_ns(msg.header), (float(p.x), float(p.y)), msg)
             (run.cmd if rel == 'chaser/cmd_pose' else run.targets).append(item)
         elif rel == 'chase/status':
             run.statuses.append(Stamped(m.timestamp, 0, msg.data))
@@ -521,9 +525,13 @@ def load_run(path: 'os.PathLike[str] | str') -> Run:
             run.paths.append(Stamped(m.timestamp, _stamp_ns(msg.header), pts))
         elif rel == 'chase/params':
             try:
-                run.params = json.loads(msg.data)
+                values = json.loads(msg.data)
             except ValueError:
                 logger.warning('%s: chase/params is not JSON; ignored', path)
+                continue
+            run.param_changes.append(Stamped(m.timestamp, 0, values))
+            if run.params is None:
+                run.params = values
         elif rel == 'diagnostics' and run.method is None:
             for status in msg.status:
                 for kv in status.values:
@@ -574,7 +582,9 @@ def trace_from_run(run: Run) -> Dict[str, Any]:
     """Return a trace (design sec. 4 keys) of a recorded run, for plotting.
 
     Tick ``k`` is the ``k``-th ``chaser/cmd_pose``; its target is the last target logged
-    before it, its state the last status word logged before the next tick.
+    before it, its state the last status word logged before the next tick. Ticks before the
+    first target (IDLE) and after CAPTURED or UNREACHABLE (holds) are left out, so the tick
+    count is that of the chase.
     """
     params = run.params or {}
     if 'start_x' in params and 'start_y' in params:
@@ -598,7 +608,17 @@ def trace_from_run(run: Run) -> Dict[str, Any]:
                       'state': run.status_at(until) or 'IDLE',
                       'moved': _moved(prev, c.value, paths.get(c.stamp_ns))})
         prev = c.value
-    last = run.statuses[-1].value if run.statuses else 'IDLE'
+    # ticks before the first target (IDLE holds) and after the verdict (holds) are left out
+    first = next((i for i, t in enumerate(ticks) if i and t['state'] != 'IDLE'), len(ticks))
+    ticks = ticks[:1] + ticks[first:]
+    for i, t in enumerate(ticks):
+        t['tick'] = i
+    ticks[0]['target'] = ticks[1]['target'] if len(ticks) > 1 else ticks[0]['target']
+    end = next((i for i, t in enumerate(ticks) if t['state'] in ('CAPTURED', 'UNREACHABLE')),
+               None)
+    if end is not None:
+        ticks = ticks[:end + 1]
+    last = ticks[-1]['state']
     outcome = {'CAPTURED': 'captured', 'UNREACHABLE': 'unreachable'}.get(last, 'timeout')
     step = None
     if 'chaser_speed' in params and params.get('tick_rate'):
