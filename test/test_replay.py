@@ -1,0 +1,88 @@
+# Copyright 2026 chase_planner developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""``chase replay``: every committed bag is reproduced by the current core."""
+
+import json
+from pathlib import Path
+
+import pytest
+from rosbags.typesys.stores.ros2_jazzy import std_msgs__msg__String as String
+
+from chase_planner import cli
+from chase_planner.commands.replay import replay_bag
+from chase_planner.io.bag import bag_topics, BagWriter, read_messages, typestore
+
+BAGS = Path(__file__).resolve().parent.parent / 'bags'
+SAMPLES = sorted(p for p in BAGS.iterdir() if (p / 'metadata.yaml').is_file())
+
+
+def test_the_samples_are_committed():
+    names = {p.name for p in SAMPLES}
+    for scenario in ('pendulum', 'enclosure'):
+        for method in ('shortest_leap', 'iterative_recovery'):
+            assert f'{scenario}-{method}' in names
+    for p in SAMPLES:
+        assert sum(f.stat().st_size for f in p.iterdir()) < 300_000, p
+
+
+@pytest.mark.parametrize('bag', SAMPLES, ids=[p.name for p in SAMPLES])
+def test_replay_reproduces_recorded_cmd_pose(bag, capsys):
+    assert cli.main(['replay', str(bag)]) == 0
+    line = json.loads(capsys.readouterr().out)
+    assert line['reproduced'] is True
+    assert line['max_deviation'] <= 1e-6
+    assert line['ticks'] > 0
+    assert line['method'] == bag.name.split('-', 1)[1]
+
+
+def _doctored(src: Path, dst: Path, **changes) -> None:
+    """Copy a bag with some recorded planner parameters changed."""
+    conns = bag_topics(src)
+    w = BagWriter(dst)
+    out = {t: w.add_topic(t, c.msgtype, c.ext.offered_qos_profiles) for t, c in conns.items()}
+    for m in read_messages(src):
+        data = m.data
+        if m.topic.endswith('chase/params'):
+            values = json.loads(m.decode().data)
+            values.update(changes)
+            data = bytes(typestore().serialize_cdr(String(data=json.dumps(values)),
+                                                   'std_msgs/msg/String'))
+        w.write(out[m.topic], m.timestamp, data)
+    w.close()
+
+
+def test_replay_detects_a_changed_planner(tmp_path, capsys):
+    src = BAGS / 'pendulum-shortest_leap'
+    dst = tmp_path / 'changed'
+    params = json.loads(next(m for m in read_messages(src)
+                             if m.topic.endswith('chase/params')).decode().data)
+    _doctored(src, dst, chaser_speed=params['chaser_speed'] * 0.9)
+    assert cli.main(['replay', str(dst)]) == 1
+    line = json.loads(capsys.readouterr().out)
+    assert line['reproduced'] is False and line['max_deviation'] > 0.01
+    assert replay_bag(str(dst), tolerance=1.0).max_deviation == line['max_deviation']
+
+
+def test_replay_needs_the_params(tmp_path, capsys):
+    src = BAGS / 'pendulum-shortest_leap'
+    dst = tmp_path / 'noparams'
+    conns = {t: c for t, c in bag_topics(src).items() if not t.endswith('chase/params')}
+    w = BagWriter(dst)
+    out = {t: w.add_topic(t, c.msgtype, c.ext.offered_qos_profiles) for t, c in conns.items()}
+    for m in read_messages(src, list(conns)):
+        w.write(out[m.topic], m.timestamp, m.data)
+    w.close()
+    assert cli.main(['replay', str(dst)]) == 2
+    assert 'chase/params' in capsys.readouterr().err
