@@ -87,6 +87,11 @@ class TargetEmulatorNode(Node):
         return self._motion
 
     @property
+    def captured(self) -> bool:
+        """Return True while the last chase/status word was CAPTURED."""
+        return self._captured
+
+    @property
     def position(self) -> Point:
         """Return the target position."""
         return self._motion.position
