@@ -146,6 +146,8 @@ class World:
         for p in self.obstacles:
             shapely.prepare(p)
         self._tree = shapely.STRtree(self._geoms)
+        self._bbox = (shapely.bounds(self._geoms) if self.obstacles
+                      else np.empty((0, 4), dtype=float))
         self._boundaries = [p.boundary for p in self.obstacles]
         for b in self._boundaries:
             shapely.prepare(b)
@@ -183,6 +185,17 @@ class World:
         b = shapely.total_bounds(self._geoms)
         return (float(b[0]), float(b[1]), float(b[2]), float(b[3]))
 
+    #: below this many obstacles a numpy bounding-box scan beats an STRtree query
+    _SCAN_LIMIT = 256
+
+    def _candidates(self, xmin: float, ymin: float, xmax: float, ymax: float) -> np.ndarray:
+        """Return the obstacles whose bounding box meets the given box."""
+        if len(self.obstacles) <= self._SCAN_LIMIT:
+            b = self._bbox
+            return np.nonzero((b[:, 0] <= xmax) & (b[:, 2] >= xmin)
+                              & (b[:, 1] <= ymax) & (b[:, 3] >= ymin))[0]
+        return self._tree.query(shapely.box(xmin, ymin, xmax, ymax))
+
     def _depth_inside(self, i: int, p: Point) -> bool:
         obs = self.obstacles[i]
         if not shapely.contains_xy(obs, p[0], p[1]):
@@ -196,7 +209,7 @@ class World:
         """
         if not (math.isfinite(p[0]) and math.isfinite(p[1])):
             raise ValueError(f'non-finite point {p!r}')
-        for i in self._tree.query(shapely.Point(p)):
+        for i in self._candidates(p[0], p[1], p[0], p[1]):
             if self._depth_inside(int(i), p):
                 return int(i)
         return None
@@ -240,8 +253,14 @@ class World:
             if i is not None and (index is None or i == index):
                 return Entry(i, a, 0.0)
             return None
+        if index is not None:
+            cands = [index]
+        else:
+            cands = self._candidates(min(a[0], b[0]), min(a[1], b[1]),
+                                     max(a[0], b[0]), max(a[1], b[1]))
+            if len(cands) == 0:
+                return None
         line = LineString([a, b])
-        cands = [index] if index is not None else self._tree.query(line)
         best: Optional[Entry] = None
         for i in cands:
             t = self._entry_on(int(i), a, b, line)
@@ -313,9 +332,11 @@ class World:
 
     def near_obstacles(self, p: Point, tol: float = 1e-7) -> List[int]:
         """Return the obstacles whose boundary passes within ``tol`` of ``p``."""
+        cands = self._candidates(p[0] - tol, p[1] - tol, p[0] + tol, p[1] + tol)
+        if len(cands) == 0:
+            return []
         sp = shapely.Point(p)
-        return [int(i) for i in self._tree.query(sp, predicate='dwithin', distance=tol)
-                if self._boundaries[int(i)].distance(sp) <= tol]
+        return [int(i) for i in cands if self._boundaries[int(i)].distance(sp) <= tol]
 
     def nearest_boundary_point(self, index: int, p: Point) -> Point:
         """Return the point of obstacle ``index``'s boundary nearest to ``p``."""
@@ -358,6 +379,8 @@ class World:
         smallest hole that covers it.
         """
         best, best_area = -1, math.inf
+        if len(self._holes) == 0:
+            return best
         for j in self._hole_tree.query(shapely.Point(p), predicate='covered_by'):
             area = self._holes[int(j)].area
             if area < best_area:

@@ -1,0 +1,166 @@
+# Copyright 2026 chase_planner developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""Planning-core benchmark: time per tick (p50, p99) and peak memory against obstacle count.
+
+Worlds: the paper's Table 1 series (1-8 obstacles, fixed source and destination) and generated
+fields of 100 to 100,000 obstacles at a constant density, so that the obstacles near the chaser
+are alike and only the total grows. Times are per planning tick, measured around
+``Pursuer.tick`` alone.
+"""
+
+import multiprocessing as mp
+from pathlib import Path
+import platform
+import resource
+import time
+from typing import Dict, List
+
+import numpy as np
+from shapely.affinity import rotate
+from shapely.geometry import box
+
+from chase_planner.core.pursuit import PlannerConfig
+from chase_planner.core.sim import run_sim
+from chase_planner.core.target import make_motion
+from chase_planner.core.world import World
+from chase_planner.io.maps import load_map
+
+MAPS = Path(__file__).resolve().parents[2] / 'config' / 'maps'
+PAPER_METHODS = ('shortest_leap', 'iterative_recovery')
+
+
+def generated_world(n: int, seed: int = 0) -> World:
+    """Return ``n`` random rotated boxes at about one obstacle per 9 square metres."""
+    rng = np.random.default_rng(seed)
+    side = 3.0 * np.sqrt(n)
+    polys = []
+    for _ in range(n):
+        x, y = rng.uniform(0, side, 2)
+        w, h = rng.uniform(0.3, 1.5, 2)
+        polys.append(rotate(box(x, y, x + w, y + h), float(rng.uniform(0, 180))))
+    return World(polys)
+
+
+def _percentiles(seconds: List[float]) -> Dict[str, float]:
+    us = np.asarray(seconds) * 1e6
+    return {'p50_us': float(np.percentile(us, 50)), 'p99_us': float(np.percentile(us, 99)),
+            'ticks': int(len(us))}
+
+
+def _free_point(world: World, rng, lo: float, hi: float):
+    while True:
+        p = (float(rng.uniform(lo, hi)), float(rng.uniform(lo, hi)))
+        if world.is_free(p):
+            return p
+
+
+def _run_generated(n: int, method: str, ticks: int, seeds: int) -> Dict[str, float]:
+    t0 = time.perf_counter()
+    world = generated_world(n)
+    build = time.perf_counter() - t0
+    side = 3.0 * np.sqrt(n)
+    seconds: List[float] = []
+    for seed in range(seeds):
+        rng = np.random.default_rng(1000 + seed)
+        mid, span = side / 2, min(side / 2, 15.0)
+        chaser = _free_point(world, rng, mid - span, mid)
+        target = _free_point(world, rng, mid, mid + span)
+        config = PlannerConfig(method=method, chaser_step=0.5, capture_radius=0.3,
+                               reachability_guard=True)
+        motion = make_motion('random_walk', target, 0.25, world, None, seed)
+        seconds += run_sim(world, config, chaser, motion, ticks).tick_seconds
+    out = _percentiles(seconds)
+    out['build_s'] = build
+    return out
+
+
+def _child(n: int, method: str, ticks: int, seeds: int, q) -> None:
+    out = _run_generated(n, method, ticks, seeds)
+    out['peak_mb'] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+    q.put(out)
+
+
+def run_core_bench(quick: bool = False) -> Dict[str, object]:
+    """Measure the core; return the figures (also rendered by :func:`to_markdown`)."""
+    ticks = 150 if quick else 400
+    seeds = 2 if quick else 5
+    table1 = []
+    for k in range(1, 9):
+        md = load_map(MAPS / f'table1_{k}.geojson')
+        world = World(md.polygons())
+        row = {'obstacles': k}
+        for method in PAPER_METHODS:
+            config = PlannerConfig(method=method, chaser_step=0.5, capture_radius=0.3)
+            secs: List[float] = []
+            total = []
+            for rep in range(3 if quick else 10):
+                motion = make_motion('static', md.scenario.target, 0.0, world)
+                t0 = time.perf_counter()
+                res = run_sim(world, config, md.scenario.chaser, motion, 2000)
+                total.append(time.perf_counter() - t0)
+                secs += res.tick_seconds
+            row[method] = dict(_percentiles(secs), run_ms=1e3 * float(np.median(total)),
+                               outcome=res.outcome, run_ticks=res.ticks)
+        table1.append(row)
+    sizes = [100, 1000, 10000] if quick else [100, 1000, 10000, 100000]
+    generated = []
+    ctx = mp.get_context('spawn')
+    for n in sizes:
+        row = {'obstacles': n}
+        for method in PAPER_METHODS:
+            q = ctx.Queue()
+            p = ctx.Process(target=_child, args=(n, method, ticks, seeds, q))
+            p.start()
+            row[method] = q.get()
+            p.join()
+        generated.append(row)
+    p50_8 = {m: table1[-1][m]['p50_us'] for m in PAPER_METHODS}
+    p50_10k = {m: next(r[m]['p50_us'] for r in generated if r['obstacles'] == 10000)
+               for m in PAPER_METHODS}
+    return {'table1': table1, 'generated': generated,
+            'ratio_10k_to_8': {m: p50_10k[m] / p50_8[m] for m in PAPER_METHODS},
+            'machine': f'{platform.machine()}, {mp.cpu_count()} cores, '
+                       f'Python {platform.python_version()}', 'quick': quick}
+
+
+def to_markdown(r: Dict[str, object]) -> str:
+    """Render the figures as the core section of docs/benchmarks.md."""
+    lines = ['## Planning core (`chase bench --core`)', '',
+             f'Machine: {r["machine"]}. Time per planning tick around `Pursuer.tick` only.', '',
+             '### Table 1 series: fixed source and destination, 1-8 obstacles', '',
+             '| obstacles | SL p50 us | SL p99 us | SL run ms (ticks) | IR p50 us | IR p99 us '
+             '| IR run ms (ticks) | paper SL ms | paper IR ms |',
+             '|---|---|---|---|---|---|---|---|---|']
+    paper = {1: (210, 189), 2: (249, 294), 3: (324, 351), 4: (506, 513), 5: (667, 778),
+             6: (1220, 1061), 7: (1420, 1568), 8: (1951, 2027)}
+    for row in r['table1']:
+        sl, ir = row['shortest_leap'], row['iterative_recovery']
+        k = row['obstacles']
+        lines.append(f'| {k} | {sl["p50_us"]:.1f} | {sl["p99_us"]:.1f} | '
+                     f'{sl["run_ms"]:.2f} ({sl["run_ticks"]}) | {ir["p50_us"]:.1f} | '
+                     f'{ir["p99_us"]:.1f} | {ir["run_ms"]:.2f} ({ir["run_ticks"]}) | '
+                     f'{paper[k][0]} | {paper[k][1]} |')
+    lines += ['', '### Generated worlds (constant density, random-walk target)', '',
+              '| obstacles | build s | SL p50 us | SL p99 us | IR p50 us | IR p99 us '
+              '| peak MB |', '|---|---|---|---|---|---|---|']
+    for row in r['generated']:
+        sl, ir = row['shortest_leap'], row['iterative_recovery']
+        lines.append(f'| {row["obstacles"]:,} | {sl["build_s"]:.2f} | {sl["p50_us"]:.1f} | '
+                     f'{sl["p99_us"]:.1f} | {ir["p50_us"]:.1f} | {ir["p99_us"]:.1f} | '
+                     f'{max(sl["peak_mb"], ir["peak_mb"]):.0f} |')
+    ratio = r['ratio_10k_to_8']
+    lines += ['', 'p50 at 10,000 obstacles over p50 at 8 (goal <= 5x): '
+              + ', '.join(f'{m} {v:.2f}x' for m, v in ratio.items()), '']
+    return '\n'.join(lines)
