@@ -63,7 +63,9 @@ LATCHED_TOPICS = ('obstacles', 'chase/status', 'chase/params')
 #: topics that may come from a best-effort publisher
 BEST_EFFORT_TOPICS = ('chaser/pose',)
 #: history depth of every recorder subscription
-DEPTH = 1000
+DEPTH = 10000
+#: messages taken from one subscription per callback
+DRAIN_BATCH = 1000
 
 
 @dataclass(frozen=True)
@@ -156,6 +158,7 @@ class RecorderNode(Node):
         self.params = self._declare()
         out = self.params.output or default_output()
         self.writer = bagio.BagWriter(out)
+        bagio.typestore()  # loading it takes ~1 s: not while the first messages arrive
         self.output = self.writer.path
         self._conns: Dict[str, Any] = {}
         self._subs: Dict[str, Any] = {}
@@ -233,9 +236,21 @@ class RecorderNode(Node):
             if conn is None:
                 conn = self._conns[name] = self.writer.add_topic(
                     name, msgtype, self._offered(name, msgtype))
-            stamp = info.get('received_timestamp') or time.time_ns()
-            self.writer.write(conn, stamp, data)
-            self.counts[name] += 1
+            write = self.writer.write
+            write(conn, info.get('received_timestamp') or time.time_ns(), data)
+            n = 1
+            # Take what else is queued on this subscription right here: one executor round
+            # per message costs far more than the write, and would drop messages at high rates.
+            sub = self._subs[name]
+            with sub.handle:
+                while n < DRAIN_BATCH:
+                    taken = sub.handle.take_message(sub.msg_type, True)
+                    if taken is None:
+                        break
+                    more, more_info = taken
+                    write(conn, more_info.get('received_timestamp') or time.time_ns(), more)
+                    n += 1
+            self.counts[name] += n
         return on_message
 
     # --- running -----------------------------------------------------------------------------
