@@ -108,19 +108,43 @@ def pose(point: Sequence[float], yaw: float) -> Pose:
                 orientation=yaw_to_quaternion(yaw))
 
 
+def fill_pose_stamped(msg: PoseStamped, point: Sequence[float], yaw: float, frame_id: str,
+                      stamp: Time) -> PoseStamped:
+    """Set a PoseStamped in place to ``point`` heading ``yaw`` (z, roll and pitch zero).
+
+    :param msg: the message to overwrite (a publisher serializes at ``publish``, so one
+        message object can be reused every tick)
+    :param point: position
+    :param yaw: heading, radians
+    :param frame_id: frame
+    :param stamp: time stamp
+    :return: ``msg``
+    """
+    header = msg.header
+    header.frame_id = frame_id
+    header.stamp = stamp
+    pos = msg.pose.position
+    pos.x = float(point[0])
+    pos.y = float(point[1])
+    pos.z = 0.0
+    q = msg.pose.orientation
+    q.x = 0.0
+    q.y = 0.0
+    q.z = math.sin(0.5 * yaw)
+    q.w = math.cos(0.5 * yaw)
+    return msg
+
+
 def pose_stamped(point: Sequence[float], yaw: float, frame_id: str, stamp: Time
                  ) -> PoseStamped:
-    """Return a PoseStamped at ``point`` heading ``yaw``.
+    """Return a new PoseStamped at ``point`` heading ``yaw``.
 
     :param point: position
     :param yaw: heading, radians
     :param frame_id: frame
     :param stamp: time stamp
     """
-    msg = PoseStamped(pose=pose(point, yaw))
-    msg.header.frame_id = frame_id
-    msg.header.stamp = stamp
-    return msg
+    return fill_pose_stamped(PoseStamped(), point, yaw, frame_id, stamp)
 
 
 def heading(points: Sequence[Sequence[float]], default: float) -> float:
@@ -146,16 +170,31 @@ def path_msg(points: Sequence[Sequence[float]], frame_id: str, stamp: Time,
     :param stamp: time stamp of the path and of every pose
     :param yaw: heading of a single point or of the poses of zero-length segments
     """
-    msg = Path()
-    msg.header.frame_id = frame_id
-    msg.header.stamp = stamp
-    poses = []
-    for i, p in enumerate(points):
-        if i + 1 < len(points):
-            yaw = heading(points[i:i + 2], yaw)
-        poses.append(pose_stamped(p, yaw, frame_id, stamp))
-    msg.poses = poses
-    return msg
+    return PathWriter().write(points, frame_id, stamp, yaw)
+
+
+class PathWriter:
+    """Writes paths into one reused Path message and a pool of poses (cheap every tick)."""
+
+    def __init__(self) -> None:
+        self.msg = Path()
+        self._pool: List[PoseStamped] = []
+
+    def write(self, points: Sequence[Sequence[float]], frame_id: str, stamp: Time,
+              yaw: float = 0.0) -> Path:
+        """Return the message set to the path through ``points`` (see :func:`path_msg`)."""
+        n = len(points)
+        while len(self._pool) < n:
+            self._pool.append(PoseStamped())
+        for i in range(n):
+            if i + 1 < n:
+                yaw = heading(points[i:i + 2], yaw)
+            fill_pose_stamped(self._pool[i], points[i], yaw, frame_id, stamp)
+        msg = self.msg
+        msg.header.frame_id = frame_id
+        msg.header.stamp = stamp
+        msg.poses = self._pool[:n]
+        return msg
 
 
 # --- obstacles -------------------------------------------------------------------------------

@@ -122,6 +122,8 @@ class PlannerNode(Node):
         self._chaser_trail: deque = deque([self._pursuer.position], maxlen=TRAIL_LENGTH)
         self._target_trail: deque = deque(maxlen=TRAIL_LENGTH)
 
+        self._cmd_msg = PoseStamped()
+        self._path_writer = conv.PathWriter()
         self._cmd_pub = self.create_publisher(PoseStamped, 'chaser/cmd_pose', qos.CMD_QOS)
         self._path_pub = self.create_publisher(Path, 'chaser/path', qos.PATH_QOS)
         self._status_pub = self.create_publisher(String, 'chase/status', qos.STATUS_QOS)
@@ -285,15 +287,16 @@ class PlannerNode(Node):
     def _publish_hold(self, stamp) -> None:
         c = self._pursuer.position
         frame = self.params.frame_id
-        self._cmd_pub.publish(conv.pose_stamped(c, self._yaw, frame, stamp))
-        self._path_pub.publish(conv.path_msg([c], frame, stamp, self._yaw))
+        self._cmd_pub.publish(conv.fill_pose_stamped(self._cmd_msg, c, self._yaw, frame, stamp))
+        self._path_pub.publish(self._path_writer.write([c], frame, stamp, self._yaw))
 
     def _publish(self, r: TickResult, stamp) -> None:
         frame = self.params.frame_id
         self._last = r
         self._yaw = conv.heading(r.moved, self._yaw)
-        self._cmd_pub.publish(conv.pose_stamped(r.position, self._yaw, frame, stamp))
-        self._path_pub.publish(conv.path_msg(r.path, frame, stamp, self._yaw))
+        self._cmd_pub.publish(conv.fill_pose_stamped(self._cmd_msg, r.position, self._yaw, frame,
+                                                     stamp))
+        self._path_pub.publish(self._path_writer.write(r.path, frame, stamp, self._yaw))
         self._set_status(str(r.status))
         if len(r.moved) > 1:
             self._chaser_trail.append(r.position)

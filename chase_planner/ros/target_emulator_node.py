@@ -70,6 +70,9 @@ class TargetEmulatorNode(Node):
         self._captured = False
         self._yaw = 0.0
         self.rejected_obstacles = 0
+        #: ticks run so far
+        self.steps = 0
+        self._msg = PoseStamped()
         self._pub = self.create_publisher(PoseStamped, 'target/pose', qos.TARGET_PUB_QOS)
         self.create_subscription(PolygonInstanceStamped, 'obstacles', self._on_obstacle,
                                  qos.obstacles_qos())
@@ -130,6 +133,7 @@ class TargetEmulatorNode(Node):
         self._captured = msg.data == 'CAPTURED'
 
     def _on_tick(self) -> None:
+        self.steps += 1
         if self._store.version != self._world_version:
             self._world_version = self._store.version
             try:
@@ -142,8 +146,9 @@ class TargetEmulatorNode(Node):
             self._motion.step()
         after = self._motion.position
         self._yaw = conv.heading((before, after), self._yaw)
-        self._pub.publish(conv.pose_stamped(after, self._yaw, self.params.frame_id,
-                                            self.get_clock().now().to_msg()))
+        self._pub.publish(conv.fill_pose_stamped(self._msg, after, self._yaw,
+                                                 self.params.frame_id,
+                                                 self.get_clock().now().to_msg()))
 
 
 def main(args: Optional[List[str]] = None) -> int:
