@@ -199,3 +199,37 @@ def test_other_topic_recorded_once_published(context, tmp_path):
     msgs = list(read_messages(out))
     assert [(m.topic, m.msgtype, m.decode().data) for m in msgs] == [
         ('/extra/words', 'std_msgs/msg/String', w) for w in 'abc']
+
+
+def test_params_topic_is_latched_and_recorded(context, tmp_path):
+    """make_params_publisher: a recorder started later still gets the parameters as JSON."""
+    import dataclasses
+    import json
+
+    from chase_planner.ros.params_topic import make_params_publisher
+
+    @dataclasses.dataclass(frozen=True)
+    class Params:
+        method: str = 'shortest_leap'
+        tick_rate: float = 10.0
+        bounds: tuple = (0.0, 1.0)
+
+    node = rclpy.create_node('planner', namespace='/r2', context=context)
+    republish = make_params_publisher(node, Params())
+    out = tmp_path / 'params'
+    rec = RecorderNode(namespace='/r2', context=context,
+                       parameter_overrides=[Parameter('output', value=str(out))])
+    ex = SingleThreadedExecutor(context=context)
+    ex.add_node(rec)
+    ex.add_node(node)
+    assert spin_until(ex, lambda: rec.counts['/r2/chase/params'] == 1)
+    republish(Params(tick_rate=20.0))
+    assert spin_until(ex, lambda: rec.counts['/r2/chase/params'] == 2)
+    rec.destroy_node()
+    node.destroy_node()
+    values = [json.loads(m.decode().data) for m in read_messages(out)]
+    first = {'node': '/r2/planner', 'method': 'shortest_leap', 'tick_rate': 10.0,
+             'bounds': [0.0, 1.0]}
+    assert values == [first, dict(first, tick_rate=20.0)]
+    conn = bag_topics(out)['/r2/chase/params']
+    assert [q.durability.name for q in conn.ext.offered_qos_profiles] == ['TRANSIENT_LOCAL']

@@ -170,7 +170,8 @@ def run_demo(map_file: Path, method: str = 'shortest_leap', seed: int = 0,
             Parameter('target_timeout', value=max(0.05, 10.0 / rate)),
             Parameter('start_x', value=float(chaser[0])),
             Parameter('start_y', value=float(chaser[1]))]))
-        make_params_publisher(planner, planner.params)
+        if not any(pub.topic_name.endswith('/chase/params') for pub in planner.publishers):
+            make_params_publisher(planner, planner.params)  # until the planner does it itself
         omap = add(ObstacleMapNode(context=context, parameter_overrides=[
             Parameter('map_file', value=str(map_file))]))
         pieces = len(omap.published)
