@@ -98,3 +98,13 @@ def test_repair_refuses_existing_output_and_non_bags(tmp_path, capsys):
     assert cli.main(['bag-repair', str(junk)]) == 2
     assert 'not an MCAP file' in capsys.readouterr().err
     assert cli.main(['bag-repair', str(tmp_path / 'missing')]) == 2
+
+
+def test_killed_before_first_flush_repairs_to_an_empty_bag(tmp_path):
+    bag = tmp_path / 'early'
+    w = BagWriter(bag)
+    w.add_topic('/a', 'std_msgs/msg/String')
+    w.write(w.add_topic('/a', 'std_msgs/msg/String'), 1, _cdr('lost'))  # never flushed
+    report = repair_bag(bag)
+    assert report.messages == 0
+    assert list(read_messages(bag)) == []

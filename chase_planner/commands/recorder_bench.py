@@ -55,15 +55,19 @@ class _Env:
                 os.environ[k] = v
 
 
-def _start_recorder(out: str) -> subprocess.Popen:
+def _start_recorder(out: str, topic: str) -> subprocess.Popen:
     cmd = [sys.executable, '-m', 'chase_planner.ros.recorder_node', '--ros-args',
-           '-p', f'output:={out}', '-p', 'topics:=[bench]', '--log-level', 'warn']
+           '-p', f'output:={out}', '-p', f'topics:=[{topic}]', '--log-level', 'warn']
     return subprocess.Popen(cmd, env=dict(os.environ), stdout=subprocess.DEVNULL,
                             stderr=subprocess.DEVNULL)
 
 
 class _Publisher:
-    """A publisher of numbered std_msgs/String messages on ``bench``."""
+    """Publishers of numbered std_msgs/String messages, a new topic per trial.
+
+    A new topic per trial, because a SIGKILLed recorder's reader stays matched until its
+    lease expires: on the old topic the next recorder would seem subscribed at once.
+    """
 
     def __init__(self, domain: int) -> None:
         import rclpy
@@ -76,10 +80,16 @@ class _Publisher:
         self.ctx = Context()
         rclpy.init(context=self.ctx, domain_id=domain)
         self.node = rclpy.create_node('bench_publisher', context=self.ctx)
-        self.pub = self.node.create_publisher(
-            String, 'bench', QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
+        self.qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+        self.pub = None
         self.ex = SingleThreadedExecutor(context=self.ctx)
         self.ex.add_node(self.node)
+
+    def topic(self, name: str) -> None:
+        """Publish on ``name`` from now on."""
+        if self.pub is not None:
+            self.node.destroy_publisher(self.pub)
+        self.pub = self.node.create_publisher(self.String, name, self.qos)
 
     def wait_subscribed(self, timeout: float = 20.0) -> bool:
         deadline = time.monotonic() + timeout
@@ -119,7 +129,8 @@ def throughput(messages: int = 100000, rates: Sequence[int] = RATES) -> Dict[str
             try:
                 for i, rate in enumerate(rates):
                     out = os.path.join(tmp, f'tp{i}')
-                    proc = _start_recorder(out)
+                    pub.topic(f'bench_tp{i}')
+                    proc = _start_recorder(out, f'bench_tp{i}')
                     try:
                         if not pub.wait_subscribed():
                             raise RuntimeError('the recorder did not subscribe within 20 s')
@@ -176,7 +187,8 @@ def kill_trials(trials: int = 20, rate: float = 500.0, min_s: float = 1.0,
             try:
                 for i in range(trials):
                     out = os.path.join(tmp, f'kill{i}')
-                    proc = _start_recorder(out)
+                    pub.topic(f'bench_kill{i}')
+                    proc = _start_recorder(out, f'bench_kill{i}')
                     sent: List[float] = []
                     try:
                         if not pub.wait_subscribed():

@@ -151,6 +151,7 @@ class BagWriter:
             self._writer = _BagWriterImpl(self.path, version=9,
                                           storage_plugin=StoragePlugin.MCAP)
             self._writer.open()
+            self._writer.storage.bio.flush()  # the MCAP header is on disk from the start
         except (WriterError, OSError) as exc:
             raise BagError(f'cannot create bag {self.path}: {exc}') from exc
         self._connections: Dict[Tuple[str, str], Connection] = {}
@@ -386,7 +387,8 @@ def repair_bag(path: 'os.PathLike[str] | str',
     src = files[0]
     schemas, channels, messages, dropped = salvage_mcap(src)
     if not channels:
-        raise BagError(f'{src}: no complete channel record survived; nothing to repair')
+        # killed before the first flush: nothing was recorded yet, an empty bag says so
+        logger.warning('%s: no complete chunk survived; the repaired bag is empty', src)
     schema_by_id = {s.id: s for s in schemas}
 
     if output is not None:
