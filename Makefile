@@ -1,0 +1,59 @@
+# chase_planner: every target sets up .venv first (tools/setup_venv.sh), idempotently.
+#
+#   make test                   run the whole test suite (pytest over test/)
+#   make test PYTEST_ARGS='test/test_packaging.py -k colcon'   run a part of it
+#   make demo / make bench      not implemented yet (later issues)
+#   make setup                  only the set-up
+#   make clean                  remove .venv and its set-up files
+#
+# Variables: PYTHON (interpreter for the venv, Python >= 3.10; default: found on PATH),
+# VENV (default .venv), PYTEST_ARGS (default: test).
+
+SHELL := /bin/bash
+.DEFAULT_GOAL := test
+.DELETE_ON_ERROR:
+
+VENV ?= .venv
+PYTHON ?=
+PYTEST_ARGS ?= test
+
+venv_dir := $(abspath $(VENV))
+stamp := $(VENV)/.chase-setup-stamp
+# what the set-up was asked for; rewritten only when it changes, so that a different PYTHON
+# (or sourcing / leaving a ROS 2 environment) re-runs the set-up
+request := $(VENV).request
+request_text := PYTHON=$(PYTHON) ROS_DISTRO=$(ROS_DISTRO)
+setup_inputs := tools/setup_venv.sh requirements.txt requirements-ros.txt setup.py setup.cfg \
+	package.xml
+
+# environment for commands that run in the venv: its python first on PATH, ament_index_python
+# finds the package index of the venv (and of a sourced ROS 2, if any)
+run := env VIRTUAL_ENV='$(venv_dir)' PATH='$(venv_dir)/bin:$(PATH)' \
+	AMENT_PREFIX_PATH='$(venv_dir)$(if $(AMENT_PREFIX_PATH),:$(AMENT_PREFIX_PATH))'
+
+.PHONY: test demo bench setup clean FORCE
+
+setup: $(stamp)
+
+$(request): FORCE
+	@printf '%s\n' '$(request_text)' | cmp -s - '$@' 2>/dev/null \
+		|| printf '%s\n' '$(request_text)' > '$@'
+
+$(stamp): $(setup_inputs) $(request)
+	@rm -f '$@'
+	@tools/setup_venv.sh '$(VENV)' '$(PYTHON)'
+	@touch '$@'
+
+test: $(stamp)
+	$(run) '$(venv_dir)/bin/python' -m pytest $(PYTEST_ARGS)
+
+demo:
+	$(error make demo is not implemented yet (it comes with the demo issue))
+
+bench:
+	$(error make bench is not implemented yet (it comes with the benchmark issue))
+
+clean:
+	rm -rf -- '$(VENV)' '$(VENV)-setup.log' '$(request)'
+
+FORCE:
