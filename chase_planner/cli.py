@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""The ``chase`` command line: simulate, replay, plot, benchmark, demo.
+"""
+The ``chase`` command line: simulate, replay, plot, benchmark, demo.
 
 Each subcommand lives in ``chase_planner/commands/<name>.py`` and provides ``HELP`` (one line),
 ``add_arguments(parser)`` and ``run(args) -> int``. A subcommand raises :class:`UsageError` for
@@ -57,7 +58,7 @@ def _available():
 
 def build_parser() -> argparse.ArgumentParser:
     """Build the parser with every installed subcommand."""
-    parser = _Parser(prog='chase', description=__doc__.splitlines()[0])
+    parser = _Parser(prog='chase', description=__doc__.strip().splitlines()[0])
     parser.add_argument('-v', '--verbose', action='store_true', help='log at INFO level')
     sub = parser.add_subparsers(dest='command', required=True, parser_class=_Parser)
     for name, module in _available():

@@ -19,10 +19,9 @@ from pathlib import Path
 import subprocess
 import sys
 
-import pytest
-
 from chase_planner.cli import main
 from chase_planner.io.trace import read_trace, TICK_KEYS, TRACE_KEYS
+import pytest
 
 MAPS = Path(__file__).resolve().parents[1] / 'config' / 'maps'
 

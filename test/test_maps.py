@@ -17,10 +17,9 @@
 import json
 import logging
 
-import pytest
-
 from chase_planner.errors import MapError
 from chase_planner.io.maps import load_map, parse_map
+import pytest
 
 
 def fc(*geoms, scenario=None, ids=None):

@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Property tests over random worlds: the invariants every method keeps.
+"""
+Property tests over random worlds: the invariants every method keeps.
 
 The oracle is independent of the World's own predicates: the obstacles shrunk by 1e-6 must not
 meet any travelled segment, i.e. no step goes deeper than 1e-6 into an interior.
@@ -20,12 +21,6 @@ meet any travelled segment, i.e. no step goes deeper than 1e-6 into an interior.
 
 import json
 import math
-
-from hypothesis import given, HealthCheck, settings, strategies as st
-import pytest
-import shapely
-from shapely.affinity import rotate, translate
-from shapely.geometry import box, LineString, Polygon
 
 from chase_planner.core.avoidance import METHODS
 from chase_planner.core.geometry import polyline_length
@@ -35,6 +30,11 @@ from chase_planner.core.target import make_motion
 from chase_planner.core.world import World
 from chase_planner.errors import MapError
 from chase_planner.io.maps import parse_map
+from hypothesis import given, HealthCheck, settings, strategies as st
+import pytest
+import shapely
+from shapely.affinity import rotate, translate
+from shapely.geometry import box, LineString, Polygon
 
 coord = st.floats(-10, 10, allow_nan=False, allow_infinity=False)
 
@@ -87,8 +87,8 @@ FAST_METHODS = sorted(m for m in METHODS if m != 'dstar_lite')
 
 
 @pytest.mark.parametrize('method', FAST_METHODS)
-@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow,
-                                                                  HealthCheck.filter_too_much])
+@settings(max_examples=12, deadline=None,
+          suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
 @given(sc=scenario(), seed=st.integers(0, 2**31 - 1), guard=st.booleans())
 def test_never_enters_an_interior_and_never_exceeds_h(method, sc, seed, guard):
     polys, radius, world, chaser, target = sc
@@ -104,8 +104,8 @@ def test_never_enters_an_interior_and_never_exceeds_h(method, sc, seed, guard):
 
 
 @pytest.mark.parametrize('method', ['shortest_leap', 'iterative_recovery'])
-@settings(max_examples=10, deadline=None, suppress_health_check=[HealthCheck.too_slow,
-                                                                  HealthCheck.filter_too_much])
+@settings(max_examples=10, deadline=None,
+          suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
 @given(sc=scenario(), seed=st.integers(0, 2**31 - 1))
 def test_identical_seeds_give_identical_traces(method, sc, seed):
     polys, radius, world, chaser, target = sc

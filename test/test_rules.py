@@ -16,12 +16,11 @@
 
 import math
 
-import pytest
-from shapely.geometry import box
-
 from chase_planner.core.geometry import polyline_length
 from chase_planner.core.pursuit import PlannerConfig, Pursuer, Status
 from chase_planner.core.world import World
+import pytest
+from shapely.geometry import box
 
 WALL = box(1, -5, 2, 5)
 

@@ -16,15 +16,14 @@
 
 from pathlib import Path
 
-import pytest
-import shapely
-
 from chase_planner.core.geometry import dist
 from chase_planner.core.pursuit import PlannerConfig, Pursuer, Status
 from chase_planner.core.sim import run_sim
 from chase_planner.core.target import make_motion, Waypoints
 from chase_planner.core.world import World
 from chase_planner.io.maps import load_map
+import pytest
+import shapely
 
 MAPS = Path(__file__).resolve().parents[1] / 'config' / 'maps'
 PAPER = ['shortest_leap', 'iterative_recovery']

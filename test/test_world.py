@@ -16,11 +16,10 @@
 
 import math
 
+from chase_planner.core.world import World
 import pytest
 import shapely
 from shapely.geometry import box, Polygon
-
-from chase_planner.core.world import World
 
 SQUARE = box(0, 0, 2, 2)
 U_SHAPE = Polygon([(0, 0), (6, 0), (6, 4), (4, 4), (4, 1), (2, 1), (2, 4), (0, 4)])
@@ -141,4 +140,3 @@ def test_nan_point_is_an_error_not_free_space():
 def test_world_refuses_invalid_polygons(bad):
     with pytest.raises(ValueError):
         World([bad])
-

@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Planning-core benchmark: time per tick (p50, p99) and peak memory against obstacle count.
+"""
+Planning-core benchmark: time per tick (p50, p99) and peak memory against obstacle count.
 
 Worlds: the paper's Table 1 series (1-8 obstacles, fixed source and destination) and generated
 fields of 100 to 100,000 obstacles at a constant density, so that the obstacles near the chaser
@@ -27,15 +28,14 @@ import resource
 import time
 from typing import Dict, List
 
-import numpy as np
-from shapely.affinity import rotate
-from shapely.geometry import box
-
 from chase_planner.core.pursuit import PlannerConfig
 from chase_planner.core.sim import run_sim
 from chase_planner.core.target import make_motion
 from chase_planner.core.world import World
 from chase_planner.io.maps import load_map
+import numpy as np
+from shapely.affinity import rotate
+from shapely.geometry import box
 
 MAPS = Path(__file__).resolve().parents[2] / 'config' / 'maps'
 PAPER_METHODS = ('shortest_leap', 'iterative_recovery')

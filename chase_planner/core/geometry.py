@@ -56,7 +56,8 @@ def polyline_length(points: Iterable[Sequence[float]]) -> float:
 
 
 def step_towards(c: Point, t: Point, h: float) -> Point:
-    """Return NEXT POINT, the point ``h`` from ``c`` towards ``t`` (paper eqs. 3-6).
+    """
+    Return NEXT POINT, the point ``h`` from ``c`` towards ``t`` (paper eqs. 3-6).
 
     With r = |C - T|, eqs. 5-6 divide C -> T internally in the ratio h : (r - h); when
     ``r <= h`` the target itself is reached.

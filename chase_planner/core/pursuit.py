@@ -44,7 +44,8 @@ class Status(str, enum.Enum):
 
 @dataclass(frozen=True)
 class PlannerConfig:
-    """Everything one chase's planning depends on.
+    """
+    Everything one chase's planning depends on.
 
     :param method: avoidance method, a key of ``METHODS``.
     :param chaser_step: h, chaser step per tick, metres (> 0).
@@ -80,7 +81,8 @@ class PlannerConfig:
 
 @dataclass(frozen=True)
 class TickResult:
-    """What one tick decided.
+    """
+    What one tick decided.
 
     :param status: the status word after the tick.
     :param position: chaser position at the end of the tick (the command pose).
@@ -103,7 +105,8 @@ class TickResult:
 
 
 class Pursuer:
-    """The chase state machine: one instance per chaser.
+    """
+    The chase state machine: one instance per chaser.
 
     :param world: the obstacles.
     :param config: planning parameters.
@@ -149,7 +152,8 @@ class Pursuer:
         return self._avoider
 
     def set_world(self, world: World) -> None:
-        """Replace the obstacles; the method's state starts afresh.
+        """
+        Replace the obstacles; the method's state starts afresh.
 
         A chaser that the new obstacles cover stays where it is and holds: the tick reports
         the obstacle rather than jumping out of it.
@@ -177,7 +181,8 @@ class Pursuer:
         return TickResult(status, c, (c,), (c,), target, aim, in_obstacle)
 
     def tick(self, target: Optional[Point]) -> TickResult:
-        """Run one planning tick on the sensed target (None: no valid, fresh target).
+        """
+        Run one planning tick on the sensed target (None: no valid, fresh target).
 
         Rules (design sec. 3): 1 sense, 2 capture, 7 reachability guard, 3-6 the method's step
         (direct step eqs. 5-6, inside correction eq. 7, INSC_POINT eq. 8, avoidance). When T is

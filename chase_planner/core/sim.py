@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import time
 from typing import Any, Callable, Dict, List, Optional
 
-from chase_planner.core.geometry import polyline_length, Point
+from chase_planner.core.geometry import Point, polyline_length
 from chase_planner.core.pursuit import PlannerConfig, Pursuer, Status
 from chase_planner.core.target import Motion
 from chase_planner.core.world import World
@@ -64,7 +64,8 @@ def _pt(p: Point) -> List[float]:
 def run_sim(world: World, config: PlannerConfig, chaser: Point, motion: Motion,
             max_ticks: int, robot_radius: float = 0.0,
             clock: Optional[Callable[[], float]] = None) -> SimResult:
-    """Run a chase until capture, an unreachable verdict or ``max_ticks``.
+    """
+    Run a chase until capture, an unreachable verdict or ``max_ticks``.
 
     Each tick the chaser senses the target where it stands, plans and moves; then the target
     takes its step (eqs. 1-2). Tick 0 records the start.

@@ -19,10 +19,9 @@ import logging
 import math
 from typing import Optional, Sequence, Tuple
 
-import numpy as np
-
 from chase_planner.core.geometry import as_point, dist, is_finite_point, Point, step_towards
 from chase_planner.core.world import World
+import numpy as np
 
 _LOG = logging.getLogger(__name__)
 
@@ -81,7 +80,8 @@ class Static(Motion):
 
 
 class RandomWalk(Motion):
-    """The paper's random walk (eqs. 1-2).
+    """
+    The paper's random walk (eqs. 1-2).
 
     X' = X + g cos(alpha), Y' = Y + g sin(alpha) with g ~ U[0, a] and alpha ~ U[0, 2 pi), drawn
     from a seeded numpy Generator. A step that ends in or crosses an obstacle, or leaves the
@@ -116,7 +116,8 @@ class RandomWalk(Motion):
 
 
 class Waypoints(Motion):
-    """A target that moves at ``max_step`` per tick through waypoints, cycling.
+    """
+    A target that moves at ``max_step`` per tick through waypoints, cycling.
 
     Legs that would cross an obstacle are not checked: the waypoints are the user's.
     """

@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""The obstacle set: union, inflation, spatial index, boundary walks and free-space regions.
+"""
+The obstacle set: union, inflation, spatial index, boundary walks and free-space regions.
 
 Obstacles are unioned (overlapping polygons merge, which is how rings and enclosures arise) and
 inflated by the robot radius. What is left are disjoint polygons, possibly with holes; the chaser
@@ -25,14 +26,13 @@ import logging
 import math
 from typing import Iterable, List, Optional, Sequence, Tuple
 
+from chase_planner.core.geometry import as_point, dist, EPS, Point
 import numpy as np
 import shapely
 from shapely.geometry import LineString, Polygon
 from shapely.geometry.base import BaseGeometry
 from shapely.geometry.polygon import orient
 from shapely.ops import unary_union
-
-from chase_planner.core.geometry import as_point, dist, EPS, Point
 
 _LOG = logging.getLogger(__name__)
 
@@ -117,7 +117,8 @@ def _polygons_of(geom: BaseGeometry) -> List[Polygon]:
 
 
 class World:
-    """Obstacles as the planner sees them: unioned, inflated by the robot radius, indexed.
+    """
+    Obstacles as the planner sees them: unioned, inflated by the robot radius, indexed.
 
     :param polygons: valid shapely Polygons in the map frame (see :mod:`chase_planner.io.maps`
         for loading and repairing them).
@@ -203,7 +204,8 @@ class World:
         return self._boundaries[i].distance(shapely.Point(p)) > EPS
 
     def obstacle_at(self, p: Point) -> Optional[int]:
-        """Return the index of the obstacle whose interior holds ``p`` (ray casting), or None.
+        """
+        Return the index of the obstacle whose interior holds ``p`` (ray casting), or None.
 
         A point on a boundary, or within ``EPS`` of it, is not inside.
         """
@@ -239,7 +241,8 @@ class World:
         return None
 
     def first_entry(self, a: Point, b: Point, index: Optional[int] = None) -> Optional[Entry]:
-        """Return where segment a->b first enters an obstacle interior (eq. 8), or None.
+        """
+        Return where segment a->b first enters an obstacle interior (eq. 8), or None.
 
         Sliding along an edge or touching a corner does not enter. With ``index`` only that
         obstacle is considered.
@@ -307,7 +310,8 @@ class World:
         return self._rings[pos.index][pos.ring].point_at(pos.s)
 
     def walk(self, pos: BoundaryPos, distance: float) -> Tuple[BoundaryPos, Tuple[Point, ...]]:
-        """Walk ``|distance|`` along the ring of ``pos``; positive follows the ring's order.
+        """
+        Walk ``|distance|`` along the ring of ``pos``; positive follows the ring's order.
 
         Exterior rings run counter-clockwise and holes clockwise, so a positive walk keeps the
         obstacle on the left-hand side.
@@ -344,7 +348,8 @@ class World:
 
     def circle_boundary_points(self, index: int, center: Point,
                                radius: float) -> List[Tuple[Point, BoundaryPos]]:
-        """Return where the circle (center, radius) crosses the obstacle's boundary (eq. 7).
+        """
+        Return where the circle (center, radius) crosses the obstacle's boundary (eq. 7).
 
         The paper checks eq. 7 on the polygon's vertices only; this solves it on every edge, so
         a crossing in the middle of an edge is found too.
@@ -372,7 +377,8 @@ class World:
     # --- free-space regions --------------------------------------------------------------------
 
     def region(self, p: Point) -> int:
-        """Return an id of the connected free-space region holding ``p`` (-1 = the outside).
+        """
+        Return an id of the connected free-space region holding ``p`` (-1 = the outside).
 
         The plane is unbounded and obstacles are disjoint after the union, so the bounded free
         regions are exactly the holes (minus any islands in them): a point belongs to the

@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""GeoJSON obstacle maps (design sec. 4): loading, validation and repair.
+"""
+GeoJSON obstacle maps (design sec. 4): loading, validation and repair.
 
 A map is a FeatureCollection of Polygon / MultiPolygon features in the map frame (metres, x
 east, y north), holes allowed, with an optional ``properties.id`` and an optional foreign member
@@ -29,11 +30,10 @@ import math
 from pathlib import Path
 from typing import Any, List, Mapping, Optional, Sequence, Tuple, Union
 
-import shapely
-from shapely.geometry import Polygon
-
 from chase_planner.core.geometry import Point
 from chase_planner.errors import MapError
+import shapely
+from shapely.geometry import Polygon
 
 _LOG = logging.getLogger(__name__)
 
@@ -52,7 +52,7 @@ class Feature:
     """One obstacle feature: its position in the file, its id and its valid polygons."""
 
     index: int
-    id: str
+    id: str  # noqa: A003 (the GeoJSON name)
     polygons: Tuple[Polygon, ...]
     repaired: bool = False
 
@@ -94,7 +94,8 @@ def _ring(coords: Any, what: str) -> List[Point]:
 
 def polygon_from_rings(rings: Sequence[Sequence[Point]], name: str
                        ) -> Tuple[Tuple[Polygon, ...], bool]:
-    """Build valid polygons from a shell and holes; repair them with ``make_valid``.
+    """
+    Build valid polygons from a shell and holes; repair them with ``make_valid``.
 
     :param rings: the exterior ring, then the holes, as finite (x, y) points.
     :param name: how error messages name the obstacle, e.g. ``feature 3 (id 'rock')``.
@@ -163,7 +164,8 @@ def _scenario(obj: Any) -> Optional[Scenario]:
 
 
 def parse_map(obj: Any, source: str = '<map>') -> MapData:
-    """Validate a GeoJSON FeatureCollection already parsed from JSON.
+    """
+    Validate a GeoJSON FeatureCollection already parsed from JSON.
 
     :param obj: the parsed document.
     :param source: the file name, for messages.
@@ -193,7 +195,8 @@ def parse_map(obj: Any, source: str = '<map>') -> MapData:
 
 
 def load_map(path: Union[str, Path]) -> MapData:
-    """Load and validate a GeoJSON map file.
+    """
+    Load and validate a GeoJSON map file.
 
     :raises MapError: when the file is missing, not JSON, or has a bad feature.
     """

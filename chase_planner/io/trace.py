@@ -41,7 +41,8 @@ def _finite_pair(v: Any) -> bool:
 
 
 def read_trace(path: Union[str, Path]) -> Dict[str, Any]:
-    """Read and check a trace file.
+    """
+    Read and check a trace file.
 
     :raises UsageError: when the file is missing, not JSON or lacks the fixed keys.
     """

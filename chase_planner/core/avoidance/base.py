@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""What every avoidance method shares: the Avoider interface, its registry, the direct step.
+"""
+What every avoidance method shares: the Avoider interface, its registry, the direct step.
 
 The :class:`~chase_planner.core.pursuit.Pursuer` handles sensing, capture, the
 target-in-obstacle aim and the reachability guard (rules 1, 2, 4b and 7 of the design); an
@@ -37,7 +38,8 @@ UNREACHABLE = 'UNREACHABLE'
 
 @dataclass(frozen=True)
 class Step:
-    """One tick of motion planned by an avoider.
+    """
+    One tick of motion planned by an avoider.
 
     :param moved: polyline travelled, starting at the chaser position; length <= h.
     :param status: CHASING, AVOIDING or UNREACHABLE (then ``moved`` holds the position).
@@ -87,7 +89,8 @@ def hold(position: Point, status: str) -> Step:
 
 @dataclass(frozen=True)
 class DirectPlan:
-    """Rules 3-5 of the design: the direct step, its inside correction and its segment check.
+    """
+    Rules 3-5 of the design: the direct step, its inside correction and its segment check.
 
     :param next_point: NEXT POINT after eq. 7's correction.
     :param entry: INSC_POINT of segment C -> NEXT (eq. 8), or None when it is free.
@@ -98,7 +101,8 @@ class DirectPlan:
 
 
 def plan_direct(world: World, c: Point, t: Point, h: float) -> DirectPlan:
-    """Plan the paper's direct step from ``c`` towards ``t`` (eqs. 3-8).
+    """
+    Plan the paper's direct step from ``c`` towards ``t`` (eqs. 3-8).
 
     NEXT = C + h (T - C) / r (eqs. 5-6). If NEXT falls inside an obstacle (ray casting), it is
     replaced by the point of the circle (C, h) on that obstacle's boundary nearest T (eq. 7,

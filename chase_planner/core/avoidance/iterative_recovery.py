@@ -17,22 +17,22 @@
 import logging
 from typing import Optional, Tuple
 
-import numpy as np
-import shapely
-from shapely.geometry import LineString
-
 from chase_planner.core.avoidance.base import (
-    AVOIDING, Avoider, CHASING, hold, plan_direct, register, Step, UNREACHABLE)
+    Avoider, AVOIDING, CHASING, hold, plan_direct, register, Step, UNREACHABLE)
 from chase_planner.core.geometry import (
     as_point, dist, drop_polyline, EPS, Point, truncate_polyline)
 from chase_planner.core.world import BoundaryPos, World
+import numpy as np
+import shapely
+from shapely.geometry import LineString
 
 _LOG = logging.getLogger(__name__)
 
 
 def find_recovery_vertex(world: World, entry_pos: BoundaryPos,
                          aim: Point) -> Optional[Tuple[float, Point]]:
-    """Search the boundary from INSC_POINT both ways at once for the detour vertex K.
+    """
+    Search the boundary from INSC_POINT both ways at once for the detour vertex K.
 
     Vertices are visited in order of boundary distance from the entry point, each by the walk
     (ring order or against it) that reaches it first. The first vertex K whose segment K -> T
@@ -61,7 +61,8 @@ def find_recovery_vertex(world: World, entry_pos: BoundaryPos,
 
 @register('iterative_recovery')
 class IterativeRecovery(Avoider):
-    """The paper's Iterative Recovery method.
+    """
+    The paper's Iterative Recovery method.
 
     When segment C -> NEXT enters an obstacle at INSC_POINT P, the detour vertex K is searched
     (:func:`find_recovery_vertex`). The chaser then follows the boundary from P to K at h per
@@ -80,11 +81,11 @@ class IterativeRecovery(Avoider):
 
     @property
     def detour(self) -> Tuple[Point, ...]:
-        """Return what is left of the committed detour (empty when none)."""
+        """Return the rest of the committed detour, empty when there is none."""
         return self._detour or ()
 
     def step(self, position: Point, aim: Point) -> Step:
-        """Plan one tick: follow the committed detour, or step directly and recover."""
+        """Follow the committed detour, or go straight and recover on contact."""
         h = self.config.chaser_step
         if self._detour is not None:
             moved = truncate_polyline(self._detour, h)

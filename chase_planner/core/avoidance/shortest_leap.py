@@ -18,7 +18,7 @@ import logging
 from typing import Optional, Tuple
 
 from chase_planner.core.avoidance.base import (
-    AVOIDING, Avoider, CHASING, plan_direct, register, Step)
+    Avoider, AVOIDING, CHASING, plan_direct, register, Step)
 from chase_planner.core.geometry import dist, EPS, Point
 
 _LOG = logging.getLogger(__name__)
@@ -26,7 +26,8 @@ _LOG = logging.getLogger(__name__)
 
 @register('shortest_leap')
 class ShortestLeap(Avoider):
-    """The paper's Shortest Leap method.
+    """
+    The paper's Shortest Leap method.
 
     Each tick the direct step is tried first. When segment C -> NEXT enters an obstacle at
     INSC_POINT P (distance d), the chaser walks the boundary from P both ways by the remaining
@@ -111,4 +112,3 @@ class ShortestLeap(Avoider):
         if threshold > 0 and self._flips >= threshold:
             _LOG.info('pendulum: %d flips on obstacle %d, direction locked', self._flips, index)
             self._lock = (index, direction)
-
