@@ -142,6 +142,7 @@ def test_map_change_replaces_the_set(context, executor, tmp_path):
     assert spin_until(executor, lambda: planner.obstacle_ids == [0, 1, 2])
     result = map_node.set_parameters([Parameter('map_file', value=b)])[0]
     assert result.successful
+
     def removed():
         return {m.polygon.id for m in msgs if not m.polygon.polygon.points}
 
@@ -253,6 +254,7 @@ def test_emulator_waypoints(context, executor):
     emulator, poses, _, _ = _emulator_rig(
         context, executor, rate=100.0, max_speed=20.0, motion='waypoints',
         waypoints=[1.0, 0.0, 1.0, 1.0])
+
     def visited(p):
         return any(dist(xy(m), p) < 1e-9 for m in poses)
 

@@ -98,7 +98,7 @@ def test_emulator_params_validate(kwargs, word):
 
 
 def test_steps_per_tick():
-    """h = chaser_speed / tick_rate and a = max_speed / rate."""
+    """The steps per tick are h = chaser_speed / tick_rate and a = max_speed / rate."""
     assert P.PlannerParams(chaser_speed=2.0, tick_rate=8.0).chaser_step == 0.25
     assert P.EmulatorParams(max_speed=1.0, rate=4.0).max_step == 0.25
 
@@ -238,7 +238,7 @@ def test_obstacle_map_params(context):
 
 
 def test_plain_node_unaffected(context):
-    """ParameterSet on a bare node gives the dataclass defaults."""
+    """A ParameterSet on a bare node gives the dataclass defaults."""
     node = Node('bare', context=context)
     try:
         ps = P.ParameterSet(node, P.EMULATOR_SPECS, P.EmulatorParams)

@@ -117,6 +117,7 @@ def bench_latency(map_file: str, rate: float = 100.0, seconds: float = 10.0) -> 
     from chase_planner.ros.planner_node import PlannerNode
 
     class Instrumented(PlannerNode):
+
         def __init__(self, **kw):
             self.seq = -1
             self.ticks_used: List = []
@@ -228,21 +229,29 @@ def bench_tick_rate(map_file: str, rates: List[float], seconds: float = 3.0) -> 
     return {'trials': trials, 'max_rate_hz': max(good) if good else 0.0}
 
 
+def _executor(kind: str, context):
+    if kind == 'events':
+        from rclpy.experimental import EventsExecutor
+        return EventsExecutor(context=context)
+    from rclpy.executors import SingleThreadedExecutor
+    return SingleThreadedExecutor(context=context)
+
+
 def bench_pairs(counts: List[int], rate: float = 50.0, seconds: float = 3.0,
-                map_file: str = '') -> Dict:
+                map_file: str = '', executor: str = 'single_threaded') -> Dict:
     """Run N namespaced planner + emulator pairs at ``rate`` in one executor, one core.
 
-    :return: per N the worst pair's tick ratio; the largest N with no missed ticks
+    :param executor: ``single_threaded`` (what ``rclpy.spin`` uses) or ``events`` (rclpy's
+        experimental EventsExecutor)
+    :return: per N the worst pair's tick count; the largest N with no missed ticks
     """
-    from rclpy.executors import SingleThreadedExecutor
-
     from chase_planner.ros.planner_node import PlannerNode
     from chase_planner.ros.target_emulator_node import TargetEmulatorNode
 
     trials = []
     for n in counts:
         with _isolated(pin_one_core=True) as ctx:
-            ex = SingleThreadedExecutor(context=ctx)
+            ex = _executor(executor, ctx)
             pairs = []
             for i in range(n):
                 ns = f'/pair{i}'
@@ -275,7 +284,8 @@ def bench_pairs(counts: List[int], rate: float = 50.0, seconds: float = 3.0,
         if not trials[-1]['ok']:
             break
     good = [t['pairs'] for t in trials if t['ok']]
-    return {'rate_hz': rate, 'trials': trials, 'max_pairs': max(good) if good else 0}
+    return {'rate_hz': rate, 'executor': executor, 'trials': trials,
+            'max_pairs': max(good) if good else 0}
 
 
 def run_node_bench(quick: bool = False) -> Dict:
@@ -288,34 +298,49 @@ def run_node_bench(quick: bool = False) -> Dict:
         latency = bench_latency(map_file, 100.0, 3.0 if quick else 10.0)
         rates = [100.0, 250.0, 500.0, 1000.0, 1500.0, 2000.0, 3000.0, 5000.0]
         tick = bench_tick_rate(map_file, rates, 1.5 if quick else 3.0)
-    counts = [5, 10, 20, 30, 40, 50, 60, 80, 100, 150, 200]
+    counts = [5, 10, 15, 20, 30, 40, 50, 60, 80, 100, 150, 200]
     pairs = bench_pairs(counts, 50.0, 1.5 if quick else 3.0)
-    return {'latency': latency, 'tick_rate': tick, 'pairs': pairs, 'quick': quick}
+    pairs_events = bench_pairs(counts, 50.0, 1.5 if quick else 3.0, executor='events')
+    load = os.getloadavg() if hasattr(os, 'getloadavg') else (float('nan'),) * 3
+    return {'latency': latency, 'tick_rate': tick, 'pairs': pairs, 'pairs_events': pairs_events,
+            'quick': quick, 'cpus': os.cpu_count(), 'load_average': list(load)}
 
 
 def to_markdown(result: Dict) -> str:
     """Return the results as a markdown section."""
-    lat, tick, pairs = result['latency'], result['tick_rate'], result['pairs']
+    lat, tick = result['latency'], result['tick_rate']
     lines = [
-        '## Nodes (in-process, rclpy + Fast DDS, SingleThreadedExecutor)', '',
-        f"Latency, target pose published -> the cmd_pose whose tick used it, at "
-        f"{lat['rate_hz']:g} Hz with {lat['obstacles']} obstacles ({lat['samples']} samples):", '',
+        '## Nodes (in-process, rclpy + Fast DDS)', '',
+        'Command: `chase bench --nodes` (or `python -m chase_planner.commands.node_bench`).', '',
+        'Latency, target pose published -> the cmd_pose whose tick used it, at '
+        '{rate_hz:g} Hz with {obstacles} obstacles, SingleThreadedExecutor '
+        '({samples} samples):'.format(**lat), '',
         '| measured from | p50 ms | p99 ms |', '|---|---|---|',
-        f"| target published (includes the wait for the next tick, <= 1 period) | "
-        f"{lat['e2e_p50_ms']:.3f} | {lat['e2e_p99_ms']:.3f} |",
-        f"| start of the tick that used it (what the node adds) | "
-        f"{lat['tick_p50_ms']:.3f} | {lat['tick_p99_ms']:.3f} |", '',
-        f"Highest tick rate with 100 obstacles without missed ticks (within "
-        f"{100 * TICK_TOLERANCE:g} %, at least 2 ticks, of the expected count): **{tick['max_rate_hz']:g} Hz**", '',
+        '| target published (includes the wait for the next tick, <= 1 period) | '
+        '{e2e_p50_ms:.3f} | {e2e_p99_ms:.3f} |'.format(**lat),
+        '| start of the tick that used it (what the node adds) | '
+        '{tick_p50_ms:.3f} | {tick_p99_ms:.3f} |'.format(**lat), '',
+        'Highest tick rate with 100 obstacles without missed ticks (within {:g} %, at least '
+        '2 ticks, of the expected count), SingleThreadedExecutor: **{:g} Hz**'.format(
+            100 * TICK_TOLERANCE, tick['max_rate_hz']), '',
         '| tick rate Hz | expected ticks | ticks | ok |', '|---|---|---|---|']
-    lines += [f"| {t['rate_hz']:g} | {t['expected']} | {t['ticks']} | {t['ok']} |"
+    lines += ['| {rate_hz:g} | {expected} | {ticks} | {ok} |'.format(**t)
               for t in tick['trials']]
-    lines += ['', f"Chaser/target pairs (planner + target_emulator, open field) served by one "
-              f"process on one core at {pairs['rate_hz']:g} Hz: **{pairs['max_pairs']}**", '',
-              '| pairs | expected ticks | worst node ticks | pairs without target | ok |',
-              '|---|---|---|---|---|']
-    lines += [f"| {t['pairs']} | {t['expected']} | {t['worst_ticks']} | "
-              f"{t['pairs_without_target']} | {t['ok']} |" for t in pairs['trials']]
+    for key in ('pairs', 'pairs_events'):
+        pr = result.get(key)
+        if not pr:
+            continue
+        lines += ['', 'Chaser/target pairs (planner + target_emulator, open field) served by '
+                  'one process pinned to one core at {rate_hz:g} Hz with the {executor} '
+                  'executor: **{max_pairs}**'.format(**pr), '',
+                  '| pairs | expected ticks | worst node ticks | pairs without target | ok |',
+                  '|---|---|---|---|---|']
+        lines += ['| {pairs} | {expected} | {worst_ticks} | {pairs_without_target} | {ok} |'
+                  .format(**t) for t in pr['trials']]
+    load = result.get('load_average')
+    if load:
+        lines += ['', 'Machine: {} CPUs, load average at the end {:.2f} / {:.2f} / {:.2f} '
+                  '(other work shares it).'.format(result.get('cpus'), *load)]
     return '\n'.join(lines) + '\n'
 
 

@@ -137,7 +137,7 @@ PLANNER_SPECS: Tuple[Spec, ...] = (
     Spec('frame_id', 'map', 'frame of every pose, path and obstacle', read_only=True,
          constraints='a frame name; inputs in another frame are dropped'),
     Spec('reachability_guard', True, 'report UNREACHABLE at once when chaser and target lie in '
-         'different free-space regions (false: the paper\'s behaviour)'),
+         'different free-space regions (false: the behaviour of the paper)'),
     Spec('pose_feedback', False, 'plan from chaser/pose instead of integrating the commands',
          read_only=True),
     Spec('start_x', 0.0, 'chaser start x, m', -_BIG, _BIG, read_only=True),

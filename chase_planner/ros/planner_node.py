@@ -296,7 +296,8 @@ class PlannerNode(Node):
         self._yaw = conv.heading(r.moved, self._yaw)
         self._cmd_pub.publish(conv.fill_pose_stamped(self._cmd_msg, r.position, self._yaw, frame,
                                                      stamp))
-        self._path_pub.publish(self._path_writer.write(r.path, frame, stamp, self._yaw))
+        if self._path_pub.get_subscription_count() > 0:  # only viewers and recorders need it
+            self._path_pub.publish(self._path_writer.write(r.path, frame, stamp, self._yaw))
         self._set_status(str(r.status))
         if len(r.moved) > 1:
             self._chaser_trail.append(r.position)
