@@ -113,6 +113,17 @@ def test_sigkill_bag_repaired_loses_at_most_last_second(context, tmp_path, capsy
     sent: List[float] = []
     try:
         assert spin_until(ex, lambda: pub.get_subscription_count() == 1), proc.stdout
+        # the clock starts once the recorder demonstrably writes (a flushed chunk holds 'w')
+        mcap = out / 'bag.mcap'
+        sizes = []
+
+        def flushed() -> bool:
+            pub.publish(String(data='w'))
+            sizes.append(mcap.stat().st_size if mcap.exists() else 0)
+            base = next((x for x in sizes if x), 0)
+            return 0 < base < sizes[-1]
+
+        assert spin_until(ex, flushed)
         run_for = random.uniform(1.5, 3.0)
         start = time.monotonic()
         while time.monotonic() - start < run_for:
@@ -130,7 +141,7 @@ def test_sigkill_bag_repaired_loses_at_most_last_second(context, tmp_path, capsy
     capsys.readouterr()
     assert cli.main(['bag-repair', str(out)]) == 0  # ... until it is repaired
     assert 'repaired' in capsys.readouterr().out
-    got = [int(m.decode().data) for m in read_messages(out)]
+    got = [int(d) for d in (m.decode().data for m in read_messages(out)) if d != 'w']
     assert got == list(range(len(got)))  # a prefix, in order, nothing invented
     older = sum(1 for t in sent if t < killed_at - 1.0)
     assert len(got) >= older, f'{len(got)} recovered, {older} published over a second earlier'

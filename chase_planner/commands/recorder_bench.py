@@ -100,6 +100,27 @@ class _Publisher:
         self.ex.spin_once(timeout_sec=0.2)  # let the match settle on both sides
         return True
 
+    def warm_up(self, bag: str, timeout: float = 20.0) -> bool:
+        """Publish ``-1`` messages until the recorder has flushed a chunk holding some.
+
+        Discovery is not symmetric: the publisher may see the recorder's reader before the
+        recorder accepts its samples. The kill trials measure what a *recording* recorder loses,
+        so their clock starts once the recorder demonstrably writes.
+        """
+        mcap = os.path.join(bag, os.path.basename(bag) + '.mcap')
+        size = None
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            self.pub.publish(self.String(data='-1'))
+            self.ex.spin_once(timeout_sec=0.01)
+            if os.path.exists(mcap):
+                now = os.path.getsize(mcap)
+                if size is None:
+                    size = now
+                elif now > size:
+                    return True
+        return False
+
     def close(self) -> None:
         import rclpy
         self.node.destroy_node()
@@ -108,7 +129,7 @@ class _Publisher:
 
 def _count(bag: str) -> List[int]:
     from chase_planner.io.bag import read_messages
-    return [int(m.decode().data) for m in read_messages(bag)]
+    return [n for n in (int(m.decode().data) for m in read_messages(bag)) if n >= 0]
 
 
 def throughput(messages: int = 100000, rates: Sequence[int] = RATES) -> Dict[str, Any]:
@@ -168,6 +189,8 @@ def kill_trials(trials: int = 20, rate: float = 500.0, min_s: float = 1.0,
                 max_s: float = 4.0, seed: Optional[int] = None) -> Dict[str, Any]:
     """SIGKILL a recording recorder at a random moment, repair its bag, count the losses.
 
+    The clock starts once the recorder has flushed its first messages (see ``warm_up``).
+
     :param trials: number of kills
     :param rate: messages/s published meanwhile
     :param min_s: earliest kill, seconds after the recorder subscribed
@@ -191,8 +214,8 @@ def kill_trials(trials: int = 20, rate: float = 500.0, min_s: float = 1.0,
                     proc = _start_recorder(out, f'bench_kill{i}')
                     sent: List[float] = []
                     try:
-                        if not pub.wait_subscribed():
-                            raise RuntimeError('the recorder did not subscribe within 20 s')
+                        if not (pub.wait_subscribed() and pub.warm_up(out)):
+                            raise RuntimeError('the recorder did not record within 20 s')
                         run_for = rng.uniform(min_s, max_s)
                         t0 = time.monotonic()
                         while time.monotonic() - t0 < run_for:
