@@ -149,6 +149,10 @@ class World:
         self._tree = shapely.STRtree(self._geoms)
         self._bbox = (shapely.bounds(self._geoms) if self.obstacles
                       else np.empty((0, 4), dtype=float))
+        self._bbox_list = [tuple(float(v) for v in row) for row in self._bbox]
+        sizes = np.maximum(self._bbox[:, 2] - self._bbox[:, 0], self._bbox[:, 3] - self._bbox[:, 1])
+        self._size = float(np.median(sizes)) if len(sizes) else 1.0
+        self._hoods: List[tuple] = []
         self._boundaries = [p.boundary for p in self.obstacles]
         for b in self._boundaries:
             shapely.prepare(b)
@@ -186,16 +190,37 @@ class World:
         b = shapely.total_bounds(self._geoms)
         return (float(b[0]), float(b[1]), float(b[2]), float(b[3]))
 
-    #: below this many obstacles a numpy bounding-box scan beats an STRtree query
-    _SCAN_LIMIT = 256
+    #: up to this many obstacles a plain bounding-box scan beats an STRtree query
+    _SCAN_LIMIT = 32
+    #: how many recent query neighbourhoods are kept (the chaser's and the target's, mostly)
+    _KEEP = 4
 
-    def _candidates(self, xmin: float, ymin: float, xmax: float, ymax: float) -> np.ndarray:
-        """Return the obstacles whose bounding box meets the given box."""
+    def _candidates(self, xmin: float, ymin: float, xmax: float, ymax: float):
+        """
+        Return the obstacles whose bounding box meets the given box.
+
+        Small worlds are scanned. Larger ones ask the STRtree for a neighbourhood a few
+        obstacle sizes around the query and keep it: the chaser moves h per tick, so the next
+        queries fall inside it and cost a short scan instead of a tree query.
+        """
         if len(self.obstacles) <= self._SCAN_LIMIT:
-            b = self._bbox
-            return np.nonzero((b[:, 0] <= xmax) & (b[:, 2] >= xmin)
-                              & (b[:, 1] <= ymax) & (b[:, 3] >= ymin))[0]
-        return self._tree.query(shapely.box(xmin, ymin, xmax, ymax))
+            return [i for i, (x0, y0, x1, y1) in enumerate(self._bbox_list)
+                    if x0 <= xmax and x1 >= xmin and y0 <= ymax and y1 >= ymin]
+        hoods = self._hoods
+        for k, (hx0, hy0, hx1, hy1, local) in enumerate(hoods):
+            if hx0 <= xmin and hy0 <= ymin and xmax <= hx1 and ymax <= hy1:
+                if k:
+                    hoods.insert(0, hoods.pop(k))
+                break
+        else:
+            m = 4.0 * max(xmax - xmin, ymax - ymin, self._size)
+            box = (xmin - m, ymin - m, xmax + m, ymax + m)
+            local = [(int(i),) + self._bbox_list[int(i)]
+                     for i in self._tree.query(shapely.box(*box))]
+            hoods.insert(0, box + (local,))
+            del hoods[self._KEEP:]
+        return [i for i, x0, y0, x1, y1 in local
+                if x0 <= xmax and x1 >= xmin and y0 <= ymax and y1 >= ymin]
 
     def _depth_inside(self, i: int, p: Point) -> bool:
         obs = self.obstacles[i]
@@ -225,13 +250,12 @@ class World:
         if not shapely.intersects(self.obstacles[i], line):
             return None
         length = line.length
-        cuts = {0.0, length}
-        inter = shapely.intersection(self._boundaries[i], line)
-        for x, y in shapely.get_coordinates(inter):
-            cuts.add(min(max(float(line.project(shapely.Point(x, y))), 0.0), length))
-        ts = sorted(cuts)
         ax, ay = a
         ux, uy = (b[0] - ax) / length, (b[1] - ay) / length
+        cuts = {0.0, length}
+        for x, y in shapely.get_coordinates(shapely.intersection(self._boundaries[i], line)):
+            cuts.add(min(max((x - ax) * ux + (y - ay) * uy, 0.0), length))
+        ts = sorted(cuts)
         for t0, t1 in zip(ts, ts[1:]):
             if t1 - t0 <= EPS:
                 continue
