@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Test set-up shared by the whole suite: isolation of ROS traffic, Context and executor.
+"""
+Test set-up shared by the whole suite: isolation of ROS traffic, Context and executor.
 
 Several test processes run at once on the build machines. Before rclpy is imported anywhere,
 discovery is limited to this process (all nodes of a test share one Context, design.md

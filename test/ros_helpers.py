@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Helpers for launch-free node tests: a fresh Context, an executor, bounded spinning.
+"""
+Helpers for launch-free node tests: a fresh Context, an executor, bounded spinning.
 
 Generic on purpose (the node tests and the recorder tests share it): nothing here knows the
 package's topics. Never sleep in a test; spin the executor until a predicate holds.
@@ -32,7 +33,8 @@ DEFAULT_TIMEOUT = 10.0
 
 
 def make_context(args: Optional[Sequence[str]] = None) -> Context:
-    """Return a fresh, initialized Context (shut it down with :func:`shutdown_context`).
+    """
+    Return a fresh, initialized Context (shut it down with :func:`shutdown_context`).
 
     :param args: command line arguments for ``rclpy.init``, e.g. ``['--ros-args', ...]``
     """
@@ -64,7 +66,8 @@ def shutdown_context(context: Context) -> None:
 
 def spin_until(executor: Executor, predicate: Callable[[], Any],
                timeout: float = DEFAULT_TIMEOUT, step: float = 0.01) -> bool:
-    """Spin ``executor`` until ``predicate()`` is true or ``timeout`` seconds have passed.
+    """
+    Spin ``executor`` until ``predicate()`` is true or ``timeout`` seconds have passed.
 
     :param executor: the executor holding the nodes under test
     :param predicate: checked before every ``spin_once``
@@ -88,7 +91,8 @@ def spin_for(executor: Executor, duration: float, step: float = 0.01) -> None:
 
 
 class Collector:
-    """Subscribe to one topic and keep every message (optionally only those ``keep`` accepts).
+    """
+    Subscribe to one topic and keep every message (optionally only those ``keep`` accepts).
 
     :param node: the node to subscribe on
     :param msg_type: message class

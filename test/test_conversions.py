@@ -16,13 +16,12 @@
 
 import math
 
+from chase_planner.ros import conversions as conv
 from geometry_msgs.msg import Point32, PolygonInstanceStamped, PoseStamped
 from hypothesis import given, settings, strategies as st
 import pytest
 from shapely.geometry import box, Point as SPoint, Polygon
 from shapely.ops import unary_union
-
-from chase_planner.ros import conversions as conv
 
 
 def _pose(x=1.0, y=2.0, q=(0.0, 0.0, 0.0, 1.0), frame='map'):

@@ -17,15 +17,6 @@
 import json
 from pathlib import Path as FsPath
 
-from geometry_msgs.msg import PolygonInstanceStamped, PoseStamped
-from nav_msgs.msg import Path
-import pytest
-from rclpy.node import Node
-from rclpy.parameter import Parameter
-from shapely.geometry import box, LineString, mapping, Point as SPoint
-from shapely.ops import unary_union
-from std_msgs.msg import String
-
 from chase_planner.core.geometry import dist
 from chase_planner.io.maps import load_map
 from chase_planner.ros import conversions as conv
@@ -33,7 +24,15 @@ from chase_planner.ros import qos
 from chase_planner.ros.obstacle_map_node import ObstacleMapNode
 from chase_planner.ros.planner_node import PlannerNode
 from chase_planner.ros.target_emulator_node import TargetEmulatorNode
+from geometry_msgs.msg import PolygonInstanceStamped, PoseStamped
+from nav_msgs.msg import Path
+import pytest
+from rclpy.node import Node
+from rclpy.parameter import Parameter
 from ros_helpers import Collector, overrides, spin_for, spin_until
+from shapely.geometry import box, LineString, mapping, Point as SPoint
+from shapely.ops import unary_union
+from std_msgs.msg import String
 
 MAPS = FsPath(__file__).resolve().parent.parent / 'config' / 'maps'
 #: obstacles travel as float32: positions agree with the map to about this, metres

@@ -17,15 +17,6 @@
 import math
 from pathlib import Path as FsPath
 
-from geometry_msgs.msg import Point32, PolygonInstanceStamped, PoseStamped
-from nav_msgs.msg import Path
-import pytest
-from rclpy.node import Node
-from rclpy.parameter import Parameter
-from shapely.geometry import box
-from shapely.ops import unary_union
-from std_msgs.msg import String
-
 from chase_planner.core.geometry import dist, step_towards
 from chase_planner.core.pursuit import Pursuer
 from chase_planner.core.world import World
@@ -33,7 +24,15 @@ from chase_planner.io.maps import load_map
 from chase_planner.ros import conversions as conv
 from chase_planner.ros import qos
 from chase_planner.ros.planner_node import planner_config, PlannerNode
+from geometry_msgs.msg import Point32, PolygonInstanceStamped, PoseStamped
+from nav_msgs.msg import Path
+import pytest
+from rclpy.node import Node
+from rclpy.parameter import Parameter
 from ros_helpers import Collector, overrides, spin_for, spin_until
+from shapely.geometry import box
+from shapely.ops import unary_union
+from std_msgs.msg import String
 
 MAPS = FsPath(__file__).resolve().parent.parent / 'config' / 'maps'
 

@@ -18,16 +18,15 @@ from pathlib import Path
 import subprocess
 import sys
 
-import pytest
-from rclpy.node import Node
-from rclpy.parameter import Parameter
-import yaml
-
 from chase_planner.ros import params as P
 from chase_planner.ros.obstacle_map_node import ObstacleMapNode
 from chase_planner.ros.planner_node import PlannerNode
 from chase_planner.ros.target_emulator_node import TargetEmulatorNode
+import pytest
+from rclpy.node import Node
+from rclpy.parameter import Parameter
 import ros_helpers as rh
+import yaml
 
 ROOT = Path(__file__).resolve().parent.parent
 CONFIG = ROOT / 'config'

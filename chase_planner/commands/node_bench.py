@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Benchmarks of the nodes in one process (``chase bench --nodes``); numbers, never asserts.
+"""
+Benchmarks of the nodes in one process (``chase bench --nodes``); numbers, never asserts.
 
 * latency: a target pose published -> the cmd_pose whose tick used it, p50 / p99, at 100 Hz
   with 100 obstacles; reported end to end (includes the wait for the next tick, at most one
@@ -66,7 +67,8 @@ def _isolated(pin_one_core: bool = False) -> Iterator[object]:
 
 
 def grid_map(path: Path, n: int = 100) -> str:
-    """Write a map of ``n`` unit squares on a 3 m grid; return its path.
+    """
+    Write a map of ``n`` unit squares on a 3 m grid; return its path.
 
     The chaser starts at (-2, 0.5) and the target at (3 * sqrt(n) + 2, 0.5): the straight line
     between them runs through the first row of squares, so the planner keeps avoiding.
@@ -101,16 +103,18 @@ def _overrides(**values):
     return [Parameter(k, value=v) for k, v in values.items()]
 
 
-def bench_latency(map_file: str, rate: float = 100.0, seconds: float = 10.0) -> Dict:
-    """Measure target-pose -> cmd_pose latency at ``rate`` with the obstacles of ``map_file``.
+def bench_latency(map_file: str, rate: float = 100.0, seconds: float = 10.0,
+                  executor: str = 'single_threaded') -> Dict:
+    """
+    Measure target-pose -> cmd_pose latency at ``rate`` with the obstacles of ``map_file``.
 
     The probe publishes a target every period with a sequence number in ``header.stamp.sec``
     (the planner ignores stamps); an instrumented planner remembers which target each tick used.
 
+    :param executor: ``single_threaded`` or ``events``
     :return: p50 / p99 (ms) end to end and from the tick start, and the sample count
     """
     from geometry_msgs.msg import PoseStamped
-    from rclpy.executors import SingleThreadedExecutor
     from rclpy.node import Node
 
     from chase_planner.ros import qos
@@ -132,7 +136,7 @@ def bench_latency(map_file: str, rate: float = 100.0, seconds: float = 10.0) -> 
             super()._on_tick()
 
     with _isolated() as ctx:
-        ex = SingleThreadedExecutor(context=ctx)
+        ex = _executor(executor, ctx)
         planner = Instrumented(context=ctx, parameter_overrides=_overrides(
             tick_rate=rate, chaser_speed=1.0, map_file=map_file, start_x=-2.0, start_y=0.5))
         probe = Node('probe', context=ctx)
@@ -175,18 +179,30 @@ def bench_latency(map_file: str, rate: float = 100.0, seconds: float = 10.0) -> 
         planner.destroy_node()
         probe.destroy_node()
         ex.shutdown()
-    return {'rate_hz': rate, 'obstacles': len(planner.world.obstacles), 'samples': len(e2e),
+    return {'rate_hz': rate, 'executor': executor, 'obstacles': len(planner.world.obstacles),
+            'samples': len(e2e),
             'e2e_p50_ms': _percentile(e2e, 50), 'e2e_p99_ms': _percentile(e2e, 99),
             'tick_p50_ms': _percentile(tick_ms, 50), 'tick_p99_ms': _percentile(tick_ms, 99)}
 
 
-def bench_tick_rate(map_file: str, rates: List[float], seconds: float = 3.0) -> Dict:
-    """Run the planner at each rate with the obstacles of ``map_file``; count missed ticks.
+def _executor(kind: str, context):
+    if kind == 'events':
+        from rclpy.experimental import EventsExecutor
+        return EventsExecutor(context=context)
+    from rclpy.executors import SingleThreadedExecutor
+    return SingleThreadedExecutor(context=context)
 
+
+def bench_tick_rate(map_file: str, rates: List[float], seconds: float = 3.0,
+                    executor: str = 'single_threaded') -> Dict:
+    """
+    Run the planner at each rate with the obstacles of ``map_file``; count the ticks.
+
+    :param executor: ``single_threaded`` or ``events``
     :return: per rate the expected and actual ticks; the highest rate without missed ticks
+        and the most ticks per second reached (the node's capacity)
     """
     from geometry_msgs.msg import PoseStamped
-    from rclpy.executors import SingleThreadedExecutor
     from rclpy.node import Node
 
     from chase_planner.ros import qos
@@ -195,7 +211,7 @@ def bench_tick_rate(map_file: str, rates: List[float], seconds: float = 3.0) -> 
     trials = []
     with _isolated() as ctx:
         for rate in rates:
-            ex = SingleThreadedExecutor(context=ctx)
+            ex = _executor(executor, ctx)
             planner = PlannerNode(context=ctx, parameter_overrides=_overrides(
                 tick_rate=rate, chaser_speed=1.0, map_file=map_file, start_x=-2.0,
                 start_y=0.5))
@@ -217,29 +233,24 @@ def bench_tick_rate(map_file: str, rates: List[float], seconds: float = 3.0) -> 
             t1, n1 = time.monotonic(), planner.counts['ticks']
             expected = rate * (t1 - t0)
             trials.append({'rate_hz': rate, 'expected': round(expected), 'ticks': n1 - n0,
+                           'ticks_per_s': round((n1 - n0) / (t1 - t0), 1),
                            'status': planner.status, 'errors': planner.counts['tick_errors'],
                            'ok': _enough(n1 - n0, expected)})
             for node in (planner, probe):
                 ex.remove_node(node)
                 node.destroy_node()
             ex.shutdown()
-            if not trials[-1]['ok']:
+            if trials[-1]['ticks'] < 0.5 * expected:
                 break
     good = [t['rate_hz'] for t in trials if t['ok']]
-    return {'trials': trials, 'max_rate_hz': max(good) if good else 0.0}
-
-
-def _executor(kind: str, context):
-    if kind == 'events':
-        from rclpy.experimental import EventsExecutor
-        return EventsExecutor(context=context)
-    from rclpy.executors import SingleThreadedExecutor
-    return SingleThreadedExecutor(context=context)
+    return {'executor': executor, 'trials': trials, 'max_rate_hz': max(good) if good else 0.0,
+            'capacity_hz': max(t['ticks_per_s'] for t in trials)}
 
 
 def bench_pairs(counts: List[int], rate: float = 50.0, seconds: float = 3.0,
                 map_file: str = '', executor: str = 'single_threaded') -> Dict:
-    """Run N namespaced planner + emulator pairs at ``rate`` in one executor, one core.
+    """
+    Run N namespaced planner + emulator pairs at ``rate`` in one executor, one core.
 
     :param executor: ``single_threaded`` (what ``rclpy.spin`` uses) or ``events`` (rclpy's
         experimental EventsExecutor)
@@ -289,43 +300,58 @@ def bench_pairs(counts: List[int], rate: float = 50.0, seconds: float = 3.0,
 
 
 def run_node_bench(quick: bool = False) -> Dict:
-    """Run the three node benchmarks and return their numbers.
+    """
+    Run the three node benchmarks and return their numbers.
 
     :param quick: shorter windows and fewer steps (for a smoke run)
     """
     with tempfile.TemporaryDirectory() as tmp:
         map_file = grid_map(Path(tmp) / 'grid100.geojson', 100)
         latency = bench_latency(map_file, 100.0, 3.0 if quick else 10.0)
-        rates = [100.0, 250.0, 500.0, 1000.0, 1500.0, 2000.0, 3000.0, 5000.0]
+        latency_events = bench_latency(map_file, 100.0, 3.0 if quick else 10.0, 'events')
+        rates = [100.0, 250.0, 500.0, 1000.0, 1500.0, 2000.0, 3000.0, 5000.0, 10000.0]
         tick = bench_tick_rate(map_file, rates, 1.5 if quick else 3.0)
+        tick_events = bench_tick_rate(map_file, rates, 1.5 if quick else 3.0, 'events')
     counts = [5, 10, 15, 20, 30, 40, 50, 60, 80, 100, 150, 200]
     pairs = bench_pairs(counts, 50.0, 1.5 if quick else 3.0)
     pairs_events = bench_pairs(counts, 50.0, 1.5 if quick else 3.0, executor='events')
     load = os.getloadavg() if hasattr(os, 'getloadavg') else (float('nan'),) * 3
-    return {'latency': latency, 'tick_rate': tick, 'pairs': pairs, 'pairs_events': pairs_events,
+    return {'latency': latency, 'latency_events': latency_events, 'tick_rate': tick,
+            'tick_rate_events': tick_events, 'pairs': pairs, 'pairs_events': pairs_events,
             'quick': quick, 'cpus': os.cpu_count(), 'load_average': list(load)}
 
 
 def to_markdown(result: Dict) -> str:
     """Return the results as a markdown section."""
-    lat, tick = result['latency'], result['tick_rate']
+    lat = result['latency']
     lines = [
         '## Nodes (in-process, rclpy + Fast DDS)', '',
         'Command: `chase bench --nodes` (or `python -m chase_planner.commands.node_bench`).', '',
         'Latency, target pose published -> the cmd_pose whose tick used it, at '
-        '{rate_hz:g} Hz with {obstacles} obstacles, SingleThreadedExecutor '
-        '({samples} samples):'.format(**lat), '',
-        '| measured from | p50 ms | p99 ms |', '|---|---|---|',
-        '| target published (includes the wait for the next tick, <= 1 period) | '
-        '{e2e_p50_ms:.3f} | {e2e_p99_ms:.3f} |'.format(**lat),
-        '| start of the tick that used it (what the node adds) | '
-        '{tick_p50_ms:.3f} | {tick_p99_ms:.3f} |'.format(**lat), '',
-        'Highest tick rate with 100 obstacles without missed ticks (within {:g} %, at least '
-        '2 ticks, of the expected count), SingleThreadedExecutor: **{:g} Hz**'.format(
-            100 * TICK_TOLERANCE, tick['max_rate_hz']), '',
-        '| tick rate Hz | expected ticks | ticks | ok |', '|---|---|---|---|']
-    lines += ['| {rate_hz:g} | {expected} | {ticks} | {ok} |'.format(**t)
-              for t in tick['trials']]
+        '{rate_hz:g} Hz with {obstacles} obstacles:'.format(**lat), '',
+        '| executor | measured from | samples | p50 ms | p99 ms |', '|---|---|---|---|---|']
+    for key in ('latency', 'latency_events'):
+        la = result.get(key)
+        if not la:
+            continue
+        la = dict(la, executor=la.get('executor', 'single_threaded'))
+        lines += ['| {executor} | target published (includes the wait for the next tick, <= 1 '
+                  'period) | {samples} | {e2e_p50_ms:.3f} | {e2e_p99_ms:.3f} |'.format(**la),
+                  '| {executor} | start of the tick that used it (what the node adds) | '
+                  '{samples} | {tick_p50_ms:.3f} | {tick_p99_ms:.3f} |'.format(**la)]
+    for key in ('tick_rate', 'tick_rate_events'):
+        tr = result.get(key)
+        if not tr:
+            continue
+        lines += ['', 'Tick rate with 100 obstacles, {} executor: highest rate without missed '
+                  'ticks (within {:g} %, at least 2 ticks, of the expected count) **{:g} Hz**; '
+                  'most ticks per second reached **{:g}**'.format(
+                      tr.get('executor', 'single_threaded'), 100 * TICK_TOLERANCE,
+                      tr['max_rate_hz'], tr.get('capacity_hz', float('nan'))), '',
+                  '| tick rate Hz | expected ticks | ticks | ticks/s | ok |',
+                  '|---|---|---|---|---|']
+        lines += ['| {rate_hz:g} | {expected} | {ticks} | {ticks_per_s} | {ok} |'.format(**t)
+                  for t in tr['trials']]
     for key in ('pairs', 'pairs_events'):
         pr = result.get(key)
         if not pr:

@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Messages <-> core values: poses, paths, obstacle polygons, status, diagnostics, markers.
+"""
+Messages <-> core values: poses, paths, obstacle polygons, status, diagnostics, markers.
 
 Every input is checked here before any geometry touches it (design.md section 6: a NaN point
 looks free to shapely). A message that cannot be used raises :class:`BadInput` naming why.
@@ -22,6 +23,7 @@ import math
 from typing import Iterable, List, Mapping, Optional, Sequence, Tuple
 
 from builtin_interfaces.msg import Time
+from chase_planner.core.geometry import Point
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import (Point as PointMsg, Point32, PolygonInstanceStamped, Pose,
                                PoseStamped, Quaternion)
@@ -33,14 +35,13 @@ from shapely.ops import split, unary_union
 from std_msgs.msg import ColorRGBA, String
 from visualization_msgs.msg import Marker, MarkerArray
 
-from chase_planner.core.geometry import Point
-
 #: a quaternion shorter than this is "zero" (no orientation at all)
 MIN_QUATERNION_NORM = 1e-6
 
 
 class BadInput(ValueError):
-    """A message the nodes drop; ``kind`` says which counter it goes to.
+    """
+    A message the nodes drop; ``kind`` says which counter it goes to.
 
     :param kind: ``nonfinite``, ``quaternion``, ``frame`` or ``obstacle``
     :param message: one line for the log
@@ -56,7 +57,8 @@ def _frame(name: str) -> str:
 
 
 def check_frame(frame_id: str, expected: str, what: str) -> None:
-    """Raise :class:`BadInput` unless ``frame_id`` is ``expected``.
+    """
+    Raise :class:`BadInput` unless ``frame_id`` is ``expected``.
 
     :param frame_id: the message's frame
     :param expected: the node's ``frame_id``
@@ -70,7 +72,8 @@ def check_frame(frame_id: str, expected: str, what: str) -> None:
 # --- poses -----------------------------------------------------------------------------------
 
 def yaw_to_quaternion(yaw: float) -> Quaternion:
-    """Return the quaternion of a rotation by ``yaw`` about z.
+    """
+    Return the quaternion of a rotation by ``yaw`` about z.
 
     :param yaw: heading, radians, counter-clockwise from x
     """
@@ -83,7 +86,8 @@ def quaternion_to_yaw(q: Quaternion) -> float:
 
 
 def point_from_pose(msg: PoseStamped, frame_id: str, what: str = 'pose') -> Point:
-    """Return the (x, y) of a stamped pose after checking it.
+    """
+    Return the (x, y) of a stamped pose after checking it.
 
     :param msg: the pose
     :param frame_id: the frame it must be in
@@ -110,7 +114,8 @@ def pose(point: Sequence[float], yaw: float) -> Pose:
 
 def fill_pose_stamped(msg: PoseStamped, point: Sequence[float], yaw: float, frame_id: str,
                       stamp: Time) -> PoseStamped:
-    """Set a PoseStamped in place to ``point`` heading ``yaw`` (z, roll and pitch zero).
+    """
+    Set a PoseStamped in place to ``point`` heading ``yaw`` (z, roll and pitch zero).
 
     :param msg: the message to overwrite (a publisher serializes at ``publish``, so one
         message object can be reused every tick)
@@ -137,7 +142,8 @@ def fill_pose_stamped(msg: PoseStamped, point: Sequence[float], yaw: float, fram
 
 def pose_stamped(point: Sequence[float], yaw: float, frame_id: str, stamp: Time
                  ) -> PoseStamped:
-    """Return a new PoseStamped at ``point`` heading ``yaw``.
+    """
+    Return a new PoseStamped at ``point`` heading ``yaw``.
 
     :param point: position
     :param yaw: heading, radians
@@ -148,7 +154,8 @@ def pose_stamped(point: Sequence[float], yaw: float, frame_id: str, stamp: Time
 
 
 def heading(points: Sequence[Sequence[float]], default: float) -> float:
-    """Return the direction of the last non-zero segment of a polyline, else ``default``.
+    """
+    Return the direction of the last non-zero segment of a polyline, else ``default``.
 
     :param points: the polyline
     :param default: heading when the polyline does not move
@@ -163,7 +170,8 @@ def heading(points: Sequence[Sequence[float]], default: float) -> float:
 
 def path_msg(points: Sequence[Sequence[float]], frame_id: str, stamp: Time,
              yaw: float = 0.0) -> Path:
-    """Return a nav_msgs/Path through ``points``, each pose heading along its segment.
+    """
+    Return a nav_msgs/Path through ``points``, each pose heading along its segment.
 
     :param points: the polyline
     :param frame_id: frame
@@ -213,7 +221,8 @@ def polygons_of(geom: BaseGeometry) -> List[Polygon]:
 
 def obstacle_from_msg(msg: PolygonInstanceStamped, frame_id: str
                       ) -> Tuple[int, Tuple[Polygon, ...], bool]:
-    """Return ``(id, polygons, repaired)`` of one obstacle message.
+    """
+    Return ``(id, polygons, repaired)`` of one obstacle message.
 
     An empty polygon removes the id (``polygons`` is empty). A self-intersecting ring is
     repaired with ``make_valid`` (``repaired`` is True) and may give several polygons.
@@ -247,7 +256,8 @@ def obstacle_from_msg(msg: PolygonInstanceStamped, frame_id: str
 
 def obstacle_msg(oid: int, polygon: Optional[Polygon], frame_id: str, stamp: Time
                  ) -> PolygonInstanceStamped:
-    """Return the message of one hole-free obstacle, or of its removal (``polygon`` None).
+    """
+    Return the message of one hole-free obstacle, or of its removal (``polygon`` None).
 
     :param oid: the obstacle id
     :param polygon: a polygon without holes (its exterior ring is sent, unclosed)
@@ -275,7 +285,8 @@ def _cut(polygon: Polygon, line: LineString) -> Optional[List[Polygon]]:
 
 
 def split_holes(polygon: Polygon) -> List[Polygon]:
-    """Split a polygon with holes into hole-free pieces whose union is the polygon.
+    """
+    Split a polygon with holes into hole-free pieces whose union is the polygon.
 
     Each hole is cut open by a vertical (else horizontal) line through a point inside it; the
     pieces share the cut edges exactly, so their union is the original polygon.
@@ -302,7 +313,8 @@ def split_holes(polygon: Polygon) -> List[Polygon]:
 
 
 def obstacle_pieces(features: Iterable[Sequence[Polygon]]) -> List[Tuple[int, Polygon]]:
-    """Return ``(id, piece)`` for the hole-free pieces of an obstacle map's features.
+    """
+    Return ``(id, piece)`` for the hole-free pieces of an obstacle map's features.
 
     The first piece of feature ``i`` gets id ``i``; further pieces (more polygons of a
     MultiPolygon, pieces cut out of holes) get ids after the last feature, in order. The same
@@ -339,7 +351,8 @@ def status_msg(word: str) -> String:
 
 def diagnostics_msg(name: str, level: bytes, message: str, values: Mapping[str, object],
                     stamp: Time, hardware_id: str = '') -> DiagnosticArray:
-    """Return a DiagnosticArray with one status.
+    """
+    Return a DiagnosticArray with one status.
 
     :param name: status name (the node's fully qualified name)
     :param level: ``DiagnosticStatus.OK``, ``WARN`` or ``ERROR`` (bytes)
@@ -394,7 +407,8 @@ def markers_msg(frame_id: str, stamp: Time, obstacles: Optional[Sequence[Polygon
                 chaser: Optional[Sequence[float]], target: Optional[Sequence[float]],
                 chaser_trail: Sequence[Sequence[float]], target_trail: Sequence[Sequence[float]],
                 capture_radius: float = 0.3) -> MarkerArray:
-    """Return the RViz / Foxglove markers: obstacles, target, chaser and their trails.
+    """
+    Return the RViz / Foxglove markers: obstacles, target, chaser and their trails.
 
     :param frame_id: frame
     :param stamp: time stamp
@@ -441,7 +455,8 @@ def markers_msg(frame_id: str, stamp: Time, obstacles: Optional[Sequence[Polygon
 
 
 class ObstacleStore:
-    """The obstacle set a node keeps from a map file and the ``obstacles`` topic.
+    """
+    The obstacle set a node keeps from a map file and the ``obstacles`` topic.
 
     Topic obstacles are upserted by id; an empty polygon removes its id. A message that cannot
     be used changes nothing (the last valid set is kept). ``version`` grows on every change, so
@@ -459,7 +474,8 @@ class ObstacleStore:
         self.version += 1
 
     def apply(self, msg: PolygonInstanceStamped, frame_id: str) -> Optional[str]:
-        """Upsert or remove one obstacle message.
+        """
+        Upsert or remove one obstacle message.
 
         :param msg: the message
         :param frame_id: the frame it must be in

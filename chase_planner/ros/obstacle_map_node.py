@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""The obstacle_map node: publishes a GeoJSON map's obstacles on ``obstacles``.
+"""
+The obstacle_map node: publishes a GeoJSON map's obstacles on ``obstacles``.
 
 One PolygonInstanceStamped per hole-free piece (a polygon with holes is cut into pieces whose
 union is the polygon), reliable and transient local with a depth of at least the piece count,
@@ -23,21 +24,21 @@ replaces the set: ids of the old set that the new one lacks are removed with emp
 import sys
 from typing import Dict, List, Optional, Tuple
 
+from chase_planner.errors import UsageError
+from chase_planner.ros import conversions as conv
+from chase_planner.ros import qos
+from chase_planner.ros.params import (OBSTACLE_MAP_SPECS, ObstacleMapParams, ParamError,
+                                      ParameterSet)
 from geometry_msgs.msg import PolygonInstanceStamped
 import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from shapely.geometry import Polygon
 
-from chase_planner.errors import UsageError
-from chase_planner.ros import conversions as conv
-from chase_planner.ros import qos
-from chase_planner.ros.params import (OBSTACLE_MAP_SPECS, ObstacleMapParams, ParamError,
-                                      ParameterSet)
-
 
 def load_pieces(path: str) -> List[Tuple[int, Polygon]]:
-    """Return the ``(id, hole-free piece)`` list of a map file ('' gives none).
+    """
+    Return the ``(id, hole-free piece)`` list of a map file ('' gives none).
 
     :param path: the GeoJSON file
     :raises ParamError: the file cannot be read or is not a valid map (one line)
@@ -53,7 +54,8 @@ def load_pieces(path: str) -> List[Tuple[int, Polygon]]:
 
 
 class ObstacleMapNode(Node):
-    """Publish the obstacles of ``map_file``.
+    """
+    Publish the obstacles of ``map_file``.
 
     :param node_name: node name
     :param kwargs: passed to :class:`rclpy.node.Node`

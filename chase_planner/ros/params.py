@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Node parameters in one place: a table of specs per node, a frozen dataclass per node.
+"""
+Node parameters in one place: a table of specs per node, a frozen dataclass per node.
 
 Each node declares its table with :class:`ParameterSet`: every parameter gets its default and a
 ParameterDescriptor (description, range, read-only where a change at run time makes no sense).
@@ -27,14 +28,13 @@ import math
 from typing import (Any, Callable, Dict, Generic, List, Mapping, Optional, Sequence, Tuple,
                     TypeVar)
 
+from chase_planner.core.target import MOTIONS
+from chase_planner.errors import UsageError
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 SetParametersResult)
 from rclpy.exceptions import ParameterException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-
-from chase_planner.core.target import MOTIONS
-from chase_planner.errors import UsageError
 
 _BIG = 1e6
 
@@ -45,7 +45,8 @@ class ParamError(UsageError):
 
 @dataclass(frozen=True)
 class Spec:
-    """One parameter: name, default (its type is the parameter's type), description, range.
+    """
+    One parameter: name, default (its type is the parameter's type), description, range.
 
     :param name: parameter name (design.md section 4)
     :param default: default value; bool, int, float, str or a list of floats
@@ -313,7 +314,8 @@ def _coerce_override(overrides: Dict[str, Parameter], spec: Spec) -> None:
 
 
 def declare(node: Node, specs: Sequence[Spec]) -> Dict[str, Any]:
-    """Declare every parameter of ``specs`` on ``node`` and return the values.
+    """
+    Declare every parameter of ``specs`` on ``node`` and return the values.
 
     :param node: the node
     :param specs: the parameter table
@@ -342,7 +344,8 @@ def declare(node: Node, specs: Sequence[Spec]) -> Dict[str, Any]:
 
 
 class ParameterSet(Generic[T]):
-    """The declared parameters of one node, loaded into a frozen dataclass and kept valid.
+    """
+    The declared parameters of one node, loaded into a frozen dataclass and kept valid.
 
     :param node: the node
     :param specs: the parameter table

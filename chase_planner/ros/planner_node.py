@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""The planner node: senses the target every tick, runs one core tick, publishes the result.
+"""
+The planner node: senses the target every tick, runs one core tick, publishes the result.
 
 A thin node: it converts messages, calls :class:`chase_planner.core.pursuit.Pursuer` and
 publishes. Topics, QoS and parameters are those of design.md section 4.
@@ -24,6 +25,13 @@ import sys
 import time
 from typing import Dict, List, Optional, Tuple
 
+from chase_planner.core.geometry import Point
+from chase_planner.core.pursuit import PlannerConfig, Pursuer, Status, TickResult
+from chase_planner.core.world import World
+from chase_planner.errors import UsageError
+from chase_planner.ros import conversions as conv
+from chase_planner.ros import qos
+from chase_planner.ros.params import ParamError, ParameterSet, PLANNER_SPECS, PlannerParams
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import PolygonInstanceStamped, PoseStamped
 from nav_msgs.msg import Path
@@ -34,14 +42,6 @@ from rclpy.time import Time
 from shapely.geometry import Polygon
 from std_msgs.msg import String
 from visualization_msgs.msg import MarkerArray
-
-from chase_planner.core.geometry import Point
-from chase_planner.core.pursuit import PlannerConfig, Pursuer, Status, TickResult
-from chase_planner.core.world import World
-from chase_planner.errors import UsageError
-from chase_planner.ros import conversions as conv
-from chase_planner.ros import qos
-from chase_planner.ros.params import ParamError, ParameterSet, PLANNER_SPECS, PlannerParams
 
 #: markers are published at most this often, Hz (and only while someone listens)
 MARKER_RATE = 10.0
@@ -54,7 +54,8 @@ LATE_FACTOR = 1.5
 
 
 def load_map_polygons(path: str) -> List[Polygon]:
-    """Return the polygons of a GeoJSON map file ('' gives none).
+    """
+    Return the polygons of a GeoJSON map file ('' gives none).
 
     :param path: the file
     :raises ParamError: the file cannot be read or is not a valid map (one line)
@@ -77,7 +78,8 @@ def planner_config(p: PlannerParams) -> PlannerConfig:
 
 
 class PlannerNode(Node):
-    """Chase the target published on ``target/pose`` around the obstacles.
+    """
+    Chase the target published on ``target/pose`` around the obstacles.
 
     :param node_name: node name
     :param kwargs: passed to :class:`rclpy.node.Node` (``context``, ``namespace``,

@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Quality-of-service profiles of the package's topics (design.md section 4).
+"""
+Quality-of-service profiles of the package's topics (design.md section 4).
 
 One place for every profile, so the nodes, the recorder and the tests agree. Publishers and
 subscribers of one topic must be compatible: a best-effort subscriber accepts any publisher, a
@@ -39,7 +40,8 @@ def _profile(depth: int, reliable: bool = True, latched: bool = False) -> QoSPro
 
 
 def obstacles_qos(depth: int = OBSTACLE_DEPTH) -> QoSProfile:
-    """Return the profile of ``obstacles``: reliable, transient local, keep last ``depth``.
+    """
+    Return the profile of ``obstacles``: reliable, transient local, keep last ``depth``.
 
     :param depth: history depth, at least the number of obstacles
     :return: the profile

@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""The target_emulator node: moves a target with the core's motion models, publishes its pose.
+"""
+The target_emulator node: moves a target with the core's motion models, publishes its pose.
 
 The step per tick is ``max_speed / rate``. The target avoids the obstacles of ``map_file`` and
 of the ``obstacles`` topic, stays inside ``bounds`` and, with ``stop_on_capture``, stands still
@@ -23,12 +24,6 @@ it).
 import sys
 from typing import List, Optional
 
-from geometry_msgs.msg import PolygonInstanceStamped, PoseStamped
-import rclpy
-from rclpy.executors import ExternalShutdownException
-from rclpy.node import Node
-from std_msgs.msg import String
-
 from chase_planner.core.geometry import Point
 from chase_planner.core.target import make_motion, Motion
 from chase_planner.core.world import World
@@ -37,10 +32,16 @@ from chase_planner.ros import conversions as conv
 from chase_planner.ros import qos
 from chase_planner.ros.params import EMULATOR_SPECS, EmulatorParams, ParamError, ParameterSet
 from chase_planner.ros.planner_node import load_map_polygons
+from geometry_msgs.msg import PolygonInstanceStamped, PoseStamped
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from std_msgs.msg import String
 
 
 class TargetEmulatorNode(Node):
-    """Publish a moving target on ``target/pose``.
+    """
+    Publish a moving target on ``target/pose``.
 
     :param node_name: node name
     :param kwargs: passed to :class:`rclpy.node.Node`
