@@ -24,7 +24,8 @@ share = os.path.join('share', package_name)
 
 
 def config_files():
-    """Return data_files entries for everything under config/, keeping the tree.
+    """
+    Return data_files entries for everything under config/, keeping the tree.
 
     :returns: list of ``(install_dir, [files])``, one entry per directory holding files
     """

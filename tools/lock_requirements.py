@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Pin every package of requirements*.in, for several Python versions at once.
+"""
+Pin every package of requirements*.in, for several Python versions at once.
 
 Usage (from the repository root; one interpreter per supported Python minor version)::
 
@@ -44,7 +45,8 @@ class LockError(Exception):
 
 
 def canonical(name):
-    """Return the PEP 503 normalised form of a distribution name.
+    """
+    Return the PEP 503 normalised form of a distribution name.
 
     :param name: distribution name as found in metadata
     :returns: lower-case name with runs of ``-_.`` replaced by ``-``
@@ -53,7 +55,8 @@ def canonical(name):
 
 
 def resolve(python, requirement_files, workdir):
-    """Resolve requirement files with pip in a fresh virtual environment of ``python``.
+    """
+    Resolve requirement files with pip in a fresh virtual environment of ``python``.
 
     :param python: interpreter that owns the throw-away virtual environment
     :param requirement_files: paths passed to pip as ``-r``
@@ -88,7 +91,8 @@ def resolve(python, requirement_files, workdir):
 
 
 def pin_lines(names, per_python):
-    """Build ``name==version [; marker]`` lines.
+    """
+    Build ``name==version [; marker]`` lines.
 
     :param names: canonical names to pin
     :param per_python: list of ``(python_minor, {name: version})``, sorted by Python version
@@ -120,7 +124,8 @@ def pin_lines(names, per_python):
 
 
 def write(path, source, minors, lines):
-    """Write one lock file.
+    """
+    Write one lock file.
 
     :param path: output path
     :param source: the ``.in`` file it was generated from
@@ -135,7 +140,8 @@ def write(path, source, minors, lines):
 
 
 def main(argv=None):
-    """Lock the requirement files; return the exit code.
+    """
+    Lock the requirement files; return the exit code.
 
     :param argv: interpreters to resolve for (default: ``sys.argv[1:]``)
     :returns: 0 on success, 2 on bad input or a failed resolution
