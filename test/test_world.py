@@ -17,9 +17,10 @@
 import math
 
 from chase_planner.core.world import World
+import numpy as np
 import pytest
 import shapely
-from shapely.geometry import box, Polygon
+from shapely.geometry import box, LineString, Polygon
 
 SQUARE = box(0, 0, 2, 2)
 U_SHAPE = Polygon([(0, 0), (6, 0), (6, 4), (4, 4), (4, 1), (2, 1), (2, 4), (0, 4)])
@@ -140,3 +141,29 @@ def test_nan_point_is_an_error_not_free_space():
 def test_world_refuses_invalid_polygons(bad):
     with pytest.raises(ValueError):
         World([bad])
+
+
+def test_spatial_index_agrees_with_brute_force_in_a_large_world():
+    """Above the scan limit queries go through kept STRtree neighbourhoods; same answers."""
+    rng = np.random.default_rng(5)
+    polys = [box(x, y, x + w, y + h) for x, y, w, h in
+             zip(rng.uniform(0, 60, 300), rng.uniform(0, 60, 300),
+                 rng.uniform(0.3, 2, 300), rng.uniform(0.3, 2, 300))]
+    w = World(polys)
+    assert len(w.obstacles) > World._SCAN_LIMIT
+    union = shapely.union_all(polys)
+    shrunk = union.buffer(-1e-6)
+    p = np.array([30.0, 30.0])
+    while not w.is_free(tuple(p)):
+        p += 0.37
+    for _ in range(400):              # a walk, so kept neighbourhoods are reused and replaced
+        q = p + rng.uniform(-1.5, 1.5, 2)
+        a, b = tuple(p), tuple(q)
+        assert w.is_free(b) == (not shrunk.contains(shapely.Point(b)))
+        entry = w.first_entry(a, b)
+        crosses = shrunk.intersects(LineString([a, b]))
+        assert (entry is not None) == crosses
+        if entry is not None:
+            assert union.boundary.distance(shapely.Point(entry.point)) < 1e-7
+        if w.is_free(b):
+            p = q

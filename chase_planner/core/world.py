@@ -150,7 +150,8 @@ class World:
         self._bbox = (shapely.bounds(self._geoms) if self.obstacles
                       else np.empty((0, 4), dtype=float))
         self._bbox_list = [tuple(float(v) for v in row) for row in self._bbox]
-        sizes = np.maximum(self._bbox[:, 2] - self._bbox[:, 0], self._bbox[:, 3] - self._bbox[:, 1])
+        b = self._bbox
+        sizes = np.maximum(b[:, 2] - b[:, 0], b[:, 3] - b[:, 1])
         self._size = float(np.median(sizes)) if len(sizes) else 1.0
         self._hoods: List[tuple] = []
         self._boundaries = [p.boundary for p in self.obstacles]
@@ -293,7 +294,8 @@ class World:
             t = self._entry_on(int(i), a, b, line)
             if t is not None and (best is None or t < best.distance):
                 f = t / line.length
-                best = Entry(int(i), (a[0] + f * (b[0] - a[0]), a[1] + f * (b[1] - a[1])), t)
+                best = Entry(int(i), (float(a[0] + f * (b[0] - a[0])),
+                                      float(a[1] + f * (b[1] - a[1]))), t)
         return best
 
     def segment_free(self, a: Point, b: Point, index: Optional[int] = None) -> bool:
