@@ -189,12 +189,15 @@ def test_bad_target_dropped_last_good_kept(probe, bad, counter):
     assert 'TARGET_LOST' not in probe.words()
 
 
-def test_target_in_other_frame_dropped(probe):
+def test_target_in_other_frame_dropped(probe, capfd):
     planner = probe.planner(tick_rate=50.0)
     assert probe.publish_until(probe.target_pub, pose_msg(5.0, 0.0, frame='odom'),
-                               lambda: planner.counts['rejected_target_frame'] >= 3)
+                               lambda: planner.counts['rejected_target_frame'] >= 10)
     assert planner.pursuer.position == (0.0, 0.0)
     assert probe.words() == ['IDLE']
+    warnings = [line for line in capfd.readouterr().err.splitlines() if 'dropped' in line]
+    assert warnings and all("'odom'" in w and "'map'" in w for w in warnings)
+    assert len(warnings) < planner.counts['rejected_target_frame']  # throttled
 
 
 def test_target_timeout_holds_then_resumes(probe):
@@ -214,7 +217,7 @@ def test_target_timeout_holds_then_resumes(probe):
     assert probe.words()[-3:] == ['CHASING', 'TARGET_LOST', 'CHASING']
 
 
-def test_bad_obstacles_keep_last_valid_set(probe):
+def test_bad_obstacles_keep_last_valid_set(probe, capfd):
     planner = probe.planner(tick_rate=50.0)
     square = [(10.0, -1.0), (12.0, -1.0), (12.0, 1.0), (10.0, 1.0)]
     probe.obstacle_pub.publish(obstacle_msg(1, square))
@@ -225,6 +228,8 @@ def test_bad_obstacles_keep_last_valid_set(probe):
                 obstacle_msg(1, [(0.0, 0.0), (1.0, 1.0), (1.0, 1.0)], frame='odom')):
         probe.obstacle_pub.publish(bad)
     assert probe.spin_until(lambda: planner.counts['rejected_obstacles'] == 4)
+    err = capfd.readouterr().err
+    assert err.count('obstacle 1 rejected') == 2 and 'obstacle 2 rejected' in err
     spin_for(probe.executor, 0.1)
     assert planner.obstacle_ids == [1]
     assert len(planner.world.obstacles) == 1
