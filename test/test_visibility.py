@@ -20,8 +20,9 @@ import math
 
 from hypothesis import given, HealthCheck, settings, strategies as st
 import pytest
+import shapely
 from shapely.affinity import rotate, translate
-from shapely.geometry import box, Polygon
+from shapely.geometry import box, LineString, Polygon
 
 from chase_planner.core.avoidance.visibility import shortest_path, VisibilityGraph
 from chase_planner.core.geometry import dist, polyline_length
@@ -45,13 +46,30 @@ KNOWN = {
     # inside an L-shaped hole: bend at the hole's inner corner (a convex corner of the ring)
     'l_hole': ([L_HOLE], (9, 1), (1, 9), 2 * math.sqrt(50)),
     # overlapping pieces merge into one obstacle whose outline is the detour
+    # a piece's edge runs on along the union's boundary and then through its interior (where
+    # the box overlaps it): the straight cut along that old edge is not a path
+    'merged_edge': ([box(0, 0, 1, 1), box(0, 1, 1, 2),
+                     Polygon([(2.543, -0.686), (-0.057, 0.209), (-0.668, -1.564),
+                              (1.932, -2.459)])], (2, 0), (-1, 0), 1 + 2 * math.sqrt(5)),
     'overlap': ([box(-1, -1, 1, 1), box(0.5, -3, 1.5, 0)], (-3, 0), (3, -2.5),
                 None),
 }
 
 
 def brute_force_length(world, a, b):
-    """Dijkstra over every pair of vertices (and a, b) joined by a World.segment_free edge."""
+    """Dijkstra over every pair of vertices (and a, b) joined by a free segment.
+
+    Free means: it meets no obstacle shrunk by 1e-6 (independent of the World's predicates and
+    of the method's own bulk test).
+    """
+    shrunk = [o.buffer(-1e-6) for o in world.obstacles]
+    for o in shrunk:
+        shapely.prepare(o)
+
+    def free(p, q):
+        seg = LineString([p, q]) if p != q else shapely.Point(p)
+        return not any(o.intersects(seg) for o in shrunk)
+
     pts = [a, b]
     for i in range(len(world.obstacles)):
         for r in range(world.ring_count(i)):
@@ -67,7 +85,7 @@ def brute_force_length(world, a, b):
         if u == 1:
             return d
         for v in range(len(pts)):
-            if v in done or not world.segment_free(pts[u], pts[v]):
+            if v in done or not free(pts[u], pts[v]):
                 continue
             nd = d + dist(pts[u], pts[v])
             if nd < best.get(v, math.inf):
