@@ -260,3 +260,20 @@ def test_emulator_waypoints(context, executor):
     assert spin_until(executor, lambda: visited((1.0, 1.0)))
     assert visited((1.0, 0.0))
     assert all(xy(m)[1] >= -1e-9 and xy(m)[0] <= 1.0 + 1e-9 for m in poses)
+
+
+def test_emulator_survives_a_failing_step(context, executor, monkeypatch):
+    emulator, poses, _, _ = _emulator_rig(context, executor, rate=100.0, max_speed=10.0)
+    assert spin_until(executor, lambda: len({xy(m) for m in poses}) > 3)
+
+    def failing():
+        raise RuntimeError('GEOS exploded')
+
+    monkeypatch.setattr(emulator.motion, 'step', failing)
+    held = emulator.position
+    poses.clear()
+    assert spin_until(executor, lambda: len(poses) >= 10)
+    assert {xy(m) for m in poses} == {held}
+    monkeypatch.undo()
+    poses.clear()
+    assert spin_until(executor, lambda: len({xy(m) for m in poses}) > 3)

@@ -336,3 +336,17 @@ def test_markers_published_when_subscribed(probe):
     assert {'obstacles', 'chaser', 'target', 'trails'} <= ns
     obstacle_markers = [m for arr in markers for m in arr.markers if m.ns == 'obstacles']
     assert obstacle_markers[0].points
+
+
+def test_exception_while_publishing_is_caught(probe, monkeypatch):
+    planner = probe.planner(tick_rate=100.0, chaser_speed=2.0, target_timeout=60.0)
+    probe.target = (4.0, 0.0)
+    assert probe.spin_until(lambda: planner.pursuer.position[0] > 0.2)
+
+    def failing(*args):
+        raise ValueError('bad marker')
+
+    monkeypatch.setattr(planner, '_publish_markers', failing)
+    assert probe.spin_until(lambda: planner.counts['tick_errors'] >= 5)
+    monkeypatch.undo()
+    assert probe.spin_until(lambda: 'CAPTURED' in probe.words())

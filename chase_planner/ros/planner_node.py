@@ -255,8 +255,8 @@ class PlannerNode(Node):
             self._counts['world_errors'] += 1
             self.get_logger().error(f'obstacle set not usable, keeping the last one: {exc!r}')
             return
-        self._world = world
         self._pursuer.set_world(world)
+        self._world = world
 
     def _on_tick(self) -> None:
         start = time.perf_counter()
@@ -274,23 +274,26 @@ class PlannerNode(Node):
         try:
             self._update_world()
             if self._feedback is not None:
-                self._pursuer.set_position(self._feedback)
-                self._feedback = None
-            result = self._pursuer.tick(self._fresh_target(now))
+                feedback, self._feedback = self._feedback, None
+                self._pursuer.set_position(feedback)
+            self._publish(self._pursuer.tick(self._fresh_target(now)), stamp)
         except Exception as exc:  # noqa: B902  (a failing tick must not stop the node)
             self._counts['tick_errors'] += 1
             self.get_logger().error(f'tick failed, holding position: {exc!r}',
                                     throttle_duration_sec=1.0)
             self._publish_hold(stamp)
-        else:
-            self._publish(result, stamp)
         self._tick_times.append(time.perf_counter() - start)
 
     def _publish_hold(self, stamp) -> None:
         c = self._pursuer.position
         frame = self.params.frame_id
-        self._cmd_pub.publish(conv.fill_pose_stamped(self._cmd_msg, c, self._yaw, frame, stamp))
-        self._path_pub.publish(self._path_writer.write([c], frame, stamp, self._yaw))
+        try:
+            self._cmd_pub.publish(conv.fill_pose_stamped(PoseStamped(), c, self._yaw, frame,
+                                                         stamp))
+            self._path_pub.publish(conv.path_msg([c], frame, stamp, self._yaw))
+        except Exception as exc:  # noqa: B902  (the node keeps running whatever happens)
+            self.get_logger().error(f'cannot publish the holding command: {exc!r}',
+                                    throttle_duration_sec=1.0)
 
     def _publish(self, r: TickResult, stamp) -> None:
         frame = self.params.frame_id

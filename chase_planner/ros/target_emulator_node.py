@@ -144,7 +144,11 @@ class TargetEmulatorNode(Node):
                                         f'{exc!r}')
         before = self._motion.position
         if not (self.params.stop_on_capture and self._captured):
-            self._motion.step()
+            try:
+                self._motion.step()
+            except Exception as exc:  # noqa: B902  (a failing step must not stop the node)
+                self.get_logger().error(f'target step failed, target stays: {exc!r}',
+                                        throttle_duration_sec=1.0)
         after = self._motion.position
         self._yaw = conv.heading((before, after), self._yaw)
         self._pub.publish(conv.fill_pose_stamped(self._msg, after, self._yaw,
