@@ -1,0 +1,410 @@
+# Copyright 2026 chase_planner developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""The method comparison benchmark (issue 6): every method on the same worlds, seeds and ticks.
+
+Scenario suite: every map in ``config/maps/`` (its scenario member gives the chaser, target and
+target bounds; the enclosure also without the reachability guard, so that the methods' own
+verdicts are measured) and seeded random worlds (:mod:`chase_planner.bench.worlds`), convex and
+concave, 10 to 1,000 overlapping obstacles. Every scenario runs with the same seeds for every
+method; the target walks the paper's random walk (eqs. 1-2).
+
+Per method and scenario: capture rate, ticks to capture (median, p90), chaser path length over
+``visibility``'s on the same seed, unreachability verdicts (correct / wrong / missed), planning
+time per tick (p50, p99, mean) and peak traced memory of one run. Runs are spread over worker
+processes; times are per tick, measured by :func:`chase_planner.core.sim.run_sim`.
+"""
+
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, field
+import logging
+import math
+import os
+from pathlib import Path
+import platform
+import sys
+import time
+import tracemalloc
+from typing import Any, Dict, List, Optional, Sequence, Tuple
+
+import numpy as np
+
+from chase_planner.bench.worlds import random_scenario
+from chase_planner.core.pursuit import PlannerConfig
+from chase_planner.core.sim import run_sim
+from chase_planner.core.target import make_motion
+from chase_planner.core.world import World
+
+_LOG = logging.getLogger(__name__)
+
+#: the methods compared, the paper's two first
+METHODS = ('shortest_leap', 'iterative_recovery', 'bug0', 'bug1', 'bug2', 'visibility',
+           'dstar_lite')
+#: chaser step h, target step a, capture radius eps (metres per tick / metres)
+H, A, CAPTURE = 0.5, 0.3, 0.3
+#: D* Lite's grid resolution, metres (fine enough to capture: see the capture rates)
+GRID = 0.25
+#: the paper's Table 1, milliseconds: obstacles -> (Shortest Leap, Iterative Recovery)
+PAPER_TABLE1 = {1: (210, 189), 2: (249, 294), 3: (324, 351), 4: (506, 513), 5: (667, 778),
+                6: (1220, 1061), 7: (1420, 1568), 8: (1951, 2027)}
+COUNTS_FULL = (10, 30, 100, 300, 1000)
+COUNTS_QUICK = (10, 100)
+
+
+@dataclass(frozen=True)
+class Job:
+    """One seed of one scenario, run for every method on the same World."""
+
+    scenario: str
+    seed: int
+    map_path: Optional[str] = None
+    count: int = 0
+    kind: str = ''
+    guard: bool = True
+    max_ticks: int = 600
+    memory: bool = False
+    methods: Tuple[str, ...] = METHODS
+
+
+@dataclass
+class Row:
+    """One run: a method on one seed of one scenario."""
+
+    scenario: str
+    seed: int
+    method: str
+    outcome: str
+    ticks: int
+    distance: float
+    reachable: bool
+    obstacles: int
+    times: np.ndarray = field(repr=False)
+    peak_mb: Optional[float] = None
+
+
+def _load(job: Job):
+    if job.map_path is not None:
+        from chase_planner.io.maps import load_map
+        md = load_map(job.map_path)
+        sc = md.scenario
+        polys = md.polygons()
+        return polys, tuple(sc.chaser), tuple(sc.target), sc.bounds
+    rs = random_scenario(job.count, job.kind, job.seed)
+    return list(rs.polygons), rs.chaser, rs.target, rs.bounds
+
+
+def _config(method: str, guard: bool) -> PlannerConfig:
+    return PlannerConfig(method=method, chaser_step=H, capture_radius=CAPTURE,
+                         reachability_guard=guard, grid_resolution=GRID)
+
+
+def run_job(job: Job) -> List[Row]:
+    """Run every method of ``job`` on its World; return one row per method."""
+    polys, chaser, target, bounds = _load(job)
+    world = World(polys)
+    reachable = world.same_region(chaser, target)
+    rows = []
+    for method in job.methods:
+        # robot radius 0: the target sees the same obstacles as the chaser
+        motion = make_motion('random_walk', target, A, world, bounds, job.seed)
+        res = run_sim(world, _config(method, job.guard), chaser, motion, job.max_ticks)
+        s = res.summary()
+        rows.append(Row(job.scenario, job.seed, method, res.outcome, res.ticks,
+                        float(s['chaser_distance']), reachable, len(polys),
+                        np.asarray(res.tick_seconds, dtype=np.float64)))
+    if job.memory:
+        for row in rows:
+            fresh = World(polys)  # caches (graph, grid) are built inside the traced run
+            motion = make_motion('random_walk', target, A, fresh, bounds, job.seed)
+            tracemalloc.start()
+            try:
+                run_sim(fresh, _config(row.method, job.guard), chaser, motion, job.max_ticks)
+                row.peak_mb = tracemalloc.get_traced_memory()[1] / 2**20
+            finally:
+                tracemalloc.stop()
+    return rows
+
+
+def _maps_dir() -> Path:
+    here = Path(__file__).resolve().parents[2] / 'config' / 'maps'
+    if here.is_dir():
+        return here
+    try:  # installed: share/chase_planner/config/maps
+        from ament_index_python.packages import get_package_share_directory
+        return Path(get_package_share_directory('chase_planner')) / 'config' / 'maps'
+    except Exception:  # pragma: no cover - no ament index
+        return here
+
+
+def suite(quick: bool) -> List[Job]:
+    """Return the jobs of the full suite (or the quick one)."""
+    seeds = range(5 if quick else 30)
+    jobs: List[Job] = []
+    maps = sorted(_maps_dir().glob('*.geojson'))
+    for path in maps:
+        name = path.stem
+        if quick and name.startswith('table1_') and name not in ('table1_1', 'table1_8'):
+            continue
+        for s in seeds:
+            jobs.append(Job(name, s, map_path=str(path), memory=(s == 0)))
+        if name == 'enclosure':
+            for s in seeds:
+                jobs.append(Job('enclosure (no guard)', s, map_path=str(path), guard=False,
+                                max_ticks=300, memory=False))
+    for count in (COUNTS_QUICK if quick else COUNTS_FULL):
+        for kind in ('convex', 'concave'):
+            for s in seeds:
+                jobs.append(Job(f'random {kind} {count}', s, count=count, kind=kind,
+                                memory=(s == 0)))
+    return jobs
+
+
+# --- statistics ------------------------------------------------------------------------------
+
+def _pct(values: Sequence[float], q: float) -> float:
+    return float(np.percentile(values, q)) if len(values) else math.nan
+
+
+def aggregate(rows: List[Row]) -> Dict[str, Any]:
+    """Return per (scenario, method) statistics and the cross-method summaries."""
+    ref = {(r.scenario, r.seed): r for r in rows if r.method == 'visibility'}
+    by: Dict[Tuple[str, str], List[Row]] = {}
+    for r in rows:
+        by.setdefault((r.scenario, r.method), []).append(r)
+    stats: Dict[str, Dict[str, Any]] = {}
+    for (scen, method), rs in sorted(by.items()):
+        cap = [r for r in rs if r.outcome == 'captured']
+        ratios = []
+        for r in cap:
+            v = ref.get((scen, r.seed))
+            if v is not None and v.outcome == 'captured' and v.distance > 0:
+                ratios.append(r.distance / v.distance)
+        times = np.concatenate([r.times for r in rs]) * 1e3 if rs else np.zeros(0)
+        unreach = [r for r in rs if not r.reachable]
+        reach = [r for r in rs if r.reachable]
+        peaks = [r.peak_mb for r in rs if r.peak_mb is not None]
+        stats.setdefault(scen, {})[method] = {
+            'runs': len(rs), 'captured': len(cap),
+            'capture_rate': len(cap) / len(rs) if rs else math.nan,
+            'ticks_median': _pct([r.ticks for r in cap], 50),
+            'ticks_p90': _pct([r.ticks for r in cap], 90),
+            'path_ratio_median': _pct(ratios, 50), 'path_ratio_p90': _pct(ratios, 90),
+            'verdicts_correct': sum(r.outcome == 'unreachable' for r in unreach),
+            'verdicts_missed': sum(r.outcome != 'unreachable' for r in unreach),
+            'verdicts_wrong': sum(r.outcome == 'unreachable' for r in reach),
+            'unreachable_runs': len(unreach),
+            'timeouts': sum(r.outcome == 'timeout' for r in rs),
+            'tick_ms_p50': _pct(times, 50), 'tick_ms_p99': _pct(times, 99),
+            'tick_ms_mean': float(times.mean()) if len(times) else math.nan,
+            'run_ms_median': _pct([float(r.times.sum()) * 1e3 for r in rs], 50),
+            'peak_mb': max(peaks) if peaks else math.nan,
+            'obstacles': rs[0].obstacles,
+        }
+    return stats
+
+
+def _goals(stats: Dict[str, Dict[str, Any]]) -> List[Dict[str, Any]]:
+    goals = []
+    for kind in ('convex', 'concave'):
+        scen = f'random {kind} 100'
+        if scen not in stats:
+            continue
+        s = stats[scen]
+        for q in ('tick_ms_p50', 'tick_ms_mean', 'tick_ms_p99'):
+            ratio = s['visibility'][q] / s['shortest_leap'][q]
+            goals.append({'goal': f'visibility <= 3x shortest_leap per tick, {scen}, {q[8:]}',
+                          'measured': f'{ratio:.2f}x', 'met': ratio <= 3.0})
+    worst: Dict[str, Tuple[float, str]] = {}
+    for scen, s in stats.items():
+        d = s.get('dstar_lite')
+        if d is None or not d['captured'] or d['capture_rate'] < 0.9:
+            continue
+        for m, v in s.items():
+            if m == 'dstar_lite' or not v['tick_ms_mean'] > 0:
+                continue
+            ratio = d['tick_ms_mean'] / v['tick_ms_mean']
+            if m not in worst or ratio < worst[m][0]:
+                worst[m] = (ratio, scen)
+    for m in METHODS:
+        if m in worst:
+            ratio, scen = worst[m]
+            goals.append({'goal': f'{m} >= 100x cheaper per tick (mean) than dstar_lite '
+                                  f'(grid {GRID} m) in every scenario it captures in',
+                          'measured': f'{ratio:.1f}x at worst ({scen})', 'met': ratio >= 100})
+    return goals
+
+
+# --- report ----------------------------------------------------------------------------------
+
+def _f(v: float, fmt: str = '.2f') -> str:
+    return '-' if v is None or (isinstance(v, float) and math.isnan(v)) else format(v, fmt)
+
+
+def _plots(stats: Dict[str, Dict[str, Any]], rows: List[Row], out_dir: Path) -> List[str]:
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    names = []
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    data = [[r.ticks for r in rows if r.method == m and r.outcome == 'captured'
+             and r.scenario.startswith('random')] for m in METHODS]
+    ax.boxplot([d if d else [np.nan] for d in data], showfliers=False)
+    ax.set_xticks(range(1, len(METHODS) + 1), METHODS, rotation=20)
+    ax.set_ylabel('ticks to capture (captured runs)')
+    ax.set_title('Ticks to capture, random worlds (all counts and kinds)')
+    fig.tight_layout()
+    p = out_dir / 'bench_methods_ticks.png'
+    fig.savefig(p, dpi=110)
+    plt.close(fig)
+    names.append(p.name)
+    fig, ax = plt.subplots(figsize=(7, 5))
+    counts = sorted({v['obstacles'] for k, s in stats.items() if k.startswith('random')
+                     for v in s.values()})
+    for m in METHODS:
+        ys = []
+        for c in counts:
+            vals = [s[m]['tick_ms_mean'] for k, s in stats.items()
+                    if k.startswith('random') and m in s and s[m]['obstacles'] == c]
+            ys.append(float(np.mean(vals)) if vals else np.nan)
+        ax.plot(counts, ys, marker='o', label=m)
+    ax.set_xscale('log')
+    ax.set_yscale('log')
+    ax.set_xlabel('obstacles (before the union)')
+    ax.set_ylabel('planning time per tick, mean (ms)')
+    ax.set_title('Time per tick against obstacle count (random worlds)')
+    ax.grid(True, which='both', alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    p = out_dir / 'bench_methods_time_vs_obstacles.png'
+    fig.savefig(p, dpi=110)
+    plt.close(fig)
+    names.append(p.name)
+    return names
+
+
+def to_markdown(result: Dict[str, Any]) -> str:
+    """Return the report section of a :func:`run_methods_bench` result."""
+    stats = result['stats']
+    lines = ['## Methods: the paper\'s two against Bug0/1/2, visibility and D* Lite', '',
+             f'Command: `{result["command"]}`; {result["seconds"]:.0f} s on {result["machine"]}.'
+             f' h = {H} m, a = {A} m, eps = {CAPTURE} m, D* Lite grid {GRID} m, '
+             f'{result["seeds"]} seeds per scenario, same seeds for every method.', '']
+    lines += ['### Goals', '', '| goal | measured | met |', '|---|---|---|']
+    for g in result['goals']:
+        lines.append(f'| {g["goal"]} | {g["measured"]} | {"yes" if g["met"] else "**no**"} |')
+    lines += ['', '### Overall (random worlds)', '',
+              '| method | capture rate | ticks median | path / visibility median | '
+              'tick ms p50 | tick ms p99 | timeouts |', '|---|---|---|---|---|---|---|']
+    for m in METHODS:
+        ss = [s[m] for k, s in stats.items() if k.startswith('random') and m in s]
+        if not ss:
+            continue
+        runs = sum(s['runs'] for s in ss)
+        cap = sum(s['captured'] for s in ss)
+        lines.append(f'| {m} | {cap / runs:.2f} | '
+                     f'{_f(float(np.nanmedian([s["ticks_median"] for s in ss])), ".0f")} | '
+                     f'{_f(float(np.nanmedian([s["path_ratio_median"] for s in ss])), ".3f")}'
+                     f' | {_f(float(np.nanmedian([s["tick_ms_p50"] for s in ss])), ".3f")} | '
+                     f'{_f(float(np.nanmax([s["tick_ms_p99"] for s in ss])), ".1f")} | '
+                     f'{sum(s["timeouts"] for s in ss)} |')
+    lines += ['', '### Table 1 series (1-8 obstacles, fixed source and destination)', '',
+              'The paper reports one execution time per method (ms, Java, 2017 hardware); ours '
+              'is the median planning time of a whole chase (sum over ticks) and per tick.', '',
+              '| obstacles | paper SL ms | paper IR ms | SL chase ms | IR chase ms | '
+              'visibility chase ms | SL tick ms | IR tick ms | SL ticks | IR ticks | '
+              'visibility ticks |', '|---|---|---|---|---|---|---|---|---|---|---|']
+    for k in range(1, 9):
+        s = stats.get(f'table1_{k}')
+        if s is None:
+            continue
+        sl, ir, vi = s['shortest_leap'], s['iterative_recovery'], s['visibility']
+        lines.append(f'| {k} | {PAPER_TABLE1[k][0]} | {PAPER_TABLE1[k][1]} | '
+                     f'{_f(sl["run_ms_median"])} | {_f(ir["run_ms_median"])} | '
+                     f'{_f(vi["run_ms_median"])} | {_f(sl["tick_ms_p50"], ".3f")} | '
+                     f'{_f(ir["tick_ms_p50"], ".3f")} | {_f(sl["ticks_median"], ".0f")} | '
+                     f'{_f(ir["ticks_median"], ".0f")} | {_f(vi["ticks_median"], ".0f")} |')
+    lines += ['', '### Every scenario', '',
+              'capture = captured / runs; ticks = median / p90 of captured runs; path = chaser '
+              'distance over visibility\'s on the same seed (median); verdicts = correct / '
+              'wrong / missed unreachability verdicts; memory = peak traced MB of seed 0.', '',
+              '| scenario | method | capture | ticks | path | verdicts | tick ms p50 / p99 | '
+              'memory MB |', '|---|---|---|---|---|---|---|---|']
+    for scen in sorted(stats, key=lambda k: (k.startswith('random'), k)):
+        for m in METHODS:
+            v = stats[scen].get(m)
+            if v is None:
+                continue
+            verd = (f'{v["verdicts_correct"]}/{v["verdicts_wrong"]}/{v["verdicts_missed"]}')
+            lines.append(f'| {scen} | {m} | {v["captured"]}/{v["runs"]} | '
+                         f'{_f(v["ticks_median"], ".0f")} / {_f(v["ticks_p90"], ".0f")} | '
+                         f'{_f(v["path_ratio_median"], ".3f")} | {verd} | '
+                         f'{_f(v["tick_ms_p50"], ".3f")} / {_f(v["tick_ms_p99"], ".2f")} | '
+                         f'{_f(v["peak_mb"], ".1f")} |')
+    lines += [''] + [f'![{p}]({p})' for p in result['plots']] + ['']
+    return '\n'.join(lines)
+
+
+def run_methods_bench(quick: bool = False, out_dir: str = 'docs',
+                      workers: Optional[int] = None) -> Dict[str, Any]:
+    """Run the suite, write ``benchmarks-methods.md`` and the PNG plots to ``out_dir``.
+
+    :param quick: 5 seeds, 10 and 100 obstacles, two Table 1 maps (under 2 minutes).
+    :param out_dir: directory of the report and plots.
+    :param workers: worker processes (default: the CPUs this process may use).
+    :returns: ``{'stats', 'goals', 'plots', 'seconds', 'machine', 'command', 'seeds'}``.
+    """
+    t0 = time.perf_counter()
+    jobs = suite(quick)
+    n = workers or max(1, len(os.sched_getaffinity(0)) if hasattr(os, 'sched_getaffinity')
+                       else (os.cpu_count() or 1))
+    # slow jobs first so the pool ends together
+    jobs.sort(key=lambda j: -(j.count or 1))
+    rows: List[Row] = []
+    if n > 1:
+        with ProcessPoolExecutor(max_workers=n) as pool:
+            for got in pool.map(run_job, jobs, chunksize=1):
+                rows.extend(got)
+    else:
+        for j in jobs:
+            rows.extend(run_job(j))
+    stats = aggregate(rows)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    plots = _plots(stats, rows, out)
+    result = {'stats': stats, 'goals': _goals(stats), 'plots': plots,
+              'seconds': time.perf_counter() - t0,
+              'machine': f'{platform.machine()} {platform.processor() or ""} '
+                         f'{n} worker(s), Python {platform.python_version()}'.replace('  ', ' '),
+              'command': 'chase bench --methods' + (' --quick' if quick else ''),
+              'seeds': 5 if quick else 30}
+    text = '# Method comparison benchmark\n\n' + to_markdown(result) + '\n'
+    (out / 'benchmarks-methods.md').write_text(text, encoding='utf-8')
+    return result
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    """``python -m chase_planner.bench.methods [--quick] [--out DIR]``."""
+    import argparse
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument('--quick', action='store_true')
+    p.add_argument('--out', default='docs')
+    p.add_argument('--workers', type=int, default=None)
+    args = p.parse_args(argv)
+    res = run_methods_bench(args.quick, args.out, args.workers)
+    print(to_markdown(res))
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

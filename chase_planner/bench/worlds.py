@@ -1,0 +1,114 @@
+# Copyright 2026 chase_planner developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""Seeded random worlds for the method benchmark: convex or concave, overlapping obstacles.
+
+Obstacle centres are uniform in a square whose side grows with the square root of the count, so
+the density (and thus the kind of chase) stays the same from 10 to 1,000 obstacles. Polygons
+overlap freely; the World unions them, which is how rings and pockets arise.
+"""
+
+from dataclasses import dataclass
+import logging
+import math
+from typing import List, Optional, Tuple
+
+import numpy as np
+from shapely.affinity import rotate, translate
+from shapely.geometry import Polygon
+
+from chase_planner.core.geometry import dist, Point
+from chase_planner.core.world import World
+
+_LOG = logging.getLogger(__name__)
+
+#: metres of square side per square root of the obstacle count
+SPACING = 6.0
+
+
+@dataclass(frozen=True)
+class RandomScenario:
+    """One generated chase: obstacles, start of chaser and target, the target's bounds."""
+
+    polygons: Tuple[Polygon, ...]
+    chaser: Point
+    target: Point
+    bounds: Tuple[float, float, float, float]
+
+
+def _convex(rng: np.random.Generator) -> Polygon:
+    n = int(rng.integers(3, 9))
+    r = rng.uniform(0.5, 2.5)
+    ang = np.sort(rng.uniform(0.0, 2.0 * math.pi, n))
+    pts = [(r * math.cos(a), r * math.sin(a)) for a in ang]
+    p = Polygon(pts).convex_hull
+    if not isinstance(p, Polygon) or p.area < 0.05:
+        p = Polygon([(-r, -r), (r, -r), (r, r), (-r, r)])
+    return p
+
+
+def _concave(rng: np.random.Generator) -> Polygon:
+    w, h = rng.uniform(1.0, 5.0), rng.uniform(1.0, 5.0)
+    kind = int(rng.integers(0, 3))
+    if kind == 0:  # L
+        p = Polygon([(0, 0), (w, 0), (w, h / 3), (w / 3, h / 3), (w / 3, h), (0, h)])
+    elif kind == 1:  # U
+        p = Polygon([(0, 0), (w, 0), (w, h), (2 * w / 3, h), (2 * w / 3, h / 4),
+                     (w / 3, h / 4), (w / 3, h), (0, h)])
+    else:  # star
+        n = int(rng.integers(5, 10))
+        radii = rng.uniform(0.4, 2.5, n)
+        p = Polygon([(radii[k] * math.cos(2 * math.pi * k / n),
+                      radii[k] * math.sin(2 * math.pi * k / n)) for k in range(n)])
+    return translate(p, -p.centroid.x, -p.centroid.y)
+
+
+def random_scenario(count: int, kind: str, seed: int, chase_range: Tuple[float, float] = (8.0, 20.0),
+                    max_tries: int = 200) -> RandomScenario:
+    """Return a seeded random world of ``count`` obstacles and a reachable chase in it.
+
+    :param count: number of polygons before the union.
+    :param kind: ``convex`` or ``concave``.
+    :param seed: seed of the numpy Generator (equal seeds, equal scenarios).
+    :param chase_range: straight-line distance between the chaser's and target's starts.
+    """
+    if kind not in ('convex', 'concave'):
+        raise ValueError(f'kind must be convex or concave, got {kind!r}')
+    rng = np.random.default_rng([count, 0 if kind == 'convex' else 1, seed])
+    side = SPACING * math.sqrt(count)
+    make = _convex if kind == 'convex' else _concave
+    polys: List[Polygon] = []
+    for _ in range(count):
+        p = rotate(make(rng), float(rng.uniform(0.0, 180.0)), origin=(0, 0))
+        polys.append(translate(p, float(rng.uniform(0, side)), float(rng.uniform(0, side))))
+    world = World(polys)
+    bounds = (-2.0, -2.0, side + 2.0, side + 2.0)
+    lo, hi = chase_range
+    hi = min(hi, side)
+    lo = min(lo, 0.5 * hi)
+    chaser: Optional[Point] = None
+    for _ in range(max_tries):
+        c = (float(rng.uniform(0, side)), float(rng.uniform(0, side)))
+        if not world.is_free(c):
+            continue
+        for _ in range(20):
+            a = rng.uniform(0.0, 2.0 * math.pi)
+            d = rng.uniform(lo, hi)
+            t = (c[0] + d * math.cos(a), c[1] + d * math.sin(a))
+            inside = bounds[0] <= t[0] <= bounds[2] and bounds[1] <= t[1] <= bounds[3]
+            if inside and world.is_free(t) and world.same_region(c, t) and dist(c, t) > 0:
+                return RandomScenario(tuple(polys), c, t, bounds)
+        chaser = c
+    raise RuntimeError(f'no reachable chase found in {count} {kind} obstacles (seed {seed}, '
+                       f'last chaser {chaser})')
