@@ -14,13 +14,12 @@
 
 """Bag writing, flushing and ``chase bag-repair`` without ROS: truncated files at any offset."""
 
+from chase_planner import cli
+from chase_planner.io.bag import bag_topics, BagError, BagWriter, make_qos, read_messages
+from chase_planner.io.bag import repair_bag, typestore
 from hypothesis import given, settings, strategies as st
 import pytest
 from rosbags.typesys.stores.ros2_jazzy import std_msgs__msg__String as String
-
-from chase_planner import cli
-from chase_planner.io.bag import BagError, BagWriter, bag_topics, make_qos, read_messages
-from chase_planner.io.bag import repair_bag, typestore
 
 LATCHED = make_qos('reliable', 'transient_local', depth=1)
 

@@ -17,24 +17,23 @@
 import json
 import struct
 
+from chase_planner import cli
+from chase_planner.io.bag import BagWriter, load_run, make_qos, trace_from_run, typestore
 from PIL import Image
 import pytest
 from rosbags.typesys.stores.ros2_jazzy import (
+    builtin_interfaces__msg__Time as Time,
+    geometry_msgs__msg__Point as PointMsg,
     geometry_msgs__msg__Point32 as Point32,
+    geometry_msgs__msg__Polygon as PolygonMsg,
     geometry_msgs__msg__PolygonInstance as PolygonInstance,
     geometry_msgs__msg__PolygonInstanceStamped as PolygonInstanceStamped,
-    geometry_msgs__msg__Polygon as PolygonMsg,
     geometry_msgs__msg__Pose as Pose,
     geometry_msgs__msg__PoseStamped as PoseStamped,
-    geometry_msgs__msg__Point as PointMsg,
     geometry_msgs__msg__Quaternion as Quaternion,
     std_msgs__msg__Header as Header,
     std_msgs__msg__String as String,
-    builtin_interfaces__msg__Time as Time,
 )
-
-from chase_planner import cli
-from chase_planner.io.bag import BagWriter, load_run, make_qos, trace_from_run, typestore
 
 TRACE = {
     'method': 'shortest_leap', 'chaser_step': 0.5, 'target_step': 0.1, 'capture_radius': 0.3,

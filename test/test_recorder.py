@@ -22,6 +22,9 @@ os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'OFF')
 import time  # noqa: E402
 from typing import Callable, Iterator  # noqa: E402
 
+from chase_planner.errors import UsageError  # noqa: E402
+from chase_planner.io.bag import bag_topics, BagError, read_messages  # noqa: E402
+from chase_planner.ros.recorder_node import KNOWN_TOPICS, RecorderNode  # noqa: E402
 from geometry_msgs.msg import Point32, PolygonInstanceStamped, PoseStamped  # noqa: E402
 from mcap.reader import make_reader  # noqa: E402
 import pytest  # noqa: E402
@@ -32,10 +35,6 @@ from rclpy.parameter import Parameter  # noqa: E402
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
 from rclpy.serialization import serialize_message  # noqa: E402
 from std_msgs.msg import String  # noqa: E402
-
-from chase_planner.errors import UsageError  # noqa: E402
-from chase_planner.io.bag import BagError, bag_topics, read_messages  # noqa: E402
-from chase_planner.ros.recorder_node import KNOWN_TOPICS, RecorderNode  # noqa: E402
 
 LATCHED = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)

@@ -22,6 +22,8 @@ import sys
 import time
 from typing import Callable, Iterator, List, Tuple
 
+from chase_planner import cli
+from chase_planner.io.bag import BagError, read_messages
 import pytest
 import rclpy
 from rclpy.context import Context
@@ -30,15 +32,12 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from std_msgs.msg import String
 
-from chase_planner import cli
-from chase_planner.io.bag import BagError, read_messages
-
 RELIABLE = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
 
 
 @pytest.fixture
 def domain(monkeypatch) -> int:
-    """A random domain id with discovery on this host, for this test and its subprocess."""
+    """Give this test and its subprocess a random domain id, discovery on this host."""
     domain_id = random.Random(os.getpid() ^ time.time_ns()).randint(1, 200)
     monkeypatch.setenv('ROS_DOMAIN_ID', str(domain_id))
     monkeypatch.setenv('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')

@@ -17,12 +17,11 @@
 import json
 from pathlib import Path
 
-import pytest
-from rosbags.typesys.stores.ros2_jazzy import std_msgs__msg__String as String
-
 from chase_planner import cli
 from chase_planner.commands.replay import replay_bag
 from chase_planner.io.bag import bag_topics, BagWriter, read_messages, typestore
+import pytest
+from rosbags.typesys.stores.ros2_jazzy import std_msgs__msg__String as String
 
 BAGS = Path(__file__).resolve().parent.parent / 'bags'
 SAMPLES = sorted(p for p in BAGS.iterdir() if (p / 'metadata.yaml').is_file())

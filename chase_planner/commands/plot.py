@@ -20,7 +20,7 @@ from typing import Tuple
 
 from chase_planner.errors import UsageError
 
-HELP = 'draw a chase (a bag directory or a trace file) as a PNG like the paper\'s Figs. 6-8'
+HELP = 'draw a chase (a bag directory or a trace file) as a PNG like Figs. 6-8 of the paper'
 
 
 def _size(text: str) -> Tuple[int, int]:

@@ -25,14 +25,15 @@ flush; :func:`repair_bag` turns what survived into a valid bag again.
 """
 
 import dataclasses
+from io import BytesIO
 import logging
 import os
+from pathlib import Path
 import shutil
 import struct
-from io import BytesIO
-from pathlib import Path
 from typing import Any, Dict, Iterable, Iterator, List, Optional, Sequence, Tuple
 
+from chase_planner.errors import UsageError
 from rosbags.interfaces import Connection, Qos, QosDurability, QosHistory, QosLiveliness
 from rosbags.interfaces import QosReliability, QosTime
 from rosbags.rosbag2 import Reader, StoragePlugin, Writer
@@ -41,8 +42,6 @@ from rosbags.rosbag2.metadata import parse_qos
 from rosbags.rosbag2.storage_mcap import Channel as McapChannel
 from rosbags.rosbag2.storage_mcap import McapWriter, write_channel, write_string
 from rosbags.typesys import get_typestore, Stores
-
-from chase_planner.errors import UsageError
 
 logger = logging.getLogger(__name__)
 
@@ -55,8 +54,8 @@ _OP_DATA_END = 0x0F
 _TYPESTORE = None
 
 
-def typestore():
-    """Return the ROS 2 Jazzy typestore (created once)."""
+def typestore() -> Any:
+    """Get the ROS 2 Jazzy typestore, created once."""
     global _TYPESTORE
     if _TYPESTORE is None:
         _TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
@@ -319,8 +318,8 @@ def _complete_prefix(data: bytes) -> Tuple[int, bool]:
     return end, False
 
 
-def salvage_mcap(path: 'os.PathLike[str] | str') -> Tuple[list, list, List[Tuple[int, int, bytes]],
-                                                         int]:
+def salvage_mcap(path: 'os.PathLike[str] | str'
+                 ) -> Tuple[list, list, List[Tuple[int, int, bytes]], int]:
     """Read what survived of a (possibly truncated) MCAP file.
 
     Only complete top-level records are used, so a chunk cut off by a kill is dropped whole.

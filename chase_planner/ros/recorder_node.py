@@ -34,6 +34,8 @@ import threading
 import time
 from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
 
+from chase_planner.errors import UsageError
+from chase_planner.io import bag as bagio
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
 import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
@@ -42,9 +44,6 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rclpy.signals import SignalHandlerOptions
 from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability
 from rosbags.interfaces import QosTime
-
-from chase_planner.errors import UsageError
-from chase_planner.io import bag as bagio
 
 #: relative topic name -> type, design.md section 4 plus ``chase/params``
 KNOWN_TOPICS: Dict[str, str] = {
