@@ -45,7 +45,8 @@ $(stamp): $(setup_inputs) $(request)
 	@touch '$@'
 
 test: $(stamp)
-	$(run) '$(venv_dir)/bin/python' -m pytest $(PYTEST_ARGS)
+	@echo '+ $(VENV)/bin/python -m pytest $(PYTEST_ARGS)   (AMENT_PREFIX_PATH, PATH: $(VENV))'
+	@$(run) '$(venv_dir)/bin/python' -m pytest $(PYTEST_ARGS)
 
 demo:
 	$(error make demo is not implemented yet (it comes with the demo issue))
