@@ -337,7 +337,8 @@ def to_markdown(result: Dict[str, Any]) -> str:
     lines += ['', '### Every scenario', '',
               'capture = captured / runs; ticks = median / p90 of captured runs; path = chaser '
               'distance over visibility\'s on the same seed (median); verdicts = correct / '
-              'wrong / missed unreachability verdicts; memory = peak traced MB of seed 0.', '',
+              'wrong / missed unreachability verdicts; memory = peak Python heap of the seed-0 run, '
+              'MB (tracemalloc: numpy and Python objects, not GEOS geometry).', '',
               '| scenario | method | capture | ticks | path | verdicts | tick ms p50 / p99 | '
               'memory MB |', '|---|---|---|---|---|---|---|---|']
     for scen in sorted(stats, key=lambda k: (k.startswith('random'), k)):
