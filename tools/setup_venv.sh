@@ -32,16 +32,21 @@ start=$SECONDS
 
 # --- the interpreter ------------------------------------------------------------------------
 version_of() {  # print "X.Y.Z" when $1 runs as a Python >= 3.10; fail otherwise
-    "$1" -c 'import sys
+    local out
+    out=$("$1" -c 'import sys
 if sys.version_info < (3, 10):
     raise SystemExit(1)
-print("%d.%d.%d" % sys.version_info[:3])' 2>/dev/null
+print("%d.%d.%d" % sys.version_info[:3])' 2>/dev/null) || return 1
+    [[ $out =~ ^3\.[0-9]+\.[0-9]+$ ]] || return 1
+    echo "$out"
 }
 
 if [ -n "$request" ]; then
     command -v -- "$request" >/dev/null 2>&1 || die "PYTHON=$request: no such command"
-    "$request" -c 'pass' >/dev/null 2>&1 || die "PYTHON=$request does not run as Python"
-    version=$(version_of "$request") || die "PYTHON=$request is $("$request" -V 2>&1 | head -n 1); Python 3.10 or newer is needed"
+    found=$("$request" -c 'import sys; print("%d.%d.%d" % sys.version_info[:3])' 2>/dev/null)
+    [[ $found =~ ^[0-9]+\.[0-9]+\.[0-9]+$ ]] || die "PYTHON=$request does not run as Python"
+    version=$(version_of "$request") \
+        || die "PYTHON=$request is Python $found; Python 3.10 or newer is needed"
     python=$request
 else
     python=
@@ -53,8 +58,9 @@ else
     done
     [ -n "$python" ] || die 'no Python >= 3.10 found (tried python3, python3.13 ... python3.10); pass PYTHON=/path/to/python3'
 fi
-python=$("$python" -c 'import sys; print(sys.executable)' 2>/dev/null) && [ -n "$python" ] \
-    || die "cannot find the executable behind $python"
+executable=$("$python" -c 'import sys; print(sys.executable)' 2>/dev/null) \
+    && [ -n "$executable" ] || die "cannot find the executable behind $python"
+python=$executable
 
 # --- the mode -------------------------------------------------------------------------------
 if "$python" -c 'import rclpy' >/dev/null 2>&1; then
