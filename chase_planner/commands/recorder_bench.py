@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Recorder benchmarks: throughput without drops, and losses after SIGKILL.
+"""
+Recorder benchmarks: throughput without drops, and losses after SIGKILL.
 
 Not a subcommand of its own (no ``HELP``): ``chase bench`` calls :func:`throughput` and
 :func:`kill_trials`, each returns plain numbers. The recorder runs as its own process (as in
@@ -63,7 +64,8 @@ def _start_recorder(out: str, topic: str) -> subprocess.Popen:
 
 
 class _Publisher:
-    """Publishers of numbered std_msgs/String messages, a new topic per trial.
+    """
+    Publishers of numbered std_msgs/String messages, a new topic per trial.
 
     A new topic per trial, because a SIGKILLed recorder's reader stays matched until its
     lease expires: on the old topic the next recorder would seem subscribed at once.
@@ -101,7 +103,8 @@ class _Publisher:
         return True
 
     def warm_up(self, bag: str, timeout: float = 20.0) -> bool:
-        """Publish ``-1`` messages until the recorder has flushed a chunk holding some.
+        """
+        Publish ``-1`` messages until the recorder has flushed a chunk holding some.
 
         Discovery is not symmetric: the publisher may see the recorder's reader before the
         recorder accepts its samples. The kill trials measure what a *recording* recorder loses,
@@ -133,7 +136,8 @@ def _count(bag: str) -> List[int]:
 
 
 def throughput(messages: int = 100000, rates: Sequence[int] = RATES) -> Dict[str, Any]:
-    """Publish ``messages`` at each rate to a recorder process and count what its bag holds.
+    """
+    Publish ``messages`` at each rate to a recorder process and count what its bag holds.
 
     :param messages: messages per trial
     :param rates: publishing rates to try, messages/s (0: unpaced)
@@ -187,7 +191,8 @@ def throughput(messages: int = 100000, rates: Sequence[int] = RATES) -> Dict[str
 
 def kill_trials(trials: int = 20, rate: float = 500.0, min_s: float = 1.0,
                 max_s: float = 4.0, seed: Optional[int] = None) -> Dict[str, Any]:
-    """SIGKILL a recording recorder at a random moment, repair its bag, count the losses.
+    """
+    SIGKILL a recording recorder at a random moment, repair its bag, count the losses.
 
     The clock starts once the recorder has flushed its first messages (see ``warm_up``).
 
@@ -253,6 +258,39 @@ def kill_trials(trials: int = 20, rate: float = 500.0, min_s: float = 1.0,
             'max_oldest_lost_age_s': max((r['oldest_lost_age_s'] for r in results),
                                          default=0.0),
             'mean_lost': sum(r['lost'] for r in results) / max(1, len(results))}
+
+
+def run_recorder_bench(quick: bool = False) -> Dict[str, Any]:
+    """
+    Measure throughput and SIGKILL losses (the figures of docs/benchmarks.md).
+
+    :param quick: fewer messages and kills
+    """
+    if quick:
+        return {'throughput': throughput(messages=20000, rates=(10000, 20000)),
+                'kill': kill_trials(trials=5, seed=1)}
+    return {'throughput': throughput(), 'kill': kill_trials(seed=1)}
+
+
+def to_markdown(r: Dict[str, Any]) -> str:
+    """Render the recorder figures as a section of docs/benchmarks.md."""
+    tp, kill = r['throughput'], r['kill']
+    lines = ['## Recorder (`chase bench --recorder`)', '',
+             'A publisher in this process, the recorder in its own process, std_msgs/String.', '',
+             '| offered msg/s | achieved msg/s | messages | lost | in order |',
+             '|---|---|---|---|---|']
+    for t in tp['trials']:
+        offered = f'{t["offered_rate"]:,}' if t['offered_rate'] else 'unpaced'
+        lines.append(f'| {offered} | {t["achieved_rate"]:,.0f} | {t["messages"]:,} | '
+                     f'{t["lost"]:,} | {t["in_order"]} |')
+    lines += ['', f'Highest rate without drops: {tp["best_without_drops"]:,.0f} msg/s '
+              '(goal >= 20,000).', '',
+              f'SIGKILL at a random moment, {len(kill["trials"])} trials at 500 msg/s: '
+              f'every bag repairable: {kill["all_repaired"]}; messages lost that were '
+              f'published more than 1 s before the kill: {kill["lost_before_last_second"]}; '
+              f'oldest lost message {kill["max_oldest_lost_age_s"]:.2f} s old; mean lost '
+              f'{kill["mean_lost"]:.0f} (goal: none before the last second).', '']
+    return '\n'.join(lines)
 
 
 if __name__ == '__main__':  # pragma: no cover
