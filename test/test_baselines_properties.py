@@ -22,16 +22,15 @@ enters an interior (the World's own ``first_entry``) and no vertex lies inside o
 import json
 import math
 
-from hypothesis import given, HealthCheck, settings, strategies as st
-import pytest
-from shapely.affinity import rotate, translate
-from shapely.geometry import box, Polygon
-
 from chase_planner.core.geometry import polyline_length
 from chase_planner.core.pursuit import PlannerConfig
 from chase_planner.core.sim import run_sim
 from chase_planner.core.target import make_motion
 from chase_planner.core.world import World
+from hypothesis import given, HealthCheck, settings, strategies as st
+import pytest
+from shapely.affinity import rotate, translate
+from shapely.geometry import box, Polygon
 
 BASELINES = ['bug0', 'bug1', 'bug2', 'visibility', 'dstar_lite']
 coord = st.floats(-8, 8, allow_nan=False, allow_infinity=False)
@@ -86,8 +85,8 @@ def config(method, guard=True):
 
 
 @pytest.mark.parametrize('method', BASELINES)
-@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow,
-                                                                  HealthCheck.filter_too_much])
+@settings(max_examples=30, deadline=None,
+          suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
 @given(sc=scenario(), seed=st.integers(0, 2**31 - 1), guard=st.booleans())
 def test_no_interior_entry_and_no_step_longer_than_h(method, sc, seed, guard):
     polys, radius, world, chaser, target = sc
@@ -97,8 +96,8 @@ def test_no_interior_entry_and_no_step_longer_than_h(method, sc, seed, guard):
 
 
 @pytest.mark.parametrize('method', BASELINES)
-@settings(max_examples=8, deadline=None, suppress_health_check=[HealthCheck.too_slow,
-                                                                 HealthCheck.filter_too_much])
+@settings(max_examples=8, deadline=None,
+          suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
 @given(sc=scenario(), seed=st.integers(0, 2**31 - 1))
 def test_identical_seeds_give_identical_traces(method, sc, seed):
     polys, radius, world, chaser, target = sc

@@ -14,12 +14,11 @@
 
 """Bug0, Bug1 and Bug2: each one's defining behaviour and its verdicts."""
 
-import pytest
-from shapely.geometry import box, Polygon
-
 from chase_planner.core.geometry import dist, polyline_length
 from chase_planner.core.pursuit import PlannerConfig, Pursuer, Status
 from chase_planner.core.world import World
+import pytest
+from shapely.geometry import box, Polygon
 
 H = 0.5
 RING = Polygon([(0, 0), (10, 0), (10, 10), (0, 10)], [[(2, 2), (8, 2), (8, 8), (2, 8)]])

@@ -14,21 +14,21 @@
 
 """D* Lite on the grid: replanning when the goal moves, reuse when only the start moves."""
 
-import pytest
-from shapely.geometry import box, Polygon
-
 from chase_planner.core.avoidance.dstar_lite import Grid
 from chase_planner.core.geometry import polyline_length
 from chase_planner.core.pursuit import PlannerConfig, Pursuer, Status
 from chase_planner.core.target import Waypoints
 from chase_planner.core.world import World
+import pytest
+from shapely.geometry import box, Polygon
 
 H = 0.5
 WALL = [box(-0.5, -4, 0.5, 4)]
 
 
 def config(**kw):
-    base = dict(method='dstar_lite', chaser_step=H, capture_radius=0.2, grid_resolution=0.25)
+    base = {'method': 'dstar_lite', 'chaser_step': H, 'capture_radius': 0.2,
+            'grid_resolution': 0.25}
     base.update(kw)
     return PlannerConfig(**base)
 

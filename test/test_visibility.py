@@ -18,18 +18,17 @@ import heapq
 import itertools
 import math
 
-from hypothesis import given, HealthCheck, settings, strategies as st
-import pytest
-import shapely
-from shapely.affinity import rotate, translate
-from shapely.geometry import box, LineString, Polygon
-
 from chase_planner.core.avoidance.visibility import shortest_path, VisibilityGraph
 from chase_planner.core.geometry import dist, polyline_length
 from chase_planner.core.pursuit import PlannerConfig, Pursuer, Status
 from chase_planner.core.sim import run_sim
 from chase_planner.core.target import make_motion
 from chase_planner.core.world import World
+from hypothesis import given, HealthCheck, settings, strategies as st
+import pytest
+import shapely
+from shapely.affinity import rotate, translate
+from shapely.geometry import box, LineString, Polygon
 
 L_HOLE = Polygon([(-5, -5), (15, -5), (15, 15), (-5, 15)],
                  [[(0, 0), (10, 0), (10, 2), (2, 2), (2, 10), (0, 10)]])
@@ -176,8 +175,8 @@ def world_and_points(draw):
     return polys, world, a, b
 
 
-@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow,
-                                                                  HealthCheck.filter_too_much])
+@settings(max_examples=40, deadline=None,
+          suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
 @given(case=world_and_points())
 def test_static_target_matches_brute_force_shortest_path(case):
     _, world, a, b = case
@@ -190,8 +189,8 @@ def test_static_target_matches_brute_force_shortest_path(case):
         assert travelled == pytest.approx(expected, abs=1e-6)
 
 
-@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow,
-                                                                  HealthCheck.filter_too_much])
+@settings(max_examples=25, deadline=None,
+          suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
 @given(case=world_and_points(), seed=st.integers(0, 2**31 - 1))
 def test_captures_a_moving_target_within_the_geodesic_bound(case, seed):
     polys, world, a, b = case

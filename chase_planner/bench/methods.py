@@ -38,13 +38,12 @@ import time
 import tracemalloc
 from typing import Any, Dict, List, Optional, Sequence, Tuple
 
-import numpy as np
-
 from chase_planner.bench.worlds import random_scenario
 from chase_planner.core.pursuit import PlannerConfig
 from chase_planner.core.sim import run_sim
 from chase_planner.core.target import make_motion
 from chase_planner.core.world import World
+import numpy as np
 
 _LOG = logging.getLogger(__name__)
 
@@ -148,7 +147,7 @@ def _maps_dir() -> Path:
 
 
 def suite(quick: bool) -> List[Job]:
-    """Return the jobs of the full suite (or the quick one)."""
+    """Return the jobs of the full or the quick scenario suite."""
     seeds = range(5 if quick else 30)
     jobs: List[Job] = []
     maps = sorted(_maps_dir().glob('*.geojson'))
@@ -296,7 +295,7 @@ def _plots(stats: Dict[str, Dict[str, Any]], rows: List[Row], out_dir: Path) -> 
 def to_markdown(result: Dict[str, Any]) -> str:
     """Return the report section of a :func:`run_methods_bench` result."""
     stats = result['stats']
-    lines = ['## Methods: the paper\'s two against Bug0/1/2, visibility and D* Lite', '',
+    lines = ["## Methods: the paper's two against Bug0/1/2, visibility and D* Lite", '',
              f'Command: `{result["command"]}`; {result["seconds"]:.0f} s on {result["machine"]}.'
              f' h = {H} m, a = {A} m, eps = {CAPTURE} m, D* Lite grid {GRID} m, '
              f'{result["seeds"]} seeds per scenario, same seeds for every method.', '']
@@ -336,9 +335,9 @@ def to_markdown(result: Dict[str, Any]) -> str:
                      f'{_f(ir["ticks_median"], ".0f")} | {_f(vi["ticks_median"], ".0f")} |')
     lines += ['', '### Every scenario', '',
               'capture = captured / runs; ticks = median / p90 of captured runs; path = chaser '
-              'distance over visibility\'s on the same seed (median); verdicts = correct / '
-              'wrong / missed unreachability verdicts; memory = peak Python heap of the seed-0 run, '
-              'MB (tracemalloc: numpy and Python objects, not GEOS geometry).', '',
+              "distance over visibility's on the same seed (median); verdicts = correct / "
+              'wrong / missed unreachability verdicts; memory = peak Python heap of the seed-0 '
+              'run, MB (tracemalloc: numpy and Python objects, not GEOS geometry).', '',
               '| scenario | method | capture | ticks | path | verdicts | tick ms p50 / p99 | '
               'memory MB |', '|---|---|---|---|---|---|---|---|']
     for scen in sorted(stats, key=lambda k: (k.startswith('random'), k)):
@@ -395,7 +394,7 @@ def run_methods_bench(quick: bool = False, out_dir: str = 'docs',
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
-    """``python -m chase_planner.bench.methods [--quick] [--out DIR]``."""
+    """Run the benchmark from the command line (``python -m chase_planner.bench.methods``)."""
     import argparse
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument('--quick', action='store_true')

@@ -24,12 +24,11 @@ import logging
 import math
 from typing import List, Optional, Tuple
 
+from chase_planner.core.geometry import dist, Point
+from chase_planner.core.world import World
 import numpy as np
 from shapely.affinity import rotate, translate
 from shapely.geometry import Polygon
-
-from chase_planner.core.geometry import dist, Point
-from chase_planner.core.world import World
 
 _LOG = logging.getLogger(__name__)
 
@@ -74,7 +73,8 @@ def _concave(rng: np.random.Generator) -> Polygon:
     return translate(p, -p.centroid.x, -p.centroid.y)
 
 
-def random_scenario(count: int, kind: str, seed: int, chase_range: Tuple[float, float] = (8.0, 20.0),
+def random_scenario(count: int, kind: str, seed: int,
+                    chase_range: Tuple[float, float] = (8.0, 20.0),
                     max_tries: int = 200) -> RandomScenario:
     """Return a seeded random world of ``count`` obstacles and a reachable chase in it.
 

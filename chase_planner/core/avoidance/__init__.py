@@ -14,8 +14,8 @@
 
 """Obstacle avoidance methods; importing this package registers them all."""
 
-from chase_planner.core.avoidance import iterative_recovery, shortest_leap  # noqa: F401
 from chase_planner.core.avoidance import bug, dstar_lite, visibility  # noqa: F401
+from chase_planner.core.avoidance import iterative_recovery, shortest_leap  # noqa: F401
 from chase_planner.core.avoidance.base import Avoider, METHODS, register, Step
 
 __all__ = ['Avoider', 'METHODS', 'register', 'Step']

@@ -31,13 +31,12 @@ import logging
 import math
 from typing import List, Optional, Tuple
 
-import shapely
-from shapely.geometry import LineString
-
 from chase_planner.core.avoidance.base import (
-    AVOIDING, Avoider, CHASING, hold, register, Step, UNREACHABLE)
+    Avoider, AVOIDING, CHASING, hold, register, Step, UNREACHABLE)
 from chase_planner.core.geometry import dist, EPS, Point, step_towards
 from chase_planner.core.world import BoundaryPos, Entry, World
+import shapely
+from shapely.geometry import LineString
 
 _LOG = logging.getLogger(__name__)
 
@@ -133,8 +132,7 @@ class _Bug(Avoider):
         self._follow = None
 
     def _blocked_towards(self, index: int, p: Point, goal: Point) -> bool:
-        """Return True when the straight step from ``p`` towards ``goal`` enters obstacle
-        ``index`` at once (within EPS)."""
+        """Return True when the step from ``p`` towards ``goal`` enters ``index`` at once."""
         if dist(p, goal) <= EPS:
             return False
         e = self.world.first_entry(p, step_towards(p, goal, self.config.chaser_step), index)

@@ -40,14 +40,13 @@ import math
 from typing import Dict, List, Optional, Tuple
 import weakref
 
-import numpy as np
-import shapely
-
 from chase_planner.core.avoidance.base import (
-    AVOIDING, Avoider, CHASING, hold, register, Step, UNREACHABLE)
+    Avoider, AVOIDING, CHASING, hold, register, Step, UNREACHABLE)
 from chase_planner.core.geometry import (
     dist, drop_polyline, Point, polyline_length, truncate_polyline)
 from chase_planner.core.world import World
+import numpy as np
+import shapely
 
 _LOG = logging.getLogger(__name__)
 
@@ -173,8 +172,10 @@ class Grid:
         return got
 
     def anchor(self, p: Point) -> Optional[int]:
-        """Return the free cell nearest ``p`` among its own and the 8 around it whose centre a
-        free segment joins to ``p``, or None."""
+        """Return the free cell nearest ``p`` joined to it by a free segment, or None.
+
+        Candidates are ``p``'s own cell and the 8 around it.
+        """
         s = self.cell(p)
         j, i = divmod(s, self.nx)
         cands = []
@@ -237,7 +238,7 @@ class _DStarLite:
             self._push(u, self.key(u))
 
     def move_start(self, start: int) -> None:
-        """The chaser moved to ``start``: km += h(s_last, s_start)."""
+        """Move the start (the chaser moved): km += h(s_last, s_start)."""
         if start != self.start:
             self.km += self.grid.h(self.last, start)
             self.last = start

@@ -36,14 +36,13 @@ import math
 from typing import Dict, List, Optional, Sequence, Set, Tuple
 import weakref
 
+from chase_planner.core.avoidance.base import (
+    Avoider, AVOIDING, CHASING, hold, register, Step, UNREACHABLE)
+from chase_planner.core.geometry import (
+    as_point, drop_polyline, Point, polyline_length, truncate_polyline)
+from chase_planner.core.world import World
 import numpy as np
 import shapely
-
-from chase_planner.core.avoidance.base import (
-    AVOIDING, Avoider, CHASING, hold, register, Step, UNREACHABLE)
-from chase_planner.core.geometry import (
-    as_point, dist, drop_polyline, polyline_length, Point, truncate_polyline)
-from chase_planner.core.world import World
 
 _LOG = logging.getLogger(__name__)
 
