@@ -202,7 +202,7 @@ def aggregate(rows: List[Row]) -> Dict[str, Any]:
             'verdicts_correct': sum(r.outcome == 'unreachable' for r in unreach),
             'verdicts_missed': sum(r.outcome != 'unreachable' for r in unreach),
             'verdicts_wrong': sum(r.outcome == 'unreachable' for r in reach),
-            'unreachable_runs': len(unreach),
+            'unreachable_runs': len(unreach), 'reachable_runs': len(reach),
             'timeouts': sum(r.outcome == 'timeout' for r in rs),
             'tick_ms_p50': _pct(times, 50), 'tick_ms_p99': _pct(times, 99),
             'tick_ms_mean': float(times.mean()) if len(times) else math.nan,
@@ -292,6 +292,42 @@ def _plots(stats: Dict[str, Dict[str, Any]], rows: List[Row], out_dir: Path) -> 
     return names
 
 
+def _findings(stats: Dict[str, Dict[str, Any]]) -> List[str]:
+    """Return the report's reading of the numbers: the paper's claims against the reference."""
+    out = []
+    rnd = [k for k in stats if k.startswith('random')]
+    maps = [k for k in stats if not k.startswith('random') and 'no guard' not in k]
+    for m in ('shortest_leap', 'iterative_recovery'):
+        for label, keys in (('random worlds', rnd), ('maps', maps)):
+            ratios = [stats[k][m]['path_ratio_median'] for k in keys if m in stats[k]]
+            ticks = [stats[k][m]['ticks_median'] / stats[k]['visibility']['ticks_median']
+                     for k in keys if m in stats[k] and stats[k][m]['captured']
+                     and stats[k]['visibility']['captured']]
+            ratios = [r for r in ratios if not math.isnan(r)]
+            if not ratios:
+                continue
+            worst = max(keys, key=lambda k: -1 if math.isnan(stats[k][m]['path_ratio_median'])
+                        else stats[k][m]['path_ratio_median'])
+            cap = [stats[k][m]['capture_rate'] for k in keys if stats[k][m]['reachable_runs']]
+            out.append(f'- **{m}**, {label}: path / visibility median of scenario medians '
+                       f'{np.median(ratios):.3f} (worst {worst}: '
+                       f'{stats[worst][m]["path_ratio_median"]:.3f}); ticks / visibility\'s '
+                       f'{np.median(ticks):.2f} (max {max(ticks):.2f}); lowest capture rate '
+                       f'where reachable {min(cap):.2f}.')
+    ng = stats.get('enclosure (no guard)')
+    if ng:
+        said = [m for m in METHODS if m in ng and ng[m]['verdicts_correct'] == ng[m]['runs']]
+        never = [m for m in METHODS if m in ng and ng[m]['verdicts_correct'] == 0]
+        out.append(f'- Unreachable target, reachability guard off (enclosure): a verdict in every '
+                   f'run from {", ".join(said) or "none"}; never from {", ".join(never) or "none"}'
+                   ' (they circle until the tick limit, as the paper says of Shortest Leap).')
+    wrong = [(k, m) for k, s in stats.items() for m, v in s.items() if v['verdicts_wrong']]
+    out.append('- Wrong "unreachable" verdicts on reachable targets: '
+               + (', '.join(f'{m} on {k} ({stats[k][m]["verdicts_wrong"]})' for k, m in wrong)
+                  if wrong else 'none') + '.')
+    return out
+
+
 def to_markdown(result: Dict[str, Any]) -> str:
     """Return the report section of a :func:`run_methods_bench` result."""
     stats = result['stats']
@@ -302,6 +338,7 @@ def to_markdown(result: Dict[str, Any]) -> str:
     lines += ['### Goals', '', '| goal | measured | met |', '|---|---|---|']
     for g in result['goals']:
         lines.append(f'| {g["goal"]} | {g["measured"]} | {"yes" if g["met"] else "**no**"} |')
+    lines += ['', '### What it shows', ''] + _findings(stats)
     lines += ['', '### Overall (random worlds)', '',
               '| method | capture rate | ticks median | path / visibility median | '
               'tick ms p50 | tick ms p99 | timeouts |', '|---|---|---|---|---|---|---|']
@@ -400,8 +437,12 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     p.add_argument('--quick', action='store_true')
     p.add_argument('--out', default='docs')
     p.add_argument('--workers', type=int, default=None)
+    p.add_argument('--json', default=None, help='also write the statistics to this file')
     args = p.parse_args(argv)
     res = run_methods_bench(args.quick, args.out, args.workers)
+    if args.json:
+        import json
+        Path(args.json).write_text(json.dumps(res, indent=1, default=float), encoding='utf-8')
     print(to_markdown(res))
     return 0
 
