@@ -389,6 +389,25 @@ def to_markdown(result: Dict[str, Any]) -> str:
                          f'{_f(v["tick_ms_p50"], ".3f")} / {_f(v["tick_ms_p99"], ".2f")} | '
                          f'{_f(v["peak_mb"], ".1f")} |')
     lines += [''] + [f'![{p}]({p})' for p in result['plots']] + ['']
+    lines += ['### How to read it', '',
+              '- Every method runs on the same World, seeds and target walk; a run ends at '
+              'capture, at an UNREACHABLE status or at the tick limit (600; 300 for the '
+              'enclosure without the guard). Random worlds are reachable by construction; the '
+              'enclosure is not, so its rows count verdicts: with the guard the Pursuer gives '
+              "them at once for every method, without it only the methods' own rules do.",
+              '- Time per tick is the whole `Pursuer.tick` (sensing, capture, guard, method), '
+              'measured by `run_sim`. Lazily built state is paid for on the ticks that build '
+              "it: visibility's static graph (vertex adjacency as A* first expands a vertex) "
+              "and D* Lite's grid and edge tests, so their p99 holds the first ticks.",
+              '- `visibility` is exact: every tick it follows the true shortest path to where '
+              'the target is now, so its path length is the reference (1.000). '
+              "`dstar_lite` re-initializes its search whenever the target's cell changes, "
+              "which with a = 0.3 m and 0.25 m cells is most ticks; the chaser's own motion "
+              'only bumps km.',
+              '- Shortest Leap and Iterative Recovery are kept as the paper defines them '
+              '(design sec. 3); the Table 1 rows put our per-chase planning time beside the '
+              "paper's totals, whose conditions (hardware, ticks, what was timed) the paper "
+              'does not give, so only the trend with the obstacle count compares.', '']
     return '\n'.join(lines)
 
 

@@ -70,34 +70,28 @@ class VisibilityGraph:
 
     def __init__(self, world: World) -> None:
         self.world = world
-        xy: List[np.ndarray] = []
-        prev: List[np.ndarray] = []
-        nxt: List[np.ndarray] = []
-        for i in range(len(world.obstacles)):
-            for r in range(world.ring_count(i)):
-                c = np.asarray(world.ring_coords(i, r), dtype=float)[:-1]
-                keep = np.ones(len(c), dtype=bool)
-                keep[1:] = np.hypot(*(c[1:] - c[:-1]).T) > 0.0
-                c = c[keep]
-                if len(c) < 3:
-                    continue
-                p = np.roll(c, 1, axis=0)
-                q = np.roll(c, -1, axis=0)
-                e0, e1 = c - p, q - c
-                cr = _cross(e0[:, 0], e0[:, 1], e1[:, 0], e1[:, 1])
-                scale = np.hypot(*e0.T) * np.hypot(*e1.T)
-                convex = cr > _SIDE_TOL * scale
-                xy.append(c[convex])
-                prev.append(p[convex])
-                nxt.append(q[convex])
-        self.xy = np.concatenate(xy) if xy else np.zeros((0, 2))
-        self.prev = np.concatenate(prev) if prev else np.zeros((0, 2))
-        self.next = np.concatenate(nxt) if nxt else np.zeros((0, 2))
+        rings = [np.asarray(world.ring_coords(i, r), dtype=float)[:-1]
+                 for i in range(len(world.obstacles)) for r in range(world.ring_count(i))]
+        rings = [c for c in rings if len(c) >= 3]
+        if rings:
+            lens = np.array([len(c) for c in rings])
+            c = np.concatenate(rings)
+            first = np.repeat(np.cumsum(lens) - lens, lens)
+            size = np.repeat(lens, lens)
+            k = np.arange(len(c)) - first
+            p = c[first + (k - 1) % size]
+            q = c[first + (k + 1) % size]
+            e0, e1 = c - p, q - c
+            cr = _cross(e0[:, 0], e0[:, 1], e1[:, 0], e1[:, 1])
+            convex = cr > _SIDE_TOL * np.hypot(*e0.T) * np.hypot(*e1.T)
+            self.xy, self.prev, self.next = c[convex], p[convex], q[convex]
+        else:
+            self.xy = self.prev = self.next = np.zeros((0, 2))
         self.n = len(self.xy)
-        eroded = [shapely.buffer(p, -DEEP, join_style='mitre') for p in world.obstacles]
+        eroded = shapely.buffer(np.array(world.obstacles, dtype=object), -DEEP,
+                                join_style='mitre') if world.obstacles else []
         eroded = [g for g in eroded if not g.is_empty]
-        for g in eroded:
-            shapely.prepare(g)
+        shapely.prepare(np.array(eroded, dtype=object))
         self._eroded = np.array(eroded, dtype=object)
         self._tree = shapely.STRtree(self._eroded)
         extent = world.bounds()
@@ -318,9 +312,9 @@ def shortest_path(world: World, a: Point, b: Point,
     :param verify: confirm this many leading edges with ``World.first_entry`` (all when < 0);
         an edge that fails is removed and the search repeated.
     """
-    if world.first_entry(a, b) is None:
-        return (a, b)
     graph = VisibilityGraph.of(world)
+    if graph.free1(a, b) and (verify == 0 or world.segment_free(a, b)):
+        return (a, b)
     ex_a: Set[int] = set()
     ex_b: Set[int] = set()
     for _ in range(64):
@@ -375,7 +369,7 @@ class Visibility(Avoider):
             if path is None:
                 return hold(position, UNREACHABLE)
             moved = truncate_polyline(path, h)
-            if len(path) == 2 or self.world.polyline_free(moved):
+            if self.world.polyline_free(moved):
                 status = CHASING if len(path) == 2 else AVOIDING
                 rest = drop_polyline(path, h) if polyline_length(path) > h else ()
                 return Step(moved, status, plan=rest if len(rest) > 1 else ())
