@@ -311,6 +311,22 @@ def test_run_time_speed_change_changes_step(probe):
     assert steps == pytest.approx([5.0 / 50.0] * len(steps))
 
 
+def test_params_latched_on_start_and_after_each_change(probe):
+    import json
+    from chase_planner.ros.params_topic import PARAMS_QOS
+    planner = probe.planner(tick_rate=50.0, chaser_speed=1.0, method='iterative_recovery')
+    params = Collector(probe.node, String, 'chase/params', PARAMS_QOS)
+    assert probe.spin_until(lambda: len(params) >= 1)       # a late subscriber gets it
+    first = json.loads(params.last.data)
+    assert first['method'] == 'iterative_recovery' and first['chaser_speed'] == 1.0
+    assert first['node'] == planner.get_fully_qualified_name()
+    assert planner.set_parameters([Parameter('chaser_speed', value=2.5)])[0].successful
+    assert probe.spin_until(lambda: json.loads(params.last.data)['chaser_speed'] == 2.5)
+    assert not planner.set_parameters([Parameter('chaser_speed', value=-1.0)])[0].successful
+    probe.spin_until(lambda: False, timeout=0.3)
+    assert json.loads(params.last.data)['chaser_speed'] == 2.5
+
+
 def test_diagnostics_report_counters(probe):
     from diagnostic_msgs.msg import DiagnosticArray
     diags = Collector(probe.node, DiagnosticArray, 'diagnostics', qos.DIAGNOSTICS_QOS)

@@ -83,6 +83,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help='stop after this many wall-clock seconds (default 60)')
     parser.add_argument('--output', default=None,
                         help='bag directory to create (default bags/demo-<map>-<method>-<UTC>)')
+    parser.add_argument('--no-reachability-guard', action='store_true',
+                        help="the paper's behaviour: no free-space reachability check")
     parser.add_argument('--quiet', action='store_true', help='no progress lines')
 
 
@@ -100,7 +102,8 @@ def _check(args: argparse.Namespace) -> None:
 
 def run_demo(map_file: Path, method: str = 'shortest_leap', seed: int = 0,
              speed_up: float = 1.0, time_limit: float = 60.0, output: Optional[str] = None,
-             progress: Any = print, context: Any = None) -> Dict[str, Any]:
+             progress: Any = print, context: Any = None,
+             reachability_guard: bool = True) -> Dict[str, Any]:
     """Run the four nodes on one executor and return a summary.
 
     :param map_file: the scenario's GeoJSON file
@@ -111,6 +114,7 @@ def run_demo(map_file: Path, method: str = 'shortest_leap', seed: int = 0,
     :param output: bag directory (default under ``bags/``)
     :param progress: called with each progress line (None: silent)
     :param context: an initialized rclpy Context (default: a new one, shut down at the end)
+    :param reachability_guard: the planner's ``reachability_guard`` parameter
     :return: outcome, ticks, bag, png, final distance, wall time
     """
     import rclpy
@@ -121,7 +125,6 @@ def run_demo(map_file: Path, method: str = 'shortest_leap', seed: int = 0,
     from chase_planner.io.maps import load_map
     from chase_planner.plotting import plot_bag
     from chase_planner.ros.obstacle_map_node import ObstacleMapNode
-    from chase_planner.ros.params_topic import make_params_publisher
     from chase_planner.ros.planner_node import PlannerNode
     from chase_planner.ros.recorder_node import RecorderNode
     from chase_planner.ros.target_emulator_node import TargetEmulatorNode
@@ -165,13 +168,12 @@ def run_demo(map_file: Path, method: str = 'shortest_leap', seed: int = 0,
             Parameter('output', value=str(output))]))
         planner = add(PlannerNode(context=context, parameter_overrides=[
             Parameter('method', value=method),
+            Parameter('reachability_guard', value=bool(reachability_guard)),
             Parameter('tick_rate', value=rate),
             Parameter('chaser_speed', value=CHASER_STEP * rate),
             Parameter('target_timeout', value=max(0.05, 10.0 / rate)),
             Parameter('start_x', value=float(chaser[0])),
             Parameter('start_y', value=float(chaser[1]))]))
-        if not any(pub.topic_name.endswith('/chase/params') for pub in planner.publishers):
-            make_params_publisher(planner, planner.params)  # until the planner does it itself
         omap = add(ObstacleMapNode(context=context, parameter_overrides=[
             Parameter('map_file', value=str(map_file))]))
         pieces = len(omap.published)
@@ -233,7 +235,8 @@ def run(args: argparse.Namespace) -> int:
     if args.output and Path(args.output).exists():
         raise UsageError(f'--output {args.output}: exists already; refusing to overwrite it')
     s = run_demo(map_file, args.method, args.seed, args.speed_up, args.time_limit,
-                 args.output, None if args.quiet else print)
+                 args.output, None if args.quiet else print,
+                 reachability_guard=not args.no_reachability_guard)
     print(f'{s["outcome"].upper()} after {s["ticks"]} ticks ({s["seconds"]:.1f} s), final '
           f'distance {s["distance"]:.2f} m')
     print(f'bag:    {s["bag"]}')

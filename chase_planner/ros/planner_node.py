@@ -32,6 +32,7 @@ from chase_planner.errors import UsageError
 from chase_planner.ros import conversions as conv
 from chase_planner.ros import qos
 from chase_planner.ros.params import ParamError, ParameterSet, PLANNER_SPECS, PlannerParams
+from chase_planner.ros.params_topic import make_params_publisher
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import PolygonInstanceStamped, PoseStamped
 from nav_msgs.msg import Path
@@ -132,6 +133,7 @@ class PlannerNode(Node):
         self._diag_pub = self.create_publisher(DiagnosticArray, 'diagnostics',
                                                qos.DIAGNOSTICS_QOS)
         self._marker_pub = self.create_publisher(MarkerArray, 'chase/markers', qos.MARKERS_QOS)
+        self._publish_params = make_params_publisher(self, p)
         self.create_subscription(PoseStamped, 'target/pose', self._on_target, qos.TARGET_SUB_QOS)
         self.create_subscription(PolygonInstanceStamped, 'obstacles', self._on_obstacle,
                                  qos.obstacles_qos())
@@ -201,6 +203,7 @@ class PlannerNode(Node):
             self.destroy_timer(self._tick_timer)
             self._tick_timer = self.create_timer(1.0 / new.tick_rate, self._on_tick)
             self._last_tick_wall = None
+        self._publish_params(new)
         self.get_logger().info(f'parameters changed: {new}')
 
     # --- inputs ---------------------------------------------------------------------------
