@@ -51,6 +51,8 @@ setup(
     maintainer_email='chase-planner@example.com',
     description='Pursue a moving target point through polygon obstacles (Boral & Biswas 2017).',
     license='Apache-2.0',
+    # colcon test runs pytest for packages that declare it as a test dependency
+    extras_require={'test': ['pytest']},
     entry_points={
         'console_scripts': [
             'planner = chase_planner.ros.planner_node:main',

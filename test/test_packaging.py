@@ -173,6 +173,12 @@ def test_fixed_executables_are_declared():
 
 
 @pytest.mark.packaging
+def test_colcon_test_would_run_pytest():
+    # colcon-core's pytest step runs only for packages with pytest among their test extras
+    assert 'pytest' in setup_keyword('extras_require')['test']
+
+
+@pytest.mark.packaging
 def test_colcon_lists_an_ament_python_package(workspace):
     done = run(workspace.colcon_cmd('list', '--base-paths', ROOT), cwd=workspace.base,
                env=workspace.env)
