@@ -55,6 +55,6 @@ bench:
 	$(error make bench is not implemented yet (it comes with the benchmark issue))
 
 clean:
-	rm -rf -- '$(VENV)' '$(VENV)-setup.log' '$(request)'
+	rm -rf -- '$(VENV)' '$(VENV)-setup.log' '$(VENV).lock' '$(request)'
 
 FORCE:

@@ -27,6 +27,11 @@ request=${2:-}
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd) || die 'cannot find the repository root'
 cd "$root" || die "cannot enter $root"
 log="$venv-setup.log"
+# one set-up at a time per venv (several `make` runs may share a checkout)
+if command -v flock >/dev/null 2>&1; then
+    exec 9>"$venv.lock" || die "cannot write $venv.lock"
+    flock 9 || die "cannot lock $venv.lock"
+fi
 key_file="$venv/.chase-setup-key"
 start=$SECONDS
 
