@@ -38,7 +38,7 @@ import time
 import tracemalloc
 from typing import Any, Dict, List, Optional, Sequence, Tuple
 
-from chase_planner.bench.worlds import random_scenario
+from chase_planner.bench.worlds import enclosed_scenario, random_scenario
 from chase_planner.core.pursuit import PlannerConfig
 from chase_planner.core.sim import run_sim
 from chase_planner.core.target import make_motion
@@ -99,7 +99,10 @@ def _load(job: Job):
         sc = md.scenario
         polys = md.polygons()
         return polys, tuple(sc.chaser), tuple(sc.target), sc.bounds
-    rs = random_scenario(job.count, job.kind, job.seed)
+    if job.kind == 'enclosed':
+        rs = enclosed_scenario(job.count, job.seed)
+    else:
+        rs = random_scenario(job.count, job.kind, job.seed)
     return list(rs.polygons), rs.chaser, rs.target, rs.bounds
 
 
@@ -161,6 +164,9 @@ def suite(quick: bool) -> List[Job]:
             for s in seeds:
                 jobs.append(Job('enclosure (no guard)', s, map_path=str(path), guard=False,
                                 max_ticks=300, memory=False))
+    for s in seeds:
+        jobs.append(Job('enclosed target 30 (no guard)', s, count=30, kind='enclosed',
+                        guard=False, max_ticks=300))
     for count in (COUNTS_QUICK if quick else COUNTS_FULL):
         for kind in ('convex', 'concave'):
             for s in seeds:
@@ -203,6 +209,8 @@ def aggregate(rows: List[Row]) -> Dict[str, Any]:
             'verdicts_missed': sum(r.outcome != 'unreachable' for r in unreach),
             'verdicts_wrong': sum(r.outcome == 'unreachable' for r in reach),
             'unreachable_runs': len(unreach), 'reachable_runs': len(reach),
+            'verdict_ticks_median': _pct([r.ticks for r in unreach
+                                          if r.outcome == 'unreachable'], 50),
             'timeouts': sum(r.outcome == 'timeout' for r in rs),
             'tick_ms_p50': _pct(times, 50), 'tick_ms_p99': _pct(times, 99),
             'tick_ms_mean': float(times.mean()) if len(times) else math.nan,
@@ -314,13 +322,15 @@ def _findings(stats: Dict[str, Dict[str, Any]]) -> List[str]:
                        f'{stats[worst][m]["path_ratio_median"]:.3f}); ticks / visibility\'s '
                        f'{np.median(ticks):.2f} (max {max(ticks):.2f}); lowest capture rate '
                        f'where reachable {min(cap):.2f}.')
-    ng = stats.get('enclosure (no guard)')
-    if ng:
+    for name in sorted(k for k in stats if 'no guard' in k):
+        ng = stats[name]
         said = [m for m in METHODS if m in ng and ng[m]['verdicts_correct'] == ng[m]['runs']]
         never = [m for m in METHODS if m in ng and ng[m]['verdicts_correct'] == 0]
-        out.append(f'- Unreachable target, reachability guard off (enclosure): a verdict in every '
-                   f'run from {", ".join(said) or "none"}; never from {", ".join(never) or "none"}'
-                   ' (they circle until the tick limit, as the paper says of Shortest Leap).')
+        ticks = ', '.join(f'{m} {ng[m]["verdict_ticks_median"]:.0f}' for m in said)
+        out.append(f'- Unreachable target, reachability guard off ({name}): a verdict in every '
+                   f'run from {", ".join(said) or "none"} (median tick of the verdict: {ticks});'
+                   f' never from {", ".join(never) or "none"} (they go on until the tick '
+                   'limit, as the paper says of Shortest Leap).')
     wrong = [(k, m) for k, s in stats.items() for m, v in s.items() if v['verdicts_wrong']]
     out.append('- Wrong "unreachable" verdicts on reachable targets: '
                + (', '.join(f'{m} on {k} ({stats[k][m]["verdicts_wrong"]})' for k, m in wrong)

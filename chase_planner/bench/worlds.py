@@ -112,3 +112,37 @@ def random_scenario(count: int, kind: str, seed: int,
         chaser = c
     raise RuntimeError(f'no reachable chase found in {count} {kind} obstacles (seed {seed}, '
                        f'last chaser {chaser})')
+
+
+def enclosed_scenario(count: int, seed: int, inner: float = 3.0,
+                      wall: float = 1.0) -> RandomScenario:
+    """Return a random convex world whose target sits in a walled square: unreachable.
+
+    The wall (a square ring of half-width ``inner`` + ``wall``) is one more polygon; the other
+    obstacles may overlap it. The chaser starts outside, 8 to 20 m from the target.
+
+    :param count: number of random convex polygons besides the wall.
+    :param seed: seed of the numpy Generator.
+    """
+    base = random_scenario(count, 'convex', seed)
+    rng = np.random.default_rng([count, 2, seed])
+    side = SPACING * math.sqrt(count)
+    for _ in range(200):
+        t = (float(rng.uniform(0, side)), float(rng.uniform(0, side)))
+        r = inner + wall
+        ring = Polygon([(t[0] - r, t[1] - r), (t[0] + r, t[1] - r), (t[0] + r, t[1] + r),
+                        (t[0] - r, t[1] + r)],
+                       [[(t[0] - inner, t[1] - inner), (t[0] + inner, t[1] - inner),
+                         (t[0] + inner, t[1] + inner), (t[0] - inner, t[1] + inner)]])
+        polys = base.polygons + (ring,)
+        world = World(polys)
+        if not world.is_free(t):
+            continue
+        for _ in range(50):
+            a = rng.uniform(0.0, 2.0 * math.pi)
+            d = rng.uniform(8.0, 20.0)
+            c = (t[0] + d * math.cos(a), t[1] + d * math.sin(a))
+            if world.is_free(c) and not world.same_region(c, t):
+                bounds = (t[0] - inner, t[1] - inner, t[0] + inner, t[1] + inner)
+                return RandomScenario(polys, c, t, bounds)
+    raise RuntimeError(f'no enclosed chase found (count {count}, seed {seed})')
