@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Figures of a chase in the style of the paper's Figs. 6-8 (matplotlib, Agg, no display).
+"""
+Figures of a chase in the style of the paper's Figs. 6-8 (matplotlib, Agg, no display).
 
 Obstacles filled grey, the target's trail yellow, the chaser's trail sea-green, the ticks spent
 avoiding an obstacle (detours) highlighted, the capture or unreachable point marked, and a
@@ -96,7 +97,8 @@ def _chaser_polyline(ticks: Sequence[Dict[str, Any]]) -> np.ndarray:
 def plot_trace(trace: Dict[str, Any], obstacles: List[Any], path: str,
                title: Optional[str] = None,
                size: Tuple[int, int] = DEFAULT_SIZE) -> None:
-    """Draw a chase and write it as a PNG.
+    """
+    Draw a chase and write it as a PNG.
 
     :param trace: a trace with the fixed keys of design.md sec. 4
     :param obstacles: shapely Polygons to draw (holes allowed)
@@ -156,7 +158,8 @@ def plot_trace(trace: Dict[str, Any], obstacles: List[Any], path: str,
 
 def plot_bag(bag: str, path: str, title: Optional[str] = None,
              size: Tuple[int, int] = DEFAULT_SIZE) -> Dict[str, Any]:
-    """Draw a recorded chase (a bag) and return the trace it was drawn from.
+    """
+    Draw a recorded chase (a bag) and return the trace it was drawn from.
 
     :param bag: the bag directory
     :param path: the PNG file to write

@@ -22,7 +22,8 @@ HELP = 'rewrite the bag of a killed recorder into a valid bag (complete chunks a
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    """Add the subcommand's arguments.
+    """
+    Add the subcommand's arguments.
 
     :param parser: the subcommand's parser
     """
@@ -33,7 +34,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Repair the bag and print one line saying what was recovered.
+    """
+    Repair the bag and print one line saying what was recovered.
 
     :param args: the parsed arguments
     :return: 0

@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""``chase demo``: the whole system in one process, recorded and drawn.
+"""
+``chase demo``: the whole system in one process, recorded and drawn.
 
 obstacle_map, target_emulator, planner and recorder run on one executor against a scenario
 from ``config/maps/`` (default: the pendulum wall of Fig. 3) until the planner reports CAPTURED
@@ -67,7 +68,8 @@ def resolve_map(name: Optional[str]) -> Path:
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    """Add the subcommand's arguments.
+    """
+    Add the subcommand's arguments.
 
     :param parser: the subcommand's parser
     """
@@ -104,7 +106,8 @@ def run_demo(map_file: Path, method: str = 'shortest_leap', seed: int = 0,
              speed_up: float = 1.0, time_limit: float = 60.0, output: Optional[str] = None,
              progress: Any = print, context: Any = None,
              reachability_guard: bool = True) -> Dict[str, Any]:
-    """Run the four nodes on one executor and return a summary.
+    """
+    Run the four nodes on one executor and return a summary.
 
     :param map_file: the scenario's GeoJSON file
     :param method: avoidance method
@@ -225,7 +228,8 @@ def run_demo(map_file: Path, method: str = 'shortest_leap', seed: int = 0,
 
 
 def run(args: argparse.Namespace) -> int:
-    """Run the demo and print the summary.
+    """
+    Run the demo and print the summary.
 
     :param args: the parsed arguments
     :return: 0 (any finished run)

@@ -34,7 +34,8 @@ def _size(text: str) -> Tuple[int, int]:
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    """Add the subcommand's arguments.
+    """
+    Add the subcommand's arguments.
 
     :param parser: the subcommand's parser
     """
@@ -48,7 +49,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Draw the figure.
+    """
+    Draw the figure.
 
     :param args: the parsed arguments
     :return: 0

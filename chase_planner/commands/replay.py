@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""``chase replay BAG``: re-run the planning core on a recorded chase and compare.
+"""
+``chase replay BAG``: re-run the planning core on a recorded chase and compare.
 
 Offline and deterministic, no ROS graph: the core is driven tick by tick with the recorded
 parameters (``chase/params``), the recorded obstacles and the recorded target poses, and each
@@ -48,7 +49,8 @@ CANDIDATES = 3
 
 @dataclasses.dataclass
 class ReplayResult:
-    """The outcome of a replay.
+    """
+    The outcome of a replay.
 
     :param ticks: ticks replayed (recorded cmd_pose messages)
     :param max_deviation: largest distance between replayed and recorded position, m
@@ -83,7 +85,8 @@ def _config(params: Dict[str, Any]):
 
 
 def replay_bag(path: str, tolerance: float = TOLERANCE) -> ReplayResult:
-    """Re-run the core on a bag and measure how far it is from the recorded commands.
+    """
+    Re-run the core on a bag and measure how far it is from the recorded commands.
 
     :param path: the bag directory
     :param tolerance: a tick within this distance (m) of the recording counts as reproduced
@@ -179,7 +182,8 @@ def replay_bag(path: str, tolerance: float = TOLERANCE) -> ReplayResult:
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    """Add the subcommand's arguments.
+    """
+    Add the subcommand's arguments.
 
     :param parser: the subcommand's parser
     """
@@ -189,7 +193,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Replay and print one JSON line; exit 1 when a tick deviates beyond the tolerance.
+    """
+    Replay and print one JSON line; exit 1 when a tick deviates beyond the tolerance.
 
     :param args: the parsed arguments
     :return: 0 reproduced, 1 deviation beyond the tolerance

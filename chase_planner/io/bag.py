@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""rosbag2 MCAP bags: writing (crash-tolerant), reading and repairing.
+"""
+rosbag2 MCAP bags: writing (crash-tolerant), reading and repairing.
 
 Bags are rosbag2 directories: ``metadata.yaml`` version 9 plus one ``.mcap`` file with profile
 ros2, ros2msg schemas, cdr messages and the offered QoS in the channel metadata, as written by
@@ -68,7 +69,8 @@ class BagError(UsageError):
 
 @dataclasses.dataclass(frozen=True)
 class BagMessage:
-    """One recorded message.
+    """
+    One recorded message.
 
     :param topic: fully qualified topic name
     :param msgtype: ROS type name, e.g. ``geometry_msgs/msg/PoseStamped``
@@ -88,7 +90,8 @@ class BagMessage:
 
 def make_qos(reliability: str = 'reliable', durability: str = 'volatile',
              history: str = 'keep_last', depth: int = 10) -> Qos:
-    """Build a rosbags QoS profile from policy names.
+    """
+    Build a rosbags QoS profile from policy names.
 
     :param reliability: ``reliable``, ``best_effort``, ... (rosbags enum names, any case)
     :param durability: ``volatile``, ``transient_local``, ...
@@ -110,7 +113,8 @@ def make_qos(reliability: str = 'reliable', durability: str = 'volatile',
 
 
 class _HashingMcapWriter(McapWriter):
-    """rosbags' MCAP storage plus ``topic_type_hash`` in each channel's metadata.
+    """
+    rosbags' MCAP storage plus ``topic_type_hash`` in each channel's metadata.
 
     rosbag2_storage_mcap (Jazzy) reads the type hash from this key when it indexes an MCAP file
     without ``metadata.yaml`` (``ros2 bag reindex``); ``metadata.yaml`` has it anyway.
@@ -135,7 +139,8 @@ class _BagWriterImpl(Writer):
 
 
 class BagWriter:
-    """Write a rosbag2 MCAP bag; never overwrites, flushable, not thread-safe.
+    """
+    Write a rosbag2 MCAP bag; never overwrites, flushable, not thread-safe.
 
     :param path: the bag directory to create; it must not exist
     :raises BagError: the directory exists or cannot be created
@@ -160,13 +165,14 @@ class BagWriter:
 
     @property
     def mcap_path(self) -> Path:
-        """The ``.mcap`` file inside the bag directory."""
+        """Return the ``.mcap`` file inside the bag directory."""
         return self._writer.storage.path if self._writer.storage else (
             self.path / f'{self.path.name}.mcap')
 
     def add_topic(self, topic: str, msgtype: str, qos: Sequence[Qos] = (),
                   msgdef: Optional[str] = None, rihs01: Optional[str] = None) -> Connection:
-        """Register a topic (once per topic and type) and return its connection.
+        """
+        Register a topic (once per topic and type) and return its connection.
 
         :param topic: fully qualified topic name
         :param msgtype: ROS type name, e.g. ``std_msgs/msg/String``
@@ -245,7 +251,8 @@ def open_reader(path: 'os.PathLike[str] | str') -> Reader:
 
 def read_messages(path: 'os.PathLike[str] | str',
                   topics: Optional[Iterable[str]] = None) -> Iterator[BagMessage]:
-    """Yield the messages of a bag in log-time order.
+    """
+    Yield the messages of a bag in log-time order.
 
     :param path: the bag directory
     :param topics: fully qualified topic names to read (all if omitted)
@@ -282,7 +289,8 @@ def find_topic(topics: Iterable[str], relative: str) -> Optional[str]:
 
 @dataclasses.dataclass
 class RepairReport:
-    """What :func:`repair_bag` found and wrote.
+    """
+    What :func:`repair_bag` found and wrote.
 
     :param path: the repaired bag directory
     :param messages: messages recovered
@@ -320,7 +328,8 @@ def _complete_prefix(data: bytes) -> Tuple[int, bool]:
 
 def salvage_mcap(path: 'os.PathLike[str] | str'
                  ) -> Tuple[list, list, List[Tuple[int, int, bytes]], int]:
-    """Read what survived of a (possibly truncated) MCAP file.
+    """
+    Read what survived of a (possibly truncated) MCAP file.
 
     Only complete top-level records are used, so a chunk cut off by a kill is dropped whole.
 
@@ -361,7 +370,8 @@ def _is_readable(path: Path) -> bool:
 
 def repair_bag(path: 'os.PathLike[str] | str',
                output: Optional['os.PathLike[str] | str'] = None) -> RepairReport:
-    """Rewrite a bag whose writer was killed into a valid bag.
+    """
+    Rewrite a bag whose writer was killed into a valid bag.
 
     The messages of every complete chunk are kept with their topics, types, type hashes and
     offered QoS; the incomplete tail is dropped.
@@ -447,7 +457,8 @@ def _stamp_ns(header: Any) -> int:
 
 @dataclasses.dataclass(frozen=True)
 class Stamped:
-    """One recorded item.
+    """
+    One recorded item.
 
     :param log_ns: the recorder's log time (ns)
     :param stamp_ns: the message header stamp (ns), 0 for messages without a header
@@ -463,7 +474,8 @@ class Stamped:
 
 @dataclasses.dataclass
 class Run:
-    """The chase topics of a bag, decoded (each list in log-time order).
+    """
+    The chase topics of a bag, decoded (each list in log-time order).
 
     :param params: the planner's first effective parameters from ``chase/params`` (or None)
     :param cmd: ``chaser/cmd_pose``, one per planner tick, value (x, y)
@@ -495,7 +507,8 @@ class Run:
 
 
 def load_run(path: 'os.PathLike[str] | str') -> Run:
-    """Read the chase topics of a bag (recorded in any namespace).
+    """
+    Read the chase topics of a bag (recorded in any namespace).
 
     :param path: the bag directory
     :raises BagError: not a readable bag, or no ``chaser/cmd_pose`` in it
@@ -580,7 +593,8 @@ def _moved(prev: Tuple[float, float], cur: Tuple[float, float],
 
 
 def trace_from_run(run: Run) -> Dict[str, Any]:
-    """Return a trace (design sec. 4 keys) of a recorded run, for plotting.
+    """
+    Return a trace (design sec. 4 keys) of a recorded run, for plotting.
 
     Tick ``k`` is the ``k``-th ``chaser/cmd_pose``; its target is the last target logged
     before it, its state the last status word logged before the next tick. Ticks before the

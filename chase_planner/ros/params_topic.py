@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""The latched ``chase/params`` topic: a node's effective parameters as JSON.
+"""
+The latched ``chase/params`` topic: a node's effective parameters as JSON.
 
 A bag that records it is self-describing: ``chase replay`` re-runs the core with exactly these
 parameters. The message is a std_msgs/String holding one JSON object, the fields of the
@@ -37,7 +38,8 @@ PARAMS_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
 
 
 def params_json(node: Node, params: Any) -> str:
-    """Return the JSON text of a parameter dataclass (tuples become lists).
+    """
+    Return the JSON text of a parameter dataclass (tuples become lists).
 
     :param node: the node whose parameters they are
     :param params: a dataclass instance
@@ -50,7 +52,8 @@ def params_json(node: Node, params: Any) -> str:
 
 
 def make_params_publisher(node: Node, params: Any) -> Callable[[Any], None]:
-    """Publish ``params`` on the latched ``chase/params`` topic of ``node``.
+    """
+    Publish ``params`` on the latched ``chase/params`` topic of ``node``.
 
     :param node: the node
     :param params: its parameter dataclass (published at once)

@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""The ``recorder`` node: the chase topics, as received, into a rosbag2 MCAP bag.
+"""
+The ``recorder`` node: the chase topics, as received, into a rosbag2 MCAP bag.
 
 Raw subscriptions hand over the CDR bytes, which are written unchanged with the publishers'
 offered QoS and the type hash. The latched topics (``obstacles``, ``chase/status``,
@@ -69,7 +70,8 @@ DRAIN_BATCH = 1000
 
 @dataclass(frozen=True)
 class RecorderParams:
-    """Validated parameters of the recorder node.
+    """
+    Validated parameters of the recorder node.
 
     :param topics: topic names (relative ones are resolved in the node's namespace)
     :param output: bag directory; empty means ``bags/<UTC date-time>``
@@ -145,7 +147,8 @@ def _fit_publishers(profiles: Sequence[QoSProfile]) -> QoSProfile:
 
 
 class RecorderNode(Node):
-    """Record topics into a new rosbag2 MCAP bag.
+    """
+    Record topics into a new rosbag2 MCAP bag.
 
     :param node_name: node name
     :param kwargs: passed to :class:`rclpy.node.Node` (``context``, ``parameter_overrides``...)
@@ -281,7 +284,8 @@ class RecorderNode(Node):
 
 def drain(executor: SingleThreadedExecutor, node: RecorderNode, quiet: float = 0.05,
           limit: float = 2.0) -> None:
-    """Spin until no message arrived for ``quiet`` seconds (at most ``limit`` seconds).
+    """
+    Spin until no message arrived for ``quiet`` seconds (at most ``limit`` seconds).
 
     Used at shutdown so messages already queued in the middleware are written.
     """
