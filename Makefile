@@ -2,12 +2,14 @@
 #
 #   make test                   run the whole test suite (pytest over test/)
 #   make test PYTEST_ARGS='test/test_packaging.py -k colcon'   run a part of it
-#   make demo / make bench      not implemented yet (later issues)
+#   make demo                   the main job: one chase on the default scenario, bag + PNG under bags/
+#   make demo DEMO_ARGS='--map enclosure --method iterative_recovery'
+#   make bench                  the benchmarks, written to docs/benchmarks.md (BENCH_ARGS=--quick)
 #   make setup                  only the set-up
 #   make clean                  remove .venv and its set-up files
 #
 # Variables: PYTHON (interpreter for the venv, Python >= 3.10; default: found on PATH),
-# VENV (default .venv), PYTEST_ARGS (default: test).
+# VENV (default .venv), PYTEST_ARGS (default: test), DEMO_ARGS, BENCH_ARGS (default: none).
 
 SHELL := /bin/bash
 .DEFAULT_GOAL := test
@@ -16,6 +18,8 @@ SHELL := /bin/bash
 VENV ?= .venv
 PYTHON ?=
 PYTEST_ARGS ?= test
+DEMO_ARGS ?=
+BENCH_ARGS ?=
 
 venv_dir := $(abspath $(VENV))
 stamp := $(VENV)/.chase-setup-stamp
@@ -48,11 +52,13 @@ test: $(stamp)
 	@echo '+ $(VENV)/bin/python -m pytest $(PYTEST_ARGS)   (AMENT_PREFIX_PATH, PATH: $(VENV))'
 	@$(run) '$(venv_dir)/bin/python' -m pytest $(PYTEST_ARGS)
 
-demo:
-	$(error make demo is not implemented yet (it comes with the demo issue))
+demo: $(stamp)
+	@echo '+ chase demo $(DEMO_ARGS)'
+	@$(run) '$(venv_dir)/bin/chase' demo $(DEMO_ARGS)
 
-bench:
-	$(error make bench is not implemented yet (it comes with the benchmark issue))
+bench: $(stamp)
+	@echo '+ chase bench $(BENCH_ARGS)'
+	@$(run) '$(venv_dir)/bin/chase' bench $(BENCH_ARGS)
 
 clean:
 	rm -rf -- '$(VENV)' '$(VENV)-setup.log' '$(VENV).lock' '$(request)'

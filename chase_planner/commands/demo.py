@@ -123,6 +123,7 @@ def run_demo(map_file: Path, method: str = 'shortest_leap', seed: int = 0,
     import rclpy
     from rclpy.context import Context
     from rclpy.executors import SingleThreadedExecutor
+    from rclpy.logging import LoggingSeverity
     from rclpy.parameter import Parameter
 
     from chase_planner.io.maps import load_map
@@ -143,6 +144,10 @@ def run_demo(map_file: Path, method: str = 'shortest_leap', seed: int = 0,
         output = os.path.join('bags', f'demo-{map_file.stem}-{method}-{now}')
     Path(output).parent.mkdir(parents=True, exist_ok=True)
 
+    quiet_nodes = ('recorder', 'planner', 'obstacle_map', 'target_emulator')
+    if progress is not None:  # the progress lines tell the story; warnings still show
+        for name in quiet_nodes:
+            rclpy.logging.set_logger_level(name, LoggingSeverity.WARN)
     own = context is None
     if own:
         context = Context()
@@ -219,6 +224,9 @@ def run_demo(map_file: Path, method: str = 'shortest_leap', seed: int = 0,
             node.destroy_node()
         if own:
             rclpy.try_shutdown(context=context)
+        if progress is not None:
+            for name in quiet_nodes:
+                rclpy.logging.set_logger_level(name, LoggingSeverity.INFO)
     png = str(Path(output)) + '.png'
     trace = plot_bag(str(output), png, title=f'{map_file.stem}: {method}, seed {seed}')
     return {'outcome': outcome, 'ticks': len(trace['ticks']) - 1, 'recorded_ticks': ticks,
