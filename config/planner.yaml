@@ -3,7 +3,7 @@
 # Doubles must be written with a decimal point (1.0, not 1).
 /**:
   ros__parameters:
-    method: shortest_leap        # shortest_leap | iterative_recovery
+    method: shortest_leap        # shortest_leap | iterative_recovery | bug0 | bug1 | bug2 | visibility | dstar_lite
     chaser_speed: 1.0            # m/s; step per tick h = chaser_speed / tick_rate
     tick_rate: 10.0              # Hz
     capture_radius: 0.3          # m
@@ -16,3 +16,4 @@
     start_x: 0.0                 # m
     start_y: 0.0                 # m
     map_file: ''                 # GeoJSON obstacle map ('' : obstacles topic only)
+    grid_resolution: 0.25        # m, cell size of grid-based methods (dstar_lite)

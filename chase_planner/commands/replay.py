@@ -77,7 +77,8 @@ def _config(params: Dict[str, Any]):
             chaser_step=float(params['chaser_speed']) / float(params['tick_rate']),
             capture_radius=float(params['capture_radius']),
             pendulum_threshold=int(params['pendulum_threshold']),
-            reachability_guard=bool(params['reachability_guard']))
+            reachability_guard=bool(params['reachability_guard']),
+            grid_resolution=float(params.get('grid_resolution', 0.25)))
     except KeyError as exc:
         raise UsageError(f'chase/params lacks {exc.args[0]!r}') from None
     except ValueError as exc:

@@ -145,6 +145,7 @@ PLANNER_SPECS: Tuple[Spec, ...] = (
     Spec('start_y', 0.0, 'chaser start y, m', -_BIG, _BIG, read_only=True),
     Spec('map_file', '', 'GeoJSON obstacle map loaded at start and on change (empty: none); '
          'obstacles from the obstacles topic are added', constraints='a readable GeoJSON file'),
+    Spec('grid_resolution', 0.25, 'grid-based methods (dstar_lite): cell size, m', 1e-3, 100.0),
 )
 
 
@@ -165,6 +166,7 @@ class PlannerParams:
     start_x: float = 0.0
     start_y: float = 0.0
     map_file: str = ''
+    grid_resolution: float = 0.25
 
     def __post_init__(self) -> None:
         _check(PLANNER_SPECS, self)

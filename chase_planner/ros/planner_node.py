@@ -75,7 +75,8 @@ def planner_config(p: PlannerParams) -> PlannerConfig:
     return PlannerConfig(method=p.method, chaser_step=p.chaser_step,
                          capture_radius=p.capture_radius,
                          pendulum_threshold=p.pendulum_threshold,
-                         reachability_guard=p.reachability_guard)
+                         reachability_guard=p.reachability_guard,
+                         grid_resolution=p.grid_resolution)
 
 
 class PlannerNode(Node):
