@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""The core's invariants for the baseline methods, over random concave, overlapping worlds.
+"""
+The core's invariants for the baseline methods, over random concave, overlapping worlds.
 
 Every tick: ``moved`` starts where the last tick ended, is at most h long, no segment of it
 enters an interior (the World's own ``first_entry``) and no vertex lies inside one

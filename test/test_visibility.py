@@ -56,7 +56,8 @@ KNOWN = {
 
 
 def brute_force_length(world, a, b):
-    """Dijkstra over every pair of vertices (and a, b) joined by a free segment.
+    """
+    Dijkstra over every pair of vertices (and a, b) joined by a free segment.
 
     Free means: it meets no obstacle shrunk by 1e-6 (independent of the World's predicates and
     of the method's own bulk test).

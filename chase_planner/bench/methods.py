@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""The method comparison benchmark (issue 6): every method on the same worlds, seeds and ticks.
+"""
+The method comparison benchmark (issue 6): every method on the same worlds, seeds and ticks.
 
 Scenario suite: every map in ``config/maps/`` (its scenario member gives the chaser, target and
 target bounds; the enclosure also without the reachability guard, so that the methods' own
@@ -423,7 +424,8 @@ def to_markdown(result: Dict[str, Any]) -> str:
 
 def run_methods_bench(quick: bool = False, out_dir: str = 'docs',
                       workers: Optional[int] = None) -> Dict[str, Any]:
-    """Run the suite, write ``benchmarks-methods.md`` and the PNG plots to ``out_dir``.
+    """
+    Run the suite, write ``benchmarks-methods.md`` and the PNG plots to ``out_dir``.
 
     :param quick: 5 seeds, 10 and 100 obstacles, two Table 1 maps (under 2 minutes).
     :param out_dir: directory of the report and plots.

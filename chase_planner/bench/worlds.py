@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Seeded random worlds for the method benchmark: convex or concave, overlapping obstacles.
+"""
+Seeded random worlds for the method benchmark: convex or concave, overlapping obstacles.
 
 Obstacle centres are uniform in a square whose side grows with the square root of the count, so
 the density (and thus the kind of chase) stays the same from 10 to 1,000 obstacles. Polygons
@@ -76,7 +77,8 @@ def _concave(rng: np.random.Generator) -> Polygon:
 def random_scenario(count: int, kind: str, seed: int,
                     chase_range: Tuple[float, float] = (8.0, 20.0),
                     max_tries: int = 200) -> RandomScenario:
-    """Return a seeded random world of ``count`` obstacles and a reachable chase in it.
+    """
+    Return a seeded random world of ``count`` obstacles and a reachable chase in it.
 
     :param count: number of polygons before the union.
     :param kind: ``convex`` or ``concave``.
@@ -116,7 +118,8 @@ def random_scenario(count: int, kind: str, seed: int,
 
 def enclosed_scenario(count: int, seed: int, inner: float = 3.0,
                       wall: float = 1.0) -> RandomScenario:
-    """Return a random convex world whose target sits in a walled square: unreachable.
+    """
+    Return a random convex world whose target sits in a walled square: unreachable.
 
     The wall (a square ring of half-width ``inner`` + ``wall``) is one more polygon; the other
     obstacles may overlap it. The chaser starts outside, 8 to 20 m from the target.

@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""The Bug family (Lumelsky & Stepanov 1987; Bug0 as in Choset et al. 2005), for a moving target.
+"""
+The Bug family (Lumelsky & Stepanov 1987; Bug0 as in Choset et al. 2005), for a moving target.
 
 All three alternate two modes within the chaser's budget h per tick:
 
@@ -184,7 +185,8 @@ class _Bug(Avoider):
 
 @register('bug0')
 class Bug0(_Bug):
-    """Bug0: follow the boundary in ring order until the target is visible past the obstacle.
+    """
+    Bug0: follow the boundary in ring order until the target is visible past the obstacle.
 
     The leave rule is the paper's description of Bug0: the imagined straight line from the
     chaser to the *current* target (re-sensed every tick) no longer enters the obstacle being
@@ -198,7 +200,8 @@ class Bug0(_Bug):
 
 @register('bug1')
 class Bug1(_Bug):
-    """Bug1: go round the whole obstacle, return to its point closest to the target, leave.
+    """
+    Bug1: go round the whole obstacle, return to its point closest to the target, leave.
 
     From the hit point H the chaser walks the ring once round in ring order (the full circuit,
     its arc length measured exactly). When the circuit closes at H, the leave point L is the
@@ -254,7 +257,8 @@ class Bug1(_Bug):
 
 @register('bug2')
 class Bug2(_Bug):
-    """Bug2: leave on the m-line at a point closer to the target than the hit point.
+    """
+    Bug2: leave on the m-line at a point closer to the target than the hit point.
 
     The m-line is fixed at the hit: the line through the hit point H and the target T_H sensed
     at that tick. Following the ring in ring order, the chaser leaves at the first point Q on

@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""D* Lite (Koenig & Likhachev 2002) on an 8-connected grid: the grid planner the paper cites.
+"""
+D* Lite (Koenig & Likhachev 2002) on an 8-connected grid: the grid planner the paper cites.
 
 The grid has cells of ``grid_resolution`` metres. A cell is blocked when its centre lies inside
 an obstacle interior; an edge between two neighbouring cells is blocked when the segment
@@ -62,7 +63,8 @@ _GRIDS: 'weakref.WeakKeyDictionary[World, Dict[tuple, Grid]]' = weakref.WeakKeyD
 
 
 class Grid:
-    """An 8-connected occupancy grid over a World, with lazily tested, cached edges.
+    """
+    An 8-connected occupancy grid over a World, with lazily tested, cached edges.
 
     :param world: the obstacles.
     :param res: cell size, metres.
@@ -172,7 +174,8 @@ class Grid:
         return got
 
     def anchor(self, p: Point) -> Optional[int]:
-        """Return the free cell nearest ``p`` joined to it by a free segment, or None.
+        """
+        Return the free cell nearest ``p`` joined to it by a free segment, or None.
 
         Candidates are ``p``'s own cell and the 8 around it.
         """
@@ -293,7 +296,8 @@ class _DStarLite:
 
 @register('dstar_lite')
 class DStarLite(Avoider):
-    """D* Lite on an 8-connected grid at ``grid_resolution``, following the grid path h a tick.
+    """
+    D* Lite on an 8-connected grid at ``grid_resolution``, following the grid path h a tick.
 
     Each tick: the goal cell is the free cell nearest the aim that a free segment joins to it;
     the start cell is the next cell of the path being followed (or the nearest joinable one).

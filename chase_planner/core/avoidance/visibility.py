@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Shortest paths on the visibility graph: the reference every other method is measured against.
+"""
+Shortest paths on the visibility graph: the reference every other method is measured against.
 
 The shortest path between two points among polygonal obstacles is a polyline whose inner
 vertices are convex obstacle corners (Lozano-Perez & Wesley 1979). Only the *reduced*
@@ -60,7 +61,8 @@ def _cross(ax, ay, bx, by):
 
 
 class VisibilityGraph:
-    """The reduced visibility graph of a World's obstacles, built lazily and cached.
+    """
+    The reduced visibility graph of a World's obstacles, built lazily and cached.
 
     Vertices are the convex corners of every ring (exterior and holes): walking a ring in its
     order keeps the obstacle on the left, so a corner is convex when the walk turns left there.
@@ -141,7 +143,8 @@ class VisibilityGraph:
         return ~(((s1 > t1) & (s2 < -t2)) | ((s1 < -t1) & (s2 > t2)))
 
     def free(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-        """Return a mask of the segments a[k] -> b[k] that meet no eroded obstacle (bulk test).
+        """
+        Return a mask of the segments a[k] -> b[k] that meet no eroded obstacle (bulk test).
 
         Long segments are tested in pieces of doubling length from ``a`` outwards, each round
         only for the segments still free, so a segment blocked near its start costs a short
@@ -231,7 +234,8 @@ class VisibilityGraph:
 
     def search(self, a: Point, b: Point, exclude_a: Set[int] = frozenset(),
                exclude_b: Set[int] = frozenset()) -> Optional[List[int]]:
-        """Lazy A* from ``a`` to ``b``; return node ids (n = a, n + 1 = b, else vertices).
+        """
+        Lazy A* from ``a`` to ``b``; return node ids (n = a, n + 1 = b, else vertices).
 
         Static edges come verified from :meth:`neighbours`. The edges joining ``a`` and ``b``
         are candidates only (tangent at their vertex) and are tested when A* pops them, so a
@@ -304,7 +308,8 @@ def _node_xy(graph: VisibilityGraph, k: int, a: Point, b: Point) -> Point:
 
 def shortest_path(world: World, a: Point, b: Point,
                   verify: int = 0) -> Optional[Tuple[Point, ...]]:
-    """Return the shortest obstacle-avoiding polyline from ``a`` to ``b``, or None.
+    """
+    Return the shortest obstacle-avoiding polyline from ``a`` to ``b``, or None.
 
     :param world: the obstacles.
     :param a: start (outside every interior).
@@ -350,7 +355,8 @@ def shortest_length(world: World, a: Point, b: Point) -> float:
 
 @register('visibility')
 class Visibility(Avoider):
-    """Reference method: each tick, the exact shortest path to the aim, stepped h along.
+    """
+    Reference method: each tick, the exact shortest path to the aim, stepped h along.
 
     Each tick runs A* on the reduced visibility graph of the (unioned, inflated) obstacles
     from the chaser to the current aim (:func:`shortest_path`); ``moved`` is the first h of
