@@ -157,6 +157,7 @@ class World:
         self._boundaries = [p.boundary for p in self.obstacles]
         for b in self._boundaries:
             shapely.prepare(b)
+        self._verts = [np.asarray(shapely.get_coordinates(p.boundary)) for p in self.obstacles]
         self._rings: List[List[_Ring]] = [
             [_Ring(np.asarray(p.exterior.coords))]
             + [_Ring(np.asarray(h.coords)) for h in p.interiors]
@@ -256,6 +257,15 @@ class World:
         cuts = {0.0, length}
         for x, y in shapely.get_coordinates(shapely.intersection(self._boundaries[i], line)):
             cuts.add(min(max((x - ax) * ux + (y - ay) * uy, 0.0), length))
+        # GEOS reports no intersection where the segment passes a vertex it is collinear with
+        # to within rounding (an edge of a merged piece running along the union's outline):
+        # such vertices cut the segment too, so every interval is either in or out.
+        v = self._verts[i]
+        dx, dy = v[:, 0] - ax, v[:, 1] - ay
+        t = dx * ux + dy * uy
+        near = (np.abs(dx * uy - dy * ux) <= EPS) & (t > 0.0) & (t < length)
+        if near.any():
+            cuts.update(t[near].tolist())
         ts = sorted(cuts)
         for t0, t1 in zip(ts, ts[1:]):
             if t1 - t0 <= EPS:
