@@ -59,8 +59,8 @@ def test_point_inside_table(polys, point, free):
     ([RING], (5, 5), (5, 20), (5.0, 7.0), 2.0),          # out of the hole
     # an edge of a merged piece: along the union's outline, through box 0, along it again;
     # GEOS finds only the two endpoints on the boundary
-    ([box(0, 0, 1, 1), box(0, 1, 1, 2), Polygon([(2.543, -0.686), (-0.057, 0.209),
-                                                  (-0.668, -1.564), (1.932, -2.459)])],
+    ([box(0, 0, 1, 1), box(0, 1, 1, 2),
+      Polygon([(2.543, -0.686), (-0.057, 0.209), (-0.668, -1.564), (1.932, -2.459)])],
      (2.543, -0.686), (-0.057, 0.209), (0.5501508379888268, 0.0), 2.1076156629),
 ])
 def test_first_entry_table(polys, a, b, entry, dist):
