@@ -57,6 +57,9 @@ def test_point_inside_table(polys, point, free):
     ([box(0, 0, 1, 1), box(1, 0, 2, 1)], (1, -1), (1, 2), (1.0, 0.0), 1.0),  # shared edge
     ([box(0, 0, 2, 2), box(1, 1, 3, 3)], (2.5, 0), (2.5, 4), (2.5, 1.0), 1.0),  # overlap
     ([RING], (5, 5), (5, 20), (5.0, 7.0), 2.0),          # out of the hole
+    # a subnormal coordinate (GEOS would report a crossing segment that is not there)
+    ([box(2, 2.225e-313, 3, 1)], (2.3037023857973615, -0.2824048574298226),
+     (1.9485109505354965, 0.06950286387878454), (2.01866235808096, 0.0), 0.4012484528325627),
     # an edge of a merged piece: along the union's outline, through box 0, along it again;
     # GEOS finds only the two endpoints on the boundary
     ([box(0, 0, 1, 1), box(0, 1, 1, 2),
@@ -94,6 +97,20 @@ def test_inflation_by_robot_radius_keeps_clearance():
     assert not w.is_free((-0.4, 1.0))
     assert w.is_free((-0.6, 1.0))
     assert w.obstacles[0].area == pytest.approx(4 + 4 * 2 * 0.5 + math.pi * 0.25, rel=1e-2)
+
+
+@pytest.mark.parametrize('radius', [0.05, 0.5, 2.0])
+def test_inflation_holds_every_point_closer_than_the_radius(radius):
+    """A robot of that radius centred anywhere outside the inflated obstacles clears them."""
+    w = World([SQUARE, U_SHAPE], robot_radius=radius)
+    corners = [(0, 0), (2, 0), (2, 2), (0, 2), (6, 4), (4, 4)]
+    for cx, cy in corners:
+        for k in range(720):
+            a = 2 * math.pi * k / 720
+            p = (cx + 0.999999 * radius * math.cos(a), cy + 0.999999 * radius * math.sin(a))
+            assert not w.is_free(p) or w.near_obstacles(p, 1e-6), (p, radius)
+    # and it is not much more: 1 % of the radius beyond the true clearance is free
+    assert w.is_free((-1.01 * radius - 1e-3, 1.0))
 
 
 def test_walk_follows_ring_order_across_vertices():

@@ -18,6 +18,7 @@ import argparse
 import importlib
 from pathlib import Path
 import sys
+import time
 
 HELP = 'run the benchmarks and write docs/benchmarks.md'
 
@@ -38,13 +39,34 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument('--out', default='docs/benchmarks.md', help='report file')
 
 
+MARK = '<!-- chase bench: {} -->'
+HEADER = ('# Benchmarks\n\nWritten by `chase bench` (`make bench`; `--core`, `--nodes`, '
+          '`--recorder`, `--methods` re-run one part and keep the others, `--quick` for a '
+          'short run). Compare ratios measured in one run: absolute times drift on these '
+          'shared 2-core machines.\n')
+
+
+def read_sections(path: Path) -> dict:
+    """Return the parts already in a report, keyed by part name."""
+    found = {}
+    if path.exists():
+        text = path.read_text(encoding='utf-8')
+        for part in PARTS:
+            start = text.find(MARK.format(part))
+            if start < 0:
+                continue
+            ends = [text.find(MARK.format(p), start + 1) for p in PARTS]
+            ends = [e for e in ends if e > start]
+            found[part] = text[start:min(ends) if ends else len(text)].rstrip() + '\n'
+    return found
+
+
 def run(args: argparse.Namespace) -> int:
     """Run the selected parts (all when none is named) and write the report."""
     chosen = [p for p in PARTS if getattr(args, p)] or list(PARTS)
-    sections = ['# Benchmarks', '',
-                f'Command: `chase bench {" ".join(sys.argv[2:])}`'.rstrip() + ' '
-                '(`make bench` runs `chase bench`). Ratios measured in one run; absolute '
-                'times drift on shared 2-core machines.', '']
+    out = Path(args.out)
+    sections = read_sections(out)
+    command = f'chase bench {" ".join(sys.argv[2:])}'.rstrip()
     for part in chosen:
         module, fn, md = PARTS[part]
         try:
@@ -58,12 +80,14 @@ def run(args: argparse.Namespace) -> int:
         kwargs = {'quick': args.quick}
         if part == 'methods':
             kwargs['out_dir'] = str(Path(args.out).parent)
+        started = time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())
         result = getattr(mod, fn)(**kwargs)
         section = getattr(mod, md)(result)
         print(section)
-        sections.append(section)
-    out = Path(args.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text('\n'.join(sections) + '\n', encoding='utf-8')
+        sections[part] = (f'{MARK.format(part)}\n{section.rstrip()}\n\n'
+                          f'Measured {started} by `{command}`.\n')
+        out.parent.mkdir(parents=True, exist_ok=True)
+        out.write_text('\n'.join([HEADER] + [sections[p] for p in PARTS if p in sections]),
+                       encoding='utf-8')
     print(f'wrote {out}', file=sys.stderr)
     return 0

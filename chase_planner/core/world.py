@@ -116,6 +116,61 @@ def _polygons_of(geom: BaseGeometry) -> List[Polygon]:
     return out
 
 
+#: segments per quarter circle of the robot-radius inflation
+_QUAD_SEGS = 8
+#: coordinates smaller than this (in metres) are taken as zero
+_TINY = 1e-100
+
+
+def _merge(polys: List[Polygon], radius: float) -> List[Polygon]:
+    """
+    Return the union of the polygons inflated by ``radius``, as disjoint polygons.
+
+    Inflation distributes over union, so each polygon is inflated first; then only the groups
+    of polygons that meet (found with an STRtree) are unioned. Isolated obstacles, most of a
+    large map, pass through untouched: a union of everything at once costs far more time and
+    memory for the same result.
+    """
+    if not polys:
+        return []
+    geoms = np.array(polys, dtype=object)
+    xy = shapely.get_coordinates(geoms)
+    if ((xy != 0.0) & (np.abs(xy) < _TINY)).any():
+        # GEOS overlays go wrong on subnormal coordinates (they return segments that are not
+        # there); a sub-femtometre offset is zero for any map
+        geoms = shapely.transform(geoms, lambda c: np.where(np.abs(c) < _TINY, 0.0, c))
+    if radius > 0.0:
+        # the arcs of a buffer are polygons whose vertices lie on the circle; widening the
+        # radius by 1 / cos(half the angle step) puts their edges outside it, so the inflated
+        # obstacle holds every point closer than ``radius`` to the obstacle (clearance kept)
+        wide = radius / math.cos(math.pi / (4 * _QUAD_SEGS))
+        geoms = shapely.buffer(geoms, wide, quad_segs=_QUAD_SEGS)
+    left, right = shapely.STRtree(geoms).query(geoms, predicate='intersects')
+    parent = list(range(len(geoms)))
+
+    def root(i: int) -> int:
+        while parent[i] != i:
+            parent[i] = parent[parent[i]]
+            i = parent[i]
+        return i
+
+    for a, b in zip(left.tolist(), right.tolist()):
+        if a != b:
+            ra, rb = root(a), root(b)
+            if ra != rb:
+                parent[max(ra, rb)] = min(ra, rb)
+    groups: dict = {}
+    for i in range(len(geoms)):
+        groups.setdefault(root(i), []).append(i)
+    out: List[Polygon] = []
+    for members in groups.values():
+        if len(members) == 1:
+            out.extend(_polygons_of(geoms[members[0]]))
+        else:
+            out.extend(_polygons_of(unary_union(geoms[members])))
+    return out
+
+
 class World:
     """
     Obstacles as the planner sees them: unioned, inflated by the robot radius, indexed.
@@ -138,14 +193,9 @@ class World:
                 raise ValueError(f'obstacle {i} is not a valid polygon: '
                                  f'{shapely.is_valid_reason(p)}')
         self.robot_radius = float(robot_radius)
-        merged = unary_union(polys) if polys else Polygon()
-        if robot_radius > 0.0 and not merged.is_empty:
-            merged = merged.buffer(robot_radius)
-        parts = [orient(p, 1.0) for p in _polygons_of(merged) if p.area > 0.0]
+        parts = [orient(p, 1.0) for p in _merge(polys, robot_radius) if p.area > 0.0]
         self.obstacles: Tuple[Polygon, ...] = tuple(parts)
         self._geoms = np.array(self.obstacles, dtype=object)
-        for p in self.obstacles:
-            shapely.prepare(p)
         self._tree = shapely.STRtree(self._geoms)
         self._bbox = (shapely.bounds(self._geoms) if self.obstacles
                       else np.empty((0, 4), dtype=float))
@@ -154,14 +204,10 @@ class World:
         sizes = np.maximum(b[:, 2] - b[:, 0], b[:, 3] - b[:, 1])
         self._size = float(np.median(sizes)) if len(sizes) else 1.0
         self._hoods: List[tuple] = []
-        self._boundaries = [p.boundary for p in self.obstacles]
-        for b in self._boundaries:
-            shapely.prepare(b)
-        self._verts = [np.asarray(shapely.get_coordinates(p.boundary)) for p in self.obstacles]
-        self._rings: List[List[_Ring]] = [
-            [_Ring(np.asarray(p.exterior.coords))]
-            + [_Ring(np.asarray(h.coords)) for h in p.interiors]
-            for p in self.obstacles]
+        # per-obstacle helpers, made when a query first touches the obstacle: a large world
+        # pays only for the obstacles near the chaser and the target
+        self._local: List[Optional[Tuple[BaseGeometry, np.ndarray, List[_Ring]]]] = (
+            [None] * len(self.obstacles))
         holes = []
         self._hole_owner: List[Tuple[int, int]] = []
         for i, p in enumerate(self.obstacles):
@@ -174,6 +220,26 @@ class World:
         self._hole_tree = shapely.STRtree(self._holes)
         if len(self.obstacles) < len(polys):
             _LOG.debug('%d polygons merged into %d obstacles', len(polys), len(self.obstacles))
+
+    def _helpers(self, i: int) -> Tuple[BaseGeometry, np.ndarray, List[_Ring]]:
+        """Return obstacle i's prepared boundary, its vertices and its rings (made once)."""
+        got = self._local[i]
+        if got is None:
+            p = self.obstacles[i]
+            shapely.prepare(p)
+            boundary = p.boundary
+            shapely.prepare(boundary)
+            rings = ([_Ring(np.asarray(p.exterior.coords))]
+                     + [_Ring(np.asarray(h.coords)) for h in p.interiors])
+            got = (boundary, np.asarray(shapely.get_coordinates(boundary)), rings)
+            self._local[i] = got
+        return got
+
+    def _boundary(self, i: int) -> BaseGeometry:
+        return self._helpers(i)[0]
+
+    def _ring_list(self, i: int) -> List[_Ring]:
+        return self._helpers(i)[2]
 
     # --- queries -----------------------------------------------------------------------------
 
@@ -225,10 +291,10 @@ class World:
                 if x0 <= xmax and x1 >= xmin and y0 <= ymax and y1 >= ymin]
 
     def _depth_inside(self, i: int, p: Point) -> bool:
-        obs = self.obstacles[i]
-        if not shapely.contains_xy(obs, p[0], p[1]):
+        boundary = self._helpers(i)[0]      # prepares the obstacle too
+        if not shapely.contains_xy(self.obstacles[i], p[0], p[1]):
             return False
-        return self._boundaries[i].distance(shapely.Point(p)) > EPS
+        return boundary.distance(shapely.Point(p)) > EPS
 
     def obstacle_at(self, p: Point) -> Optional[int]:
         """
@@ -249,18 +315,19 @@ class World:
 
     def _entry_on(self, i: int, a: Point, b: Point, line: LineString) -> Optional[float]:
         """Return the arc length along a->b where it first enters obstacle i, or None."""
+        self._helpers(i)
         if not shapely.intersects(self.obstacles[i], line):
             return None
         length = line.length
         ax, ay = a
         ux, uy = (b[0] - ax) / length, (b[1] - ay) / length
         cuts = {0.0, length}
-        for x, y in shapely.get_coordinates(shapely.intersection(self._boundaries[i], line)):
+        for x, y in shapely.get_coordinates(shapely.intersection(self._boundary(i), line)):
             cuts.add(min(max((x - ax) * ux + (y - ay) * uy, 0.0), length))
         # GEOS reports no intersection where the segment passes a vertex it is collinear with
         # to within rounding (an edge of a merged piece running along the union's outline):
         # such vertices cut the segment too, so every interval is either in or out.
-        v = self._verts[i]
+        v = self._helpers(i)[1]
         dx, dy = v[:, 0] - ax, v[:, 1] - ay
         t = dx * ux + dy * uy
         near = (np.abs(dx * uy - dy * ux) <= EPS) & (t > 0.0) & (t < length)
@@ -320,21 +387,21 @@ class World:
 
     def ring_coords(self, index: int, ring: int) -> np.ndarray:
         """Return the closed coordinate array of a ring (0 = exterior, then the holes)."""
-        return self._rings[index][ring].coords
+        return self._ring_list(index)[ring].coords
 
     def ring_length(self, index: int, ring: int) -> float:
         """Return the perimeter of a ring."""
-        return self._rings[index][ring].length
+        return self._ring_list(index)[ring].length
 
     def ring_count(self, index: int) -> int:
         """Return the number of rings of an obstacle (1 + its holes)."""
-        return len(self._rings[index])
+        return len(self._ring_list(index))
 
     def locate(self, index: int, p: Point) -> BoundaryPos:
         """Return the boundary position of obstacle ``index`` nearest to ``p``."""
         sp = shapely.Point(p)
         best = None
-        for r, ring in enumerate(self._rings[index]):
+        for r, ring in enumerate(self._ring_list(index)):
             d = ring.line.distance(sp)
             if best is None or d < best[0]:
                 best = (d, r, float(ring.line.project(sp)))
@@ -343,7 +410,7 @@ class World:
 
     def point_at(self, pos: BoundaryPos) -> Point:
         """Return the point of a boundary position."""
-        return self._rings[pos.index][pos.ring].point_at(pos.s)
+        return self._ring_list(pos.index)[pos.ring].point_at(pos.s)
 
     def walk(self, pos: BoundaryPos, distance: float) -> Tuple[BoundaryPos, Tuple[Point, ...]]:
         """
@@ -354,7 +421,7 @@ class World:
 
         :returns: the end position and the polyline walked (start and end included).
         """
-        ring = self._rings[pos.index][pos.ring]
+        ring = self._ring_list(pos.index)[pos.ring]
         s, pts = ring.walk(pos.s, distance)
         return BoundaryPos(pos.index, pos.ring, s), tuple(pts)
 
@@ -362,13 +429,13 @@ class World:
         """Return the signed shortest arc length from ``a`` to ``b`` on the same ring."""
         if (a.index, a.ring) != (b.index, b.ring):
             raise ValueError('positions on different rings')
-        length = self._rings[a.index][a.ring].length
+        length = self._ring_list(a.index)[a.ring].length
         d = (b.s - a.s) % length
         return d - length if d > 0.5 * length else d
 
     def on_boundary(self, index: int, p: Point, tol: float = 1e-7) -> bool:
         """Return True when ``p`` lies on the boundary of obstacle ``index`` within ``tol``."""
-        return self._boundaries[index].distance(shapely.Point(p)) <= tol
+        return self._boundary(index).distance(shapely.Point(p)) <= tol
 
     def near_obstacles(self, p: Point, tol: float = 1e-7) -> List[int]:
         """Return the obstacles whose boundary passes within ``tol`` of ``p``."""
@@ -376,7 +443,7 @@ class World:
         if len(cands) == 0:
             return []
         sp = shapely.Point(p)
-        return [int(i) for i in cands if self._boundaries[int(i)].distance(sp) <= tol]
+        return [int(i) for i in cands if self._boundary(int(i)).distance(sp) <= tol]
 
     def nearest_boundary_point(self, index: int, p: Point) -> Point:
         """Return the point of obstacle ``index``'s boundary nearest to ``p``."""
@@ -392,7 +459,7 @@ class World:
         """
         out: List[Tuple[Point, BoundaryPos]] = []
         cx, cy = center
-        for r, ring in enumerate(self._rings[index]):
+        for r, ring in enumerate(self._ring_list(index)):
             p0 = ring.coords[:-1]
             d = ring.coords[1:] - p0
             f = p0 - (cx, cy)
