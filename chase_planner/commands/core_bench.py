@@ -161,6 +161,22 @@ def to_markdown(r: Dict[str, object]) -> str:
                      f'{sl["p99_us"]:.1f} | {ir["p50_us"]:.1f} | {ir["p99_us"]:.1f} | '
                      f'{max(sl["peak_mb"], ir["peak_mb"]):.0f} |')
     ratio = r['ratio_10k_to_8']
-    lines += ['', 'p50 at 10,000 obstacles over p50 at 8 (goal <= 5x): '
-              + ', '.join(f'{m} {v:.2f}x' for m, v in ratio.items()), '']
+    eight = r['table1'][-1]
+    biggest = r['generated'][-1]
+    peak = max(biggest[m]['peak_mb'] for m in PAPER_METHODS)
+
+    def met(ok: bool) -> str:
+        return 'yes' if ok else '**no**'
+
+    lines += ['', '### Goals', '', '| goal | measured | met |', '|---|---|---|']
+    for m in PAPER_METHODS:
+        p50, p99 = eight[m]['p50_us'], eight[m]['p99_us']
+        lines.append(f'| {m}: p50 <= 50 us at 8 obstacles | {p50:.1f} us | {met(p50 <= 50)} |')
+        lines.append(f'| {m}: p99 <= 500 us at 8 obstacles | {p99:.1f} us | {met(p99 <= 500)} |')
+        lines.append(f'| {m}: p50 at 10,000 <= 5x p50 at 8 | {ratio[m]:.2f}x | '
+                     f'{met(ratio[m] <= 5)} |')
+    lines += [f'| peak memory < 300 MB at {biggest["obstacles"]:,} obstacles | {peak:.0f} MB | '
+              f'{met(peak < 300)} |', '',
+              'Peak memory is the maximum resident set of a process that generates the world, '
+              'builds it and runs the chases; build s includes generating the polygons.', '']
     return '\n'.join(lines)
