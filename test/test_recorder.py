@@ -19,8 +19,6 @@ import os
 # In-process tests: all nodes share one Context, no discovery beyond this process.
 os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'OFF')
 
-import time  # noqa: E402
-from typing import Callable, Iterator  # noqa: E402
 
 from chase_planner.errors import UsageError  # noqa: E402
 from chase_planner.io.bag import bag_topics, BagError, read_messages  # noqa: E402
@@ -29,35 +27,16 @@ from geometry_msgs.msg import Point32, PolygonInstanceStamped, PoseStamped  # no
 from mcap.reader import make_reader  # noqa: E402
 import pytest  # noqa: E402
 import rclpy  # noqa: E402
-from rclpy.context import Context  # noqa: E402
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
 from rclpy.serialization import serialize_message  # noqa: E402
+from ros_helpers import spin_until  # noqa: E402
 from std_msgs.msg import String  # noqa: E402
 
 LATCHED = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
 RELIABLE = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
-
-
-@pytest.fixture
-def context() -> Iterator[Context]:
-    ctx = Context()
-    rclpy.init(context=ctx)
-    yield ctx
-    rclpy.try_shutdown(context=ctx)
-
-
-def spin_until(executor: SingleThreadedExecutor, predicate: Callable[[], bool],
-               timeout: float = 5.0) -> bool:
-    """Spin until ``predicate()`` holds or ``timeout`` seconds passed; return the predicate."""
-    deadline = time.monotonic() + timeout
-    while not predicate():
-        if time.monotonic() > deadline:
-            return False
-        executor.spin_once(timeout_sec=0.02)
-    return True
 
 
 def _polygon(i: int) -> PolygonInstanceStamped:

@@ -20,7 +20,7 @@ import signal
 import subprocess
 import sys
 import time
-from typing import Callable, Iterator, List, Tuple
+from typing import Iterator, List, Tuple
 
 from chase_planner import cli
 from chase_planner.io.bag import BagError, read_messages
@@ -30,6 +30,7 @@ from rclpy.context import Context
 from rclpy.duration import Duration
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import QoSProfile, ReliabilityPolicy
+from ros_helpers import spin_until
 from std_msgs.msg import String
 
 RELIABLE = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
@@ -50,17 +51,6 @@ def context(domain) -> Iterator[Context]:
     rclpy.init(context=ctx, domain_id=domain)
     yield ctx
     rclpy.try_shutdown(context=ctx)
-
-
-def spin_until(executor: SingleThreadedExecutor, predicate: Callable[[], bool],
-               timeout: float = 10.0) -> bool:
-    """Spin until ``predicate()`` holds or ``timeout`` seconds passed; return the predicate."""
-    deadline = time.monotonic() + timeout
-    while not predicate():
-        if time.monotonic() > deadline:
-            return False
-        executor.spin_once(timeout_sec=0.02)
-    return True
 
 
 def start_recorder(out) -> subprocess.Popen:

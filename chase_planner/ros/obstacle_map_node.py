@@ -24,14 +24,12 @@ replaces the set: ids of the old set that the new one lacks are removed with emp
 import sys
 from typing import Dict, List, Optional, Tuple
 
-from chase_planner.errors import UsageError
 from chase_planner.ros import conversions as conv
 from chase_planner.ros import qos
 from chase_planner.ros.params import (OBSTACLE_MAP_SPECS, ObstacleMapParams, ParamError,
                                       ParameterSet)
+from chase_planner.ros.spin import spin_node
 from geometry_msgs.msg import PolygonInstanceStamped
-import rclpy
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from shapely.geometry import Polygon
 
@@ -122,21 +120,7 @@ class ObstacleMapNode(Node):
 
 def main(args: Optional[List[str]] = None) -> int:
     """Run the obstacle_map node until shut down; exit code 2 for a bad parameter."""
-    rclpy.init(args=args)
-    try:
-        node = ObstacleMapNode()
-    except UsageError as exc:
-        rclpy.logging.get_logger('obstacle_map').fatal(str(exc))
-        rclpy.try_shutdown()
-        return 2
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return spin_node(ObstacleMapNode, 'obstacle_map', args)
 
 
 if __name__ == '__main__':

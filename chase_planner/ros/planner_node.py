@@ -28,16 +28,14 @@ from typing import Dict, List, Optional, Tuple
 from chase_planner.core.geometry import Point
 from chase_planner.core.pursuit import PlannerConfig, Pursuer, Status, TickResult
 from chase_planner.core.world import World
-from chase_planner.errors import UsageError
 from chase_planner.ros import conversions as conv
 from chase_planner.ros import qos
 from chase_planner.ros.params import ParamError, ParameterSet, PLANNER_SPECS, PlannerParams
 from chase_planner.ros.params_topic import make_params_publisher
+from chase_planner.ros.spin import spin_node
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import PolygonInstanceStamped, PoseStamped
 from nav_msgs.msg import Path
-import rclpy
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.time import Time
 from shapely.geometry import Polygon
@@ -363,21 +361,7 @@ class PlannerNode(Node):
 
 def main(args: Optional[List[str]] = None) -> int:
     """Run the planner node until shut down; exit code 2 for a bad parameter."""
-    rclpy.init(args=args)
-    try:
-        node = PlannerNode()
-    except UsageError as exc:
-        rclpy.logging.get_logger('planner').fatal(str(exc))
-        rclpy.try_shutdown()
-        return 2
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return spin_node(PlannerNode, 'planner', args)
 
 
 if __name__ == '__main__':

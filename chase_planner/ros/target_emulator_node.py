@@ -27,14 +27,12 @@ from typing import List, Optional
 from chase_planner.core.geometry import Point
 from chase_planner.core.target import make_motion, Motion
 from chase_planner.core.world import World
-from chase_planner.errors import UsageError
 from chase_planner.ros import conversions as conv
 from chase_planner.ros import qos
 from chase_planner.ros.params import EMULATOR_SPECS, EmulatorParams, ParamError, ParameterSet
 from chase_planner.ros.planner_node import load_map_polygons
+from chase_planner.ros.spin import spin_node
 from geometry_msgs.msg import PolygonInstanceStamped, PoseStamped
-import rclpy
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from std_msgs.msg import String
 
@@ -158,21 +156,7 @@ class TargetEmulatorNode(Node):
 
 def main(args: Optional[List[str]] = None) -> int:
     """Run the target_emulator node until shut down; exit code 2 for a bad parameter."""
-    rclpy.init(args=args)
-    try:
-        node = TargetEmulatorNode()
-    except UsageError as exc:
-        rclpy.logging.get_logger('target_emulator').fatal(str(exc))
-        rclpy.try_shutdown()
-        return 2
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return spin_node(TargetEmulatorNode, 'target_emulator', args)
 
 
 if __name__ == '__main__':

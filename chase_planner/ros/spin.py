@@ -1,0 +1,56 @@
+# Copyright 2026 chase_planner developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The executables' main loop: the Jazzy shutdown pattern, in one place.
+
+As in ros2/demos ``talker.py``: ``rclpy.init``; ``try: rclpy.spin(node)`` /
+``except (KeyboardInterrupt, ExternalShutdownException): pass`` /
+``finally: node.destroy_node(); rclpy.try_shutdown()``. A node whose parameters are bad at start
+logs one line and the executable exits with code 2.
+"""
+
+from typing import Callable, List, Optional
+
+from chase_planner.errors import UsageError
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+
+
+def spin_node(make_node: Callable[[], Node], name: str,
+              args: Optional[List[str]] = None) -> int:
+    """
+    Create a node and spin it until shut down; return the exit code.
+
+    :param make_node: the node class (or a factory taking no arguments)
+    :param name: logger name for the one-line error of a bad start
+    :param args: command-line arguments for ``rclpy.init`` (``--ros-args ...``)
+    :return: 0 after a normal shutdown, 2 when the node could not start
+    """
+    rclpy.init(args=args)
+    try:
+        node = make_node()
+    except UsageError as exc:
+        rclpy.logging.get_logger(name).fatal(str(exc))
+        rclpy.try_shutdown()
+        return 2
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
