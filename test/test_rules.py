@@ -16,6 +16,7 @@
 
 import math
 
+from chase_planner.core.avoidance import METHODS
 from chase_planner.core.geometry import polyline_length
 from chase_planner.core.pursuit import PlannerConfig, Pursuer, Status
 from chase_planner.core.world import World
@@ -169,6 +170,61 @@ def test_chaser_may_start_on_a_boundary():
     r = q.tick((5.0, 1.0))                                       # into it: d = 0, leap h
     assert r.status is Status.AVOIDING and r.moved[0] == (0.0, 1.0)
     assert polyline_length(r.moved) == pytest.approx(1.0)
+
+
+@pytest.mark.parametrize('method', sorted(METHODS))
+def test_chaser_covered_by_new_obstacles_walks_out_at_h_per_tick(method):
+    p = pursuer([], (0.0, 0.0), method, chaser_step=0.1)
+    p.tick((20.0, 0.0))
+    start = p.position
+    p.set_world(World([box(-5, -5, 5, 5)]))       # a new map covers the chaser
+    out = []
+    for _ in range(80):
+        r = p.tick((20.0, 0.0))
+        assert polyline_length(r.moved) <= 0.1 + 1e-12
+        if 'chaser_in_obstacle' not in r.flags:
+            break
+        out.append(r)
+    # straight to the nearest boundary point, 0.1 a tick, then planning resumes
+    depth = min(5.0 - abs(start[0]), 5.0 - abs(start[1]))
+    assert len(out) == math.ceil(depth / 0.1 - 1e-9)
+    assert all(r.status is Status.AVOIDING for r in out)
+    travelled = sum(polyline_length(r.moved) for r in out)
+    assert travelled == pytest.approx(depth)
+    assert p.world.on_boundary(0, out[-1].position)
+    assert 'chaser_in_obstacle' not in r.flags and p.world.is_free(r.position)
+
+
+@pytest.mark.parametrize('noise', [0.0, 1e-6, 1e-3])
+def test_pose_feedback_noise_keeps_the_pendulum_lock(noise):
+    """A real robot never reports exactly the command: the method must keep its state."""
+    rng = __import__('random').Random(1)
+    p = pursuer([box(-6, 3, 6, 3.5)], (0.0, 0.0), chaser_step=0.5, pendulum_threshold=5)
+    results = []
+    for k in range(120):
+        r = p.tick((-1.0 if k % 2 else 1.0, 6.0))
+        results.append(r)
+        if r.status is Status.CAPTURED:
+            break
+        x, y = r.position
+        fed = (x + rng.uniform(-noise, noise), y + rng.uniform(-noise, noise))
+        p.set_position(fed if p.world.is_free(fed) else (x, y))
+    assert any(r.pendulum_locked for r in results)
+    assert results[-1].status is Status.CAPTURED
+
+
+def test_pose_feedback_keeps_the_committed_detour():
+    wall = box(5, -6, 5.5, 6)
+    p = pursuer([wall], (5.0, 1.0), 'iterative_recovery', chaser_step=0.5)
+    r = p.tick((10.0, 3.0))
+    assert p.avoider.detour
+    x, y = r.position
+    p.set_position((x - 1e-4, y))                  # a hair off the boundary, outside
+    r = p.tick((10.0, -6.0))                       # the target jumps: the commitment stays
+    assert r.moved[0] == (x - 1e-4, y) and r.status is Status.AVOIDING
+    while p.avoider.detour:
+        r = p.tick((10.0, -6.0))
+    assert r.position == pytest.approx((5.5, 6.0))
 
 
 def test_chaser_start_inside_obstacle_is_refused():

@@ -3,20 +3,20 @@ rosbag2_bagfile_information:
   compression_mode: ''
   custom_data: null
   duration:
-    nanoseconds: 1466938083
+    nanoseconds: 1303212059
   files:
   - duration:
-      nanoseconds: 1466938083
-    message_count: 55
+      nanoseconds: 1303212059
+    message_count: 50
     path: enclosure-iterative_recovery.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797268650189528422
-  message_count: 55
+      nanoseconds_since_epoch: 1797272333253552499
+  message_count: 50
   relative_file_paths:
   - enclosure-iterative_recovery.mcap
   ros_distro: rosbags
   starting_time:
-    nanoseconds_since_epoch: 1797268650189528422
+    nanoseconds_since_epoch: 1797272333253552499
   storage_identifier: mcap
   topics_with_message_count:
   - message_count: 2
@@ -88,7 +88,7 @@ rosbag2_bagfile_information:
       type: std_msgs/msg/String
       type_description_hash: 
         RIHS01_df668c740482bbd48fb39d76a70dfd4bd59db1288021743503259e948f6b1a18
-  - message_count: 14
+  - message_count: 13
     topic_metadata:
       name: /chaser/cmd_pose
       offered_qos_profiles:
@@ -111,7 +111,7 @@ rosbag2_bagfile_information:
       type: geometry_msgs/msg/PoseStamped
       type_description_hash: 
         RIHS01_10f3786d7d40fd2b54367835614bff85d4ad3b5dab62bf8bca0cc232d73b4cd8
-  - message_count: 14
+  - message_count: 12
     topic_metadata:
       name: /chaser/path
       offered_qos_profiles:
@@ -134,7 +134,7 @@ rosbag2_bagfile_information:
       type: nav_msgs/msg/Path
       type_description_hash: 
         RIHS01_1957a5bb3cee5da65c4e52e52b65a93df227efce4c20f8458b36e73066ca334b
-  - message_count: 9
+  - message_count: 8
     topic_metadata:
       name: /chase/markers
       offered_qos_profiles:
@@ -157,7 +157,7 @@ rosbag2_bagfile_information:
       type: visualization_msgs/msg/MarkerArray
       type_description_hash: 
         RIHS01_86cb8800b6fb05b5eff1abd7a56f62a5641d3ae9a1c29e78e67e704f1d067dcf
-  - message_count: 11
+  - message_count: 10
     topic_metadata:
       name: /target/pose
       offered_qos_profiles:

@@ -3,20 +3,20 @@ rosbag2_bagfile_information:
   compression_mode: ''
   custom_data: null
   duration:
-    nanoseconds: 5061890049
+    nanoseconds: 5002613084
   files:
   - duration:
-      nanoseconds: 5061890049
-    message_count: 348
+      nanoseconds: 5002613084
+    message_count: 346
     path: enclosure-shortest_leap.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797268655688899806
-  message_count: 348
+      nanoseconds_since_epoch: 1797272336250043737
+  message_count: 346
   relative_file_paths:
   - enclosure-shortest_leap.mcap
   ros_distro: rosbags
   starting_time:
-    nanoseconds_since_epoch: 1797268655688899806
+    nanoseconds_since_epoch: 1797272336250043737
   storage_identifier: mcap
   topics_with_message_count:
   - message_count: 2
@@ -88,7 +88,7 @@ rosbag2_bagfile_information:
       type: std_msgs/msg/String
       type_description_hash: 
         RIHS01_df668c740482bbd48fb39d76a70dfd4bd59db1288021743503259e948f6b1a18
-  - message_count: 101
+  - message_count: 100
     topic_metadata:
       name: /chaser/cmd_pose
       offered_qos_profiles:
@@ -111,7 +111,7 @@ rosbag2_bagfile_information:
       type: geometry_msgs/msg/PoseStamped
       type_description_hash: 
         RIHS01_10f3786d7d40fd2b54367835614bff85d4ad3b5dab62bf8bca0cc232d73b4cd8
-  - message_count: 101
+  - message_count: 100
     topic_metadata:
       name: /chaser/path
       offered_qos_profiles:

@@ -22,7 +22,8 @@ from typing import Optional, Tuple
 
 from chase_planner.core import avoidance as _avoidance  # noqa: F401  (registers the methods)
 from chase_planner.core.avoidance.base import METHODS, Step, UNREACHABLE
-from chase_planner.core.geometry import as_point, dist, is_finite_point, Point
+from chase_planner.core.geometry import (
+    as_point, dist, is_finite_point, Point, truncate_polyline)
 from chase_planner.core.world import World
 
 _LOG = logging.getLogger(__name__)
@@ -155,8 +156,8 @@ class Pursuer:
         """
         Replace the obstacles; the method's state starts afresh.
 
-        A chaser that the new obstacles cover stays where it is and holds: the tick reports
-        the obstacle rather than jumping out of it.
+        A chaser that the new obstacles cover walks out at h per tick towards the nearest
+        boundary point (flag ``chaser_in_obstacle``) instead of jumping out of it.
         """
         self._world = world
         self._avoider = METHODS[self._config.method](world, self._config)
@@ -167,18 +168,40 @@ class Pursuer:
         self._avoider = METHODS[config.method](self._world, config)
 
     def set_position(self, position: Point) -> None:
-        """Plan from ``position`` next tick (pose feedback from a real robot)."""
+        """
+        Plan from ``position`` next tick (pose feedback from a real robot).
+
+        A reported pose never equals the command exactly; the method keeps its state (pendulum
+        count, committed detour) unless the pose jumped by more than one step h.
+        """
         if not is_finite_point(position):
             raise ValueError(f'chaser position must be finite, got {position!r}')
         p = as_point(position)
-        if dist(p, self._position) > 1e-9:
-            self._avoider.reset()
+        if dist(p, self._position) > self._config.chaser_step:
+            self._avoider.reset()      # a jump: what the method planned no longer applies
         self._position = p
 
     def _hold(self, status: Status, target: Optional[Point] = None,
               aim: Optional[Point] = None, in_obstacle: bool = False) -> TickResult:
         c = self._position
         return TickResult(status, c, (c,), (c,), target, aim, in_obstacle)
+
+    def _escape(self, index: int, target: Point) -> TickResult:
+        """
+        Step at most h towards the nearest boundary point of the obstacle covering the chaser.
+
+        The chaser can only be inside when the obstacles changed under it (a new map, a larger
+        robot radius) or a reported pose lies inside one; a jump out would break the h-per-tick
+        bound, so it walks out along the shortest way and reports ``chaser_in_obstacle``.
+        """
+        c = self._position
+        self._avoider.reset()
+        exit_point = self._world.nearest_boundary_point(index, c)
+        moved = truncate_polyline((c, exit_point), self._config.chaser_step)
+        self._position = moved[-1]
+        _LOG.warning('chaser inside obstacle %d: stepping out towards %s', index, exit_point)
+        return TickResult(Status.AVOIDING, self._position, moved, (c, exit_point), target,
+                          exit_point, flags=('chaser_in_obstacle',))
 
     def tick(self, target: Optional[Point]) -> TickResult:
         """
@@ -196,6 +219,9 @@ class Pursuer:
         t = as_point(target)
         self._seen_target = True
         c = self._position
+        inside_c = self._world.obstacle_at(c)
+        if inside_c is not None:
+            return self._escape(inside_c, t)
         eps = self._config.capture_radius
         if dist(c, t) <= eps:
             return self._hold(Status.CAPTURED, t, t)

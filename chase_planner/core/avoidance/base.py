@@ -100,6 +100,16 @@ class DirectPlan:
     entry: Optional[Entry]
 
 
+def contact_tolerance(h: float) -> float:
+    """
+    Return how near a boundary the chaser counts as standing on it, for a step ``h``.
+
+    A robot that reports its pose (``pose_feedback``) is never exactly where it was sent; one
+    hundredth of a step keeps such a robot "on the boundary" it is following.
+    """
+    return max(1e-7, 0.01 * h)
+
+
 def plan_direct(world: World, c: Point, t: Point, h: float) -> DirectPlan:
     """
     Plan the paper's direct step from ``c`` towards ``t`` (eqs. 3-8).
@@ -116,7 +126,7 @@ def plan_direct(world: World, c: Point, t: Point, h: float) -> DirectPlan:
     """
     nxt = step_towards(c, t, h)
     inside = world.obstacle_at(nxt)
-    if inside is not None and not world.on_boundary(inside, c):
+    if inside is not None and not world.on_boundary(inside, c, contact_tolerance(h)):
         crossings = world.circle_boundary_points(inside, c, h)
         if crossings:
             nxt = min((p for p, _ in crossings), key=lambda p: dist(p, t))

@@ -87,6 +87,12 @@ class IterativeRecovery(Avoider):
     def step(self, position: Point, aim: Point) -> Step:
         """Follow the committed detour, or go straight and recover on contact."""
         h = self.config.chaser_step
+        if self._detour is not None and dist(position, self._detour[0]) > EPS:
+            # pose feedback: the robot is a little off the committed detour; rejoin it
+            if self.world.segment_free(position, self._detour[0]):
+                self._detour = (position,) + self._detour
+            else:
+                self._detour = None
         if self._detour is not None:
             moved = truncate_polyline(self._detour, h)
             rest = drop_polyline(self._detour, h)

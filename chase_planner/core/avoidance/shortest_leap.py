@@ -18,7 +18,7 @@ import logging
 from typing import Optional, Tuple
 
 from chase_planner.core.avoidance.base import (
-    Avoider, AVOIDING, CHASING, plan_direct, register, Step)
+    Avoider, AVOIDING, CHASING, contact_tolerance, plan_direct, register, Step)
 from chase_planner.core.geometry import dist, EPS, Point
 
 _LOG = logging.getLogger(__name__)
@@ -89,9 +89,9 @@ class ShortestLeap(Avoider):
         start, end = moved[0], moved[-1]
         if dist(start, end) <= EPS:
             return
-        on_start = self.world.near_obstacles(start)
-        for index in on_start:
-            if self.world.on_boundary(index, end):
+        tol = contact_tolerance(self.config.chaser_step)
+        for index in self.world.near_obstacles(start, tol):
+            if self.world.on_boundary(index, end, tol):
                 a = self.world.locate(index, start)
                 b = self.world.locate(index, end)
                 if a.ring == b.ring:
