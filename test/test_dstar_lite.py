@@ -127,3 +127,18 @@ def test_path_around_a_box_is_close_to_the_octile_optimum(res):
     # never shorter than the true shortest path; octile paths are at most ~8 % longer, plus
     # the legs to and from cell centres
     assert exact - 1e-9 <= walked <= 1.09 * exact + 4 * res
+
+
+def test_grid_is_capped_with_a_clear_error():
+    p = Pursuer(World(WALL), config(), (-3, 0))
+    with pytest.raises(ValueError, match='raise grid_resolution'):
+        p.tick((1e5, 1e5))
+
+
+def test_grids_kept_per_world_are_bounded():
+    from chase_planner.core.avoidance import dstar_lite
+    world = World(WALL)
+    p = Pursuer(world, config(grid_resolution=0.5), (-3, 0))
+    for k in range(12):                      # a target that keeps leaving the grid
+        p.tick((5.0 + 40.0 * k, 0.0))
+    assert len(dstar_lite._GRIDS[world]) <= dstar_lite._KEEP_GRIDS

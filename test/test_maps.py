@@ -100,6 +100,13 @@ def test_bad_files(tmp_path, text, match):
         load_map(f)
 
 
+def test_not_utf8(tmp_path):
+    f = tmp_path / 'm.geojson'
+    f.write_bytes(b'\xff\xfe{"type": "FeatureCollection"}')
+    with pytest.raises(MapError, match='not UTF-8'):
+        load_map(f)
+
+
 def test_missing_file(tmp_path):
     with pytest.raises(MapError, match='cannot read map'):
         load_map(tmp_path / 'nope.geojson')

@@ -174,11 +174,12 @@ def _run(module, *args):
     ('chase_planner.ros.target_emulator_node', ['-p', 'motion:=teleport'], 'motion'),
     ('chase_planner.ros.obstacle_map_node', ['-p', 'map_file:=/nonexistent.geojson'],
      'map_file'),
+    ('chase_planner.ros.planner_node', ['--params-file', '/nonexistent.yaml'], 'params file'),
 ])
 def test_executable_exits_non_zero_with_one_line(module, args, word):
     """A bad parameter at start: exit code non-zero, one clear line, no traceback."""
     proc = _run(module, *args)
-    assert proc.returncode != 0
+    assert proc.returncode == 2
     out = (proc.stdout + proc.stderr).strip().splitlines()
     assert 'Traceback' not in proc.stderr
     assert len(out) == 1, out

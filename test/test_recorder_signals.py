@@ -141,6 +141,6 @@ def test_refuses_existing_output_with_message(domain, tmp_path):
     out.mkdir()
     proc = start_recorder(out)
     output, _ = proc.communicate(timeout=30)
-    assert proc.returncode != 0
+    assert proc.returncode == 2
     assert 'exists already' in output
     assert list(out.iterdir()) == []

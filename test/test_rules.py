@@ -15,6 +15,7 @@
 """One test per rule of design section 3, asserting the positions each rule gives."""
 
 import math
+import random
 
 from chase_planner.core.avoidance import METHODS
 from chase_planner.core.geometry import polyline_length
@@ -198,7 +199,7 @@ def test_chaser_covered_by_new_obstacles_walks_out_at_h_per_tick(method):
 @pytest.mark.parametrize('noise', [0.0, 1e-6, 1e-3])
 def test_pose_feedback_noise_keeps_the_pendulum_lock(noise):
     """A real robot never reports exactly the command: the method must keep its state."""
-    rng = __import__('random').Random(1)
+    rng = random.Random(1)
     p = pursuer([box(-6, 3, 6, 3.5)], (0.0, 0.0), chaser_step=0.5, pendulum_threshold=5)
     results = []
     for k in range(120):
@@ -239,3 +240,9 @@ def test_chaser_start_inside_obstacle_is_refused():
 def test_config_validation(kw):
     with pytest.raises(ValueError):
         PlannerConfig(**kw)
+
+
+def test_target_start_outside_bounds_is_refused():
+    from chase_planner.core.target import make_motion
+    with pytest.raises(ValueError, match='outside the bounds'):
+        make_motion('random_walk', (100.0, 0.0), 0.5, None, (-50, -50, 50, 50))

@@ -49,6 +49,10 @@ class Motion(ABC):
         self.bounds = _check_bounds(bounds)
         # A start inside an obstacle is allowed: the planner reports it (target_in_obstacle).
         self._position = as_point(start)
+        b = self.bounds
+        if b is not None and not (b[0] <= start[0] <= b[2] and b[1] <= start[1] <= b[3]):
+            raise ValueError(f'target start {self._position} is outside the bounds '
+                             f'{list(b)}: no step could ever be taken')
 
     @property
     def position(self) -> Point:

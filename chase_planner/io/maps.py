@@ -205,6 +205,9 @@ def load_map(path: Union[str, Path]) -> MapData:
         text = p.read_text(encoding='utf-8')
     except OSError as exc:
         raise MapError(f'cannot read map {str(p)!r}: {exc.strerror or exc}') from None
+    except UnicodeDecodeError as exc:
+        raise MapError(f'{p}: not UTF-8 text (byte {exc.start}); a GeoJSON map is JSON text'
+                       ) from None
     try:
         obj = json.loads(text, parse_constant=lambda c: float(c))
     except ValueError as exc:

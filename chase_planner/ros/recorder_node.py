@@ -325,7 +325,7 @@ def main(args: Optional[List[str]] = None) -> int:
         pass
     except UsageError as exc:
         print(f'recorder: error: {exc}', file=sys.stderr)
-        code = 1
+        code = 2
     finally:
         if node is not None:
             node.destroy_node()

@@ -21,6 +21,8 @@ As in ros2/demos ``talker.py``: ``rclpy.init``; ``try: rclpy.spin(node)`` /
 logs one line and the executable exits with code 2.
 """
 
+import os
+import sys
 from typing import Callable, List, Optional
 
 from chase_planner.errors import UsageError
@@ -39,7 +41,18 @@ def spin_node(make_node: Callable[[], Node], name: str,
     :param args: command-line arguments for ``rclpy.init`` (``--ros-args ...``)
     :return: 0 after a normal shutdown, 2 when the node could not start
     """
-    rclpy.init(args=args)
+    argv = sys.argv if args is None else args
+    for i, word in enumerate(argv[:-1]):
+        if word == '--params-file' and not os.path.isfile(argv[i + 1]):
+            print(f'{name}: cannot start: params file {argv[i + 1]!r} not found',
+                  file=sys.stderr)
+            return 2
+    try:
+        rclpy.init(args=args)
+    except Exception as exc:  # noqa: B902  (rcl reports bad --ros-args, e.g. a params file)
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        print(f'{name}: cannot start: {first}', file=sys.stderr)
+        return 2
     try:
         node = make_node()
     except UsageError as exc:

@@ -56,6 +56,10 @@ _SQRT2 = math.sqrt(2.0)
 _OFFSETS = ((1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1))
 #: cells of margin around the obstacles and the points a grid covers
 _MARGIN = 8
+#: the most cells one grid may have (a target far away must not exhaust memory)
+MAX_CELLS = 4_000_000
+#: grids kept per World (a moving target needs a new extent now and then)
+_KEEP_GRIDS = 2
 #: grid extents are rounded up to multiples of this many cells (so grids are shared)
 _SNAP = 32
 
@@ -118,10 +122,17 @@ class Grid:
         ny = int(math.ceil((max(ys) + m - y0) / span)) * _SNAP
         key = (res, x0, y0, nx, ny)
         grids = _GRIDS.setdefault(world, {})
-        g = grids.get(key)
+        g = grids.pop(key, None)
         if g is None:
+            if nx * ny > MAX_CELLS:
+                raise ValueError(
+                    f'dstar_lite: a {nx} x {ny} grid at {res:g} m would cover the chaser, the '
+                    f'target and the obstacles; more than {MAX_CELLS:,} cells: raise '
+                    f'grid_resolution')
             g = cls(world, res, (x0, y0), (nx, ny))
-            grids[key] = g
+        grids[key] = g                      # most recent last
+        while len(grids) > _KEEP_GRIDS:
+            del grids[next(iter(grids))]
         return g
 
     def covers(self, p: Point) -> bool:
