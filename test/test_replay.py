@@ -85,3 +85,21 @@ def test_replay_needs_the_params(tmp_path, capsys):
     w.close()
     assert cli.main(['replay', str(dst)]) == 2
     assert 'chase/params' in capsys.readouterr().err
+
+
+def test_replay_of_a_bag_recorded_mid_run_starts_from_its_first_command(tmp_path):
+    src = BAGS / 'pendulum-shortest_leap'
+    dst = tmp_path / 'midrun'
+    conns = bag_topics(src)
+    w = BagWriter(dst)
+    out = {t: w.add_topic(t, c.msgtype, c.ext.offered_qos_profiles) for t, c in conns.items()}
+    skipped = 0
+    for m in read_messages(src, list(conns)):
+        if m.topic.endswith('chaser/cmd_pose') and skipped < 12:
+            skipped += 1                     # the recorder started while the chase ran
+            continue
+        w.write(out[m.topic], m.timestamp, m.data)
+    w.close()
+    result = replay_bag(str(dst))
+    assert any('mid-run' in n for n in result.notes)
+    assert result.max_deviation < 0.5        # a pendulum flip or two at most, not metres

@@ -139,7 +139,19 @@ def replay_bag(path: str, tolerance: float = TOLERANCE) -> ReplayResult:
     world = World(store.polygons(), radius)
     version = store.version
     start = (float(params.get('start_x', 0.0)), float(params.get('start_y', 0.0)))
-    pursuer = Pursuer(world, cfg, start=start)
+    cmds = list(run.cmd)
+    if cmds and math.dist(cmds[0].value, start) > cfg.chaser_step + 1e-6:
+        # recorded mid-run: the chaser's start is not in the bag, its first command is
+        gap = math.dist(cmds[0].value, start)
+        notes.append(f'the bag starts mid-run (first cmd_pose {gap:.2f} m from start_x/start_y):'
+                     ' replay starts there; the state the method had then is not in the bag, '
+                     'so the first ticks may differ')
+        start = (float(cmds[0].value[0]), float(cmds[0].value[1]))
+        cmds = cmds[1:]
+    try:
+        pursuer = Pursuer(world, cfg, start=start)
+    except ValueError as exc:
+        raise UsageError(f'{path}: cannot replay from {start}: {exc}') from None
 
     targets: List[Tuple[int, Tuple[float, float]]] = []
     for t in run.targets:
@@ -151,7 +163,7 @@ def replay_bag(path: str, tolerance: float = TOLERANCE) -> ReplayResult:
 
     worst, worst_tick, older = 0.0, 0, 0
     ti = 0
-    for k, cmd in enumerate(run.cmd, 1):
+    for k, cmd in enumerate(cmds, 1):
         apply_obstacles(cmd.log_ns)
         if store.version != version:
             version = store.version
@@ -179,7 +191,7 @@ def replay_bag(path: str, tolerance: float = TOLERANCE) -> ReplayResult:
             older += 1
         if d > worst:
             worst, worst_tick = d, k
-    return ReplayResult(len(run.cmd), worst, worst_tick, older, cfg.method, notes)
+    return ReplayResult(len(cmds), worst, worst_tick, older, cfg.method, notes)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
