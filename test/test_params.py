@@ -117,6 +117,16 @@ def test_bad_value_at_start_raises_one_line(context, overrides, word):
     assert '\n' not in str(info.value)
 
 
+def test_misspelled_parameter_is_warned_about(context, capfd):
+    node = PlannerNode(context=context, parameter_overrides=rh.overrides(tick_rat=5.0))
+    try:
+        err = capfd.readouterr().err
+        assert "unknown parameter 'tick_rat' ignored; did you mean 'tick_rate'?" in err
+        assert node.params.tick_rate == 10.0
+    finally:
+        node.destroy_node()
+
+
 def test_integer_for_double_is_accepted(context):
     """``-p tick_rate:=50`` (an integer) counts as 50.0."""
     node = PlannerNode(context=context, parameter_overrides=rh.overrides(tick_rate=50))

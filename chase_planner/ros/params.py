@@ -24,6 +24,7 @@ start raises :class:`ParamError` with one clear line.
 """
 
 from dataclasses import dataclass, fields
+import difflib
 import math
 from typing import (Any, Callable, Dict, Generic, List, Mapping, Optional, Sequence, Tuple,
                     TypeVar)
@@ -296,7 +297,7 @@ def _type_hint(spec: Spec) -> str:
     if isinstance(d, int):
         return 'an integer'
     if isinstance(d, float):
-        return 'a double (write 1.0, not 1)'
+        return 'a number'
     if isinstance(d, str):
         return 'a string'
     return 'an array of doubles (write [1.0, 2.0])'
@@ -342,6 +343,11 @@ def declare(node: Node, specs: Sequence[Spec]) -> Dict[str, Any]:
             raise ParamError(f"parameter '{spec.name}' = {shown!r} {why} "
                              f'({spec.description})') from None
         values[spec.name] = _plain(param.value)
+    known = {spec.name for spec in specs} | {'use_sim_time'}
+    for name in sorted(set(overrides) - known):
+        close = difflib.get_close_matches(name, sorted(known), n=1)
+        hint = f"; did you mean '{close[0]}'?" if close else ''
+        node.get_logger().warning(f"unknown parameter '{name}' ignored{hint}")
     return values
 
 

@@ -118,6 +118,7 @@ class PlannerNode(Node):
             'rejected_target_quaternion', 'rejected_target_frame', 'rejected_obstacles',
             'repaired_obstacles', 'rejected_chaser_pose')}
         self._tick_times: List[float] = []
+        self._warned: Dict[str, float] = {}
         self._last_tick_wall: Optional[float] = None
         self._last_markers = -math.inf
         self._world_shown = -1
@@ -212,8 +213,10 @@ class PlannerNode(Node):
             point = conv.point_from_pose(msg, self.params.frame_id, 'target pose')
         except conv.BadInput as exc:
             self._counts[f'rejected_target_{exc.kind}'] += 1
-            self.get_logger().warning(f'{exc}; keeping the last good target',
-                                      throttle_duration_sec=1.0)
+            now = time.monotonic()     # throttled per kind: one kind must not hide another
+            if now - self._warned.get(exc.kind, -math.inf) >= 1.0:
+                self._warned[exc.kind] = now
+                self.get_logger().warning(f'{exc}; keeping the last good target')
             return
         self._target = point
         self._target_time = self.get_clock().now()
