@@ -298,6 +298,26 @@ def test_pose_feedback_follows_reported_pose(probe):
     assert probe.spin_until(lambda: planner.counts['rejected_chaser_pose'] >= 1)
 
 
+def test_map_covering_the_chaser_is_left_at_h_per_tick(probe, tmp_path):
+    import json
+    planner = probe.planner(tick_rate=50.0, chaser_speed=5.0, target_timeout=60.0)
+    probe.target = (20.0, 0.0)
+    assert probe.spin_until(lambda: len(set(probe.positions())) > 3)
+    cover = tmp_path / 'cover.geojson'
+    cover.write_text(json.dumps({'type': 'FeatureCollection', 'features': [
+        {'type': 'Feature', 'properties': {'id': 'box'}, 'geometry': {
+            'type': 'Polygon',
+            'coordinates': [[[-5, -5], [5, -5], [5, 5], [-5, 5], [-5, -5]]]}}]}))
+    assert planner.set_parameters([Parameter('map_file', value=str(cover))])[0].successful
+    probe.cmd.clear()
+    assert probe.spin_until(lambda: len(probe.cmd) >= 30 and planner.world.is_free(
+        probe.positions()[-1]))
+    pts = probe.positions()
+    steps = [dist(a, b) for a, b in zip(pts, pts[1:])]
+    assert max(steps) <= 0.1 + 1e-9                # walks out, never jumps
+    assert planner.counts['tick_errors'] == 0
+
+
 def test_run_time_speed_change_changes_step(probe):
     planner = probe.planner(tick_rate=50.0, chaser_speed=1.0, target_timeout=60.0)
     probe.target = (100.0, 0.0)
@@ -338,7 +358,7 @@ def test_diagnostics_report_counters(probe):
         for d in diags for kv in d.status[0].values), timeout=5.0)
     kv = {v.key: v.value for v in diags.last.status[0].values}
     assert kv['method'] == 'shortest_leap'
-    assert {'pendulum_locked', 'target_in_obstacle', 'tick_errors',
+    assert {'pendulum_locked', 'target_in_obstacle', 'chaser_in_obstacle', 'tick_errors',
             'tick_time_mean_ms'} <= set(kv)
 
 

@@ -342,7 +342,8 @@ class PlannerNode(Node):
         r = self._last
         status = self._status or Status.IDLE.value
         level = DiagnosticStatus.OK
-        if status in (Status.UNREACHABLE.value, Status.TARGET_LOST.value) or (
+        inside = r is not None and 'chaser_in_obstacle' in r.flags
+        if status in (Status.UNREACHABLE.value, Status.TARGET_LOST.value) or inside or (
                 r is not None and r.target_in_obstacle):
             level = DiagnosticStatus.WARN
         values = {
@@ -350,6 +351,7 @@ class PlannerNode(Node):
             'status': status,
             'pendulum_locked': bool(r is not None and r.pendulum_locked),
             'target_in_obstacle': bool(r is not None and r.target_in_obstacle),
+            'chaser_in_obstacle': inside,
             'obstacles': len(self._world.obstacles),
             'chaser_step': self.params.chaser_step,
         }
