@@ -21,7 +21,6 @@ enters an interior (the World's own ``first_entry``) and no vertex lies inside o
 """
 
 import json
-import math
 
 from chase_planner.core.geometry import polyline_length
 from chase_planner.core.pursuit import PlannerConfig
@@ -30,41 +29,9 @@ from chase_planner.core.target import make_motion
 from chase_planner.core.world import World
 from hypothesis import given, HealthCheck, settings, strategies as st
 import pytest
-from shapely.affinity import rotate, translate
-from shapely.geometry import box, Polygon
+from strategies import scenario
 
 BASELINES = ['bug0', 'bug1', 'bug2', 'visibility', 'dstar_lite']
-coord = st.floats(-8, 8, allow_nan=False, allow_infinity=False)
-
-
-@st.composite
-def obstacle(draw):
-    w, h = draw(st.floats(0.3, 5)), draw(st.floats(0.3, 5))
-    kind = draw(st.sampled_from(['box', 'L', 'U', 'star']))
-    if kind == 'box':
-        p = box(0, 0, w, h)
-    elif kind == 'L':
-        p = Polygon([(0, 0), (w, 0), (w, h / 3), (w / 3, h / 3), (w / 3, h), (0, h)])
-    elif kind == 'U':
-        p = Polygon([(0, 0), (w, 0), (w, h), (2 * w / 3, h), (2 * w / 3, h / 4),
-                     (w / 3, h / 4), (w / 3, h), (0, h)])
-    else:
-        n = draw(st.integers(5, 9))
-        radii = [draw(st.floats(0.3, 2.5)) for _ in range(n)]
-        p = Polygon([(r * math.cos(2 * math.pi * k / n), r * math.sin(2 * math.pi * k / n))
-                     for k, r in enumerate(radii)])
-    p = rotate(p, draw(st.floats(0, 180)), origin='centroid')
-    return translate(p, draw(coord), draw(coord))
-
-
-@st.composite
-def scenario(draw):
-    polys = draw(st.lists(obstacle(), min_size=1, max_size=7))
-    radius = draw(st.sampled_from([0.0, 0.0, 0.15]))
-    world = World(polys, robot_radius=radius)
-    chaser = draw(st.tuples(coord, coord).filter(world.is_free))
-    target = draw(st.tuples(coord, coord).filter(World(polys).is_free))
-    return polys, radius, world, chaser, target
 
 
 def check_trace(world, trace, h):

@@ -33,38 +33,8 @@ from chase_planner.io.maps import parse_map
 from hypothesis import given, HealthCheck, settings, strategies as st
 import pytest
 import shapely
-from shapely.affinity import rotate, translate
-from shapely.geometry import box, LineString, Polygon
-
-coord = st.floats(-10, 10, allow_nan=False, allow_infinity=False)
-
-
-@st.composite
-def obstacle(draw):
-    x, y = draw(coord), draw(coord)
-    kind = draw(st.sampled_from(['box', 'L', 'star']))
-    w, h = draw(st.floats(0.3, 4)), draw(st.floats(0.3, 4))
-    if kind == 'box':
-        p = box(0, 0, w, h)
-    elif kind == 'L':
-        p = Polygon([(0, 0), (w, 0), (w, h / 3), (w / 3, h / 3), (w / 3, h), (0, h)])
-    else:
-        n = draw(st.integers(5, 8))
-        radii = [draw(st.floats(0.4, 2.0)) for _ in range(n)]
-        p = Polygon([(r * math.cos(2 * math.pi * k / n), r * math.sin(2 * math.pi * k / n))
-                     for k, r in enumerate(radii)])
-    p = rotate(p, draw(st.floats(0, 180)), origin='centroid')
-    return translate(p, x, y)
-
-
-@st.composite
-def scenario(draw):
-    polys = draw(st.lists(obstacle(), min_size=1, max_size=6))
-    radius = draw(st.sampled_from([0.0, 0.0, 0.2]))
-    world = World(polys, robot_radius=radius)
-    chaser = draw(st.tuples(coord, coord).filter(world.is_free))
-    target = draw(st.tuples(coord, coord))
-    return polys, radius, world, chaser, target
+from shapely.geometry import LineString
+from strategies import scenario
 
 
 def assert_invariants(world: World, trace: dict, h: float) -> None:
@@ -89,7 +59,7 @@ FAST_METHODS = sorted(m for m in METHODS if m != 'dstar_lite')
 @pytest.mark.parametrize('method', FAST_METHODS)
 @settings(max_examples=12, deadline=None,
           suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
-@given(sc=scenario(), seed=st.integers(0, 2**31 - 1), guard=st.booleans())
+@given(sc=scenario(free_target=False), seed=st.integers(0, 2**31 - 1), guard=st.booleans())
 def test_never_enters_an_interior_and_never_exceeds_h(method, sc, seed, guard):
     polys, radius, world, chaser, target = sc
     h = 0.5
@@ -106,7 +76,7 @@ def test_never_enters_an_interior_and_never_exceeds_h(method, sc, seed, guard):
 @pytest.mark.parametrize('method', ['shortest_leap', 'iterative_recovery'])
 @settings(max_examples=10, deadline=None,
           suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
-@given(sc=scenario(), seed=st.integers(0, 2**31 - 1))
+@given(sc=scenario(free_target=False), seed=st.integers(0, 2**31 - 1))
 def test_identical_seeds_give_identical_traces(method, sc, seed):
     polys, radius, world, chaser, target = sc
     config = PlannerConfig(method=method, chaser_step=0.5)
@@ -119,7 +89,7 @@ def test_identical_seeds_give_identical_traces(method, sc, seed):
 
 
 @settings(max_examples=25, deadline=None)
-@given(sc=scenario(), seed=st.integers(0, 2**31 - 1))
+@given(sc=scenario(free_target=False), seed=st.integers(0, 2**31 - 1))
 def test_target_steps_obey_eqs_1_2_and_avoid_obstacles(sc, seed):
     polys, _, _, _, target = sc
     raw = World(polys)
