@@ -20,7 +20,7 @@ package's topics. Never sleep in a test; spin the executor until a predicate hol
 """
 
 import time
-from typing import Any, Callable, Iterator, List, Optional, Sequence
+from typing import Any, Callable, Iterator, List, Optional, Sequence, Tuple
 
 import rclpy
 from rclpy.context import Context
@@ -145,3 +145,25 @@ def overrides(**values: Any) -> list:
     """Return ``parameter_overrides`` for a node from keyword arguments."""
     from rclpy.parameter import Parameter
     return [Parameter(name, value=value) for name, value in values.items()]
+
+
+def pose_msg(x: float = 1.0, y: float = 2.0, frame: str = 'map',
+             q: Tuple[float, float, float, float] = (0.0, 0.0, 0.0, 1.0)) -> Any:
+    """Return a PoseStamped at (x, y) with orientation ``q`` in ``frame``."""
+    from geometry_msgs.msg import PoseStamped
+    msg = PoseStamped()
+    msg.header.frame_id = frame
+    msg.pose.position.x, msg.pose.position.y = float(x), float(y)
+    o = msg.pose.orientation
+    o.x, o.y, o.z, o.w = q
+    return msg
+
+
+def obstacle_msg(oid: int, coords: Sequence[Tuple[float, float]], frame: str = 'map') -> Any:
+    """Return a PolygonInstanceStamped with id ``oid`` and the given vertices."""
+    from geometry_msgs.msg import Point32, PolygonInstanceStamped
+    msg = PolygonInstanceStamped()
+    msg.header.frame_id = frame
+    msg.polygon.id = oid
+    msg.polygon.polygon.points = [Point32(x=float(x), y=float(y)) for x, y in coords]
+    return msg

@@ -17,41 +17,24 @@
 import math
 
 from chase_planner.ros import conversions as conv
-from geometry_msgs.msg import Point32, PolygonInstanceStamped, PoseStamped
 from hypothesis import given, settings, strategies as st
 import pytest
+from ros_helpers import obstacle_msg, pose_msg
 from shapely.geometry import box, Point as SPoint, Polygon
 from shapely.ops import unary_union
 
 
-def _pose(x=1.0, y=2.0, q=(0.0, 0.0, 0.0, 1.0), frame='map'):
-    msg = PoseStamped()
-    msg.header.frame_id = frame
-    msg.pose.position.x, msg.pose.position.y = x, y
-    o = msg.pose.orientation
-    o.x, o.y, o.z, o.w = q
-    return msg
-
-
-def _obstacle(oid, coords, frame='map'):
-    msg = PolygonInstanceStamped()
-    msg.header.frame_id = frame
-    msg.polygon.id = oid
-    msg.polygon.polygon.points = [Point32(x=float(x), y=float(y), z=0.0) for x, y in coords]
-    return msg
-
-
 def test_good_pose():
-    assert conv.point_from_pose(_pose(1.5, -2.0), 'map') == (1.5, -2.0)
+    assert conv.point_from_pose(pose_msg(1.5, -2.0), 'map') == (1.5, -2.0)
 
 
 @pytest.mark.parametrize('msg, kind', [
-    (_pose(x=float('nan')), 'nonfinite'),
-    (_pose(y=float('inf')), 'nonfinite'),
-    (_pose(q=(0.0, 0.0, float('nan'), 1.0)), 'nonfinite'),
-    (_pose(q=(0.0, 0.0, 0.0, 0.0)), 'quaternion'),
-    (_pose(frame='odom'), 'frame'),
-    (_pose(frame=''), 'frame'),
+    (pose_msg(x=float('nan')), 'nonfinite'),
+    (pose_msg(y=float('inf')), 'nonfinite'),
+    (pose_msg(q=(0.0, 0.0, float('nan'), 1.0)), 'nonfinite'),
+    (pose_msg(q=(0.0, 0.0, 0.0, 0.0)), 'quaternion'),
+    (pose_msg(frame='odom'), 'frame'),
+    (pose_msg(frame=''), 'frame'),
 ])
 def test_bad_pose(msg, kind):
     with pytest.raises(conv.BadInput) as info:
@@ -61,12 +44,12 @@ def test_bad_pose(msg, kind):
 
 def test_frame_message_names_both_frames():
     with pytest.raises(conv.BadInput) as info:
-        conv.point_from_pose(_pose(frame='odom'), 'map', 'target pose')
+        conv.point_from_pose(pose_msg(frame='odom'), 'map', 'target pose')
     assert "'odom'" in str(info.value) and "'map'" in str(info.value)
 
 
 def test_unnormalized_quaternion_is_accepted():
-    assert conv.point_from_pose(_pose(q=(0.0, 0.0, 2.0, 2.0)), 'map') == (1.0, 2.0)
+    assert conv.point_from_pose(pose_msg(q=(0.0, 0.0, 2.0, 2.0)), 'map') == (1.0, 2.0)
 
 
 @given(st.floats(-math.pi + 1e-6, math.pi - 1e-6))
@@ -94,10 +77,10 @@ def test_pose_stamped_and_path():
 
 
 def test_obstacle_valid_and_removal():
-    oid, polys, repaired = conv.obstacle_from_msg(_obstacle(7, [(0, 0), (1, 0), (1, 1)]), 'map')
+    oid, polys, repaired = conv.obstacle_from_msg(obstacle_msg(7, [(0, 0), (1, 0), (1, 1)]), 'map')
     assert (oid, repaired) == (7, False)
     assert polys[0].equals(Polygon([(0, 0), (1, 0), (1, 1)]))
-    assert conv.obstacle_from_msg(_obstacle(7, []), 'map') == (7, (), False)
+    assert conv.obstacle_from_msg(obstacle_msg(7, []), 'map') == (7, (), False)
 
 
 @pytest.mark.parametrize('coords, word', [
@@ -108,34 +91,34 @@ def test_obstacle_valid_and_removal():
 ])
 def test_obstacle_rejected_names_id(coords, word):
     with pytest.raises(conv.BadInput) as info:
-        conv.obstacle_from_msg(_obstacle(42, coords), 'map')
+        conv.obstacle_from_msg(obstacle_msg(42, coords), 'map')
     assert 'obstacle 42' in str(info.value) and word in str(info.value)
 
 
 def test_obstacle_in_other_frame_rejected():
     with pytest.raises(conv.BadInput) as info:
-        conv.obstacle_from_msg(_obstacle(3, [(0, 0), (1, 0), (1, 1)], 'odom'), 'map')
+        conv.obstacle_from_msg(obstacle_msg(3, [(0, 0), (1, 0), (1, 1)], 'odom'), 'map')
     assert info.value.kind == 'frame' and 'odom' in str(info.value)
 
 
 def test_bow_tie_repaired_keeps_both_lobes():
     oid, polys, repaired = conv.obstacle_from_msg(
-        _obstacle(5, [(0, 0), (2, 2), (2, 0), (0, 2)]), 'map')
+        obstacle_msg(5, [(0, 0), (2, 2), (2, 0), (0, 2)]), 'map')
     assert repaired and len(polys) == 2
     assert unary_union(polys).area == pytest.approx(2.0)
 
 
 def test_store_keeps_last_valid_set():
     store = conv.ObstacleStore()
-    store.apply(_obstacle(1, [(0, 0), (1, 0), (1, 1), (0, 1)]), 'map')
+    store.apply(obstacle_msg(1, [(0, 0), (1, 0), (1, 1), (0, 1)]), 'map')
     v = store.version
     with pytest.raises(conv.BadInput):
-        store.apply(_obstacle(1, [(0, 0), (float('nan'), 0), (1, 1)]), 'map')
+        store.apply(obstacle_msg(1, [(0, 0), (float('nan'), 0), (1, 1)]), 'map')
     assert store.version == v and store.ids() == [1]
     assert store.polygons()[0].equals(box(0, 0, 1, 1))
-    store.apply(_obstacle(1, [(0, 0), (1, 0), (1, 1), (0, 1)]), 'map')
+    store.apply(obstacle_msg(1, [(0, 0), (1, 0), (1, 1), (0, 1)]), 'map')
     assert store.version == v  # same polygon again: no change, no world rebuild
-    store.apply(_obstacle(1, []), 'map')
+    store.apply(obstacle_msg(1, []), 'map')
     assert store.ids() == [] and store.version == v + 1
 
 

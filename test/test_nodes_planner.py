@@ -24,12 +24,13 @@ from chase_planner.io.maps import load_map
 from chase_planner.ros import conversions as conv
 from chase_planner.ros import qos
 from chase_planner.ros.planner_node import planner_config, PlannerNode
-from geometry_msgs.msg import Point32, PolygonInstanceStamped, PoseStamped
+from geometry_msgs.msg import PolygonInstanceStamped, PoseStamped
 from nav_msgs.msg import Path
 import pytest
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from ros_helpers import Collector, overrides, spin_for, spin_until
+from ros_helpers import (Collector, obstacle_msg, overrides, pose_msg, spin_for,
+                         spin_until)
 from shapely.geometry import box
 from shapely.ops import unary_union
 from std_msgs.msg import String
@@ -82,23 +83,6 @@ class Probe:
 
     def positions(self):
         return [(m.pose.position.x, m.pose.position.y) for m in self.cmd]
-
-
-def pose_msg(x, y, frame='map', q=(0.0, 0.0, 0.0, 1.0)):
-    msg = PoseStamped()
-    msg.header.frame_id = frame
-    msg.pose.position.x, msg.pose.position.y = float(x), float(y)
-    o = msg.pose.orientation
-    o.x, o.y, o.z, o.w = q
-    return msg
-
-
-def obstacle_msg(oid, coords, frame='map'):
-    msg = PolygonInstanceStamped()
-    msg.header.frame_id = frame
-    msg.polygon.id = oid
-    msg.polygon.polygon.points = [Point32(x=float(x), y=float(y)) for x, y in coords]
-    return msg
 
 
 def dedup(points):

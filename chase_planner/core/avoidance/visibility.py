@@ -60,6 +60,24 @@ def _cross(ax, ay, bx, by):
     return ax * by - ay * bx
 
 
+def _tangent(dx: np.ndarray, dy: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """
+    Return where the line along (dx, dy) through a vertex does not pass into the polygon there.
+
+    ``a`` and ``b`` are the vectors from the vertex to its previous and next vertices (one pair,
+    or one per line); the line enters at the vertex when they lie strictly on opposite sides.
+    """
+    a = np.asarray(a, dtype=float)
+    b = np.asarray(b, dtype=float)
+    ax, ay, bx, by = a[..., 0], a[..., 1], b[..., 0], b[..., 1]
+    dn = np.hypot(dx, dy)
+    s1 = _cross(dx, dy, ax, ay)
+    s2 = _cross(dx, dy, bx, by)
+    t1 = _SIDE_TOL * dn * np.hypot(ax, ay)
+    t2 = _SIDE_TOL * dn * np.hypot(bx, by)
+    return ~(((s1 > t1) & (s2 < -t2)) | ((s1 < -t1) & (s2 > t2)))
+
+
 class VisibilityGraph:
     """
     The reduced visibility graph of a World's obstacles, built lazily and cached.
@@ -119,28 +137,13 @@ class VisibilityGraph:
 
     def tangent_at_vertices(self, p: Sequence[float]) -> np.ndarray:
         """Return a mask of the vertices v whose line p-v is tangent at v (not entering there)."""
-        dx, dy = self.xy[:, 0] - p[0], self.xy[:, 1] - p[1]
-        ax, ay = self.prev[:, 0] - self.xy[:, 0], self.prev[:, 1] - self.xy[:, 1]
-        bx, by = self.next[:, 0] - self.xy[:, 0], self.next[:, 1] - self.xy[:, 1]
-        dn = np.hypot(dx, dy)
-        s1 = _cross(dx, dy, ax, ay)
-        s2 = _cross(dx, dy, bx, by)
-        t1 = _SIDE_TOL * dn * np.hypot(ax, ay)
-        t2 = _SIDE_TOL * dn * np.hypot(bx, by)
-        return ~(((s1 > t1) & (s2 < -t2)) | ((s1 < -t1) & (s2 > t2)))
+        d = self.xy - np.asarray(p, dtype=float)
+        return _tangent(d[:, 0], d[:, 1], self.prev - self.xy, self.next - self.xy)
 
     def _tangent_at(self, u: int, others: np.ndarray) -> np.ndarray:
         """Return a mask of ``others`` whose line to vertex u is tangent at u."""
-        ux, uy = self.xy[u]
-        dx, dy = others[:, 0] - ux, others[:, 1] - uy
-        ax, ay = self.prev[u] - self.xy[u]
-        bx, by = self.next[u] - self.xy[u]
-        dn = np.hypot(dx, dy)
-        s1 = _cross(dx, dy, ax, ay)
-        s2 = _cross(dx, dy, bx, by)
-        t1 = _SIDE_TOL * dn * math.hypot(ax, ay)
-        t2 = _SIDE_TOL * dn * math.hypot(bx, by)
-        return ~(((s1 > t1) & (s2 < -t2)) | ((s1 < -t1) & (s2 > t2)))
+        d = others - self.xy[u]
+        return _tangent(d[:, 0], d[:, 1], self.prev[u] - self.xy[u], self.next[u] - self.xy[u])
 
     def free(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         """
