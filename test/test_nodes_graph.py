@@ -123,9 +123,15 @@ def test_late_planner_receives_every_obstacle(context, executor, tmp_path):
     got = rebuild(msgs.msgs).polygons()
     assert all(not p.interiors for p in got)
     assert unary_union(got).symmetric_difference(original).area < F32_TOL * original.length
-    assert spin_until(executor, lambda: len(planner.world.obstacles) == len(polygons))
-    world = unary_union(planner.world.obstacles)
-    assert world.symmetric_difference(original).area < F32_TOL * original.length
+    # the world is rebuilt on the tick after the last piece arrived: wait for that build (a
+    # world from fewer pieces can have the same number of obstacles)
+
+    def rebuilt():
+        world = unary_union(planner.world.obstacles)
+        return world.symmetric_difference(original).area < F32_TOL * original.length
+
+    assert spin_until(executor, rebuilt)
+    assert len(planner.world.obstacles) == len(polygons)
     # the planner's world has the holes back: a point in the ring's hole is free
     assert planner.world.is_free((-15.0, -15.0)) and not planner.world.is_free((-19.0, -15.0))
 
