@@ -16,6 +16,8 @@
 
 import math
 
+from chase_planner.core import obstacles
+from chase_planner.core.obstacles import ObstacleStore
 from chase_planner.ros import conversions as conv
 from hypothesis import given, settings, strategies as st
 import pytest
@@ -109,16 +111,16 @@ def test_bow_tie_repaired_keeps_both_lobes():
 
 
 def test_store_keeps_last_valid_set():
-    store = conv.ObstacleStore()
-    store.apply(obstacle_msg(1, [(0, 0), (1, 0), (1, 1), (0, 1)]), 'map')
+    store = ObstacleStore()
+    conv.apply_obstacle(store, obstacle_msg(1, [(0, 0), (1, 0), (1, 1), (0, 1)]), 'map')
     v = store.version
     with pytest.raises(conv.BadInput):
-        store.apply(obstacle_msg(1, [(0, 0), (float('nan'), 0), (1, 1)]), 'map')
+        conv.apply_obstacle(store, obstacle_msg(1, [(0, 0), (float('nan'), 0), (1, 1)]), 'map')
     assert store.version == v and store.ids() == [1]
     assert store.polygons()[0].equals(box(0, 0, 1, 1))
-    store.apply(obstacle_msg(1, [(0, 0), (1, 0), (1, 1), (0, 1)]), 'map')
+    conv.apply_obstacle(store, obstacle_msg(1, [(0, 0), (1, 0), (1, 1), (0, 1)]), 'map')
     assert store.version == v  # same polygon again: no change, no world rebuild
-    store.apply(obstacle_msg(1, []), 'map')
+    conv.apply_obstacle(store, obstacle_msg(1, []), 'map')
     assert store.ids() == [] and store.version == v + 1
 
 
@@ -143,15 +145,15 @@ def _holed(n_holes, seed):
         w, h = rnd.uniform(0.2, 2), rnd.uniform(0.2, 2)
         holes.append(box(x, y, x + w, y + h))
     poly = outer.difference(unary_union(holes))
-    return max(conv.polygons_of(poly), key=lambda p: p.area)
+    return max(obstacles.polygons_of(poly), key=lambda p: p.area)
 
 
 def test_split_holes_ring():
     ring = box(0, 0, 10, 10).difference(box(2, 2, 8, 8))
-    pieces = conv.split_holes(ring)
+    pieces = obstacles.split_holes(ring)
     assert len(pieces) >= 2 and all(not p.interiors for p in pieces)
     assert unary_union(pieces).symmetric_difference(ring).area < 1e-9
-    assert conv.union_matches(pieces, ring)
+    assert obstacles.union_matches(pieces, ring)
 
 
 @settings(max_examples=40, deadline=None)
@@ -159,7 +161,7 @@ def test_split_holes_ring():
 def test_split_holes_union_is_exact(n_holes, seed):
     """Hole-free pieces, and their union is the polygon (symmetric difference ~ 0)."""
     poly = _holed(n_holes, seed)
-    pieces = conv.split_holes(poly)
+    pieces = obstacles.split_holes(poly)
     assert all(not p.interiors and p.is_valid for p in pieces)
     assert unary_union(pieces).symmetric_difference(poly).area < 1e-9
     assert sum(p.area for p in pieces) == pytest.approx(poly.area, rel=1e-12)
@@ -167,7 +169,7 @@ def test_split_holes_union_is_exact(n_holes, seed):
 
 def test_split_holes_circle_hole():
     poly = SPoint(0, 0).buffer(5.0).difference(SPoint(0.3, 0.1).buffer(1.0))
-    pieces = conv.split_holes(poly)
+    pieces = obstacles.split_holes(poly)
     assert all(not p.interiors for p in pieces)
     assert unary_union(pieces).symmetric_difference(poly).area < 1e-9
 
@@ -175,8 +177,8 @@ def test_split_holes_circle_hole():
 def test_obstacle_pieces_ids_stable():
     ring = box(0, 0, 10, 10).difference(box(2, 2, 8, 8))
     features = [[box(20, 0, 21, 1)], [ring], [box(30, 0, 31, 1), box(40, 0, 41, 1)]]
-    a = conv.obstacle_pieces(features)
-    b = conv.obstacle_pieces(features)
+    a = obstacles.obstacle_pieces(features)
+    b = obstacles.obstacle_pieces(features)
     assert [i for i, _ in a] == [i for i, _ in b]
     ids = [i for i, _ in a]
     assert len(set(ids)) == len(ids)

@@ -18,6 +18,7 @@ import json
 from pathlib import Path as FsPath
 
 from chase_planner.core.geometry import dist
+from chase_planner.core.obstacles import ObstacleStore
 from chase_planner.io.maps import load_map
 from chase_planner.ros import conversions as conv
 from chase_planner.ros import qos
@@ -61,9 +62,9 @@ def write_map(path, polygons):
 
 def rebuild(messages, frame='map'):
     """Apply obstacle messages in order, as a subscriber does; return the store."""
-    store = conv.ObstacleStore()
+    store = ObstacleStore()
     for m in messages:
-        store.apply(m, frame)
+        conv.apply_obstacle(store, m, frame)
     return store
 
 

@@ -23,7 +23,7 @@ from chase_planner.core.world import World
 from chase_planner.io.maps import load_map
 from chase_planner.ros import conversions as conv
 from chase_planner.ros import qos
-from chase_planner.ros.planner_node import planner_config, PlannerNode
+from chase_planner.ros.planner_node import PlannerNode
 from geometry_msgs.msg import PolygonInstanceStamped, PoseStamped
 from nav_msgs.msg import Path
 import pytest
@@ -133,7 +133,7 @@ def test_commands_equal_the_core(probe, method):
                             and len(probe.path) >= len(probe.cmd), timeout=20.0)
     assert 'AVOIDING' in probe.words()
 
-    ref = Pursuer(World(md.polygons(), 0.0), planner_config(planner.params), start=(0.0, 0.0))
+    ref = Pursuer(World(md.polygons(), 0.0), planner.params.config, start=(0.0, 0.0))
     expected_pos, expected_paths = [(0.0, 0.0)], []
     for _ in range(1000):
         r = ref.tick(md.scenario.target)

@@ -18,8 +18,9 @@ from pathlib import Path
 import subprocess
 import sys
 
-from chase_planner.ros import params as P
+from chase_planner.core import params as P
 from chase_planner.ros.obstacle_map_node import ObstacleMapNode
+from chase_planner.ros.params import ParameterSet
 from chase_planner.ros.planner_node import PlannerNode
 from chase_planner.ros.target_emulator_node import TargetEmulatorNode
 import pytest
@@ -251,7 +252,7 @@ def test_plain_node_unaffected(context):
     """A ParameterSet on a bare node gives the dataclass defaults."""
     node = Node('bare', context=context)
     try:
-        ps = P.ParameterSet(node, P.EMULATOR_SPECS, P.EmulatorParams)
+        ps = ParameterSet(node, P.EMULATOR_SPECS, P.EmulatorParams)
         assert ps.value == P.EmulatorParams()
     finally:
         node.destroy_node()

@@ -93,6 +93,7 @@ def replay_bag(path: str, tolerance: float = TOLERANCE) -> ReplayResult:
     :param tolerance: a tick within this distance (m) of the recording counts as reproduced
     :raises UsageError: not a chase bag, or no ``chase/params`` in it
     """
+    from chase_planner.core.obstacles import ObstacleStore
     from chase_planner.core.pursuit import Pursuer
     from chase_planner.core.world import World
     from chase_planner.io.bag import load_run
@@ -113,7 +114,7 @@ def replay_bag(path: str, tolerance: float = TOLERANCE) -> ReplayResult:
     cfg = _config(params)
     frame = params.get('frame_id', 'map')
     radius = float(params.get('robot_radius', 0.0))
-    store = conv.ObstacleStore()
+    store = ObstacleStore()
     map_file = params.get('map_file') or ''
     if map_file:
         from chase_planner.io.maps import load_map
@@ -129,7 +130,7 @@ def replay_bag(path: str, tolerance: float = TOLERANCE) -> ReplayResult:
         nonlocal oi
         while oi < len(obstacles) and obstacles[oi].log_ns < until_ns:
             try:
-                store.apply(obstacles[oi].value, frame)
+                conv.apply_obstacle(store, obstacles[oi].value, frame)
             except conv.BadInput as exc:
                 logger.info('obstacle rejected as by the planner: %s', exc)
             oi += 1

@@ -20,8 +20,8 @@ import math
 import sys
 from typing import List, Optional, Tuple
 
-from chase_planner.core.avoidance import METHODS
-from chase_planner.core.pursuit import PlannerConfig
+from chase_planner.core import params
+from chase_planner.core.params import PlannerConfig, Spec
 from chase_planner.core.sim import run_sim, SimResult
 from chase_planner.core.target import make_motion
 from chase_planner.core.world import World
@@ -30,6 +30,8 @@ from chase_planner.io.maps import load_map, MapData
 from chase_planner.io.trace import write_trace
 
 HELP = 'run one chase headless; print a JSON summary line'
+#: the target motions ``--target-motion`` offers
+SIM_MOTIONS = ('random_walk', 'static')
 
 
 def point_arg(text: str) -> Tuple[float, float]:
@@ -43,23 +45,39 @@ def point_arg(text: str) -> Tuple[float, float]:
     return (x, y)
 
 
-def _number(kind, low: float, strict: bool):
+def _number(kind, low: float):
     def parse(text: str):
         try:
             v = kind(text)
         except ValueError:
             raise argparse.ArgumentTypeError(f'expected a number, got {text!r}') from None
-        if not math.isfinite(v) or (v <= low if strict else v < low):
-            op = '>' if strict else '>='
-            raise argparse.ArgumentTypeError(f'must be finite and {op} {low}, got {text}')
+        if not math.isfinite(v) or v < low:
+            raise argparse.ArgumentTypeError(f'must be finite and >= {low}, got {text}')
         return v
     return parse
+
+
+def _spec_type(spec: Spec):
+    def parse(text: str):
+        try:
+            return spec.parse(text)
+        except ValueError as exc:
+            raise argparse.ArgumentTypeError(str(exc)) from None
+    return parse
+
+
+def _flag(p: argparse.ArgumentParser, spec: Spec, metavar: Optional[str] = None) -> None:
+    """Add the flag of one parameter: type, range, default and help come from its spec."""
+    unit = f', {spec.unit}' if spec.unit else ''
+    p.add_argument('--' + spec.name.replace('_', '-'), dest=spec.name, type=_spec_type(spec),
+                   default=spec.default, metavar=metavar, choices=spec.choices or None,
+                   help=f'{spec.description}{unit} (default {spec.default})')
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """Add the fixed flags of ``chase sim``."""
     add_world_arguments(p)
-    p.add_argument('--max-ticks', type=_number(int, 1, False), default=2000,
+    p.add_argument('--max-ticks', type=_number(int, 1), default=2000,
                    help='the most ticks to run (default 2000)')
     p.add_argument('--trace', metavar='FILE.json', help='write the trace here')
     p.add_argument('--plot', metavar='FILE.png', help='draw the run here')
@@ -68,29 +86,27 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def add_world_arguments(p: argparse.ArgumentParser) -> None:
     """Add the flags that describe one chase (shared with other subcommands)."""
     p.add_argument('--map', metavar='FILE', help='GeoJSON obstacle map (default: open field)')
-    p.add_argument('--method', default='shortest_leap', choices=sorted(METHODS),
-                   help='avoidance method (default shortest_leap)')
+    _flag(p, params.METHOD)
     p.add_argument('--chaser', type=point_arg, metavar='X,Y',
                    help="chaser start (default: the map's scenario, else 0,0)")
     p.add_argument('--target', type=point_arg, metavar='X,Y',
                    help="target start (default: the map's scenario, else 10,10)")
-    p.add_argument('--chaser-step', type=_number(float, 0.0, True), default=0.5, metavar='H',
-                   help='h, chaser step per tick, m (default 0.5)')
-    p.add_argument('--target-step', type=_number(float, 0.0, False), default=0.25,
-                   metavar='A', help='a, largest target step per tick, m (default 0.25)')
-    p.add_argument('--capture-radius', type=_number(float, 0.0, False), default=0.3,
-                   metavar='E', help='eps, capture radius, m (default 0.3)')
-    p.add_argument('--robot-radius', type=_number(float, 0.0, False), default=0.0,
-                   metavar='R', help='inflate obstacles by the robot radius, m (default 0)')
-    p.add_argument('--pendulum-threshold', type=_number(int, 0, False), default=5,
-                   metavar='N', help='Shortest Leap flips before locking (default 5)')
-    p.add_argument('--grid-resolution', type=_number(float, 0.0, True), default=0.25,
-                   metavar='G', help='cell size of grid methods, m (default 0.25)')
-    p.add_argument('--seed', type=int, default=0, help='random walk seed (default 0)')
-    p.add_argument('--target-motion', choices=('random_walk', 'static'),
-                   default='random_walk', help='target motion (default random_walk)')
-    p.add_argument('--no-reachability-guard', action='store_true',
-                   help="the paper's behaviour: no free-space reachability check")
+    _flag(p, params.CHASER_STEP, 'H')
+    _flag(p, params.TARGET_STEP, 'A')
+    _flag(p, params.CAPTURE_RADIUS, 'E')
+    _flag(p, params.ROBOT_RADIUS, 'R')
+    _flag(p, params.PENDULUM_THRESHOLD, 'N')
+    _flag(p, params.GRID_RESOLUTION, 'G')
+    _flag(p, params.SEED, 'S')
+    p.add_argument('--target-motion', choices=SIM_MOTIONS, default=SIM_MOTIONS[0],
+                   help=f'target motion (default {SIM_MOTIONS[0]})')
+    p.add_argument('--no-reachability-guard', dest='reachability_guard', action='store_false',
+                   help="the paper's behaviour: " + params.REACHABILITY_GUARD.description)
+
+
+def config_of(args: argparse.Namespace) -> PlannerConfig:
+    """Return the planning configuration the flags give."""
+    return PlannerConfig(**{s.name: getattr(args, s.name) for s in params.CONFIG_SPECS})
 
 
 def build(args: argparse.Namespace) -> Tuple[World, PlannerConfig, Tuple[float, float],
@@ -105,11 +121,7 @@ def build(args: argparse.Namespace) -> Tuple[World, PlannerConfig, Tuple[float, 
     try:
         world = World(polys, robot_radius=args.robot_radius)
         raw = world if args.robot_radius == 0.0 else World(polys)
-        config = PlannerConfig(method=args.method, chaser_step=args.chaser_step,
-                               capture_radius=args.capture_radius,
-                               pendulum_threshold=args.pendulum_threshold,
-                               reachability_guard=not args.no_reachability_guard,
-                               grid_resolution=args.grid_resolution)
+        config = config_of(args)
         motion = make_motion(args.target_motion, target, args.target_step, raw, bounds,
                              args.seed)
         i = world.obstacle_at(chaser)

@@ -15,69 +15,18 @@
 """One planning tick (design sec. 3, rules 1-7) and the chase state machine."""
 
 from dataclasses import dataclass, field
-import enum
 import logging
-import math
 from typing import Optional, Tuple
 
-from chase_planner.core import avoidance as _avoidance  # noqa: F401  (registers the methods)
-from chase_planner.core.avoidance.base import METHODS, Step, UNREACHABLE
+from chase_planner.core.avoidance import METHODS
+from chase_planner.core.avoidance.base import Step
 from chase_planner.core.geometry import (
     as_point, dist, is_finite_point, Point, truncate_polyline)
+from chase_planner.core.params import PlannerConfig
+from chase_planner.core.status import Status
 from chase_planner.core.world import World
 
 _LOG = logging.getLogger(__name__)
-
-
-class Status(str, enum.Enum):
-    """The planner's status words (fixed interface)."""
-
-    IDLE = 'IDLE'
-    CHASING = 'CHASING'
-    AVOIDING = 'AVOIDING'
-    CAPTURED = 'CAPTURED'
-    UNREACHABLE = 'UNREACHABLE'
-    TARGET_LOST = 'TARGET_LOST'
-
-    def __str__(self) -> str:
-        return self.value
-
-
-@dataclass(frozen=True)
-class PlannerConfig:
-    """
-    Everything one chase's planning depends on.
-
-    :param method: avoidance method, a key of ``METHODS``.
-    :param chaser_step: h, chaser step per tick, metres (> 0).
-    :param capture_radius: eps, capture when |C - T| <= eps (>= 0).
-    :param pendulum_threshold: Shortest Leap's consecutive flips before locking (0 = never).
-    :param reachability_guard: report UNREACHABLE at once when C and T are in different
-        free-space regions (ours; False gives the paper's behaviour).
-    :param grid_resolution: cell size of grid-based methods, metres (> 0).
-    """
-
-    method: str = 'shortest_leap'
-    chaser_step: float = 0.5
-    capture_radius: float = 0.3
-    pendulum_threshold: int = 5
-    reachability_guard: bool = True
-    grid_resolution: float = 0.25
-
-    def __post_init__(self) -> None:
-        if self.method not in METHODS:
-            raise ValueError(f'unknown method {self.method!r}; choose one of '
-                             f'{", ".join(sorted(METHODS))}')
-        for name in ('chaser_step', 'grid_resolution'):
-            v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
-                raise ValueError(f'{name} must be a finite number > 0, got {v!r}')
-        v = self.capture_radius
-        if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
-            raise ValueError(f'capture_radius must be a finite number >= 0, got {v!r}')
-        if not (isinstance(self.pendulum_threshold, int) and self.pendulum_threshold >= 0):
-            raise ValueError('pendulum_threshold must be an integer >= 0, got '
-                             f'{self.pendulum_threshold!r}')
 
 
 @dataclass(frozen=True)
@@ -234,17 +183,11 @@ class Pursuer:
             return self._hold(Status.UNREACHABLE, t, aim, in_obstacle)
         step: Step = self._avoider.step(c, aim)
         self._position = step.moved[-1]
-        if step.status == UNREACHABLE:
-            status = Status.UNREACHABLE
-        elif dist(self._position, t) <= eps:
+        status = step.status
+        if status is not Status.UNREACHABLE and dist(self._position, t) <= eps:
             status = Status.CAPTURED
-        else:
-            status = Status(step.status)
         path = step.moved + tuple(step.plan[1:]) if step.plan else step.moved
         flags = tuple(n for n, on in (('target_in_obstacle', in_obstacle),
                                       ('pendulum_locked', step.pendulum_locked)) if on)
         return TickResult(status, self._position, step.moved, path, t, aim, in_obstacle,
                           step.pendulum_locked, flags)
-
-
-__all__ = ['PlannerConfig', 'Pursuer', 'Status', 'TickResult']

@@ -17,7 +17,7 @@
 from abc import ABC, abstractmethod
 import logging
 import math
-from typing import Optional, Sequence, Tuple
+from typing import Any, List, Optional, Sequence, Tuple
 
 from chase_planner.core.geometry import as_point, dist, is_finite_point, Point, step_towards
 from chase_planner.core.world import World
@@ -36,6 +36,29 @@ def _check_bounds(bounds: Optional[Sequence[float]]) -> Optional[Bounds]:
         raise ValueError(f'bounds must be [xmin, ymin, xmax, ymax] with xmin < xmax and '
                          f'ymin < ymax, got {list(bounds)!r}')
     return b  # type: ignore[return-value]
+
+
+def bounds_around(polygons: Sequence[Any], points: Sequence[Point] = (),
+                  margin: float = 0.2, min_margin: float = 1.0) -> Optional[Bounds]:
+    """
+    Return the box around some polygons and points, grown by a margin on every side.
+
+    The margin is ``margin`` times the box's larger side, at least ``min_margin`` metres.
+
+    :param polygons: shapely geometries (a map's obstacles)
+    :param points: further points the box must hold (a start position)
+    :return: ``(xmin, ymin, xmax, ymax)``, or None when there is nothing to go by
+    """
+    xs: List[float] = [float(p[0]) for p in points]
+    ys: List[float] = [float(p[1]) for p in points]
+    for g in polygons:
+        x0, y0, x1, y1 = g.bounds
+        xs += [x0, x1]
+        ys += [y0, y1]
+    if not xs:
+        return None
+    pad = max(min_margin, margin * max(max(xs) - min(xs), max(ys) - min(ys)))
+    return (min(xs) - pad, min(ys) - pad, max(xs) + pad, max(ys) + pad)
 
 
 class Motion(ABC):

@@ -27,6 +27,7 @@ import math
 from typing import Iterable, List, Optional, Sequence, Tuple
 
 from chase_planner.core.geometry import as_point, dist, EPS, Point
+from chase_planner.core.obstacles import polygons_of
 import numpy as np
 import shapely
 from shapely.geometry import LineString, Polygon
@@ -105,17 +106,6 @@ class _Ring:
         return end % self.length, pts
 
 
-def _polygons_of(geom: BaseGeometry) -> List[Polygon]:
-    if geom.is_empty:
-        return []
-    if isinstance(geom, Polygon):
-        return [geom]
-    out: List[Polygon] = []
-    for part in getattr(geom, 'geoms', ()):
-        out.extend(_polygons_of(part))
-    return out
-
-
 #: segments per quarter circle of the robot-radius inflation
 _QUAD_SEGS = 8
 #: coordinates smaller than this (in metres) are taken as zero
@@ -165,9 +155,9 @@ def _merge(polys: List[Polygon], radius: float) -> List[Polygon]:
     out: List[Polygon] = []
     for members in groups.values():
         if len(members) == 1:
-            out.extend(_polygons_of(geoms[members[0]]))
+            out.extend(polygons_of(geoms[members[0]]))
         else:
-            out.extend(_polygons_of(unary_union(geoms[members])))
+            out.extend(polygons_of(unary_union(geoms[members])))
     return out
 
 

@@ -18,24 +18,22 @@ GeoJSON obstacle maps (design sec. 4): loading, validation and repair.
 A map is a FeatureCollection of Polygon / MultiPolygon features in the map frame (metres, x
 east, y north), holes allowed, with an optional ``properties.id`` and an optional foreign member
 ``"scenario": {"chaser": [x, y], "target": [x, y], "bounds": [xmin, ymin, xmax, ymax]}``.
-Every bad feature is rejected with a message naming it (index and id); self-intersections are
-repaired with ``make_valid`` (never ``buffer(0)``, which silently drops parts) and the repair is
-logged. A bad map never yields a silently emptier world.
+Every feature's rings go through ``chase_planner.core.obstacles`` (the same verdicts as the
+obstacles topic and the bags): a bad feature is rejected with a message naming it (index and
+id), self-intersections are repaired with ``make_valid`` and the repair is logged. A bad map
+never yields a silently emptier world.
 """
 
 from dataclasses import dataclass
 import json
-import logging
 import math
 from pathlib import Path
-from typing import Any, List, Mapping, Optional, Sequence, Tuple, Union
+from typing import Any, List, Mapping, Optional, Tuple, Union
 
 from chase_planner.core.geometry import Point
+from chase_planner.core.obstacles import ObstacleError, polygons_from_rings
 from chase_planner.errors import MapError
-import shapely
 from shapely.geometry import Polygon
-
-_LOG = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True)
@@ -81,43 +79,6 @@ def _finite_xy(value: Any, what: str) -> Point:
     return (x, y)
 
 
-def _ring(coords: Any, what: str) -> List[Point]:
-    if not isinstance(coords, list):
-        raise MapError(f'{what}: a ring must be a list of [x, y] positions')
-    pts = [_finite_xy(c, f'{what} vertex {k}') for k, c in enumerate(coords)]
-    distinct = set(pts)
-    if len(distinct) < 3:
-        raise MapError(f'{what}: a ring needs at least three distinct vertices, '
-                       f'got {len(distinct)}')
-    return pts
-
-
-def polygon_from_rings(rings: Sequence[Sequence[Point]], name: str
-                       ) -> Tuple[Tuple[Polygon, ...], bool]:
-    """
-    Build valid polygons from a shell and holes; repair them with ``make_valid``.
-
-    :param rings: the exterior ring, then the holes, as finite (x, y) points.
-    :param name: how error messages name the obstacle, e.g. ``feature 3 (id 'rock')``.
-    :returns: the valid polygons and whether a repair was needed.
-    :raises MapError: when the rings are degenerate or ``make_valid`` leaves no area.
-    """
-    poly = Polygon(rings[0], [list(h) for h in rings[1:]])
-    if poly.is_valid and poly.area > 0.0:
-        return (poly,), False
-    reason = shapely.is_valid_reason(poly)
-    fixed = shapely.make_valid(poly)
-    parts = tuple(p for p in shapely.get_parts(fixed) if isinstance(p, Polygon) and p.area > 0)
-    if not parts and fixed.geom_type in ('GeometryCollection', 'MultiPolygon'):
-        parts = tuple(q for p in shapely.get_parts(fixed)
-                      for q in shapely.get_parts(p) if isinstance(q, Polygon) and q.area > 0)
-    if not parts:
-        raise MapError(f'{name}: not a usable polygon ({reason}) and make_valid leaves no area')
-    _LOG.warning('%s: repaired with make_valid (%s) into %d polygon(s)', name, reason,
-                 len(parts))
-    return parts, True
-
-
 def _feature_polygons(geom: Any, name: str) -> Tuple[Tuple[Polygon, ...], bool]:
     if not isinstance(geom, Mapping):
         raise MapError(f'{name}: missing geometry')
@@ -135,10 +96,10 @@ def _feature_polygons(geom: Any, name: str) -> Tuple[Tuple[Polygon, ...], bool]:
     repaired = False
     for k, rings in enumerate(polys):
         part = name if kind == 'Polygon' else f'{name} part {k}'
-        if not isinstance(rings, list) or not rings:
-            raise MapError(f'{part}: a polygon needs at least an exterior ring')
-        pts = [_ring(r, f'{part} ring {j}') for j, r in enumerate(rings)]
-        ps, rep = polygon_from_rings(pts, part)
+        try:
+            ps, rep = polygons_from_rings(rings, part)
+        except ObstacleError as exc:
+            raise MapError(str(exc)) from None
         out.extend(ps)
         repaired = repaired or rep
     return tuple(out), repaired

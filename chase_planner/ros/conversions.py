@@ -15,8 +15,8 @@
 """
 Messages <-> core values: poses, paths, obstacle polygons, status, diagnostics, markers.
 
-Every input is checked here before any geometry touches it (design.md section 6: a NaN point
-looks free to shapely). A message that cannot be used raises :class:`BadInput` naming why.
+Every input is checked here before any geometry touches it (a NaN point looks free to
+shapely). A message that cannot be used raises :class:`BadInput` naming why.
 """
 
 import math
@@ -24,14 +24,12 @@ from typing import Iterable, List, Mapping, Optional, Sequence, Tuple
 
 from builtin_interfaces.msg import Time
 from chase_planner.core.geometry import Point
+from chase_planner.core.obstacles import ObstacleError, ObstacleStore, polygons_from_rings
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import (Point as PointMsg, Point32, PolygonInstanceStamped, Pose,
                                PoseStamped, Quaternion)
 from nav_msgs.msg import Path
-import shapely
-from shapely.geometry import LineString, Polygon
-from shapely.geometry.base import BaseGeometry
-from shapely.ops import split, unary_union
+from shapely.geometry import Polygon
 from std_msgs.msg import ColorRGBA, String
 from visualization_msgs.msg import Marker, MarkerArray
 
@@ -207,51 +205,48 @@ class PathWriter:
 
 # --- obstacles -------------------------------------------------------------------------------
 
-def polygons_of(geom: BaseGeometry) -> List[Polygon]:
-    """Return the polygons with area in a geometry (parts of collections included)."""
-    if geom.is_empty:
-        return []
-    if isinstance(geom, Polygon):
-        return [geom] if geom.area > 0.0 else []
-    out: List[Polygon] = []
-    for part in getattr(geom, 'geoms', ()):
-        out.extend(polygons_of(part))
-    return out
-
-
 def obstacle_from_msg(msg: PolygonInstanceStamped, frame_id: str
                       ) -> Tuple[int, Tuple[Polygon, ...], bool]:
     """
-    Return ``(id, polygons, repaired)`` of one obstacle message.
+    Return ``(id, polygons, repaired)`` of one obstacle message (checked by the core).
 
-    An empty polygon removes the id (``polygons`` is empty). A self-intersecting ring is
+    An empty polygon removes the id (``polygons`` is empty). The vertices go through
+    :func:`chase_planner.core.obstacles.polygons_from_rings`: a self-intersecting ring is
     repaired with ``make_valid`` (``repaired`` is True) and may give several polygons.
 
     :param msg: the message
     :param frame_id: the frame it must be in
-    :raises BadInput: another frame, a non-finite point, fewer than three distinct points or
-        no area left after repair; the message names the id
+    :raises BadInput: another frame, or a polygon the core rejects; the message names the id
     """
     oid = int(msg.polygon.id)
-    what = f'obstacle {oid}'
-    check_frame(msg.header.frame_id, frame_id, what)
-    pts = msg.polygon.polygon.points
-    if len(pts) == 0:
+    check_frame(msg.header.frame_id, frame_id, f'obstacle {oid}')
+    points = [(p.x, p.y) for p in msg.polygon.polygon.points]
+    if not points:
         return oid, (), False
-    coords = [(float(p.x), float(p.y)) for p in pts]
-    if not all(math.isfinite(x) and math.isfinite(y) for x, y in coords):
-        raise BadInput('obstacle', f'{what} rejected: a point is not finite')
-    if len(coords) > 1 and coords[0] == coords[-1]:
-        coords = coords[:-1]
-    if len(set(coords)) < 3:
-        raise BadInput('obstacle', f'{what} rejected: fewer than three distinct points')
-    poly = Polygon(coords)
-    if poly.is_valid and poly.area > 0.0:
-        return oid, (poly,), False
-    parts = polygons_of(shapely.make_valid(poly))
-    if not parts:
-        raise BadInput('obstacle', f'{what} rejected: no area (degenerate ring)')
-    return oid, tuple(parts), True
+    try:
+        polygons, repaired = polygons_from_rings([points], f'obstacle {oid}')
+    except ObstacleError as exc:
+        raise BadInput('obstacle', str(exc)) from None
+    return oid, polygons, repaired
+
+
+def apply_obstacle(store: ObstacleStore, msg: PolygonInstanceStamped, frame_id: str
+                   ) -> Optional[str]:
+    """
+    Upsert or remove the obstacle of one message in ``store``.
+
+    :param store: the node's obstacle set
+    :param msg: the message
+    :param frame_id: the frame it must be in
+    :return: a log line when the polygon was repaired, else None
+    :raises BadInput: the message was rejected (the set is unchanged)
+    """
+    oid = int(msg.polygon.id)
+    check_frame(msg.header.frame_id, frame_id, f'obstacle {oid}')
+    try:
+        return store.apply(oid, [(p.x, p.y) for p in msg.polygon.polygon.points])
+    except ObstacleError as exc:
+        raise BadInput('obstacle', str(exc)) from None
 
 
 def obstacle_msg(oid: int, polygon: Optional[Polygon], frame_id: str, stamp: Time
@@ -275,71 +270,6 @@ def obstacle_msg(oid: int, polygon: Optional[Polygon], frame_id: str, stamp: Tim
         msg.polygon.polygon.points = [Point32(x=float(x), y=float(y), z=0.0)
                                       for x, y in coords]
     return msg
-
-
-def _cut(polygon: Polygon, line: LineString) -> Optional[List[Polygon]]:
-    pieces = polygons_of(split(polygon, line))
-    if len(pieces) < 2 or any(len(p.interiors) >= len(polygon.interiors) for p in pieces):
-        return None
-    return pieces
-
-
-def split_holes(polygon: Polygon) -> List[Polygon]:
-    """
-    Split a polygon with holes into hole-free pieces whose union is the polygon.
-
-    Each hole is cut open by a vertical (else horizontal) line through a point inside it; the
-    pieces share the cut edges exactly, so their union is the original polygon.
-
-    :param polygon: a valid polygon
-    :return: hole-free polygons; ``[polygon]`` when it has no holes
-    :raises ValueError: the polygon could not be split (never seen for a valid polygon)
-    """
-    if not polygon.interiors:
-        return [polygon]
-    minx, miny, maxx, maxy = polygon.bounds
-    pad = 1.0 + (maxx - minx) + (maxy - miny)
-    hole = Polygon(polygon.interiors[0])
-    candidates = [hole.representative_point(), hole.centroid]
-    for c in candidates:
-        for line in (LineString([(c.x, miny - pad), (c.x, maxy + pad)]),
-                     LineString([(minx - pad, c.y), (maxx + pad, c.y)])):
-            if not hole.contains(c):
-                continue
-            pieces = _cut(polygon, line)
-            if pieces is not None:
-                return [q for p in pieces for q in split_holes(p)]
-    raise ValueError('polygon with holes could not be split into hole-free pieces')
-
-
-def obstacle_pieces(features: Iterable[Sequence[Polygon]]) -> List[Tuple[int, Polygon]]:
-    """
-    Return ``(id, piece)`` for the hole-free pieces of an obstacle map's features.
-
-    The first piece of feature ``i`` gets id ``i``; further pieces (more polygons of a
-    MultiPolygon, pieces cut out of holes) get ids after the last feature, in order. The same
-    map always gives the same ids.
-
-    :param features: the polygons of each feature, in file order
-    """
-    groups = [list(g) for g in features]
-    out: List[Tuple[int, Polygon]] = []
-    extra = len(groups)
-    for i, group in enumerate(groups):
-        pieces = [q for poly in group for q in split_holes(poly)]
-        if not pieces:
-            continue
-        out.append((i, pieces[0]))
-        for piece in pieces[1:]:
-            out.append((extra, piece))
-            extra += 1
-    return out
-
-
-def union_matches(pieces: Sequence[Polygon], original: BaseGeometry, tol: float = 1e-9) -> bool:
-    """Return True when the union of ``pieces`` covers exactly ``original`` (relative ``tol``)."""
-    diff = unary_union(list(pieces)).symmetric_difference(original).area
-    return diff <= tol * max(original.area, 1.0)
 
 
 # --- status, diagnostics, markers ------------------------------------------------------------
@@ -452,59 +382,3 @@ def markers_msg(frame_id: str, stamp: Time, obstacles: Optional[Sequence[Polygon
             m.points = []
         out.markers.append(m)
     return out
-
-
-class ObstacleStore:
-    """
-    The obstacle set a node keeps from a map file and the ``obstacles`` topic.
-
-    Topic obstacles are upserted by id; an empty polygon removes its id. A message that cannot
-    be used changes nothing (the last valid set is kept). ``version`` grows on every change, so
-    a node rebuilds its World only when the set changed.
-    """
-
-    def __init__(self) -> None:
-        self._map: Tuple[Polygon, ...] = ()
-        self._topic: dict = {}
-        self.version = 0
-
-    def set_map(self, polygons: Iterable[Polygon]) -> None:
-        """Replace the polygons that come from a map file."""
-        self._map = tuple(polygons)
-        self.version += 1
-
-    def apply(self, msg: PolygonInstanceStamped, frame_id: str) -> Optional[str]:
-        """
-        Upsert or remove one obstacle message.
-
-        :param msg: the message
-        :param frame_id: the frame it must be in
-        :return: a log line when the polygon was repaired, else None
-        :raises BadInput: the message was rejected (the set is unchanged)
-        """
-        oid, polygons, repaired = obstacle_from_msg(msg, frame_id)
-        if not polygons:
-            if self._topic.pop(oid, None) is not None:
-                self.version += 1
-            return None
-        if self._topic.get(oid) != polygons:
-            self._topic[oid] = polygons
-            self.version += 1
-        if repaired:
-            return (f'obstacle {oid} was not a valid polygon (self-intersecting); repaired '
-                    f'with make_valid into {len(polygons)} part(s)')
-        return None
-
-    def ids(self) -> List[int]:
-        """Return the ids of the topic obstacles."""
-        return sorted(self._topic)
-
-    def polygons(self) -> List[Polygon]:
-        """Return every polygon: the map's, then the topic's in id order."""
-        out = list(self._map)
-        for oid in sorted(self._topic):
-            out.extend(self._topic[oid])
-        return out
-
-    def __len__(self) -> int:
-        return len(self._map) + sum(len(v) for v in self._topic.values())

@@ -24,10 +24,11 @@ replaces the set: ids of the old set that the new one lacks are removed with emp
 import sys
 from typing import Dict, List, Optional, Tuple
 
+from chase_planner.core.obstacles import obstacle_pieces
+from chase_planner.core.params import OBSTACLE_MAP_SPECS, ObstacleMapParams
 from chase_planner.ros import conversions as conv
 from chase_planner.ros import qos
-from chase_planner.ros.params import (OBSTACLE_MAP_SPECS, ObstacleMapParams, ParamError,
-                                      ParameterSet)
+from chase_planner.ros.params import load_map_param, ParameterSet
 from chase_planner.ros.spin import spin_node
 from geometry_msgs.msg import PolygonInstanceStamped
 from rclpy.node import Node
@@ -41,14 +42,7 @@ def load_pieces(path: str) -> List[Tuple[int, Polygon]]:
     :param path: the GeoJSON file
     :raises ParamError: the file cannot be read or is not a valid map (one line)
     """
-    if not path:
-        return []
-    from chase_planner.io.maps import load_map
-    try:
-        data = load_map(path)
-        return conv.obstacle_pieces(f.polygons for f in data.features)
-    except (OSError, ValueError) as exc:
-        raise ParamError(f"parameter 'map_file' = {path!r}: {exc}") from None
+    return obstacle_pieces(f.polygons for f in load_map_param(path).features)
 
 
 class ObstacleMapNode(Node):
@@ -85,7 +79,7 @@ class ObstacleMapNode(Node):
         if new.map_file != old.map_file:
             try:
                 self._pending = (new.map_file, load_pieces(new.map_file))
-            except ParamError as exc:
+            except ValueError as exc:
                 return str(exc)
         return None
 

@@ -16,21 +16,25 @@
 The planner node: senses the target every tick, runs one core tick, publishes the result.
 
 A thin node: it converts messages, calls :class:`chase_planner.core.pursuit.Pursuer` and
-publishes. Topics, QoS and parameters are those of design.md section 4.
+publishes. Topics, QoS and parameters are those of design.md section 4. With ``map_file``, the
+map's scenario member gives the default start (explicit ``start_x`` / ``start_y`` win).
 """
 
 from collections import deque
 import math
 import sys
 import time
-from typing import Dict, List, Optional, Tuple
+from typing import Any, Dict, List, Optional, Tuple
 
 from chase_planner.core.geometry import Point
-from chase_planner.core.pursuit import PlannerConfig, Pursuer, Status, TickResult
+from chase_planner.core.obstacles import ObstacleStore
+from chase_planner.core.params import chaser_defaults, PLANNER_SPECS, PlannerParams
+from chase_planner.core.pursuit import Pursuer, Status, TickResult
 from chase_planner.core.world import World
+from chase_planner.io.maps import MapData
 from chase_planner.ros import conversions as conv
 from chase_planner.ros import qos
-from chase_planner.ros.params import ParamError, ParameterSet, PLANNER_SPECS, PlannerParams
+from chase_planner.ros.params import load_map_param, ParamError, ParameterSet
 from chase_planner.ros.params_topic import make_params_publisher
 from chase_planner.ros.spin import spin_node
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
@@ -38,7 +42,6 @@ from geometry_msgs.msg import PolygonInstanceStamped, PoseStamped
 from nav_msgs.msg import Path
 from rclpy.node import Node
 from rclpy.time import Time
-from shapely.geometry import Polygon
 from std_msgs.msg import String
 from visualization_msgs.msg import MarkerArray
 
@@ -50,31 +53,6 @@ DIAGNOSTICS_PERIOD = 1.0
 TRAIL_LENGTH = 2000
 #: a tick that comes later than this many periods after the previous one counts as late
 LATE_FACTOR = 1.5
-
-
-def load_map_polygons(path: str) -> List[Polygon]:
-    """
-    Return the polygons of a GeoJSON map file ('' gives none).
-
-    :param path: the file
-    :raises ParamError: the file cannot be read or is not a valid map (one line)
-    """
-    if not path:
-        return []
-    from chase_planner.io.maps import load_map  # the map reader of the core's io layer
-    try:
-        return list(load_map(path).polygons())
-    except (OSError, ValueError) as exc:
-        raise ParamError(f"parameter 'map_file' = {path!r}: {exc}") from None
-
-
-def planner_config(p: PlannerParams) -> PlannerConfig:
-    """Return the core's planning configuration for the node parameters."""
-    return PlannerConfig(method=p.method, chaser_step=p.chaser_step,
-                         capture_radius=p.capture_radius,
-                         pendulum_threshold=p.pendulum_threshold,
-                         reachability_guard=p.reachability_guard,
-                         grid_resolution=p.grid_resolution)
 
 
 class PlannerNode(Node):
@@ -89,23 +67,25 @@ class PlannerNode(Node):
 
     def __init__(self, node_name: str = 'planner', **kwargs) -> None:
         super().__init__(node_name, **kwargs)
+        self._map = MapData(())
         try:
             self._params = ParameterSet(self, PLANNER_SPECS, PlannerParams,
-                                        check=self._check_params, on_change=self._on_params)
+                                        check=self._check_params, on_change=self._on_params,
+                                        defaults=self._map_defaults, first=('map_file',))
             p = self._params.value
-            self._store = conv.ObstacleStore()
-            self._store.set_map(load_map_polygons(p.map_file))
+            self._store = ObstacleStore()
+            self._store.set_map(self._map.polygons())
             self._world = World(self._store.polygons(), p.robot_radius)
             self._world_version = self._store.version
             self._world_radius = p.robot_radius
             try:
-                self._pursuer = Pursuer(self._world, planner_config(p), start=p.start)
+                self._pursuer = Pursuer(self._world, p.config, start=p.start)
             except ValueError as exc:
                 raise ParamError(f"parameters 'start_x', 'start_y' = {p.start}: {exc}") from None
         except BaseException:
             self.destroy_node()
             raise
-        self._pending_map: Optional[Tuple[str, List[Polygon]]] = None
+        self._pending_map: Optional[Tuple[str, MapData]] = None
         self._target: Optional[Point] = None
         self._target_time: Optional[Time] = None
         self._feedback: Optional[Point] = None
@@ -181,10 +161,16 @@ class PlannerNode(Node):
 
     # --- parameters -----------------------------------------------------------------------
 
+    def _map_defaults(self, values: Dict[str, Any]) -> Dict[str, Any]:
+        """Load ``map_file``; its scenario's chaser start is the default start."""
+        self._map = load_map_param(values['map_file'])
+        scenario = self._map.scenario
+        return chaser_defaults(scenario.chaser if scenario is not None else None)
+
     def _check_params(self, old: PlannerParams, new: PlannerParams) -> Optional[str]:
         if new.map_file != old.map_file:
             try:
-                self._pending_map = (new.map_file, load_map_polygons(new.map_file))
+                self._pending_map = (new.map_file, load_map_param(new.map_file))
             except ParamError as exc:
                 return str(exc)
         return None
@@ -192,13 +178,13 @@ class PlannerNode(Node):
     def _on_params(self, old: PlannerParams, new: PlannerParams) -> None:
         if new.map_file != old.map_file:
             if self._pending_map is not None and self._pending_map[0] == new.map_file:
-                polygons = self._pending_map[1]
+                data = self._pending_map[1]
             else:
-                polygons = load_map_polygons(new.map_file)
+                data = load_map_param(new.map_file)
             self._pending_map = None
-            self._store.set_map(polygons)
-        if planner_config(new) != self._pursuer.config:
-            self._pursuer.set_config(planner_config(new))
+            self._store.set_map(data.polygons())
+        if new.config != self._pursuer.config:
+            self._pursuer.set_config(new.config)
         if new.tick_rate != old.tick_rate:
             self.destroy_timer(self._tick_timer)
             self._tick_timer = self.create_timer(1.0 / new.tick_rate, self._on_tick)
@@ -232,7 +218,7 @@ class PlannerNode(Node):
 
     def _on_obstacle(self, msg: PolygonInstanceStamped) -> None:
         try:
-            note = self._store.apply(msg, self.params.frame_id)
+            note = conv.apply_obstacle(self._store, msg, self.params.frame_id)
         except conv.BadInput as exc:
             self._counts['rejected_obstacles'] += 1
             self.get_logger().warning(f'{exc}; keeping the last valid obstacle set')

@@ -26,7 +26,6 @@ loses at most that much and ``chase bag-repair`` recovers the rest. SIGINT and S
 node cleanly: the queued messages are taken, then the bag is closed.
 """
 
-from dataclasses import dataclass
 import datetime
 import importlib
 import signal
@@ -35,9 +34,10 @@ import threading
 import time
 from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
 
+from chase_planner.core.params import CHASE_TOPICS, RECORDER_SPECS, RecorderParams
 from chase_planner.errors import UsageError
 from chase_planner.io import bag as bagio
-from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
+from chase_planner.ros.params import declare
 import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
@@ -46,18 +46,8 @@ from rclpy.signals import SignalHandlerOptions
 from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability
 from rosbags.interfaces import QosTime
 
-#: relative topic name -> type, design.md section 4 plus ``chase/params``
-KNOWN_TOPICS: Dict[str, str] = {
-    'target/pose': 'geometry_msgs/msg/PoseStamped',
-    'obstacles': 'geometry_msgs/msg/PolygonInstanceStamped',
-    'chaser/pose': 'geometry_msgs/msg/PoseStamped',
-    'chaser/cmd_pose': 'geometry_msgs/msg/PoseStamped',
-    'chaser/path': 'nav_msgs/msg/Path',
-    'chase/status': 'std_msgs/msg/String',
-    'diagnostics': 'diagnostic_msgs/msg/DiagnosticArray',
-    'chase/markers': 'visualization_msgs/msg/MarkerArray',
-    'chase/params': 'std_msgs/msg/String',
-}
+#: relative topic name -> type: the chase topics, recorded by default
+KNOWN_TOPICS: Dict[str, str] = CHASE_TOPICS
 #: topics published reliable + transient local (latched)
 LATCHED_TOPICS = ('obstacles', 'chase/status', 'chase/params')
 #: topics that may come from a best-effort publisher
@@ -66,30 +56,6 @@ BEST_EFFORT_TOPICS = ('chaser/pose',)
 DEPTH = 10000
 #: messages taken from one subscription per callback
 DRAIN_BATCH = 1000
-
-
-@dataclass(frozen=True)
-class RecorderParams:
-    """
-    Validated parameters of the recorder node.
-
-    :param topics: topic names (relative ones are resolved in the node's namespace)
-    :param output: bag directory; empty means ``bags/<UTC date-time>``
-    :param flush_interval: seconds between flushes of the bag to disk
-    """
-
-    topics: Tuple[str, ...] = tuple(KNOWN_TOPICS)
-    output: str = ''
-    flush_interval: float = 0.5
-
-    def __post_init__(self) -> None:
-        if not self.topics:
-            raise UsageError("parameter 'topics' is empty: name at least one topic")
-        if len(set(self.topics)) != len(self.topics):
-            raise UsageError(f"parameter 'topics' = {list(self.topics)!r} names a topic twice")
-        if not 0.05 <= self.flush_interval <= 10.0:
-            raise UsageError(f"parameter 'flush_interval' = {self.flush_interval!r} must be in "
-                             '[0.05, 10] (seconds between flushes of the bag)')
 
 
 def default_output(now: Optional[datetime.datetime] = None) -> str:
@@ -181,28 +147,13 @@ class RecorderNode(Node):
     # --- set-up ------------------------------------------------------------------------------
 
     def _declare(self) -> RecorderParams:
-        topics = self.declare_parameter(
-            'topics', list(KNOWN_TOPICS), ParameterDescriptor(
-                description='topics to record; relative names are resolved in the node '
-                'namespace', read_only=True,
-                additional_constraints='non-empty list of distinct topic names')).value
-        output = self.declare_parameter(
-            'output', '', ParameterDescriptor(
-                description='bag directory to create (empty: bags/<UTC date-time>); an '
-                'existing directory is refused', read_only=True,
-                additional_constraints='a path that does not exist yet')).value
-        flush = self.declare_parameter(
-            'flush_interval', 0.5, ParameterDescriptor(
-                description='seconds between flushes of the bag to disk; a kill loses at most '
-                'about this much', read_only=True,
-                floating_point_range=[FloatingPointRange(from_value=0.05, to_value=10.0,
-                                                         step=0.0)])).value
-        for t in topics:
+        params = RecorderParams(**declare(self, RECORDER_SPECS))
+        for t in params.topics:
             try:
                 self.resolve_topic_name(t)
             except Exception as exc:  # rclpy raises several types for invalid names
                 raise UsageError(f"parameter 'topics': invalid topic name {t!r} ({exc})")
-        return RecorderParams(tuple(topics), str(output), float(flush))
+        return params
 
     def _subscribe(self, name: str, msgtype: str, qos: QoSProfile) -> None:
         cls = msg_class(msgtype)

@@ -15,22 +15,27 @@
 """
 The target_emulator node: moves a target with the core's motion models, publishes its pose.
 
-The step per tick is ``max_speed / rate``. The target avoids the obstacles of ``map_file`` and
+The step per tick is ``max_speed / rate``. With ``map_file``, the map's scenario member gives the
+default start and bounds (explicit parameters win); a map without one bounds the target by its
+extent plus a margin. The target avoids the obstacles of ``map_file`` and
 of the ``obstacles`` topic, stays inside ``bounds`` and, with ``stop_on_capture``, stands still
 while ``chase/status`` says CAPTURED (it keeps publishing its pose so the planner does not lose
 it).
 """
 
 import sys
-from typing import List, Optional
+from typing import Any, Dict, List, Optional
 
 from chase_planner.core.geometry import Point
+from chase_planner.core.obstacles import ObstacleStore
+from chase_planner.core.params import EMULATOR_SPECS, EmulatorParams, target_defaults
+from chase_planner.core.status import Status
 from chase_planner.core.target import make_motion, Motion
 from chase_planner.core.world import World
+from chase_planner.io.maps import MapData
 from chase_planner.ros import conversions as conv
 from chase_planner.ros import qos
-from chase_planner.ros.params import EMULATOR_SPECS, EmulatorParams, ParamError, ParameterSet
-from chase_planner.ros.planner_node import load_map_polygons
+from chase_planner.ros.params import load_map_param, override, ParamError, ParameterSet
 from chase_planner.ros.spin import spin_node
 from geometry_msgs.msg import PolygonInstanceStamped, PoseStamped
 from rclpy.node import Node
@@ -48,12 +53,14 @@ class TargetEmulatorNode(Node):
 
     def __init__(self, node_name: str = 'target_emulator', **kwargs) -> None:
         super().__init__(node_name, **kwargs)
+        self._map = MapData(())
         try:
             self._params = ParameterSet(self, EMULATOR_SPECS, EmulatorParams,
-                                        check=self._check_params, on_change=self._on_params)
+                                        check=self._check_params, on_change=self._on_params,
+                                        defaults=self._map_defaults, first=('map_file',))
             p = self._params.value
-            self._store = conv.ObstacleStore()
-            self._store.set_map(load_map_polygons(p.map_file))
+            self._store = ObstacleStore()
+            self._store.set_map(self._map.polygons())
             self._world_version = self._store.version
             try:
                 self._motion: Motion = make_motion(
@@ -77,6 +84,10 @@ class TargetEmulatorNode(Node):
                                  qos.obstacles_qos())
         self.create_subscription(String, 'chase/status', self._on_status, qos.STATUS_QOS)
         self._timer = self.create_timer(1.0 / p.rate, self._on_tick)
+        self.get_logger().info(
+            f'moving the target ({p.motion}) from {p.start} at {p.rate:g} Hz, step <= '
+            f'{p.max_step:g} m, within {list(p.bounds)}, {len(self._store)} map obstacle(s), '
+            f'frame {p.frame_id!r}')
 
     @property
     def params(self) -> EmulatorParams:
@@ -98,10 +109,20 @@ class TargetEmulatorNode(Node):
         """Return the target position."""
         return self._motion.position
 
+    def _map_defaults(self, values: Dict[str, Any]) -> Dict[str, Any]:
+        """Load ``map_file``; its scenario (else its extent) gives the default start and bounds."""
+        self._map = load_map_param(values['map_file'])
+        scenario = self._map.scenario
+        x, y = override(self, 'start_x'), override(self, 'start_y')
+        start = (x, y) if x is not None and y is not None else None
+        return target_defaults(scenario.target if scenario else None,
+                               scenario.bounds if scenario else None,
+                               self._map.polygons(), start)
+
     def _check_params(self, old: EmulatorParams, new: EmulatorParams) -> Optional[str]:
         if new.map_file != old.map_file:
             try:
-                self._pending_map = (new.map_file, load_map_polygons(new.map_file))
+                self._pending_map = (new.map_file, load_map_param(new.map_file))
             except ParamError as exc:
                 return str(exc)
         return None
@@ -109,9 +130,9 @@ class TargetEmulatorNode(Node):
     def _on_params(self, old: EmulatorParams, new: EmulatorParams) -> None:
         if new.map_file != old.map_file:
             pending, self._pending_map = self._pending_map, None
-            polygons = (pending[1] if pending is not None and pending[0] == new.map_file
-                        else load_map_polygons(new.map_file))
-            self._store.set_map(polygons)
+            data = (pending[1] if pending is not None and pending[0] == new.map_file
+                    else load_map_param(new.map_file))
+            self._store.set_map(data.polygons())
         if hasattr(self._motion, 'max_step'):
             self._motion.max_step = new.max_step
         if new.rate != old.rate:
@@ -120,7 +141,7 @@ class TargetEmulatorNode(Node):
 
     def _on_obstacle(self, msg: PolygonInstanceStamped) -> None:
         try:
-            note = self._store.apply(msg, self.params.frame_id)
+            note = conv.apply_obstacle(self._store, msg, self.params.frame_id)
         except conv.BadInput as exc:
             self.rejected_obstacles += 1
             self.get_logger().warning(f'{exc}; keeping the last valid obstacle set')
@@ -129,7 +150,7 @@ class TargetEmulatorNode(Node):
             self.get_logger().warning(note)
 
     def _on_status(self, msg: String) -> None:
-        self._captured = msg.data == 'CAPTURED'
+        self._captured = msg.data == Status.CAPTURED
 
     def _on_tick(self) -> None:
         self.steps += 1

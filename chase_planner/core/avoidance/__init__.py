@@ -12,10 +12,29 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Obstacle avoidance methods; importing this package registers them all."""
+"""
+The obstacle avoidance methods: ``METHODS`` maps each :class:`Method` to its Avoider class.
 
-from chase_planner.core.avoidance import bug, dstar_lite, visibility  # noqa: F401
-from chase_planner.core.avoidance import iterative_recovery, shortest_leap  # noqa: F401
-from chase_planner.core.avoidance.base import Avoider, METHODS, register, Step
+The table is written out here (no registration by import side effect); adding a method is a
+:class:`~chase_planner.core.params.Method` member, an Avoider subclass with that ``name`` and
+its entry below.
+"""
 
-__all__ = ['Avoider', 'METHODS', 'register', 'Step']
+from typing import Dict, Type
+
+from chase_planner.core.avoidance.base import Avoider, Step
+from chase_planner.core.avoidance.bug import Bug0, Bug1, Bug2
+from chase_planner.core.avoidance.dstar_lite import DStarLite
+from chase_planner.core.avoidance.iterative_recovery import IterativeRecovery
+from chase_planner.core.avoidance.shortest_leap import ShortestLeap
+from chase_planner.core.avoidance.visibility import Visibility
+from chase_planner.core.params import Method
+
+__all__ = ['Avoider', 'METHODS', 'Step']
+
+#: method name -> Avoider class; keys are :class:`Method` members (plain strings look them up)
+METHODS: Dict[Method, Type[Avoider]] = {cls.name: cls for cls in (
+    ShortestLeap, IterativeRecovery, Bug0, Bug1, Bug2, Visibility, DStarLite)}
+
+if set(METHODS) != set(Method):  # pragma: no cover  (a method without a class, or the reverse)
+    raise ImportError(f'METHODS and Method disagree: {sorted(set(Method) ^ set(METHODS))}')

@@ -13,27 +13,27 @@
 # limitations under the License.
 
 """
-What every avoidance method shares: the Avoider interface, its registry, the direct step.
+What every avoidance method shares: the Avoider interface and the direct step.
 
 The :class:`~chase_planner.core.pursuit.Pursuer` handles sensing, capture, the
 target-in-obstacle aim and the reachability guard (rules 1, 2, 4b and 7 of the design); an
-:class:`Avoider` only plans one tick of motion from the chaser towards the aim point.
+:class:`Avoider` only plans one tick of motion from the chaser towards the aim point. The
+methods are listed in ``chase_planner.core.avoidance.METHODS``.
 """
 
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
-from typing import Callable, Dict, Optional, Tuple, Type, TYPE_CHECKING
+from typing import Optional, Tuple
 
 from chase_planner.core.geometry import dist, Point, step_towards
+from chase_planner.core.params import Method, PlannerConfig
+from chase_planner.core.status import Status
 from chase_planner.core.world import Entry, World
 
-if TYPE_CHECKING:  # pragma: no cover
-    from chase_planner.core.pursuit import PlannerConfig
+__all__ = ['Avoider', 'contact_tolerance', 'DirectPlan', 'hold', 'plan_direct', 'Step']
 
-#: step status words an avoider may return (a subset of the planner's status words)
-CHASING = 'CHASING'
-AVOIDING = 'AVOIDING'
-UNREACHABLE = 'UNREACHABLE'
+#: the step status words an avoider may return
+CHASING, AVOIDING, UNREACHABLE = Status.CHASING, Status.AVOIDING, Status.UNREACHABLE
 
 
 @dataclass(frozen=True)
@@ -48,7 +48,7 @@ class Step:
     """
 
     moved: Tuple[Point, ...]
-    status: str
+    status: Status
     plan: Tuple[Point, ...] = ()
     pendulum_locked: bool = False
 
@@ -56,9 +56,10 @@ class Step:
 class Avoider(ABC):
     """One chase's planning method; holds the method's state between ticks."""
 
-    name = ''
+    #: the value of the ``method`` parameter that selects this class
+    name: Method
 
-    def __init__(self, world: World, config: 'PlannerConfig') -> None:
+    def __init__(self, world: World, config: PlannerConfig) -> None:
         self.world = world
         self.config = config
 
@@ -70,19 +71,7 @@ class Avoider(ABC):
         """Forget the method's state (obstacles changed, or the chaser was moved)."""
 
 
-METHODS: Dict[str, Type[Avoider]] = {}
-
-
-def register(name: str) -> Callable[[Type[Avoider]], Type[Avoider]]:
-    """Class decorator: make an Avoider selectable as ``method: name``."""
-    def deco(cls: Type[Avoider]) -> Type[Avoider]:
-        cls.name = name
-        METHODS[name] = cls
-        return cls
-    return deco
-
-
-def hold(position: Point, status: str) -> Step:
+def hold(position: Point, status: Status) -> Step:
     """Return a step that stays where it is."""
     return Step((position,), status)
 

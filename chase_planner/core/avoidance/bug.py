@@ -33,8 +33,9 @@ import math
 from typing import List, Optional, Tuple
 
 from chase_planner.core.avoidance.base import (
-    Avoider, AVOIDING, CHASING, hold, register, Step, UNREACHABLE)
+    Avoider, AVOIDING, CHASING, hold, Step, UNREACHABLE)
 from chase_planner.core.geometry import dist, EPS, Point, step_towards
+from chase_planner.core.params import Method
 from chase_planner.core.world import BoundaryPos, Entry, World
 import shapely
 from shapely.geometry import LineString
@@ -183,7 +184,6 @@ class _Bug(Avoider):
         return False
 
 
-@register('bug0')
 class Bug0(_Bug):
     """
     Bug0: follow the boundary in ring order until the target is visible past the obstacle.
@@ -194,11 +194,12 @@ class Bug0(_Bug):
     unreachability verdict: it can circle for ever, which shows as a timeout.
     """
 
+    name = Method.BUG0
+
     def _leave_rule(self, f: _Follow, p: Point, aim: Point) -> bool:
         return self.world.segment_free(p, aim, f.pos.index)
 
 
-@register('bug1')
 class Bug1(_Bug):
     """
     Bug1: go round the whole obstacle, return to its point closest to the target, leave.
@@ -211,6 +212,8 @@ class Bug1(_Bug):
     the current target; when it does not move (no leave point), the verdict is UNREACHABLE,
     held while the target stays where it is.
     """
+
+    name = Method.BUG1
 
     def _leave_rule(self, f: _Follow, p: Point, aim: Point) -> bool:
         return False
@@ -255,7 +258,6 @@ class Bug1(_Bug):
         return poly, abs(go)
 
 
-@register('bug2')
 class Bug2(_Bug):
     """
     Bug2: leave on the m-line at a point closer to the target than the hit point.
@@ -266,6 +268,8 @@ class Bug2(_Bug):
     obstacle; it then heads for the current target. When the walk comes back to H without such
     a point, the verdict is UNREACHABLE (classic Bug2's for T_H), held while the target stays.
     """
+
+    name = Method.BUG2
 
     def _leave_rule(self, f: _Follow, p: Point, aim: Point) -> bool:
         return False

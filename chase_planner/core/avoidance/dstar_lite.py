@@ -42,9 +42,10 @@ from typing import Dict, List, Optional, Tuple
 import weakref
 
 from chase_planner.core.avoidance.base import (
-    Avoider, AVOIDING, CHASING, hold, register, Step, UNREACHABLE)
+    Avoider, AVOIDING, CHASING, hold, Step, UNREACHABLE)
 from chase_planner.core.geometry import (
     dist, drop_polyline, Point, polyline_length, truncate_polyline)
+from chase_planner.core.params import Method
 from chase_planner.core.world import World
 import numpy as np
 import shapely
@@ -305,7 +306,6 @@ class _DStarLite:
         return cells
 
 
-@register('dstar_lite')
 class DStarLite(Avoider):
     """
     D* Lite on an 8-connected grid at ``grid_resolution``, following the grid path h a tick.
@@ -315,6 +315,8 @@ class DStarLite(Avoider):
     A changed goal cell re-initializes the search (a replan, :attr:`replans`); otherwise the
     start's move only bumps km. No path on the grid: UNREACHABLE (at this resolution).
     """
+
+    name = Method.DSTAR_LITE
 
     def __init__(self, world: World, config) -> None:
         super().__init__(world, config)

@@ -18,9 +18,10 @@ import logging
 from typing import Optional, Tuple
 
 from chase_planner.core.avoidance.base import (
-    Avoider, AVOIDING, CHASING, hold, plan_direct, register, Step, UNREACHABLE)
+    Avoider, AVOIDING, CHASING, hold, plan_direct, Step, UNREACHABLE)
 from chase_planner.core.geometry import (
     as_point, dist, drop_polyline, EPS, Point, truncate_polyline)
+from chase_planner.core.params import Method
 from chase_planner.core.world import BoundaryPos, World
 import numpy as np
 import shapely
@@ -59,7 +60,6 @@ def find_recovery_vertex(world: World, entry_pos: BoundaryPos,
     return None
 
 
-@register('iterative_recovery')
 class IterativeRecovery(Avoider):
     """
     The paper's Iterative Recovery method.
@@ -70,6 +70,8 @@ class IterativeRecovery(Avoider):
     and resumes the direct step once at K. When the two boundary walks meet without such a
     vertex, the tick reports UNREACHABLE and holds, as the paper announces for Fig. 4.
     """
+
+    name = Method.ITERATIVE_RECOVERY
 
     def __init__(self, world, config) -> None:
         super().__init__(world, config)

@@ -18,13 +18,13 @@ import logging
 from typing import Optional, Tuple
 
 from chase_planner.core.avoidance.base import (
-    Avoider, AVOIDING, CHASING, contact_tolerance, plan_direct, register, Step)
+    Avoider, AVOIDING, CHASING, contact_tolerance, plan_direct, Step)
 from chase_planner.core.geometry import dist, EPS, Point
+from chase_planner.core.params import Method
 
 _LOG = logging.getLogger(__name__)
 
 
-@register('shortest_leap')
 class ShortestLeap(Avoider):
     """
     The paper's Shortest Leap method.
@@ -37,6 +37,8 @@ class ShortestLeap(Avoider):
     locked and the chaser follows the boundary without re-choosing until the straight line to T
     no longer enters that obstacle. As in the paper, it never declares the target unreachable.
     """
+
+    name = Method.SHORTEST_LEAP
 
     def __init__(self, world, config) -> None:
         super().__init__(world, config)

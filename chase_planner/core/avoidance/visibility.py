@@ -38,9 +38,10 @@ from typing import Dict, List, Optional, Sequence, Set, Tuple
 import weakref
 
 from chase_planner.core.avoidance.base import (
-    Avoider, AVOIDING, CHASING, hold, register, Step, UNREACHABLE)
+    Avoider, AVOIDING, CHASING, hold, Step, UNREACHABLE)
 from chase_planner.core.geometry import (
     as_point, drop_polyline, Point, polyline_length, truncate_polyline)
+from chase_planner.core.params import Method
 from chase_planner.core.world import World
 import numpy as np
 import shapely
@@ -356,7 +357,6 @@ def shortest_length(world: World, a: Point, b: Point) -> float:
     return math.inf if path is None else polyline_length(path)
 
 
-@register('visibility')
 class Visibility(Avoider):
     """
     Reference method: each tick, the exact shortest path to the aim, stepped h along.
@@ -366,6 +366,8 @@ class Visibility(Avoider):
     that path and ``plan`` the rest. A tick whose straight line to the aim is free is CHASING,
     one that bends around an obstacle AVOIDING; no path at all is UNREACHABLE.
     """
+
+    name = Method.VISIBILITY
 
     def __init__(self, world: World, config) -> None:
         super().__init__(world, config)

@@ -1,0 +1,245 @@
+# Copyright 2026 chase_planner developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Obstacle polygons from any source: validation, repair, hole splitting, the obstacle store.
+
+Every obstacle the package takes in goes through :func:`polygons_from_rings`: a feature of a
+GeoJSON map (``chase_planner.io.maps``), a message on the ``obstacles`` topic
+(``chase_planner.ros.conversions``), an obstacle recorded in a bag (``chase_planner.io.run``,
+replay). So one polygon gets one verdict wherever it comes from:
+
+- a vertex that is not two real numbers, or not finite: rejected;
+- a ring with fewer than three distinct vertices: rejected;
+- rings that do not make a valid polygon (a self-intersection, a bow-tie): repaired with
+  ``make_valid`` into their polygonal parts (never ``buffer(0)``, which drops lobes) and
+  reported as repaired;
+- nothing with an area left: rejected.
+
+Finiteness is checked before any geometry is built (shapely takes a NaN point as free space).
+A rejection raises :class:`ObstacleError`; the caller keeps its last valid set.
+:class:`ObstacleStore` is the set a node keeps from a map file and the topic (upsert by id, no
+vertices removes the id).
+"""
+
+import logging
+import math
+from numbers import Real
+from typing import Any, Dict, Iterable, List, Optional, Sequence, Tuple
+
+import shapely
+from shapely.geometry import LineString, Polygon
+from shapely.geometry.base import BaseGeometry
+from shapely.ops import split, unary_union
+
+__all__ = ['ObstacleError', 'ObstacleStore', 'obstacle_pieces', 'polygons_from_rings',
+           'polygons_of', 'split_holes', 'union_matches']
+
+_LOG = logging.getLogger(__name__)
+
+Ring = Sequence[Sequence[float]]
+
+
+class ObstacleError(ValueError):
+    """An obstacle that cannot be used; the message names it and says why."""
+
+
+def polygons_of(geom: BaseGeometry) -> List[Polygon]:
+    """Return the polygons with area in a geometry (parts of collections included)."""
+    if geom.is_empty:
+        return []
+    if isinstance(geom, Polygon):
+        return [geom] if geom.area > 0.0 else []
+    out: List[Polygon] = []
+    for part in getattr(geom, 'geoms', ()):
+        out.extend(polygons_of(part))
+    return out
+
+
+def _vertex(value: Any, name: str, k: int) -> Tuple[float, float]:
+    if (not isinstance(value, (list, tuple)) or len(value) < 2
+            or not all(isinstance(v, Real) and not isinstance(v, bool) for v in value[:2])):
+        shown = repr(value)
+        shown = shown if len(shown) <= 60 else shown[:57] + '...'
+        raise ObstacleError(f'{name} rejected: vertex {k} must be [x, y] numbers, got {shown}')
+    x, y = float(value[0]), float(value[1])
+    if not (math.isfinite(x) and math.isfinite(y)):
+        raise ObstacleError(f'{name} rejected: vertex {k} has a non-finite coordinate '
+                            f'({x!r}, {y!r})')
+    return (x, y)
+
+
+def _ring(coords: Any, name: str) -> List[Tuple[float, float]]:
+    if not isinstance(coords, (list, tuple)):
+        raise ObstacleError(f'{name} rejected: a ring must be a list of [x, y] vertices')
+    pts = [_vertex(c, name, k) for k, c in enumerate(coords)]
+    if len(pts) > 1 and pts[0] == pts[-1]:
+        pts = pts[:-1]
+    distinct = len(set(pts))
+    if distinct < 3:
+        raise ObstacleError(f'{name} rejected: fewer than three distinct vertices '
+                            f'(got {distinct})')
+    return pts
+
+
+def polygons_from_rings(rings: Sequence[Ring], name: str) -> Tuple[Tuple[Polygon, ...], bool]:
+    """
+    Return the valid polygons of an exterior ring and its holes, and whether a repair was needed.
+
+    :param rings: the exterior ring, then the holes; each a sequence of [x, y] vertices
+        (further coordinates, such as a GeoJSON altitude, are ignored; closed or not)
+    :param name: how messages name the obstacle, e.g. ``obstacle 3`` or
+        ``map.geojson: feature 3 (id 'rock')``
+    :raises ObstacleError: a bad vertex, a degenerate ring, or no area left after repair
+    """
+    if not isinstance(rings, (list, tuple)) or not rings:
+        raise ObstacleError(f'{name} rejected: a polygon needs at least an exterior ring')
+    checked = [_ring(r, f'{name} ring {j}' if j else name) for j, r in enumerate(rings)]
+    poly = Polygon(checked[0], checked[1:])
+    if poly.is_valid and poly.area > 0.0:
+        return (poly,), False
+    reason = shapely.is_valid_reason(poly)
+    parts = tuple(polygons_of(shapely.make_valid(poly)))
+    if not parts:
+        raise ObstacleError(f'{name} rejected: not a usable polygon ({reason}) and make_valid '
+                            'leaves no area')
+    _LOG.warning('%s: repaired with make_valid (%s) into %d polygon(s)', name, reason,
+                 len(parts))
+    return parts, True
+
+
+# --- holes ---------------------------------------------------------------------------------------
+
+def _cut(polygon: Polygon, line: LineString) -> Optional[List[Polygon]]:
+    pieces = polygons_of(split(polygon, line))
+    if len(pieces) < 2 or any(len(p.interiors) >= len(polygon.interiors) for p in pieces):
+        return None
+    return pieces
+
+
+def split_holes(polygon: Polygon) -> List[Polygon]:
+    """
+    Split a polygon with holes into hole-free pieces whose union is the polygon.
+
+    Each hole is cut open by a vertical (else horizontal) line through a point inside it; the
+    pieces share the cut edges exactly, so their union is the original polygon.
+
+    :param polygon: a valid polygon
+    :return: hole-free polygons; ``[polygon]`` when it has no holes
+    :raises ValueError: the polygon could not be split (never seen for a valid polygon)
+    """
+    if not polygon.interiors:
+        return [polygon]
+    minx, miny, maxx, maxy = polygon.bounds
+    pad = 1.0 + (maxx - minx) + (maxy - miny)
+    hole = Polygon(polygon.interiors[0])
+    for c in (hole.representative_point(), hole.centroid):
+        if not hole.contains(c):
+            continue
+        for line in (LineString([(c.x, miny - pad), (c.x, maxy + pad)]),
+                     LineString([(minx - pad, c.y), (maxx + pad, c.y)])):
+            pieces = _cut(polygon, line)
+            if pieces is not None:
+                return [q for p in pieces for q in split_holes(p)]
+    raise ValueError('polygon with holes could not be split into hole-free pieces')
+
+
+def obstacle_pieces(features: Iterable[Sequence[Polygon]]) -> List[Tuple[int, Polygon]]:
+    """
+    Return ``(id, piece)`` for the hole-free pieces of an obstacle map's features.
+
+    The first piece of feature ``i`` gets id ``i``; further pieces (more polygons of a
+    MultiPolygon, pieces cut out of holes) get ids after the last feature, in order. The same
+    map always gives the same ids.
+
+    :param features: the polygons of each feature, in file order
+    """
+    groups = [list(g) for g in features]
+    out: List[Tuple[int, Polygon]] = []
+    extra = len(groups)
+    for i, group in enumerate(groups):
+        pieces = [q for poly in group for q in split_holes(poly)]
+        if not pieces:
+            continue
+        out.append((i, pieces[0]))
+        for piece in pieces[1:]:
+            out.append((extra, piece))
+            extra += 1
+    return out
+
+
+def union_matches(pieces: Sequence[Polygon], original: BaseGeometry, tol: float = 1e-9) -> bool:
+    """Return True when the union of ``pieces`` covers exactly ``original`` (relative ``tol``)."""
+    diff = unary_union(list(pieces)).symmetric_difference(original).area
+    return diff <= tol * max(original.area, 1.0)
+
+
+# --- the store -----------------------------------------------------------------------------------
+
+class ObstacleStore:
+    """
+    The obstacle set a node keeps from a map file and the ``obstacles`` topic.
+
+    Topic obstacles are upserted by id; no vertices removes the id. An obstacle that cannot be
+    used changes nothing (the last valid set is kept). ``version`` grows on every change, so a
+    node rebuilds its World only when the set changed.
+    """
+
+    def __init__(self) -> None:
+        self._map: Tuple[Polygon, ...] = ()
+        self._topic: Dict[int, Tuple[Polygon, ...]] = {}
+        self.version = 0
+
+    def set_map(self, polygons: Iterable[Polygon]) -> None:
+        """Replace the polygons that come from a map file."""
+        self._map = tuple(polygons)
+        self.version += 1
+
+    def apply(self, oid: int, points: Ring, name: Optional[str] = None) -> Optional[str]:
+        """
+        Upsert obstacle ``oid`` with the polygon of ``points``; no points removes it.
+
+        :param oid: the obstacle id
+        :param points: the vertices of its (hole-free) outline
+        :param name: how messages name it (default ``obstacle <oid>``)
+        :return: a log line when the polygon was repaired, else None
+        :raises ObstacleError: the obstacle was rejected (the set is unchanged)
+        """
+        name = name or f'obstacle {oid}'
+        if len(points) == 0:
+            if self._topic.pop(oid, None) is not None:
+                self.version += 1
+            return None
+        polygons, repaired = polygons_from_rings([points], name)
+        if self._topic.get(oid) != polygons:
+            self._topic[oid] = polygons
+            self.version += 1
+        if repaired:
+            return (f'{name} was not a valid polygon (self-intersecting); repaired with '
+                    f'make_valid into {len(polygons)} part(s)')
+        return None
+
+    def ids(self) -> List[int]:
+        """Return the ids of the topic obstacles."""
+        return sorted(self._topic)
+
+    def polygons(self) -> List[Polygon]:
+        """Return every polygon: the map's, then the topic's in id order."""
+        out = list(self._map)
+        for oid in sorted(self._topic):
+            out.extend(self._topic[oid])
+        return out
+
+    def __len__(self) -> int:
+        return len(self._map) + sum(len(v) for v in self._topic.values())

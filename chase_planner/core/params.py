@@ -1,0 +1,482 @@
+# Copyright 2026 chase_planner developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Every parameter of the package in one place: name, type, default, unit, range, description.
+
+Each parameter is one :class:`Spec`, defined once here. A node's parameters are a table of
+specs; :func:`values_class` makes the table's frozen dataclass, whose constructor checks and
+normalizes every value (an integer given for a double becomes a float) and then the table's
+cross-parameter rules. Everything else derives from the specs: the ROS layer's descriptors and
+on-set validation (``chase_planner.ros.params``), the ``chase sim`` flags, replay's and the bag
+reader's planning configuration (:meth:`PlannerParams.from_mapping`, ``.config``).
+h = chaser_speed / tick_rate is computed in one place, :func:`step_per_tick`.
+
+Adding a parameter: one :class:`Spec` in the right table (plus its use and its test).
+"""
+
+from dataclasses import dataclass, field, fields, make_dataclass
+import difflib
+import enum
+import math
+from typing import Any, Callable, Dict, Iterable, Mapping, Optional, Sequence, Tuple, Type
+
+from chase_planner.core.geometry import Point
+from chase_planner.core.target import bounds_around, MOTIONS
+from chase_planner.errors import UsageError
+
+__all__ = [
+    'CONFIG_SPECS', 'EMULATOR_SPECS', 'Method', 'OBSTACLE_MAP_SPECS', 'ParamError',
+    'PLANNER_SPECS', 'PlannerConfig', 'PlannerParams', 'EmulatorParams', 'ObstacleMapParams',
+    'RECORDER_SPECS', 'RecorderParams', 'Spec', 'as_mapping', 'chaser_defaults', 'spec_of',
+    'step_per_tick', 'target_defaults', 'unknown_names', 'values_class',
+]
+
+#: the largest coordinate a start position may have, m
+BIG = 1e6
+
+
+class ParamError(UsageError, ValueError):
+    """A parameter value that cannot be used; the message is one line naming the parameter."""
+
+
+class Method(str, enum.Enum):
+    """The avoidance methods (the values of the ``method`` parameter)."""
+
+    SHORTEST_LEAP = 'shortest_leap'
+    ITERATIVE_RECOVERY = 'iterative_recovery'
+    BUG0 = 'bug0'
+    BUG1 = 'bug1'
+    BUG2 = 'bug2'
+    VISIBILITY = 'visibility'
+    DSTAR_LITE = 'dstar_lite'
+
+    def __str__(self) -> str:
+        return self.value
+
+
+_KIND_WORDS = {bool: 'true or false', int: 'an integer', float: 'a number', str: 'a string'}
+
+
+@dataclass(frozen=True)
+class Spec:
+    """
+    One parameter: its name, default (whose type is the parameter's type), meaning and range.
+
+    :param name: the parameter name, as nodes declare it and bags record it
+    :param default: bool, int, float, str, or a tuple of floats or of strings
+    :param description: what it means, without the unit
+    :param unit: the unit ('' for none), e.g. ``m``, ``m/s``, ``Hz``
+    :param lo: lower end of the range (numbers, and each value of a float array)
+    :param hi: upper end of the range (inclusive)
+    :param lo_open: the lower end is excluded (``> lo``)
+    :param choices: the allowed values of a string parameter
+    :param read_only: a change at run time makes no sense (nodes refuse it)
+    :param constraints: further rules in words (array layout, file)
+    """
+
+    name: str
+    default: Any
+    description: str
+    unit: str = ''
+    lo: Optional[float] = None
+    hi: Optional[float] = None
+    lo_open: bool = False
+    choices: Tuple[str, ...] = ()
+    read_only: bool = False
+    constraints: str = ''
+
+    @property
+    def kind(self) -> type:
+        """Return the type of the parameter's values (of each element for an array)."""
+        d = self.default
+        return type(d[0]) if isinstance(d, tuple) else type(d)
+
+    @property
+    def is_array(self) -> bool:
+        """Return True for an array parameter."""
+        return isinstance(self.default, tuple)
+
+    @property
+    def doc(self) -> str:
+        """Return the description with its unit, as descriptors and messages show it."""
+        return f'{self.description}, {self.unit}' if self.unit else self.description
+
+    def range_text(self) -> str:
+        """Return the allowed values in words, for messages and descriptors."""
+        if self.choices:
+            return 'one of ' + ', '.join(self.choices)
+        if self.lo is not None:
+            left = '(' if self.lo_open else '['
+            return f'must be in {left}{self.lo:g}, {self.hi:g}]'
+        return self.constraints or 'invalid'
+
+    def type_text(self) -> str:
+        """Return the parameter's type in words."""
+        word = _KIND_WORDS[self.kind]
+        if self.is_array:
+            return ('an array of doubles (write [1.0, 2.0])' if self.kind is float
+                    else 'an array of strings')
+        return word
+
+    def error(self, value: Any, why: str) -> ParamError:
+        """Return the one-line error of a bad value of this parameter."""
+        shown = list(value) if isinstance(value, tuple) else value
+        return ParamError(f"parameter '{self.name}' = {shown!r}: {why} ({self.doc})")
+
+    def check(self, value: Any) -> Any:
+        """
+        Return ``value`` checked and normalized (floats for doubles, tuples for arrays).
+
+        :param value: the value to check
+        :raises ParamError: wrong type, out of range or not one of the choices (one line)
+        """
+        if self.is_array:
+            if isinstance(value, (str, bytes)) or not isinstance(value, (list, tuple)):
+                raise self.error(value, f'must be {self.type_text()}')
+            out = tuple(self._scalar(v, value) for v in value)
+        else:
+            out = self._scalar(value, value)
+        if self.choices and out not in self.choices:
+            raise self.error(value, self.range_text())
+        return out
+
+    def _scalar(self, v: Any, whole: Any) -> Any:
+        kind = self.kind
+        if kind is float and isinstance(v, int) and not isinstance(v, bool):
+            v = float(v)
+        elif kind is str and isinstance(v, str):
+            v = str.__str__(v)  # a Method member is its plain name
+        if type(v) is not kind:
+            raise self.error(whole, f'must be {self.type_text()}')
+        if self.lo is not None:
+            low_ok = v > self.lo if self.lo_open else v >= self.lo
+            if not (math.isfinite(v) and low_ok and v <= self.hi):
+                raise self.error(whole, self.range_text())
+        return v
+
+    def parse(self, text: str) -> Any:
+        """
+        Return the value a command-line word gives this parameter.
+
+        :raises ValueError: the word is not a value of the parameter (one line)
+        """
+        try:
+            if self.kind is bool:
+                value: Any = {'true': True, 'false': False}[text.lower()]
+            elif self.kind in (int, float) and not self.is_array:
+                value = self.kind(text)
+            elif self.is_array:
+                value = tuple(self.kind(v) for v in text.split(','))
+            else:
+                value = text
+        except (KeyError, ValueError):
+            raise ValueError(f'expected {self.type_text()}, got {text!r}') from None
+        try:
+            return self.check(value)
+        except ParamError:
+            raise ValueError(f'{text}: {self.range_text()}') from None
+
+
+def spec_of(specs: Iterable[Spec], name: str) -> Spec:
+    """Return the spec called ``name`` of a table."""
+    for s in specs:
+        if s.name == name:
+            return s
+    raise KeyError(name)
+
+
+def step_per_tick(speed: float, rate: float) -> float:
+    """Return the step per tick of a speed at a tick rate: h = speed / rate (m)."""
+    return speed / rate
+
+
+def _check_frame(obj: Any) -> None:
+    frame = obj.frame_id
+    if not frame or any(c.isspace() for c in frame) or frame.startswith('/'):
+        raise spec_of(obj.SPECS, 'frame_id').error(
+            frame, 'must be a non-empty frame name without spaces or a leading slash')
+
+
+def values_class(name: str, specs: Sequence[Spec], doc: str,
+                 checks: Sequence[Callable[[Any], None]] = (),
+                 namespace: Optional[Dict[str, Any]] = None) -> Type[Any]:
+    """
+    Make the frozen dataclass of a parameter table: one field per spec, with its default.
+
+    The constructor checks every value against its spec (:meth:`Spec.check`), stores the
+    normalized value and then runs ``checks`` (rules between parameters), so an instance is
+    always valid. ``from_mapping`` builds one from a name -> value mapping.
+
+    :param name: the class name
+    :param specs: the table
+    :param doc: the class docstring
+    :param checks: functions of the instance that raise :class:`ParamError`
+    :param namespace: further methods and properties of the class
+    """
+    table = tuple(specs)
+
+    def __post_init__(self: Any) -> None:
+        for s in table:
+            object.__setattr__(self, s.name, s.check(getattr(self, s.name)))
+        for rule in checks:
+            rule(self)
+
+    def from_mapping(cls: Type[Any], values: Mapping[str, Any]) -> Any:
+        """Return the parameters of ``values`` (missing names get their defaults)."""
+        known = {s.name for s in table}
+        return cls(**{k: v for k, v in values.items() if k in known})
+
+    ns: Dict[str, Any] = {'__post_init__': __post_init__, '__doc__': doc, 'SPECS': table,
+                          'from_mapping': classmethod(from_mapping)}
+    ns.update(namespace or {})
+    return make_dataclass(name, [(s.name, s.kind if not s.is_array else tuple,
+                                  field(default=s.default)) for s in table],
+                          frozen=True, namespace=ns)
+
+
+def as_mapping(obj: Any) -> Dict[str, Any]:
+    """Return the fields of a parameter dataclass as name -> value."""
+    return {f.name: getattr(obj, f.name) for f in fields(obj)}
+
+
+def unknown_names(specs: Iterable[Spec], names: Iterable[str]) -> Dict[str, Optional[str]]:
+    """Return each name no spec has, with the closest known name (or None)."""
+    known = sorted({s.name for s in specs} | {'use_sim_time'})
+    out: Dict[str, Optional[str]] = {}
+    for n in sorted(set(names) - set(known)):
+        close = difflib.get_close_matches(n, known, n=1)
+        out[n] = close[0] if close else None
+    return out
+
+
+# --- the specs ---------------------------------------------------------------------------------
+
+METHOD = Spec('method', Method.SHORTEST_LEAP.value, 'obstacle avoidance method',
+              choices=tuple(m.value for m in Method))
+CHASER_STEP = Spec('chaser_step', 0.5, 'h, chaser step per tick', 'm', 0.0, 1e3, lo_open=True)
+CHASER_SPEED = Spec('chaser_speed', 1.0, 'chaser speed; the step per tick is h = '
+                    'chaser_speed / tick_rate', 'm/s', 1e-3, 1e3)
+TICK_RATE = Spec('tick_rate', 10.0, 'planning ticks per second', 'Hz', 0.1, 1e4)
+CAPTURE_RADIUS = Spec('capture_radius', 0.3, 'eps, the target is captured within this distance',
+                      'm', 0.0, 1e3)
+PENDULUM_THRESHOLD = Spec('pendulum_threshold', 5, 'shortest_leap: consecutive direction flips '
+                          'on one obstacle before the direction is locked (0: never)',
+                          lo=0, hi=1000000)
+REACHABILITY_GUARD = Spec('reachability_guard', True, 'report UNREACHABLE at once when chaser '
+                          'and target lie in different free-space regions (false: the '
+                          'behaviour of the paper)')
+GRID_RESOLUTION = Spec('grid_resolution', 0.25, 'grid-based methods (dstar_lite): cell size',
+                       'm', 1e-3, 100.0)
+ROBOT_RADIUS = Spec('robot_radius', 0.0, 'obstacles are inflated by this radius', 'm',
+                    0.0, 100.0)
+TARGET_TIMEOUT = Spec('target_timeout', 1.0, 'a target older than this is lost (TARGET_LOST)',
+                      's', 1e-3, 3600.0)
+POSE_FEEDBACK = Spec('pose_feedback', False, 'plan from chaser/pose instead of integrating the '
+                     'commands', read_only=True)
+MAP_FILE = Spec('map_file', '', 'GeoJSON obstacle map loaded at start and on change (empty: '
+                'none); obstacles from the obstacles topic are added; its scenario member gives '
+                'the default start positions and bounds', constraints='a readable GeoJSON file')
+TARGET_STEP = Spec('target_step', 0.25, 'a, largest target step per tick', 'm', 0.0, 1e3)
+SEED = Spec('seed', 0, 'seed of the random walk', lo=0, hi=2 ** 31 - 1, read_only=True)
+
+
+def _frame(what: str) -> Spec:
+    return Spec('frame_id', 'map', what, read_only=True,
+                constraints='a frame name; inputs in another frame are dropped')
+
+
+def _start(axis: str, who: str) -> Spec:
+    return Spec(f'start_{axis}', 0.0, f"{who} start {axis} (default: the map scenario's, "
+                'else 0)', 'm', -BIG, BIG, read_only=True)
+
+
+# --- core planning configuration ----------------------------------------------------------------
+
+#: the parameters one chase's planning depends on (the fields of PlannerConfig)
+CONFIG_SPECS: Tuple[Spec, ...] = (METHOD, CHASER_STEP, CAPTURE_RADIUS, PENDULUM_THRESHOLD,
+                                  REACHABILITY_GUARD, GRID_RESOLUTION)
+
+PlannerConfig = values_class('PlannerConfig', CONFIG_SPECS, """
+    Everything one chase's planning depends on (one field per spec of ``CONFIG_SPECS``).
+
+    :param method: avoidance method, a value of :class:`Method`.
+    :param chaser_step: h, chaser step per tick, metres (> 0).
+    :param capture_radius: eps, capture when |C - T| <= eps (>= 0).
+    :param pendulum_threshold: Shortest Leap's consecutive flips before locking (0 = never).
+    :param reachability_guard: report UNREACHABLE at once when C and T are in different
+        free-space regions (ours; False gives the paper's behaviour).
+    :param grid_resolution: cell size of grid-based methods, metres (> 0).
+    """)
+
+
+# --- planner node ---------------------------------------------------------------------------
+
+PLANNER_SPECS: Tuple[Spec, ...] = (
+    METHOD, CHASER_SPEED, TICK_RATE, CAPTURE_RADIUS, PENDULUM_THRESHOLD, ROBOT_RADIUS,
+    TARGET_TIMEOUT, _frame('frame of every pose, path and obstacle'), REACHABILITY_GUARD,
+    POSE_FEEDBACK, _start('x', 'chaser'), _start('y', 'chaser'), MAP_FILE, GRID_RESOLUTION,
+)
+
+
+def _planner_config(self: Any) -> Any:
+    """Return the core's planning configuration of these node parameters."""
+    return PlannerConfig(
+        **{s.name: getattr(self, s.name) for s in CONFIG_SPECS if s is not CHASER_STEP},
+        chaser_step=step_per_tick(self.chaser_speed, self.tick_rate))
+
+
+PlannerParams = values_class('PlannerParams', PLANNER_SPECS, """
+    Validated parameters of the planner node (one field per spec of ``PLANNER_SPECS``).
+
+    ``config`` is the core's :class:`PlannerConfig` of them, ``chaser_step`` h and ``start``
+    the start position.
+    """, checks=(_check_frame,), namespace={
+    'config': property(_planner_config),
+    'chaser_step': property(lambda self: step_per_tick(self.chaser_speed, self.tick_rate),
+                            doc='h, the chaser step per tick (chaser_speed / tick_rate), m'),
+    'start': property(lambda self: (self.start_x, self.start_y), doc='the start position'),
+})
+
+
+# --- target emulator ----------------------------------------------------------------------------
+
+#: bounds of a target without a map (or without a map extent to go by), m
+DEFAULT_BOUNDS = (-50.0, -50.0, 50.0, 50.0)
+
+
+def _check_emulator(self: Any) -> None:
+    b = self.bounds
+    if len(b) != 4 or not (b[0] < b[2] and b[1] < b[3]):
+        s = spec_of(self.SPECS, 'bounds')
+        raise s.error(b, s.constraints)
+    if len(self.waypoints) < 2 or len(self.waypoints) % 2:
+        s = spec_of(self.SPECS, 'waypoints')
+        raise s.error(self.waypoints, s.constraints)
+
+
+EMULATOR_SPECS: Tuple[Spec, ...] = (
+    Spec('max_speed', 0.5, 'target maximum speed; the maximum step per tick is a = '
+         'max_speed / rate', 'm/s', 0.0, 1e3),
+    Spec('rate', 10.0, 'target steps per second', 'Hz', 0.1, 1e4),
+    SEED,
+    _start('x', 'target'), _start('y', 'target'),
+    _frame('frame of the published pose and of accepted obstacles'),
+    Spec('motion', 'random_walk', 'target motion model', read_only=True, choices=MOTIONS),
+    Spec('bounds', DEFAULT_BOUNDS, "area the target stays in (default: the map scenario's, "
+         "else the map's extent plus a margin, else [-50, -50, 50, 50])", 'm', -BIG, BIG,
+         read_only=True, constraints='[xmin, ymin, xmax, ymax] with xmin < xmax, ymin < ymax'),
+    Spec('waypoints', (0.0, 0.0), 'waypoints motion: the points visited in turn', 'm',
+         -BIG, BIG, read_only=True, constraints='[x0, y0, x1, y1, ...]'),
+    Spec('map_file', '', 'GeoJSON obstacle map the target avoids (empty: none); obstacles from '
+         'the obstacles topic are added; its scenario member gives the default start and '
+         'bounds', constraints='a readable GeoJSON file'),
+    Spec('stop_on_capture', True, 'stop moving while chase/status is CAPTURED'),
+)
+
+EmulatorParams = values_class('EmulatorParams', EMULATOR_SPECS, """
+    Validated parameters of the target emulator node (one field per spec of EMULATOR_SPECS).
+    """, checks=(_check_frame, _check_emulator), namespace={
+    'max_step': property(lambda self: step_per_tick(self.max_speed, self.rate),
+                         doc='a, the target maximum step per tick (max_speed / rate), m'),
+    'start': property(lambda self: (self.start_x, self.start_y), doc='the start position'),
+    'waypoint_list': property(lambda self: [(self.waypoints[i], self.waypoints[i + 1])
+                                            for i in range(0, len(self.waypoints) - 1, 2)],
+                              doc='the waypoints as points'),
+})
+
+
+def chaser_defaults(chaser: Optional[Point]) -> Dict[str, Any]:
+    """
+    Return the planner's start defaults that a map's scenario gives (explicit values win).
+
+    :param chaser: the scenario's chaser start, or None
+    """
+    return {} if chaser is None else {'start_x': chaser[0], 'start_y': chaser[1]}
+
+
+def target_defaults(target: Optional[Point], bounds: Optional[Sequence[float]],
+                    polygons: Sequence[Any], start: Optional[Point]) -> Dict[str, Any]:
+    """
+    Return the target emulator's defaults that a map gives (explicit values win).
+
+    The start is the scenario's target; the bounds are the scenario's, else the map's extent
+    (with the start) plus a margin (:func:`~chase_planner.core.target.bounds_around`).
+
+    :param target: the scenario's target start, or None
+    :param bounds: the scenario's bounds, or None
+    :param polygons: the map's obstacles
+    :param start: the target start given explicitly, or None
+    """
+    out: Dict[str, Any] = {}
+    if target is not None:
+        out.update(start_x=target[0], start_y=target[1])
+    where = start or target or (spec_of(EMULATOR_SPECS, 'start_x').default,
+                                spec_of(EMULATOR_SPECS, 'start_y').default)
+    box = tuple(bounds) if bounds is not None else (
+        bounds_around(polygons, [where]) if polygons else None)
+    if box is not None:
+        out['bounds'] = box
+    return out
+
+
+# --- obstacle map -------------------------------------------------------------------------------
+
+OBSTACLE_MAP_SPECS: Tuple[Spec, ...] = (
+    Spec('map_file', '', 'GeoJSON obstacle map to publish (empty: none); a change replaces the '
+         'published set', constraints='a readable GeoJSON file'),
+    _frame('frame of the published polygons'),
+)
+
+ObstacleMapParams = values_class('ObstacleMapParams', OBSTACLE_MAP_SPECS, """
+    Validated parameters of the obstacle map node.
+    """, checks=(_check_frame,))
+
+
+# --- recorder -----------------------------------------------------------------------------------
+
+#: relative topic name -> type: the topics of a chase (docs/design.md section 5)
+CHASE_TOPICS: Dict[str, str] = {
+    'target/pose': 'geometry_msgs/msg/PoseStamped',
+    'obstacles': 'geometry_msgs/msg/PolygonInstanceStamped',
+    'chaser/pose': 'geometry_msgs/msg/PoseStamped',
+    'chaser/cmd_pose': 'geometry_msgs/msg/PoseStamped',
+    'chaser/path': 'nav_msgs/msg/Path',
+    'chase/status': 'std_msgs/msg/String',
+    'diagnostics': 'diagnostic_msgs/msg/DiagnosticArray',
+    'chase/markers': 'visualization_msgs/msg/MarkerArray',
+    'chase/params': 'std_msgs/msg/String',
+}
+
+
+def _check_topics(self: Any) -> None:
+    s = spec_of(self.SPECS, 'topics')
+    if not self.topics:
+        raise s.error(self.topics, 'is empty: name at least one topic')
+    if len(set(self.topics)) != len(self.topics):
+        raise s.error(self.topics, 'names a topic twice')
+
+
+RECORDER_SPECS: Tuple[Spec, ...] = (
+    Spec('topics', tuple(CHASE_TOPICS), 'topics to record (relative names are resolved in the '
+         "node's namespace)", read_only=True, constraints='topic names, each once'),
+    Spec('output', '', 'bag directory to create (empty: bags/<UTC date-time>)',
+         read_only=True, constraints='a directory that does not exist yet'),
+    Spec('flush_interval', 0.5, 'time between flushes of the bag to disk', 's', 0.05, 10.0,
+         read_only=True),
+)
+
+RecorderParams = values_class('RecorderParams', RECORDER_SPECS, """
+    Validated parameters of the recorder node.
+    """, checks=(_check_topics,))

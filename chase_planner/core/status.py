@@ -1,0 +1,41 @@
+# Copyright 2026 chase_planner developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""The planner's status words: one vocabulary for the core, the nodes, bags and tools."""
+
+import enum
+
+__all__ = ['Status', 'VERDICTS']
+
+
+class Status(str, enum.Enum):
+    """
+    The planner's status words (a fixed interface, docs/design.md section 4).
+
+    An avoider's step reports CHASING, AVOIDING or UNREACHABLE; the pursuer adds the others.
+    """
+
+    IDLE = 'IDLE'
+    CHASING = 'CHASING'
+    AVOIDING = 'AVOIDING'
+    CAPTURED = 'CAPTURED'
+    UNREACHABLE = 'UNREACHABLE'
+    TARGET_LOST = 'TARGET_LOST'
+
+    def __str__(self) -> str:
+        return self.value
+
+
+#: the words that end a chase
+VERDICTS = (Status.CAPTURED, Status.UNREACHABLE)
