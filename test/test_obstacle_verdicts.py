@@ -1,0 +1,98 @@
+# Copyright 2026 chase_planner developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""The same polygon gets the same verdict from a map file, the obstacles topic and a bag."""
+
+import json
+import math
+
+from chase_planner.core.obstacles import ObstacleError, ObstacleStore
+from chase_planner.errors import MapError
+from chase_planner.io.maps import load_map
+from chase_planner.ros import conversions as conv
+import pytest
+from ros_helpers import obstacle_msg
+from shapely.ops import unary_union
+
+NAN, INF = math.nan, math.inf
+
+#: outline -> (verdict, detail): rejected with the reason's words, or the parts kept
+CASES = [
+    ([(0, 0), (2, 0), (2, 2), (0, 2)], ('ok', 1)),
+    ([(0, 0), (2, 0), (NAN, 2), (0, 2)], ('rejected', 'non-finite coordinate')),
+    ([(0, 0), (2, 0), (2, INF), (0, 2)], ('rejected', 'non-finite coordinate')),
+    ([(0, 0), (2, 0)], ('rejected', 'fewer than three distinct vertices')),
+    ([(0, 0), (2, 0), (0, 0)], ('rejected', 'fewer than three distinct vertices')),
+    ([(0, 0), (2, 2), (2, 2), (0, 0)], ('rejected', 'fewer than three distinct vertices')),
+    ([(0, 0), (1, 1), (2, 2)], ('rejected', 'make_valid leaves no area')),
+    ([(0, 0), (2, 2), (2, 0), (0, 2)], ('repaired', 2)),
+    ([(0, 0), (4, 0), (4, 4), (0, 4), (0, 0)], ('ok', 1)),
+]
+IDS = ['square', 'nan', 'inf', 'two', 'two-closed', 'duplicates', 'collinear', 'bow-tie',
+       'closed']
+
+
+def reason(exc: Exception) -> str:
+    return str(exc).split(' rejected: ', 1)[1]
+
+
+def via_map(tmp_path, outline):
+    ring = [list(p) for p in outline]
+    doc = {'type': 'FeatureCollection', 'features': [{
+        'type': 'Feature', 'properties': {'id': 7},
+        'geometry': {'type': 'Polygon', 'coordinates': [ring]}}]}
+    path = tmp_path / 'one.geojson'
+    # GeoJSON has no NaN: written as the JSON extensions Python reads back (NaN, Infinity)
+    path.write_text(json.dumps(doc))
+    try:
+        f = load_map(path).features[0]
+    except MapError as exc:
+        return 'rejected', reason(exc)
+    return ('repaired' if f.repaired else 'ok'), f.polygons
+
+
+def via_topic(outline):
+    store = ObstacleStore()
+    try:
+        note = conv.apply_obstacle(store, obstacle_msg(7, outline), 'map')
+    except conv.BadInput as exc:
+        assert store.version == 0            # the set is unchanged
+        return 'rejected', reason(exc)
+    return ('repaired' if note else 'ok'), tuple(store.polygons())
+
+
+def via_store(outline):
+    store = ObstacleStore()
+    try:
+        note = store.apply(7, outline)
+    except ObstacleError as exc:
+        return 'rejected', reason(exc)
+    return ('repaired' if note else 'ok'), tuple(store.polygons())
+
+
+@pytest.mark.parametrize('outline, expected', CASES, ids=IDS)
+def test_map_topic_and_store_agree(tmp_path, outline, expected):
+    results = {'map': via_map(tmp_path, outline), 'topic': via_topic(outline),
+               'store': via_store(outline)}
+    kinds = {k: v[0] for k, v in results.items()}
+    assert set(kinds.values()) == {expected[0]}, kinds
+    if expected[0] == 'rejected':
+        reasons = {v[1] for v in results.values()}
+        assert len(reasons) == 1, results            # word for word the same reason
+        assert expected[1] in reasons.pop()
+    else:
+        for name, (_, polys) in results.items():
+            assert len(polys) == expected[1], name
+        areas = {round(unary_union(list(v[1])).area, 9) for v in results.values()}
+        assert len(areas) == 1
