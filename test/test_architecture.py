@@ -12,7 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""The package's import graph: no cycle, arrows from core to io to ros / commands, one vocabulary."""
+"""The import graph: no cycle, arrows from core to io to ros / commands, one vocabulary."""
 
 import ast
 from pathlib import Path
