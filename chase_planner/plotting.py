@@ -29,6 +29,8 @@ from matplotlib.patches import PathPatch
 from matplotlib.path import Path as MplPath
 import numpy as np
 
+__all__ = ['plot_bag', 'plot_trace']
+
 logger = logging.getLogger(__name__)
 
 #: default figure size in pixels (width, height)

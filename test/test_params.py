@@ -256,3 +256,34 @@ def test_plain_node_unaffected(context):
         assert ps.value == P.EmulatorParams()
     finally:
         node.destroy_node()
+
+
+def test_chase_sim_flags_come_from_the_core_table():
+    """Each planning parameter's flag has the spec's default and refuses what the spec does."""
+    from chase_planner.cli import build_parser
+    from chase_planner.commands.sim import config_of
+    from chase_planner.errors import UsageError
+    args = build_parser().parse_args(['sim'])
+    assert config_of(args) == P.PlannerConfig()
+    for spec in P.CONFIG_SPECS:
+        assert getattr(args, spec.name) == spec.default, spec.name
+        if spec.lo is not None:
+            flag = '--' + spec.name.replace('_', '-')
+            with pytest.raises(UsageError, match=flag):
+                build_parser().parse_args(['sim', flag, str(spec.hi * 2)])
+
+
+def test_descriptors_come_from_the_core_table(context):
+    """What `ros2 param describe` shows is the spec: description with unit, range, read-only."""
+    node = PlannerNode(context=context)
+    try:
+        for spec in P.PLANNER_SPECS:
+            d = node.describe_parameter(spec.name)
+            assert d.description == spec.doc and d.read_only == spec.read_only, spec.name
+            if spec.lo is not None and spec.kind is float:
+                r = d.floating_point_range[0]
+                assert (r.from_value, r.to_value) == (spec.lo, spec.hi), spec.name
+            if spec.choices:
+                assert all(c in d.additional_constraints for c in spec.choices)
+    finally:
+        node.destroy_node()

@@ -17,6 +17,9 @@
 import math
 from typing import Iterable, Sequence, Tuple
 
+__all__ = ['as_point', 'dist', 'drop_polyline', 'EPS', 'is_finite_point', 'Point',
+           'polyline_length', 'step_towards', 'truncate_polyline']
+
 #: A point in the map frame, metres.
 Point = Tuple[float, float]
 

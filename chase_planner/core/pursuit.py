@@ -26,6 +26,8 @@ from chase_planner.core.params import PlannerConfig
 from chase_planner.core.status import Status
 from chase_planner.core.world import World
 
+__all__ = ['PlannerConfig', 'Pursuer', 'Status', 'TickResult']
+
 _LOG = logging.getLogger(__name__)
 
 

@@ -23,6 +23,8 @@ from chase_planner.core.pursuit import PlannerConfig, Pursuer, Status
 from chase_planner.core.target import Motion
 from chase_planner.core.world import World
 
+__all__ = ['CAPTURED', 'run_sim', 'SimResult', 'TIMEOUT', 'UNREACHABLE']
+
 #: outcome words of ``chase sim``
 CAPTURED, UNREACHABLE, TIMEOUT = 'captured', 'unreachable', 'timeout'
 

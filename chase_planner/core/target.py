@@ -23,6 +23,9 @@ from chase_planner.core.geometry import as_point, dist, is_finite_point, Point, 
 from chase_planner.core.world import World
 import numpy as np
 
+__all__ = ['bounds_around', 'make_motion', 'Motion', 'MOTIONS', 'RandomWalk', 'Static',
+           'Waypoints']
+
 _LOG = logging.getLogger(__name__)
 
 Bounds = Tuple[float, float, float, float]

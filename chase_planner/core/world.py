@@ -35,6 +35,8 @@ from shapely.geometry.base import BaseGeometry
 from shapely.geometry.polygon import orient
 from shapely.ops import unary_union
 
+__all__ = ['BoundaryPos', 'Entry', 'World']
+
 _LOG = logging.getLogger(__name__)
 
 

@@ -35,6 +35,8 @@ from chase_planner.core.obstacles import ObstacleError, polygons_from_rings
 from chase_planner.errors import MapError
 from shapely.geometry import Polygon
 
+__all__ = ['Feature', 'load_map', 'MapData', 'MapError', 'parse_map', 'Scenario']
+
 
 @dataclass(frozen=True)
 class Scenario:

@@ -21,6 +21,8 @@ from typing import Any, Dict, Union
 
 from chase_planner.errors import UsageError
 
+__all__ = ['read_trace', 'TICK_KEYS', 'TRACE_KEYS', 'write_trace']
+
 TRACE_KEYS = ('method', 'chaser_step', 'target_step', 'capture_radius', 'robot_radius',
               'outcome', 'ticks')
 TICK_KEYS = ('tick', 'target', 'chaser', 'state', 'moved')
