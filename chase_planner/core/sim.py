@@ -21,6 +21,7 @@ from typing import Any, Callable, Dict, List, Optional
 from chase_planner.core.geometry import Point, polyline_length
 from chase_planner.core.pursuit import PlannerConfig, Pursuer, Status
 from chase_planner.core.target import Motion
+from chase_planner.core.trace import make_trace, Trace, trace_tick
 from chase_planner.core.world import World
 
 __all__ = ['CAPTURED', 'run_sim', 'SimResult', 'TIMEOUT', 'UNREACHABLE']
@@ -33,7 +34,7 @@ CAPTURED, UNREACHABLE, TIMEOUT = 'captured', 'unreachable', 'timeout'
 class SimResult:
     """A finished run: the trace (fixed keys) and the per-tick planning times (seconds)."""
 
-    trace: Dict[str, Any]
+    trace: Trace
     tick_seconds: List[float]
 
     @property
@@ -59,10 +60,6 @@ class SimResult:
                 'method': self.trace['method'], 'final_state': last['state']}
 
 
-def _pt(p: Point) -> List[float]:
-    return [float(p[0]), float(p[1])]
-
-
 def run_sim(world: World, config: PlannerConfig, chaser: Point, motion: Motion,
             max_ticks: int, robot_radius: float = 0.0,
             clock: Optional[Callable[[], float]] = None) -> SimResult:
@@ -83,8 +80,8 @@ def run_sim(world: World, config: PlannerConfig, chaser: Point, motion: Motion,
     """
     clock = clock or time.perf_counter
     pursuer = Pursuer(world, config, chaser)
-    ticks = [{'tick': 0, 'target': _pt(motion.position), 'chaser': _pt(pursuer.position),
-              'state': Status.IDLE.value, 'moved': [_pt(pursuer.position)]}]
+    ticks = [trace_tick(0, motion.position, pursuer.position, Status.IDLE,
+                        [pursuer.position])]
     seconds: List[float] = []
     outcome = TIMEOUT
     for k in range(1, max_ticks + 1):
@@ -92,8 +89,7 @@ def run_sim(world: World, config: PlannerConfig, chaser: Point, motion: Motion,
         t0 = clock()
         result = pursuer.tick(sensed)
         seconds.append(clock() - t0)
-        ticks.append({'tick': k, 'target': _pt(sensed), 'chaser': _pt(result.position),
-                      'state': result.status.value, 'moved': [_pt(p) for p in result.moved]})
+        ticks.append(trace_tick(k, sensed, result.position, result.status, result.moved))
         if result.status is Status.CAPTURED:
             outcome = CAPTURED
             break
@@ -101,8 +97,6 @@ def run_sim(world: World, config: PlannerConfig, chaser: Point, motion: Motion,
             outcome = UNREACHABLE
             break
         motion.step()
-    trace = {'method': config.method, 'chaser_step': config.chaser_step,
-             'target_step': getattr(motion, 'max_step', 0.0),
-             'capture_radius': config.capture_radius, 'robot_radius': robot_radius,
-             'outcome': outcome, 'ticks': ticks}
+    trace = make_trace(config.method, config.chaser_step, getattr(motion, 'max_step', 0.0),
+                       config.capture_radius, robot_radius, outcome, ticks)
     return SimResult(trace, seconds)

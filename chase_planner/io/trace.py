@@ -17,18 +17,16 @@
 import json
 import math
 from pathlib import Path
-from typing import Any, Dict, Union
+from typing import Any, Union
 
+from chase_planner.core.trace import TICK_KEYS, Trace, TRACE_KEYS
 from chase_planner.errors import UsageError
 
 __all__ = ['read_trace', 'TICK_KEYS', 'TRACE_KEYS', 'write_trace']
 
-TRACE_KEYS = ('method', 'chaser_step', 'target_step', 'capture_radius', 'robot_radius',
-              'outcome', 'ticks')
-TICK_KEYS = ('tick', 'target', 'chaser', 'state', 'moved')
 
 
-def write_trace(trace: Dict[str, Any], path: Union[str, Path]) -> None:
+def write_trace(trace: Trace, path: Union[str, Path]) -> None:
     """Write a trace as JSON (atomically: a partial file never replaces a good one)."""
     p = Path(path)
     tmp = p.with_name(p.name + '.part')
@@ -42,7 +40,7 @@ def _finite_pair(v: Any) -> bool:
             and all(isinstance(c, (int, float)) and math.isfinite(c) for c in v))
 
 
-def read_trace(path: Union[str, Path]) -> Dict[str, Any]:
+def read_trace(path: Union[str, Path]) -> Trace:
     """
     Read and check a trace file.
 

@@ -1,0 +1,78 @@
+# Copyright 2026 chase_planner developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+A trace: one chase tick by tick, the value ``chase sim --trace`` writes (fixed keys).
+
+A trace is a JSON object, so its value type is a :class:`~typing.TypedDict` whose keys are the
+fixed ones (docs/design.md section 5); :func:`trace_tick` and :func:`make_trace` are the only
+places that build one (``chase sim``, a bag's run, the benchmarks), and ``TRACE_KEYS`` /
+``TICK_KEYS`` come from the types, so the keys are written once.
+"""
+
+from typing import Any, Iterable, List, Optional, Sequence, TypedDict
+
+__all__ = ['make_trace', 'TICK_KEYS', 'Trace', 'trace_tick', 'TRACE_KEYS', 'TraceTick']
+
+
+class TraceTick(TypedDict):
+    """
+    One tick of a trace.
+
+    ``target`` is the position sensed for the tick, ``chaser`` the position after it, ``state``
+    the status word, ``moved`` the polyline travelled during it (starting where the previous
+    tick ended). Tick 0 is the start.
+    """
+
+    tick: int
+    target: List[float]
+    chaser: List[float]
+    state: str
+    moved: List[List[float]]
+
+
+class Trace(TypedDict):
+    """A whole chase: the parameters it ran with, its outcome and its ticks."""
+
+    method: str
+    chaser_step: Optional[float]
+    target_step: Optional[float]
+    capture_radius: Optional[float]
+    robot_radius: Optional[float]
+    outcome: str
+    ticks: List[TraceTick]
+
+
+TRACE_KEYS = tuple(Trace.__annotations__)
+TICK_KEYS = tuple(TraceTick.__annotations__)
+
+
+def _pt(p: Sequence[Any]) -> List[float]:
+    return [float(p[0]), float(p[1])]
+
+
+def trace_tick(tick: int, target: Sequence[float], chaser: Sequence[float], state: str,
+               moved: Iterable[Sequence[float]]) -> TraceTick:
+    """Return one tick of a trace (positions as lists of two floats)."""
+    return TraceTick(tick=int(tick), target=_pt(target), chaser=_pt(chaser), state=str(state),
+                     moved=[_pt(p) for p in moved])
+
+
+def make_trace(method: str, chaser_step: Optional[float], target_step: Optional[float],
+               capture_radius: Optional[float], robot_radius: Optional[float], outcome: str,
+               ticks: List[TraceTick]) -> Trace:
+    """Return a trace with the fixed keys."""
+    return Trace(method=str(method), chaser_step=chaser_step, target_step=target_step,
+                 capture_radius=capture_radius, robot_radius=robot_radius, outcome=outcome,
+                 ticks=ticks)
