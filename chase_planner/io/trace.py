@@ -25,7 +25,6 @@ from chase_planner.errors import UsageError
 __all__ = ['read_trace', 'TICK_KEYS', 'TRACE_KEYS', 'write_trace']
 
 
-
 def write_trace(trace: Trace, path: Union[str, Path]) -> None:
     """Write a trace as JSON (atomically: a partial file never replaces a good one)."""
     p = Path(path)
