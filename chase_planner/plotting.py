@@ -100,7 +100,7 @@ def plot_trace(trace: Dict[str, Any], obstacles: List[Any], path: str,
     """
     Draw a chase and write it as a PNG.
 
-    :param trace: a trace with the fixed keys of design.md sec. 4
+    :param trace: a trace with the fixed keys of docs/design.md section 5.6
     :param obstacles: shapely Polygons to draw (holes allowed)
     :param path: the PNG file to write
     :param title: figure title (default: method and outcome)

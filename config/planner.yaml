@@ -1,4 +1,4 @@
-# Parameters of the chase_planner planner node (design.md section 4).
+# Parameters of the chase_planner planner node (docs/design.md section 5.3).
 # Use: ros2 run chase_planner planner --ros-args --params-file config/planner.yaml
 # Doubles must be written with a decimal point (1.0, not 1).
 /**:

@@ -16,7 +16,7 @@
 Test set-up shared by the whole suite: isolation of ROS traffic, Context and executor.
 
 Several test processes run at once on the build machines. Before rclpy is imported anywhere,
-discovery is limited to this process (all nodes of a test share one Context, design.md
+discovery is limited to this process (all nodes of a test share one Context, docs/design.md
 section 6) and each process gets its own domain id as a second fence.
 """
 

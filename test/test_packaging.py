@@ -33,7 +33,7 @@ import pytest
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 PACKAGE = 'chase_planner'
-#: what section 4 of the design fixes; the install checks below parse setup.py instead
+#: what docs/design.md section 5.1 fixes; the install checks below parse setup.py instead
 FIXED_EXECUTABLES = {'planner', 'target_emulator', 'obstacle_map', 'recorder', 'chase'}
 #: colcon's default output directories and what setuptools might leave in a source tree
 REPO_LITTER = ('build', 'install', 'log', PACKAGE + '.egg-info')

@@ -46,7 +46,7 @@ def test_table_and_dataclass_agree(specs, cls):
 
 
 def test_fixed_parameter_names():
-    """The names of design.md section 4 are all there."""
+    """The names of docs/design.md section 5.3 are all there."""
     planner = {s.name for s in P.PLANNER_SPECS}
     assert {'method', 'chaser_speed', 'tick_rate', 'capture_radius', 'pendulum_threshold',
             'robot_radius', 'target_timeout', 'frame_id', 'reachability_guard',

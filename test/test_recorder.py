@@ -134,7 +134,7 @@ def test_round_trip(context, tmp_path):
     assert mcap_got == expected
 
 
-def test_default_topics_are_the_design_topics():
+def test_default_topics_are_the_fixed_topics():
     assert set(KNOWN_TOPICS) == {
         'target/pose', 'obstacles', 'chaser/pose', 'chaser/cmd_pose', 'chaser/path',
         'chase/status', 'diagnostics', 'chase/markers', 'chase/params'}
@@ -159,7 +159,7 @@ def test_bad_parameters_fail_at_start(context, tmp_path):
 
 
 def test_other_topic_recorded_once_published(context, tmp_path):
-    """A topic outside the design table is subscribed when its publisher appears."""
+    """A topic not in docs/design.md section 5.2 is subscribed when a publisher appears."""
     out = tmp_path / 'extra'
     rec = RecorderNode(context=context, parameter_overrides=[
         Parameter('output', value=str(out)), Parameter('topics', value=['extra/words'])])

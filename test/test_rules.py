@@ -12,7 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""One test per rule of design section 3, asserting the positions each rule gives."""
+"""One test per rule of docs/design.md section 3, asserting the positions each rule gives."""
 
 import math
 import random

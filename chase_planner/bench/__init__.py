@@ -12,4 +12,4 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Benchmarks of the planning methods against each other (issue 6); pure core, no rclpy."""
+"""Benchmarks of the planning methods against each other; pure core, no rclpy."""

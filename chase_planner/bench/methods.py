@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """
-The method comparison benchmark (issue 6): every method on the same worlds, seeds and ticks.
+The method comparison benchmark: every method on the same worlds, seeds and ticks.
 
 Scenario suite: every map in ``config/maps/`` (its scenario member gives the chaser, target and
 target bounds; the enclosure also without the reachability guard, so that the methods' own
@@ -416,7 +416,7 @@ def to_markdown(result: Dict[str, Any]) -> str:
               "which with a = 0.3 m and 0.25 m cells is most ticks; the chaser's own motion "
               'only bumps km.',
               '- Shortest Leap and Iterative Recovery are kept as the paper defines them '
-              '(design sec. 3); the Table 1 rows put our per-chase planning time beside the '
+              '(docs/design.md sec. 3); Table 1 rows put our per-chase planning time beside the '
               "paper's totals, whose conditions (hardware, ticks, what was timed) the paper "
               'does not give, so only the trend with the obstacle count compares.', '']
     return '\n'.join(lines)

@@ -12,7 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""``chase sim``: run one chase headless and print a JSON summary line (design sec. 4)."""
+"""``chase sim``: run one chase headless, print a JSON summary line (docs/design.md sec. 5.5)."""
 
 import argparse
 import json

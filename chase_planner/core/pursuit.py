@@ -12,7 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""One planning tick (design sec. 3, rules 1-7) and the chase state machine."""
+"""One planning tick (docs/design.md rules 1-7) and the chase state machine."""
 
 from dataclasses import dataclass, field
 import enum
@@ -207,7 +207,7 @@ class Pursuer:
         """
         Run one planning tick on the sensed target (None: no valid, fresh target).
 
-        Rules (design sec. 3): 1 sense, 2 capture, 7 reachability guard, 3-6 the method's step
+        docs/design.md rules 1-7: 1 sense, 2 capture, 7 reachability guard, 3-6 the method's step
         (direct step eqs. 5-6, inside correction eq. 7, INSC_POINT eq. 8, avoidance). When T is
         inside an obstacle the aim is the boundary point nearest T (``target_in_obstacle``).
         """

@@ -12,7 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Headless chase loop: a world, a target motion, a pursuer, ticks -> a trace (design sec. 4)."""
+"""Headless chase loop: world, target motion, pursuer, ticks -> trace (docs/design.md sec. 5.6)."""
 
 from dataclasses import dataclass
 import time

@@ -594,7 +594,7 @@ def _moved(prev: Tuple[float, float], cur: Tuple[float, float],
 
 def trace_from_run(run: Run) -> Dict[str, Any]:
     """
-    Return a trace (design sec. 4 keys) of a recorded run, for plotting.
+    Return a trace (the keys of docs/design.md section 5.6) of a recorded run, for plotting.
 
     Tick ``k`` is the ``k``-th ``chaser/cmd_pose``; its target is the last target logged
     before it, its state the last status word logged before the next tick. Ticks before the

@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """
-GeoJSON obstacle maps (design sec. 4): loading, validation and repair.
+GeoJSON obstacle maps (docs/design.md section 5.4): loading, validation and repair.
 
 A map is a FeatureCollection of Polygon / MultiPolygon features in the map frame (metres, x
 east, y north), holes allowed, with an optional ``properties.id`` and an optional foreign member

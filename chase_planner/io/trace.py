@@ -12,7 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Trace files of ``chase sim`` (fixed keys, design sec. 4)."""
+"""Trace files of ``chase sim`` (fixed keys, docs/design.md section 5.6)."""
 
 import json
 import math

@@ -15,7 +15,7 @@
 """
 Messages <-> core values: poses, paths, obstacle polygons, status, diagnostics, markers.
 
-Every input is checked here before any geometry touches it (design.md section 6: a NaN point
+Every input is checked here before any geometry touches it (docs/design.md section 6: a NaN point
 looks free to shapely). A message that cannot be used raises :class:`BadInput` naming why.
 """
 

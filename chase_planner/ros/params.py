@@ -49,7 +49,7 @@ class Spec:
     """
     One parameter: name, default (its type is the parameter's type), description, range.
 
-    :param name: parameter name (design.md section 4)
+    :param name: parameter name (docs/design.md section 5.3)
     :param default: default value; bool, int, float, str or a list of floats
     :param description: what it means, with its unit
     :param lo: lower end of the range (inclusive) for int and float parameters

@@ -16,7 +16,7 @@
 The planner node: senses the target every tick, runs one core tick, publishes the result.
 
 A thin node: it converts messages, calls :class:`chase_planner.core.pursuit.Pursuer` and
-publishes. Topics, QoS and parameters are those of design.md section 4.
+publishes. Topics, QoS and parameters are those of docs/design.md section 5.
 """
 
 from collections import deque

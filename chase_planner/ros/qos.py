@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """
-Quality-of-service profiles of the package's topics (design.md section 4).
+Quality-of-service profiles of the package's topics (docs/design.md section 5.2).
 
 One place for every profile, so the nodes, the recorder and the tests agree. Publishers and
 subscribers of one topic must be compatible: a best-effort subscriber accepts any publisher, a

@@ -46,7 +46,7 @@ from rclpy.signals import SignalHandlerOptions
 from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability
 from rosbags.interfaces import QosTime
 
-#: relative topic name -> type, design.md section 4 plus ``chase/params``
+#: relative topic name -> type: the topics of docs/design.md section 5.2
 KNOWN_TOPICS: Dict[str, str] = {
     'target/pose': 'geometry_msgs/msg/PoseStamped',
     'obstacles': 'geometry_msgs/msg/PolygonInstanceStamped',

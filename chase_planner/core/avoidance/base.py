@@ -16,7 +16,7 @@
 What every avoidance method shares: the Avoider interface, its registry, the direct step.
 
 The :class:`~chase_planner.core.pursuit.Pursuer` handles sensing, capture, the
-target-in-obstacle aim and the reachability guard (rules 1, 2, 4b and 7 of the design); an
+target-in-obstacle aim and the reachability guard (docs/design.md rules 1, 2, 4b and 7); an
 :class:`Avoider` only plans one tick of motion from the chaser towards the aim point.
 """
 
@@ -90,7 +90,7 @@ def hold(position: Point, status: str) -> Step:
 @dataclass(frozen=True)
 class DirectPlan:
     """
-    Rules 3-5 of the design: the direct step, its inside correction and its segment check.
+    The direct step, its inside correction and its segment check (docs/design.md rules 3-5).
 
     :param next_point: NEXT POINT after eq. 7's correction.
     :param entry: INSC_POINT of segment C -> NEXT (eq. 8), or None when it is free.
