@@ -121,6 +121,51 @@ mkdir -p "$share" "$index" \
     && ln -sfn "$root/config" "$share/config" \
     || die "cannot register chase_planner in $venv/share/ament_index"
 
+# `. VENV/bin/activate` (bash, zsh) sets AMENT_PREFIX_PATH as `make` does: the venv first, before
+# any value it had (a sourced ROS 2); `deactivate` restores the old value, or unsets it. The
+# block is replaced on every set-up, so a venv that is refreshed gets the current one.
+activate="$venv/bin/activate"
+begin='# >>> chase_planner: AMENT_PREFIX_PATH (added by tools/setup_venv.sh) >>>'
+end='# <<< chase_planner: AMENT_PREFIX_PATH <<<'
+{
+    [ -f "$activate" ] \
+        && sed -i "\\|^$begin\$|,\\|^$end\$|d" "$activate" \
+        && cat >>"$activate" <<EOF
+$begin
+_chase_ament_restore () {
+    if [ -n "\${_CHASE_AMENT_SAVED:-}" ]; then
+        if [ "\$_CHASE_AMENT_SAVED" = set ]; then
+            AMENT_PREFIX_PATH="\$_CHASE_OLD_AMENT_PREFIX_PATH"
+            export AMENT_PREFIX_PATH
+        else
+            unset AMENT_PREFIX_PATH
+        fi
+        unset _CHASE_AMENT_SAVED _CHASE_OLD_AMENT_PREFIX_PATH
+    fi
+}
+# activated again without deactivating: take back what the previous activation added
+_chase_ament_restore
+if [ -n "\${AMENT_PREFIX_PATH+x}" ]; then
+    _CHASE_AMENT_SAVED=set
+    _CHASE_OLD_AMENT_PREFIX_PATH="\$AMENT_PREFIX_PATH"
+else
+    _CHASE_AMENT_SAVED=unset
+fi
+AMENT_PREFIX_PATH="\$VIRTUAL_ENV\${AMENT_PREFIX_PATH:+:\$AMENT_PREFIX_PATH}"
+export AMENT_PREFIX_PATH
+# deactivate: restore AMENT_PREFIX_PATH, then run the venv's own deactivate
+eval "\$(declare -f deactivate | sed '1s/^deactivate/_chase_venv_deactivate/')"
+deactivate () {
+    _chase_ament_restore
+    _chase_venv_deactivate "\$@"
+    if [ ! "\${1:-}" = nondestructive ]; then
+        unset -f _chase_venv_deactivate _chase_ament_restore
+    fi
+}
+$end
+EOF
+} || die "cannot add AMENT_PREFIX_PATH to $activate"
+
 # --- check ----------------------------------------------------------------------------------
 modules='rclpy ament_index_python geometry_msgs nav_msgs std_msgs visualization_msgs
 diagnostic_msgs numpy shapely matplotlib rosbags mcap pytest hypothesis flake8 ament_flake8
