@@ -1,6 +1,8 @@
 # Parameters of the chase_planner planner node (docs/design.md section 5.3).
 # Use: ros2 run chase_planner planner --ros-args --params-file config/planner.yaml
-# Doubles must be written with a decimal point (1.0, not 1).
+#      (from the venv: planner --ros-args --params-file config/planner.yaml)
+# In this file (and with -p) an integer is read as a double (chaser_speed: 1 is 1.0);
+# a change at run time (ros2 param set) needs the decimal point (1.0), or it is refused.
 /**:
   ros__parameters:
     method: shortest_leap        # shortest_leap | iterative_recovery | bug0 | bug1 | bug2 | visibility | dstar_lite

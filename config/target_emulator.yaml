@@ -1,6 +1,10 @@
 # Parameters of the chase_planner target_emulator node (docs/design.md section 5.3).
 # Use: ros2 run chase_planner target_emulator --ros-args --params-file config/target_emulator.yaml
-# Doubles must be written with a decimal point (1.0, not 1).
+#      (from the venv: target_emulator --ros-args --params-file config/target_emulator.yaml)
+# In this file (and with -p) an integer is read as a double (max_speed: 1 is 1.0), and an
+# all-integer array as doubles (bounds: [-50, -50, 50, 50]); one array must not mix integers
+# and decimals ([-50, -50.0, 50, 50] does not parse). A change at run time (ros2 param set)
+# needs the decimal point (1.0), or it is refused.
 /**:
   ros__parameters:
     max_speed: 0.5               # m/s; maximum step per tick a = max_speed / rate
