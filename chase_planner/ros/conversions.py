@@ -15,8 +15,8 @@
 """
 Messages <-> core values: poses, paths, obstacle polygons, status, diagnostics, markers.
 
-Every input is checked here before any geometry touches it (a NaN point looks free to
-shapely). A message that cannot be used raises :class:`BadInput` naming why.
+Every input is checked here before any geometry touches it (docs/design.md section 6: a NaN point
+looks free to shapely). A message that cannot be used raises :class:`BadInput` naming why.
 """
 
 import math

@@ -16,8 +16,8 @@
 The planner node: senses the target every tick, runs one core tick, publishes the result.
 
 A thin node: it converts messages, calls :class:`chase_planner.core.pursuit.Pursuer` and
-publishes. Topics, QoS and parameters are those of design.md section 4. With ``map_file``, the
-map's scenario member gives the default start (explicit ``start_x`` / ``start_y`` win).
+publishes. Topics, QoS and parameters are those of docs/design.md section 5. With ``map_file``,
+the map's scenario member gives the default start (explicit ``start_x`` / ``start_y`` win).
 """
 
 from collections import deque
