@@ -287,3 +287,49 @@ def test_descriptors_come_from_the_core_table(context):
                 assert all(c in d.additional_constraints for c in spec.choices)
     finally:
         node.destroy_node()
+
+
+def _design_table(heading: str):
+    """Return name -> row cells of the parameter table after ``heading`` in docs/design.md."""
+    text = (ROOT / 'docs' / 'design.md').read_text(encoding='utf-8')
+    rows = {}
+    lines = text[text.index(heading):].splitlines()[1:]
+    start = next(i for i, line in enumerate(lines) if line.startswith('| name'))
+    for line in lines[start + 2:]:
+        if not line.startswith('|'):
+            break
+        cells = [c.strip() for c in line.strip('|').split('|')]
+        for name in cells[0].replace('`', '').split(','):
+            rows[name.strip()] = cells
+    return rows
+
+
+def _number(text: str) -> float:
+    """Read a number as the tables write it: 0.25, 1e6, -1e6, 2^31 - 1."""
+    text = text.replace(' ', '')
+    if '^' in text:
+        base, rest = text.split('^')
+        exp, _, minus = rest.partition('-')
+        return float(int(base) ** int(exp) - int(minus or 0))
+    return float(text)
+
+
+@pytest.mark.parametrize('heading, specs', [('`planner` (a change', P.PLANNER_SPECS),
+                                            ('`target_emulator`:', P.EMULATOR_SPECS),
+                                            ('`recorder` (all', P.RECORDER_SPECS)])
+def test_design_tables_are_the_parameter_table(heading, specs):
+    """docs/design.md section 5.3 lists each parameter with the table's default, unit, range."""
+    rows = _design_table(heading)
+    assert set(rows) == {s.name for s in specs}
+    for s in specs:
+        _, _, default, unit, rng, *_ = rows[s.name]
+        assert unit == s.unit, s.name
+        if isinstance(s.default, bool):
+            assert default == str(s.default).lower(), s.name
+        elif isinstance(s.default, (int, float)):
+            assert _number(default) == s.default, s.name
+        if s.lo is not None and rng.startswith('['):
+            lo, hi = rng.strip('[]').split(',')[:2]
+            assert (_number(lo), _number(hi)) == (s.lo, s.hi), s.name
+        if s.choices:
+            assert all(f'`{c}`' in rng for c in s.choices), s.name

@@ -273,7 +273,7 @@ CAPTURE_RADIUS = Spec('capture_radius', 0.3, 'eps, the target is captured within
                       'm', 0.0, 1e3)
 PENDULUM_THRESHOLD = Spec('pendulum_threshold', 5, 'shortest_leap: consecutive direction flips '
                           'on one obstacle before the direction is locked (0: never)',
-                          lo=0, hi=1000000)
+                          'flips', lo=0, hi=1000000)
 REACHABILITY_GUARD = Spec('reachability_guard', True, 'report UNREACHABLE at once when chaser '
                           'and target lie in different free-space regions (false: the '
                           'behaviour of the paper)')
