@@ -31,7 +31,7 @@ from pathlib import Path
 import time
 from typing import Any, Dict, List, Optional
 
-from chase_planner.errors import UsageError
+from chase_planner.errors import MapError, UsageError
 
 HELP = 'run obstacle_map, target_emulator, planner and recorder on a scenario; bag + PNG'
 DEFAULT_MAP = 'pendulum.geojson'
@@ -41,30 +41,13 @@ TARGET_STEP = 0.25
 BASE_RATE = 10.0
 
 
-def maps_dir() -> Path:
-    """Return ``config/maps`` of the source tree, else of the installed package share."""
-    src = Path(__file__).resolve().parents[2] / 'config' / 'maps'
-    if src.is_dir():
-        return src
-    try:
-        from ament_index_python.packages import get_package_share_directory
-        return Path(get_package_share_directory('chase_planner')) / 'config' / 'maps'
-    except (ImportError, LookupError, ValueError):
-        return src
-
-
 def resolve_map(name: Optional[str]) -> Path:
     """Return the map file: a path, or a name in ``config/maps`` (``.geojson`` optional)."""
-    name = name or DEFAULT_MAP
-    p = Path(name)
-    if p.is_file():
-        return p
-    for cand in (maps_dir() / name, maps_dir() / f'{name}.geojson'):
-        if cand.is_file():
-            return cand
-    known = ', '.join(sorted(q.stem for q in maps_dir().glob('*.geojson')))
-    raise UsageError(f'--map {name}: no such file, and not a scenario of config/maps '
-                     f'({known})')
+    from chase_planner.io.maps import find_map
+    try:
+        return find_map(name or DEFAULT_MAP)
+    except MapError as exc:
+        raise UsageError(f'--map {exc}') from None
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

@@ -213,3 +213,33 @@ def load_map(path: Union[str, Path]) -> MapData:
     except ValueError as exc:
         raise MapError(f'{p}: not valid JSON: {exc}') from None
     return parse_map(obj, str(p))
+
+
+def maps_dir() -> Path:
+    """Return ``config/maps`` of the source tree, else of the installed package share."""
+    src = Path(__file__).resolve().parents[2] / 'config' / 'maps'
+    if src.is_dir():
+        return src
+    try:
+        from ament_index_python.packages import get_package_share_directory
+        return Path(get_package_share_directory('chase_planner')) / 'config' / 'maps'
+    except (ImportError, LookupError, ValueError):
+        return src
+
+
+def find_map(name: Union[str, Path]) -> Path:
+    """
+    Return a map file: ``name`` itself if it is a file, else a map of :func:`maps_dir`.
+
+    :param name: a path, or a map name in ``config/maps`` (``.geojson`` optional).
+    :raises MapError: naming the maps there when there is no such file.
+    """
+    p = Path(name)
+    if p.is_file():
+        return p
+    here = maps_dir()
+    for cand in (here / p, here / f'{p}.geojson'):
+        if cand.is_file():
+            return cand
+    known = ', '.join(sorted(q.stem for q in here.glob('*.geojson')))
+    raise MapError(f'{name}: no such file, and not a scenario of config/maps ({known})')
