@@ -4,7 +4,9 @@
 #   make test PYTEST_ARGS='test/test_packaging.py -k colcon'   run a part of it
 #   make demo                   the main job: one chase on the default scenario, bag + PNG under bags/
 #   make demo DEMO_ARGS='--map enclosure --method iterative_recovery'
-#   make bench                  the benchmarks, written to docs/benchmarks.md (BENCH_ARGS=--quick)
+#   make bench                  the benchmarks, report in ./chase-bench.md (BENCH_ARGS=--quick)
+#   make bench-docs             the benchmarks, rewriting the committed docs/benchmarks*.md
+#                               and docs/bench_methods_*.png (= chase bench --update-docs)
 #   make setup                  only the set-up
 #   make clean                  remove .venv and its set-up files
 #
@@ -35,7 +37,7 @@ setup_inputs := tools/setup_venv.sh requirements.txt requirements-ros.txt setup.
 run := env VIRTUAL_ENV='$(venv_dir)' PATH='$(venv_dir)/bin:$(PATH)' \
 	AMENT_PREFIX_PATH='$(venv_dir)$(if $(AMENT_PREFIX_PATH),:$(AMENT_PREFIX_PATH))'
 
-.PHONY: test demo bench setup clean FORCE
+.PHONY: test demo bench bench-docs setup clean FORCE
 
 setup: $(stamp)
 
@@ -59,6 +61,10 @@ demo: $(stamp)
 bench: $(stamp)
 	@echo '+ chase bench $(BENCH_ARGS)'
 	@$(run) '$(venv_dir)/bin/chase' bench $(BENCH_ARGS)
+
+bench-docs: $(stamp)
+	@echo '+ chase bench --update-docs $(BENCH_ARGS)'
+	@$(run) '$(venv_dir)/bin/chase' bench --update-docs $(BENCH_ARGS)
 
 clean:
 	rm -rf -- '$(VENV)' '$(VENV)-setup.log' '$(VENV).lock' '$(request)'

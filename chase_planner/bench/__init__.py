@@ -12,4 +12,11 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Benchmarks of the planning methods against each other (issue 6); pure core, no rclpy."""
+"""
+The benchmarks behind ``chase bench``: numbers for a report, never timed asserts.
+
+:mod:`~chase_planner.bench.core` (time per tick against obstacle count) and
+:mod:`~chase_planner.bench.methods` (every method on the same worlds) are pure core, no rclpy;
+:mod:`~chase_planner.bench.nodes` and :mod:`~chase_planner.bench.recorder` run the nodes (rclpy,
+imported when they run). :mod:`~chase_planner.bench.worlds` generates every benchmark world.
+"""

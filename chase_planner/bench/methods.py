@@ -44,7 +44,12 @@ from chase_planner.core.pursuit import PlannerConfig
 from chase_planner.core.sim import run_sim
 from chase_planner.core.target import make_motion
 from chase_planner.core.world import World
+from chase_planner.io.maps import load_map, maps_dir
 import numpy as np
+
+__all__ = ['A', 'CAPTURE', 'COUNTS_FULL', 'COUNTS_QUICK', 'FIGURES', 'GRID', 'H', 'Job',
+           'METHODS', 'PAPER_TABLE1', 'Row', 'SEEDS_FULL', 'SEEDS_QUICK', 'aggregate', 'main',
+           'run_job', 'run_methods_bench', 'suite', 'to_markdown']
 
 _LOG = logging.getLogger(__name__)
 
@@ -60,6 +65,11 @@ PAPER_TABLE1 = {1: (210, 189), 2: (249, 294), 3: (324, 351), 4: (506, 513), 5: (
                 6: (1220, 1061), 7: (1420, 1568), 8: (1951, 2027)}
 COUNTS_FULL = (10, 30, 100, 300, 1000)
 COUNTS_QUICK = (10, 100)
+#: seeds per scenario
+SEEDS_FULL = 30
+SEEDS_QUICK = 3
+#: default file name prefix of the figures (the committed ones in docs/ are named so)
+FIGURES = 'bench_methods_'
 
 
 @dataclass(frozen=True)
@@ -95,7 +105,6 @@ class Row:
 
 def _load(job: Job):
     if job.map_path is not None:
-        from chase_planner.io.maps import load_map
         md = load_map(job.map_path)
         sc = md.scenario
         polys = md.polygons()
@@ -139,28 +148,17 @@ def run_job(job: Job) -> List[Row]:
     return rows
 
 
-def _maps_dir() -> Path:
-    here = Path(__file__).resolve().parents[2] / 'config' / 'maps'
-    if here.is_dir():
-        return here
-    try:  # installed: share/chase_planner/config/maps
-        from ament_index_python.packages import get_package_share_directory
-        return Path(get_package_share_directory('chase_planner')) / 'config' / 'maps'
-    except Exception:  # pragma: no cover - no ament index
-        return here
-
-
 def suite(quick: bool) -> List[Job]:
-    """Return the jobs of the full or the quick scenario suite."""
-    seeds = range(5 if quick else 30)
+    """Return the jobs of the full or the quick scenario set; the quick one traces no memory."""
+    seeds = range(SEEDS_QUICK if quick else SEEDS_FULL)
     jobs: List[Job] = []
-    maps = sorted(_maps_dir().glob('*.geojson'))
+    maps = sorted(maps_dir().glob('*.geojson'))
     for path in maps:
         name = path.stem
         if quick and name.startswith('table1_') and name not in ('table1_1', 'table1_8'):
             continue
         for s in seeds:
-            jobs.append(Job(name, s, map_path=str(path), memory=(s == 0)))
+            jobs.append(Job(name, s, map_path=str(path), memory=(s == 0 and not quick)))
         if name == 'enclosure':
             for s in seeds:
                 jobs.append(Job('enclosure (no guard)', s, map_path=str(path), guard=False,
@@ -172,7 +170,7 @@ def suite(quick: bool) -> List[Job]:
         for kind in ('convex', 'concave'):
             for s in seeds:
                 jobs.append(Job(f'random {kind} {count}', s, count=count, kind=kind,
-                                memory=(s == 0)))
+                                memory=(s == 0 and not quick)))
     return jobs
 
 
@@ -259,7 +257,8 @@ def _f(v: float, fmt: str = '.2f') -> str:
     return '-' if v is None or (isinstance(v, float) and math.isnan(v)) else format(v, fmt)
 
 
-def _plots(stats: Dict[str, Dict[str, Any]], rows: List[Row], out_dir: Path) -> List[str]:
+def _plots(stats: Dict[str, Dict[str, Any]], rows: List[Row], out_dir: Path,
+           prefix: str = FIGURES) -> List[str]:
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
@@ -272,7 +271,7 @@ def _plots(stats: Dict[str, Dict[str, Any]], rows: List[Row], out_dir: Path) -> 
     ax.set_ylabel('ticks to capture (captured runs)')
     ax.set_title('Ticks to capture, random worlds (all counts and kinds)')
     fig.tight_layout()
-    p = out_dir / 'bench_methods_ticks.png'
+    p = out_dir / f'{prefix}ticks.png'
     fig.savefig(p, dpi=110)
     plt.close(fig)
     names.append(p.name)
@@ -294,7 +293,7 @@ def _plots(stats: Dict[str, Dict[str, Any]], rows: List[Row], out_dir: Path) -> 
     ax.grid(True, which='both', alpha=0.3)
     ax.legend(fontsize=8)
     fig.tight_layout()
-    p = out_dir / 'bench_methods_time_vs_obstacles.png'
+    p = out_dir / f'{prefix}time_vs_obstacles.png'
     fig.savefig(p, dpi=110)
     plt.close(fig)
     names.append(p.name)
@@ -339,20 +338,17 @@ def _findings(stats: Dict[str, Dict[str, Any]]) -> List[str]:
     return out
 
 
-def to_markdown(result: Dict[str, Any]) -> str:
-    """Return the report section of a :func:`run_methods_bench` result."""
-    stats = result['stats']
-    lines = ["## Methods: the paper's two against Bug0/1/2, visibility and D* Lite", '',
-             f'Command: `{result["command"]}`; {result["seconds"]:.0f} s on {result["machine"]}.'
-             f' h = {H} m, a = {A} m, eps = {CAPTURE} m, D* Lite grid {GRID} m, '
-             f'{result["seeds"]} seeds per scenario, same seeds for every method.', '']
-    lines += ['### Goals', '', '| goal | measured | met |', '|---|---|---|']
-    for g in result['goals']:
+def _goal_lines(goals: List[Dict[str, Any]]) -> List[str]:
+    lines = ['### Goals', '', '| goal | measured | met |', '|---|---|---|']
+    for g in goals:
         lines.append(f'| {g["goal"]} | {g["measured"]} | {"yes" if g["met"] else "**no**"} |')
-    lines += ['', '### What it shows', ''] + _findings(stats)
-    lines += ['', '### Overall (random worlds)', '',
-              '| method | capture rate | ticks median | path / visibility median | '
-              'tick ms p50 | tick ms p99 | timeouts |', '|---|---|---|---|---|---|---|']
+    return lines
+
+
+def _overall_lines(stats: Dict[str, Dict[str, Any]]) -> List[str]:
+    lines = ['### Overall (random worlds)', '',
+             '| method | capture rate | ticks median | path / visibility median | '
+             'tick ms p50 | tick ms p99 | timeouts |', '|---|---|---|---|---|---|---|']
     for m in METHODS:
         ss = [s[m] for k, s in stats.items() if k.startswith('random') and m in s]
         if not ss:
@@ -365,12 +361,16 @@ def to_markdown(result: Dict[str, Any]) -> str:
                      f' | {_f(float(np.nanmedian([s["tick_ms_p50"] for s in ss])), ".3f")} | '
                      f'{_f(float(np.nanmax([s["tick_ms_p99"] for s in ss])), ".1f")} | '
                      f'{sum(s["timeouts"] for s in ss)} |')
-    lines += ['', '### Table 1 series (1-8 obstacles, fixed source and destination)', '',
-              'The paper reports one execution time per method (ms, Java, 2017 hardware); ours '
-              'is the median planning time of a whole chase (sum over ticks) and per tick.', '',
-              '| obstacles | paper SL ms | paper IR ms | SL chase ms | IR chase ms | '
-              'visibility chase ms | SL tick ms | IR tick ms | SL ticks | IR ticks | '
-              'visibility ticks |', '|---|---|---|---|---|---|---|---|---|---|---|']
+    return lines
+
+
+def _table1_lines(stats: Dict[str, Dict[str, Any]]) -> List[str]:
+    lines = ['### Table 1 series (1-8 obstacles, fixed source and destination)', '',
+             'The paper reports one execution time per method (ms, Java, 2017 hardware); ours '
+             'is the median planning time of a whole chase (sum over ticks) and per tick.', '',
+             '| obstacles | paper SL ms | paper IR ms | SL chase ms | IR chase ms | '
+             'visibility chase ms | SL tick ms | IR tick ms | SL ticks | IR ticks | '
+             'visibility ticks |', '|---|---|---|---|---|---|---|---|---|---|---|']
     for k in range(1, 9):
         s = stats.get(f'table1_{k}')
         if s is None:
@@ -381,13 +381,17 @@ def to_markdown(result: Dict[str, Any]) -> str:
                      f'{_f(vi["run_ms_median"])} | {_f(sl["tick_ms_p50"], ".3f")} | '
                      f'{_f(ir["tick_ms_p50"], ".3f")} | {_f(sl["ticks_median"], ".0f")} | '
                      f'{_f(ir["ticks_median"], ".0f")} | {_f(vi["ticks_median"], ".0f")} |')
-    lines += ['', '### Every scenario', '',
-              'capture = captured / runs; ticks = median / p90 of captured runs; path = chaser '
-              "distance over visibility's on the same seed (median); verdicts = correct / "
-              'wrong / missed unreachability verdicts; memory = peak Python heap of the seed-0 '
-              'run, MB (tracemalloc: numpy and Python objects, not GEOS geometry).', '',
-              '| scenario | method | capture | ticks | path | verdicts | tick ms p50 / p99 | '
-              'memory MB |', '|---|---|---|---|---|---|---|---|']
+    return lines
+
+
+def _scenario_lines(stats: Dict[str, Dict[str, Any]]) -> List[str]:
+    lines = ['### Every scenario', '',
+             'capture = captured / runs; ticks = median / p90 of captured runs; path = chaser '
+             "distance over visibility's on the same seed (median); verdicts = correct / "
+             'wrong / missed unreachability verdicts; memory = peak Python heap of the seed-0 '
+             'run, MB (tracemalloc: numpy and Python objects, not GEOS geometry).', '',
+             '| scenario | method | capture | ticks | path | verdicts | tick ms p50 / p99 | '
+             'memory MB |', '|---|---|---|---|---|---|---|---|']
     for scen in sorted(stats, key=lambda k: (k.startswith('random'), k)):
         for m in METHODS:
             v = stats[scen].get(m)
@@ -399,6 +403,21 @@ def to_markdown(result: Dict[str, Any]) -> str:
                          f'{_f(v["path_ratio_median"], ".3f")} | {verd} | '
                          f'{_f(v["tick_ms_p50"], ".3f")} / {_f(v["tick_ms_p99"], ".2f")} | '
                          f'{_f(v["peak_mb"], ".1f")} |')
+    return lines
+
+
+def to_markdown(result: Dict[str, Any]) -> str:
+    """Return the report section of a :func:`run_methods_bench` result."""
+    stats = result['stats']
+    lines = ["## Methods: the paper's two against Bug0/1/2, visibility and D* Lite", '',
+             f'Command: `{result["command"]}`; {result["seconds"]:.0f} s on {result["machine"]}.'
+             f' h = {H} m, a = {A} m, eps = {CAPTURE} m, D* Lite grid {GRID} m, '
+             f'{result["seeds"]} seeds per scenario, same seeds for every method.', '']
+    lines += _goal_lines(result['goals'])
+    lines += ['', '### What it shows', ''] + _findings(stats)
+    lines += [''] + _overall_lines(stats)
+    lines += [''] + _table1_lines(stats)
+    lines += [''] + _scenario_lines(stats)
     lines += [''] + [f'![{p}]({p})' for p in result['plots']] + ['']
     lines += ['### How to read it', '',
               '- Every method runs on the same World, seeds and target walk; a run ends at '
@@ -422,42 +441,75 @@ def to_markdown(result: Dict[str, Any]) -> str:
     return '\n'.join(lines)
 
 
-def run_methods_bench(quick: bool = False, out_dir: str = 'docs',
-                      workers: Optional[int] = None) -> Dict[str, Any]:
-    """
-    Run the suite, write ``benchmarks-methods.md`` and the PNG plots to ``out_dir``.
+def _workers() -> int:
+    """Return the number of CPUs this process may use."""
+    if hasattr(os, 'sched_getaffinity'):
+        return max(1, len(os.sched_getaffinity(0)))
+    return os.cpu_count() or 1
 
-    :param quick: 5 seeds, 10 and 100 obstacles, two Table 1 maps (under 2 minutes).
-    :param out_dir: directory of the report and plots.
+
+def _run_jobs(jobs: List[Job], workers: int) -> List[Row]:
+    """Run ``jobs`` on ``workers`` processes; log a line as each scenario completes."""
+    seeds: Dict[str, int] = {}
+    for j in jobs:
+        seeds[j.scenario] = seeds.get(j.scenario, 0) + 1
+    left = dict(seeds)
+
+    def finished(job: Job) -> None:
+        left[job.scenario] -= 1
+        if not left[job.scenario]:
+            _LOG.info('methods: %s (%d/%d scenarios), %d seeds x %d methods', job.scenario,
+                      sum(1 for v in left.values() if not v), len(left), seeds[job.scenario],
+                      len(job.methods))
+
+    rows: List[Row] = []
+    if workers > 1:
+        with ProcessPoolExecutor(max_workers=workers) as pool:
+            for job, got in zip(jobs, pool.map(run_job, jobs, chunksize=1)):
+                rows.extend(got)
+                finished(job)
+    else:
+        for job in jobs:
+            rows.extend(run_job(job))
+            finished(job)
+    return rows
+
+
+def run_methods_bench(quick: bool = False, out_dir: Optional[str] = None,
+                      workers: Optional[int] = None, figures: str = FIGURES,
+                      report: Optional[str] = None,
+                      command: Optional[str] = None) -> Dict[str, Any]:
+    """
+    Run the suite; draw the PNG plots (and write a report of its own) to ``out_dir``.
+
+    :param quick: 3 seeds, 10 and 100 obstacles, two Table 1 maps, no memory tracing.
+    :param out_dir: directory of the plots and ``report`` (None: no files, no plots).
     :param workers: worker processes (default: the CPUs this process may use).
+    :param figures: file name prefix of the plots.
+    :param report: file name in ``out_dir`` of a stand-alone report (None: none).
+    :param command: the command line the report names (default ``chase bench --methods``).
     :returns: ``{'stats', 'goals', 'plots', 'seconds', 'machine', 'command', 'seeds'}``.
     """
     t0 = time.perf_counter()
     jobs = suite(quick)
-    n = workers or max(1, len(os.sched_getaffinity(0)) if hasattr(os, 'sched_getaffinity')
-                       else (os.cpu_count() or 1))
+    n = workers or _workers()
     # slow jobs first so the pool ends together
     jobs.sort(key=lambda j: -(j.count or 1))
-    rows: List[Row] = []
-    if n > 1:
-        with ProcessPoolExecutor(max_workers=n) as pool:
-            for got in pool.map(run_job, jobs, chunksize=1):
-                rows.extend(got)
-    else:
-        for j in jobs:
-            rows.extend(run_job(j))
+    rows = _run_jobs(jobs, n)
     stats = aggregate(rows)
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    plots = _plots(stats, rows, out)
+    plots: List[str] = []
+    if out_dir is not None:
+        Path(out_dir).mkdir(parents=True, exist_ok=True)
+        plots = _plots(stats, rows, Path(out_dir), figures)
     result = {'stats': stats, 'goals': _goals(stats), 'plots': plots,
               'seconds': time.perf_counter() - t0,
               'machine': f'{platform.machine()} {platform.processor() or ""} '
                          f'{n} worker(s), Python {platform.python_version()}'.replace('  ', ' '),
-              'command': 'chase bench --methods' + (' --quick' if quick else ''),
-              'seeds': 5 if quick else 30}
-    text = '# Method comparison benchmark\n\n' + to_markdown(result) + '\n'
-    (out / 'benchmarks-methods.md').write_text(text, encoding='utf-8')
+              'command': command or 'chase bench --methods' + (' --quick' if quick else ''),
+              'seeds': SEEDS_QUICK if quick else SEEDS_FULL}
+    if out_dir is not None and report is not None:
+        text = '# Method comparison benchmark\n\n' + to_markdown(result) + '\n'
+        (Path(out_dir) / report).write_text(text, encoding='utf-8')
     return result
 
 
@@ -466,11 +518,15 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     import argparse
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument('--quick', action='store_true')
-    p.add_argument('--out', default='docs')
+    p.add_argument('--out', default='.',
+                   help='directory of chase-bench-methods.md and its plots (default: .)')
     p.add_argument('--workers', type=int, default=None)
     p.add_argument('--json', default=None, help='also write the statistics to this file')
     args = p.parse_args(argv)
-    res = run_methods_bench(args.quick, args.out, args.workers)
+    command = 'python -m chase_planner.bench.methods ' + ' '.join(
+        sys.argv[1:] if argv is None else argv)
+    res = run_methods_bench(args.quick, args.out, args.workers, figures='chase-bench-methods-',
+                            report='chase-bench-methods.md', command=command.rstrip())
     if args.json:
         import json
         Path(args.json).write_text(json.dumps(res, indent=1, default=float), encoding='utf-8')

@@ -13,23 +13,33 @@
 # limitations under the License.
 
 """
-Seeded random worlds for the method benchmark: convex or concave, overlapping obstacles.
+Every world the benchmarks generate, seeded: one module, so that one generator serves them all.
 
-Obstacle centres are uniform in a square whose side grows with the square root of the count, so
-the density (and thus the kind of chase) stays the same from 10 to 1,000 obstacles. Polygons
-overlap freely; the World unions them, which is how rings and pockets arise.
+* :func:`random_scenario` / :func:`enclosed_scenario` (the method benchmark): convex or concave,
+  overlapping obstacles. Obstacle centres are uniform in a square whose side grows with the
+  square root of the count, so the density (and thus the kind of chase) stays the same from 10
+  to 1,000 obstacles. Polygons overlap freely; the World unions them, which is how rings and
+  pockets arise.
+* :func:`generated_world` (the core benchmark): rotated boxes at a constant density, 100 to
+  100,000 of them.
+* :func:`grid_map` (the node benchmark): a GeoJSON map of unit squares on a grid.
 """
 
 from dataclasses import dataclass
+import json
 import logging
 import math
+from pathlib import Path
 from typing import List, Optional, Tuple
 
 from chase_planner.core.geometry import dist, Point
 from chase_planner.core.world import World
 import numpy as np
 from shapely.affinity import rotate, translate
-from shapely.geometry import Polygon
+from shapely.geometry import box, Polygon
+
+__all__ = ['RandomScenario', 'SPACING', 'enclosed_scenario', 'generated_world', 'grid_map',
+           'random_scenario']
 
 _LOG = logging.getLogger(__name__)
 
@@ -149,3 +159,38 @@ def enclosed_scenario(count: int, seed: int, inner: float = 3.0,
                 bounds = (t[0] - inner, t[1] - inner, t[0] + inner, t[1] + inner)
                 return RandomScenario(polys, c, t, bounds)
     raise RuntimeError(f'no enclosed chase found (count {count}, seed {seed})')
+
+
+def generated_world(n: int, seed: int = 0) -> World:
+    """
+    Return ``n`` random rotated boxes at about one obstacle per 9 square metres.
+
+    :param n: number of boxes; the square they lie in has a side of ``3 * sqrt(n)`` metres.
+    :param seed: seed of the numpy Generator.
+    """
+    rng = np.random.default_rng(seed)
+    side = 3.0 * np.sqrt(n)
+    polys = []
+    for _ in range(n):
+        x, y = rng.uniform(0, side, 2)
+        w, h = rng.uniform(0.3, 1.5, 2)
+        polys.append(rotate(box(x, y, x + w, y + h), float(rng.uniform(0, 180))))
+    return World(polys)
+
+
+def grid_map(path: Path, n: int = 100) -> str:
+    """
+    Write a map of ``n`` unit squares on a 3 m grid; return its path.
+
+    The chaser starts at (-2, 0.5) and the target at (3 * sqrt(n) + 2, 0.5): the straight line
+    between them runs through the first row of squares, so the planner keeps avoiding.
+    """
+    side = max(1, int(round(n ** 0.5)))
+    feats = []
+    for k in range(n):
+        x, y = 3.0 * (k % side), 3.0 * (k // side)
+        ring = [[x, y], [x + 1, y], [x + 1, y + 1], [x, y + 1], [x, y]]
+        feats.append({'type': 'Feature', 'properties': {'id': f'sq{k}'},
+                      'geometry': {'type': 'Polygon', 'coordinates': [ring]}})
+    path.write_text(json.dumps({'type': 'FeatureCollection', 'features': feats}))
+    return str(path)

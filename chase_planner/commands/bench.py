@@ -12,38 +12,81 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""``chase bench``: the benchmarks, written to docs/benchmarks.md (never timed asserts)."""
+"""
+``chase bench``: run the benchmarks of :mod:`chase_planner.bench`; numbers, never timed asserts.
+
+The report goes where it is told: ``--out FILE`` (default ``./chase-bench.md``, the method
+plots beside it) or ``--out -`` (stdout, no plots). Only ``--update-docs`` rewrites the
+committed report: docs/benchmarks.md, docs/benchmarks-methods.md and the plots in docs/.
+Progress lines (part, scenario, counts) go to stderr; the nodes log at WARN meanwhile
+(``chase -v bench`` leaves their logs alone).
+"""
 
 import argparse
 import importlib
+import logging
 from pathlib import Path
 import sys
 import time
+from typing import Any, Dict, Iterator, List, Optional
 
-HELP = 'run the benchmarks and write docs/benchmarks.md'
+from chase_planner.errors import UsageError
+
+__all__ = ['DEFAULT_OUT', 'HELP', 'PARTS', 'add_arguments', 'command_line', 'docs_dir',
+           'read_sections', 'run']
+
+HELP = 'run the benchmarks; report to ./chase-bench.md (--out FILE or -, --update-docs)'
 
 #: part -> (module, run function, markdown function)
 PARTS = {
-    'core': ('chase_planner.commands.core_bench', 'run_core_bench', 'to_markdown'),
-    'nodes': ('chase_planner.commands.node_bench', 'run_node_bench', 'to_markdown'),
-    'recorder': ('chase_planner.commands.recorder_bench', 'run_recorder_bench', 'to_markdown'),
+    'core': ('chase_planner.bench.core', 'run_core_bench', 'to_markdown'),
+    'nodes': ('chase_planner.bench.nodes', 'run_node_bench', 'to_markdown'),
+    'recorder': ('chase_planner.bench.recorder', 'run_recorder_bench', 'to_markdown'),
     'methods': ('chase_planner.bench.methods', 'run_methods_bench', 'to_markdown'),
 }
+#: the report when neither --out nor --update-docs is given (ignored by git)
+DEFAULT_OUT = 'chase-bench.md'
+#: the committed reports in docs/ that --update-docs rewrites
+DOCS_REPORT = 'benchmarks.md'
+DOCS_METHODS_REPORT = 'benchmarks-methods.md'
+DOCS_FIGURES = 'bench_methods_'
+
+MARK = '<!-- chase bench: {} -->'
+HEADER = ('# Benchmarks\n\nWritten by `{command}`{make}; `--core`, `--nodes`, `--recorder`, '
+          '`--methods` re-run one part and keep the others, `--quick` is a short run, and the '
+          'line under each part names the command that measured it. Compare ratios measured '
+          'in one run: absolute times drift on these shared 2-core machines.\n')
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    """Add the part selectors."""
+    """Add the part selectors and the output options."""
     for part in PARTS:
         p.add_argument(f'--{part}', action='store_true', help=f'run the {part} benchmark')
-    p.add_argument('--quick', action='store_true', help='fewer seeds and ticks')
-    p.add_argument('--out', default='docs/benchmarks.md', help='report file')
+    p.add_argument('--quick', action='store_true', help='fewer seeds, steps and ticks')
+    p.add_argument('--out', default=None, metavar='FILE',
+                   help=f'report file (default ./{DEFAULT_OUT}, the method plots beside it); '
+                   '- for stdout (no plots)')
+    p.add_argument('--update-docs', action='store_true',
+                   help=f'rewrite the committed docs/{DOCS_REPORT}, docs/{DOCS_METHODS_REPORT} '
+                   'and plots (make bench-docs)')
 
 
-MARK = '<!-- chase bench: {} -->'
-HEADER = ('# Benchmarks\n\nWritten by `chase bench` (`make bench`; `--core`, `--nodes`, '
-          '`--recorder`, `--methods` re-run one part and keep the others, `--quick` for a '
-          'short run). Compare ratios measured in one run: absolute times drift on these '
-          'shared 2-core machines.\n')
+def docs_dir() -> Path:
+    """Return the docs/ directory of the source tree (``--update-docs`` rewrites it)."""
+    return Path(__file__).resolve().parents[2] / 'docs'
+
+
+def command_line(args: argparse.Namespace) -> str:
+    """Return the ``chase bench`` command that ``args`` stand for, as a report names it."""
+    words = ['chase bench']
+    if getattr(args, 'update_docs', False):
+        words.append('--update-docs')
+    words += [f'--{p}' for p in PARTS if getattr(args, p, False)]
+    if args.quick:
+        words.append('--quick')
+    if args.out is not None:
+        words.append(f'--out {args.out}')
+    return ' '.join(words)
 
 
 def read_sections(path: Path) -> dict:
@@ -61,33 +104,101 @@ def read_sections(path: Path) -> dict:
     return found
 
 
-def run(args: argparse.Namespace) -> int:
-    """Run the selected parts (all when none is named) and write the report."""
-    chosen = [p for p in PARTS if getattr(args, p)] or list(PARTS)
-    out = Path(args.out)
-    sections = read_sections(out)
-    command = f'chase bench {" ".join(sys.argv[2:])}'.rstrip()
+def _report_path(args: argparse.Namespace) -> Optional[Path]:
+    """Return the report file (None: stdout); refuse --out together with --update-docs."""
+    if getattr(args, 'update_docs', False):
+        if args.out is not None:
+            raise UsageError('--update-docs writes docs/; it takes no --out')
+        docs = docs_dir()
+        if not (docs / DOCS_REPORT).is_file():
+            raise UsageError(f'--update-docs: no {docs / DOCS_REPORT} (run it in a source '
+                             'checkout)')
+        return docs / DOCS_REPORT
+    out = args.out if args.out is not None else DEFAULT_OUT
+    return None if out == '-' else Path(out)
+
+
+def _part_kwargs(part: str, args: argparse.Namespace, out: Optional[Path],
+                 command: str) -> Dict[str, Any]:
+    """Return the keyword arguments of a part's run function."""
+    kwargs: Dict[str, Any] = {'quick': args.quick}
+    if part == 'methods':
+        if getattr(args, 'update_docs', False):
+            kwargs.update(out_dir=str(out.parent), figures=DOCS_FIGURES,
+                          report=DOCS_METHODS_REPORT)
+        elif out is not None:
+            kwargs.update(out_dir=str(out.parent), figures=f'{out.stem}-methods-')
+        kwargs['command'] = command
+    if part == 'nodes' and getattr(args, 'verbose', False):
+        kwargs['node_logs'] = True
+    return kwargs
+
+
+class _Progress:
+    """Print the benchmarks' progress lines (INFO of ``chase_planner.bench``) to stderr."""
+
+    def __enter__(self) -> '_Progress':
+        self.logger = logging.getLogger('chase_planner.bench')
+        self.handler = logging.StreamHandler(sys.stderr)
+        self.handler.setFormatter(logging.Formatter('  %(message)s'))
+        self.saved = (self.logger.level, self.logger.propagate)
+        self.logger.addHandler(self.handler)
+        self.logger.setLevel(logging.INFO)
+        self.logger.propagate = False
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.logger.removeHandler(self.handler)
+        self.logger.level, self.logger.propagate = self.saved
+
+
+def _modules(chosen: List[str]) -> Iterator[tuple]:
+    """Yield (part, module) for each chosen part whose module this version has."""
     for part in chosen:
-        module, fn, md = PARTS[part]
+        module = PARTS[part][0]
         try:
-            mod = importlib.import_module(module)
+            yield part, importlib.import_module(module)
         except ModuleNotFoundError as exc:
             if exc.name != module:
                 raise
             print(f'{part}: not available in this version', file=sys.stderr)
-            continue
-        print(f'running the {part} benchmark ...', file=sys.stderr, flush=True)
-        kwargs = {'quick': args.quick}
-        if part == 'methods':
-            kwargs['out_dir'] = str(Path(args.out).parent)
-        started = time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())
-        result = getattr(mod, fn)(**kwargs)
-        section = getattr(mod, md)(result)
-        print(section)
-        sections[part] = (f'{MARK.format(part)}\n{section.rstrip()}\n\n'
-                          f'Measured {started} by `{command}`.\n')
-        out.parent.mkdir(parents=True, exist_ok=True)
-        out.write_text('\n'.join([HEADER] + [sections[p] for p in PARTS if p in sections]),
-                       encoding='utf-8')
-    print(f'wrote {out}', file=sys.stderr)
+
+
+def _write(out: Optional[Path], sections: Dict[str, str], header: str) -> None:
+    text = '\n'.join([header] + [sections[p] for p in PARTS if p in sections])
+    if out is None:
+        sys.stdout.write(text)
+        sys.stdout.flush()
+        return
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(text, encoding='utf-8')
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the selected parts (all when none is named) and write the report."""
+    chosen = [p for p in PARTS if getattr(args, p)] or list(PARTS)
+    out = _report_path(args)
+    command = command_line(args)
+    make = ' (`make bench-docs`)' if getattr(args, 'update_docs', False) else ''
+    header = HEADER.format(command=command, make=make)
+    sections = read_sections(out) if out is not None else {}
+    with _Progress():
+        for k, (part, mod) in enumerate(_modules(chosen), 1):
+            _, fn, md = PARTS[part]
+            print(f'chase bench: {part} ({k}/{len(chosen)}){" quick" if args.quick else ""} ...',
+                  file=sys.stderr, flush=True)
+            started = time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())
+            t0 = time.monotonic()
+            result = getattr(mod, fn)(**_part_kwargs(part, args, out, command))
+            seconds = time.monotonic() - t0
+            section = getattr(mod, md)(result)
+            sections[part] = (f'{MARK.format(part)}\n{section.rstrip()}\n\n'
+                              f'Measured {started} by `{command}` ({seconds:.0f} s).\n')
+            print(f'chase bench: {part} done in {seconds:.0f} s', file=sys.stderr, flush=True)
+            if out is not None:  # each finished part is kept even if a later one fails
+                _write(out, sections, header)
+    if out is None:
+        _write(None, sections, header)
+    else:
+        print(f'wrote {out}', file=sys.stderr)
     return 0

@@ -21,25 +21,87 @@ Benchmarks of the nodes in one process (``chase bench --nodes``); numbers, never
 * the highest tick rate the planner sustains with 100 obstacles without missed ticks;
 * how many chaser/target pairs (planner + emulator) one process serves at 50 Hz on one core.
 
-Each run uses its own Context with discovery limited to the process.
+Each run uses its own Context with discovery limited to the process. The nodes log at WARN
+during the runs (their INFO lines would drown the progress lines), unless asked otherwise.
 """
 
 from contextlib import contextmanager
+from dataclasses import dataclass
 import json
+import logging
 import os
 from pathlib import Path
 import sys
 import tempfile
 import time
-from typing import Dict, Iterator, List, Optional
+from typing import Dict, Iterator, List, Optional, Sequence, Tuple
+
+from chase_planner.bench.worlds import grid_map
+
+__all__ = ['NodePlan', 'PLAN_FULL', 'PLAN_QUICK', 'TICK_TOLERANCE', 'bench_latency',
+           'bench_pairs', 'bench_tick_rate', 'main', 'quiet_node_logs', 'run_node_bench',
+           'to_markdown']
+
+_LOG = logging.getLogger(__name__)
 
 #: tick counts within this fraction (and at least two ticks) of the expected count count as
 #: "no missed ticks": the edges of the measuring window make an exact count impossible
 TICK_TOLERANCE = 0.01
+#: node names whose loggers :func:`quiet_node_logs` lowers to WARN (namespaced pairs: pairN)
+NODE_NAMES = ('planner', 'target_emulator', 'probe')
+
+
+@dataclass(frozen=True)
+class NodePlan:
+    """Windows (seconds, after a warm-up) and steps of one node benchmark run."""
+
+    latency_s: float
+    latency_warm_up_s: float
+    rates: Tuple[float, ...]
+    rate_s: float
+    rate_warm_up_s: float
+    pairs: Tuple[int, ...]
+    pairs_s: float
+    pairs_warm_up_s: float
+
+
+PLAN_FULL = NodePlan(latency_s=10.0, latency_warm_up_s=1.0,
+                     rates=(100.0, 250.0, 500.0, 1000.0, 1500.0, 2000.0, 3000.0, 5000.0,
+                            10000.0),
+                     rate_s=3.0, rate_warm_up_s=0.5,
+                     pairs=(5, 10, 15, 20, 30, 40, 50, 60, 80, 100, 150, 200),
+                     pairs_s=3.0, pairs_warm_up_s=1.0)
+#: a smoke run: every benchmark and executor, short windows, few steps
+PLAN_QUICK = NodePlan(latency_s=1.0, latency_warm_up_s=0.5,
+                      rates=(100.0, 1000.0, 5000.0), rate_s=0.5, rate_warm_up_s=0.25,
+                      pairs=(5, 10), pairs_s=0.75, pairs_warm_up_s=0.5)
 
 
 def _enough(ticks: int, expected: float) -> bool:
     return ticks >= expected - max(2.0, TICK_TOLERANCE * expected)
+
+
+@contextmanager
+def quiet_node_logs(pairs: int = 0, quiet: bool = True) -> Iterator[None]:
+    """
+    Lower the benchmark nodes' loggers to WARN for the block; restore them afterwards.
+
+    :param pairs: also the namespaces ``pair0`` .. ``pair<pairs - 1>`` of :func:`bench_pairs`
+    :param quiet: False: leave the levels alone
+    """
+    if not quiet:
+        yield
+        return
+    from rclpy.logging import get_logger_level, LoggingSeverity, set_logger_level
+    names = list(NODE_NAMES) + [f'pair{i}' for i in range(pairs)]
+    saved = {name: get_logger_level(name) for name in names}
+    for name in names:
+        set_logger_level(name, LoggingSeverity.WARN)
+    try:
+        yield
+    finally:
+        for name, level in saved.items():
+            set_logger_level(name, level)
 
 
 @contextmanager
@@ -66,24 +128,6 @@ def _isolated(pin_one_core: bool = False) -> Iterator[object]:
             os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = saved_env
 
 
-def grid_map(path: Path, n: int = 100) -> str:
-    """
-    Write a map of ``n`` unit squares on a 3 m grid; return its path.
-
-    The chaser starts at (-2, 0.5) and the target at (3 * sqrt(n) + 2, 0.5): the straight line
-    between them runs through the first row of squares, so the planner keeps avoiding.
-    """
-    side = max(1, int(round(n ** 0.5)))
-    feats = []
-    for k in range(n):
-        x, y = 3.0 * (k % side), 3.0 * (k // side)
-        ring = [[x, y], [x + 1, y], [x + 1, y + 1], [x, y + 1], [x, y]]
-        feats.append({'type': 'Feature', 'properties': {'id': f'sq{k}'},
-                      'geometry': {'type': 'Polygon', 'coordinates': [ring]}})
-    path.write_text(json.dumps({'type': 'FeatureCollection', 'features': feats}))
-    return str(path)
-
-
 def _percentile(values: List[float], q: float) -> float:
     if not values:
         return float('nan')
@@ -103,28 +147,42 @@ def _overrides(**values):
     return [Parameter(k, value=v) for k, v in values.items()]
 
 
-def bench_latency(map_file: str, rate: float = 100.0, seconds: float = 10.0,
-                  executor: str = 'single_threaded') -> Dict:
-    """
-    Measure target-pose -> cmd_pose latency at ``rate`` with the obstacles of ``map_file``.
+def _executor(kind: str, context):
+    if kind == 'events':
+        from rclpy.experimental import EventsExecutor
+        return EventsExecutor(context=context)
+    from rclpy.executors import SingleThreadedExecutor
+    return SingleThreadedExecutor(context=context)
 
-    The probe publishes a target every period with a sequence number in ``header.stamp.sec``
-    (the planner ignores stamps); an instrumented planner remembers which target each tick used.
 
-    :param executor: ``single_threaded`` or ``events``
-    :return: p50 / p99 (ms) end to end and from the tick start, and the sample count
-    """
+def _close(ex, *nodes) -> None:
+    """Take ``nodes`` off the executor, destroy them, shut the executor down."""
+    for node in nodes:
+        ex.remove_node(node)
+        node.destroy_node()
+    ex.shutdown()
+
+
+def _target_pose(x: float, y: float, seq: int = 0):
+    """Return a target PoseStamped in the map frame, ``seq`` in ``header.stamp.sec``."""
     from geometry_msgs.msg import PoseStamped
-    from rclpy.node import Node
+    msg = PoseStamped()
+    msg.header.frame_id = 'map'
+    msg.header.stamp.sec = seq
+    msg.pose.position.x, msg.pose.position.y = x, y
+    msg.pose.orientation.w = 1.0
+    return msg
 
-    from chase_planner.ros import qos
+
+def _instrumented_planner(ctx, **params):
+    """Return a planner that remembers, per tick, which target it used and when it started."""
     from chase_planner.ros.planner_node import PlannerNode
 
     class Instrumented(PlannerNode):
 
         def __init__(self, **kw):
             self.seq = -1
-            self.ticks_used: List = []
+            self.ticks_used: List[Tuple[int, float]] = []
             super().__init__(**kw)
 
         def _on_target(self, msg):
@@ -135,70 +193,92 @@ def bench_latency(map_file: str, rate: float = 100.0, seconds: float = 10.0,
             self.ticks_used.append((self.seq, time.perf_counter()))
             super()._on_tick()
 
+    return Instrumented(context=ctx, parameter_overrides=_overrides(**params))
+
+
+class _LatencyProbe:
+    """A node publishing numbered targets every period and timing the cmd_pose it gets back."""
+
+    def __init__(self, ctx, rate: float) -> None:
+        from geometry_msgs.msg import PoseStamped
+        from rclpy.node import Node
+
+        from chase_planner.ros import qos
+
+        self.node = Node('probe', context=ctx)
+        self.sent: Dict[int, float] = {}
+        self.received: List[float] = []
+        self._pub = self.node.create_publisher(PoseStamped, 'target/pose',
+                                               qos.TARGET_PUB_QOS)
+        self.node.create_subscription(PoseStamped, 'chaser/cmd_pose',
+                                      lambda msg: self.received.append(time.perf_counter()),
+                                      qos.CMD_QOS)
+        self.node.create_timer(1.0 / rate, self._publish)
+
+    def _publish(self) -> None:
+        seq = len(self.sent) + 1
+        msg = _target_pose(40.0, 0.5, seq)
+        self.sent[seq] = time.perf_counter()
+        self._pub.publish(msg)
+
+
+def _latencies(ticks: Sequence[Tuple[int, float]], received: Sequence[float],
+               sent: Dict[int, float]) -> Tuple[List[float], List[float]]:
+    """
+    Pair each tick with its cmd_pose; return (end-to-end ms per target, tick-start ms per tick).
+
+    A target counts once, on the first tick that used it.
+    """
+    e2e, tick_ms = [], []
+    seen = set()
+    for (seq, t_tick), t_recv in zip(ticks, received):
+        tick_ms.append(1e3 * (t_recv - t_tick))
+        if seq > 0 and seq not in seen:
+            seen.add(seq)
+            e2e.append(1e3 * (t_recv - sent[seq]))
+    return e2e, tick_ms
+
+
+def bench_latency(map_file: str, rate: float = 100.0, seconds: float = 10.0,
+                  executor: str = 'single_threaded', warm_up: float = 1.0) -> Dict:
+    """
+    Measure target-pose -> cmd_pose latency at ``rate`` with the obstacles of ``map_file``.
+
+    The probe publishes a target every period with a sequence number in ``header.stamp.sec``
+    (the planner ignores stamps); an instrumented planner remembers which target each tick used.
+
+    :param executor: ``single_threaded`` or ``events``
+    :param warm_up: seconds spun before the measuring window
+    :return: p50 / p99 (ms) end to end and from the tick start, and the sample count
+    """
     with _isolated() as ctx:
         ex = _executor(executor, ctx)
-        planner = Instrumented(context=ctx, parameter_overrides=_overrides(
-            tick_rate=rate, chaser_speed=1.0, map_file=map_file, start_x=-2.0, start_y=0.5))
-        probe = Node('probe', context=ctx)
-        pub = probe.create_publisher(PoseStamped, 'target/pose', qos.TARGET_PUB_QOS)
-        sent: Dict[int, float] = {}
-        received: List = []
-        state = {'seq': 0}
-
-        def publish():
-            state['seq'] += 1
-            msg = PoseStamped()
-            msg.header.frame_id = 'map'
-            msg.header.stamp.sec = state['seq']
-            msg.pose.position.x, msg.pose.position.y = 40.0, 0.5
-            msg.pose.orientation.w = 1.0
-            sent[state['seq']] = time.perf_counter()
-            pub.publish(msg)
-
-        def on_cmd(msg):
-            received.append(time.perf_counter())
-
-        probe.create_subscription(PoseStamped, 'chaser/cmd_pose', on_cmd, qos.CMD_QOS)
-        probe.create_timer(1.0 / rate, publish)
+        planner = _instrumented_planner(ctx, tick_rate=rate, chaser_speed=1.0,
+                                        map_file=map_file, start_x=-2.0, start_y=0.5)
+        probe = _LatencyProbe(ctx, rate)
         ex.add_node(planner)
-        ex.add_node(probe)
-        _spin_for(ex, 1.0)
+        ex.add_node(probe.node)
+        _spin_for(ex, warm_up)
         start_tick = len(planner.ticks_used)
         _spin_for(ex, seconds)
         _spin_for(ex, 0.1)
-        ticks = planner.ticks_used
-        e2e, tick_ms = [], []
-        seen = set()
-        for (seq, t_tick), t_recv in zip(ticks[start_tick:], received[start_tick:]):
-            tick_ms.append(1e3 * (t_recv - t_tick))
-            if seq > 0 and seq not in seen:
-                seen.add(seq)
-                e2e.append(1e3 * (t_recv - sent[seq]))
-        ex.remove_node(planner)
-        ex.remove_node(probe)
-        planner.destroy_node()
-        probe.destroy_node()
-        ex.shutdown()
-    return {'rate_hz': rate, 'executor': executor, 'obstacles': len(planner.world.obstacles),
+        e2e, tick_ms = _latencies(planner.ticks_used[start_tick:], probe.received[start_tick:],
+                                  probe.sent)
+        obstacles = len(planner.world.obstacles)
+        _close(ex, planner, probe.node)
+    return {'rate_hz': rate, 'executor': executor, 'obstacles': obstacles,
             'samples': len(e2e),
             'e2e_p50_ms': _percentile(e2e, 50), 'e2e_p99_ms': _percentile(e2e, 99),
             'tick_p50_ms': _percentile(tick_ms, 50), 'tick_p99_ms': _percentile(tick_ms, 99)}
 
 
-def _executor(kind: str, context):
-    if kind == 'events':
-        from rclpy.experimental import EventsExecutor
-        return EventsExecutor(context=context)
-    from rclpy.executors import SingleThreadedExecutor
-    return SingleThreadedExecutor(context=context)
-
-
 def bench_tick_rate(map_file: str, rates: List[float], seconds: float = 3.0,
-                    executor: str = 'single_threaded') -> Dict:
+                    executor: str = 'single_threaded', warm_up: float = 0.5) -> Dict:
     """
     Run the planner at each rate with the obstacles of ``map_file``; count the ticks.
 
     :param executor: ``single_threaded`` or ``events``
+    :param warm_up: seconds spun at each rate before its measuring window
     :return: per rate the expected and actual ticks; the highest rate without missed ticks
         and the most ticks per second reached (the node's capacity)
     """
@@ -210,7 +290,9 @@ def bench_tick_rate(map_file: str, rates: List[float], seconds: float = 3.0,
 
     trials = []
     with _isolated() as ctx:
-        for rate in rates:
+        for k, rate in enumerate(rates, 1):
+            _LOG.info('nodes: tick rate %g Hz (%d/%d), %s executor', rate, k, len(rates),
+                      executor)
             ex = _executor(executor, ctx)
             planner = PlannerNode(context=ctx, parameter_overrides=_overrides(
                 tick_rate=rate, chaser_speed=1.0, map_file=map_file, start_x=-2.0,
@@ -220,14 +302,11 @@ def bench_tick_rate(map_file: str, rates: List[float], seconds: float = 3.0,
             cmds = [0]
             probe.create_subscription(PoseStamped, 'chaser/cmd_pose',
                                       lambda m: cmds.__setitem__(0, cmds[0] + 1), qos.CMD_QOS)
-            target = PoseStamped()
-            target.header.frame_id = 'map'
-            target.pose.position.x, target.pose.position.y = 40.0, 0.5
-            target.pose.orientation.w = 1.0
+            target = _target_pose(40.0, 0.5)
             probe.create_timer(0.01, lambda: pub.publish(target))
             ex.add_node(planner)
             ex.add_node(probe)
-            _spin_for(ex, 0.5)
+            _spin_for(ex, warm_up)
             t0, n0 = time.monotonic(), planner.counts['ticks']
             _spin_for(ex, seconds)
             t1, n1 = time.monotonic(), planner.counts['ticks']
@@ -236,10 +315,7 @@ def bench_tick_rate(map_file: str, rates: List[float], seconds: float = 3.0,
                            'ticks_per_s': round((n1 - n0) / (t1 - t0), 1),
                            'status': planner.status, 'errors': planner.counts['tick_errors'],
                            'ok': _enough(n1 - n0, expected)})
-            for node in (planner, probe):
-                ex.remove_node(node)
-                node.destroy_node()
-            ex.shutdown()
+            _close(ex, planner, probe)
             if trials[-1]['ticks'] < 0.5 * expected:
                 break
     good = [t['rate_hz'] for t in trials if t['ok']]
@@ -248,19 +324,23 @@ def bench_tick_rate(map_file: str, rates: List[float], seconds: float = 3.0,
 
 
 def bench_pairs(counts: List[int], rate: float = 50.0, seconds: float = 3.0,
-                map_file: str = '', executor: str = 'single_threaded') -> Dict:
+                map_file: str = '', executor: str = 'single_threaded',
+                warm_up: float = 1.0) -> Dict:
     """
     Run N namespaced planner + emulator pairs at ``rate`` in one executor, one core.
 
     :param executor: ``single_threaded`` (what ``rclpy.spin`` uses) or ``events`` (rclpy's
         experimental EventsExecutor)
+    :param warm_up: seconds spun with each N before its measuring window
     :return: per N the worst pair's tick count; the largest N with no missed ticks
     """
     from chase_planner.ros.planner_node import PlannerNode
     from chase_planner.ros.target_emulator_node import TargetEmulatorNode
 
     trials = []
-    for n in counts:
+    for k, n in enumerate(counts, 1):
+        _LOG.info('nodes: %d pairs at %g Hz (%d/%d), %s executor', n, rate, k, len(counts),
+                  executor)
         with _isolated(pin_one_core=True) as ctx:
             ex = _executor(executor, ctx)
             pairs = []
@@ -275,7 +355,7 @@ def bench_pairs(counts: List[int], rate: float = 50.0, seconds: float = 3.0,
                 ex.add_node(planner)
                 ex.add_node(emulator)
                 pairs.append((planner, emulator))
-            _spin_for(ex, 1.0)
+            _spin_for(ex, warm_up)
             t0 = time.monotonic()
             p0 = [(p.counts['ticks'], e.steps) for p, e in pairs]
             _spin_for(ex, seconds)
@@ -287,11 +367,7 @@ def bench_pairs(counts: List[int], rate: float = 50.0, seconds: float = 3.0,
             trials.append({'pairs': n, 'expected': round(expected), 'worst_ticks': worst,
                            'pairs_without_target': lost,
                            'ok': _enough(worst, expected) and not lost})
-            for p, e in pairs:
-                for node in (p, e):
-                    ex.remove_node(node)
-                    node.destroy_node()
-            ex.shutdown()
+            _close(ex, *(node for pair in pairs for node in pair))
         if not trials[-1]['ok']:
             break
     good = [t['pairs'] for t in trials if t['ok']]
@@ -299,26 +375,36 @@ def bench_pairs(counts: List[int], rate: float = 50.0, seconds: float = 3.0,
             'max_pairs': max(good) if good else 0}
 
 
-def run_node_bench(quick: bool = False) -> Dict:
+def run_node_bench(quick: bool = False, node_logs: bool = False) -> Dict:
     """
     Run the three node benchmarks and return their numbers.
 
-    :param quick: shorter windows and fewer steps (for a smoke run)
+    :param quick: shorter windows and fewer steps (:data:`PLAN_QUICK`, for a smoke run)
+    :param node_logs: leave the nodes' loggers at their levels (default: WARN during the runs)
     """
-    with tempfile.TemporaryDirectory() as tmp:
-        map_file = grid_map(Path(tmp) / 'grid100.geojson', 100)
-        latency = bench_latency(map_file, 100.0, 3.0 if quick else 10.0)
-        latency_events = bench_latency(map_file, 100.0, 3.0 if quick else 10.0, 'events')
-        rates = [100.0, 250.0, 500.0, 1000.0, 1500.0, 2000.0, 3000.0, 5000.0, 10000.0]
-        tick = bench_tick_rate(map_file, rates, 1.5 if quick else 3.0)
-        tick_events = bench_tick_rate(map_file, rates, 1.5 if quick else 3.0, 'events')
-    counts = [5, 10, 15, 20, 30, 40, 50, 60, 80, 100, 150, 200]
-    pairs = bench_pairs(counts, 50.0, 1.5 if quick else 3.0)
-    pairs_events = bench_pairs(counts, 50.0, 1.5 if quick else 3.0, executor='events')
+    plan = PLAN_QUICK if quick else PLAN_FULL
+    with quiet_node_logs(max(plan.pairs), quiet=not node_logs):
+        with tempfile.TemporaryDirectory() as tmp:
+            map_file = grid_map(Path(tmp) / 'grid100.geojson', 100)
+            latency = {}
+            for key, ex in (('latency', 'single_threaded'), ('latency_events', 'events')):
+                _LOG.info('nodes: latency at 100 Hz, 100 obstacles, %s executor, %g s', ex,
+                          plan.latency_s)
+                latency[key] = bench_latency(map_file, 100.0, plan.latency_s, ex,
+                                             warm_up=plan.latency_warm_up_s)
+            tick = bench_tick_rate(map_file, list(plan.rates), plan.rate_s,
+                                   warm_up=plan.rate_warm_up_s)
+            tick_events = bench_tick_rate(map_file, list(plan.rates), plan.rate_s, 'events',
+                                          warm_up=plan.rate_warm_up_s)
+        pairs = bench_pairs(list(plan.pairs), 50.0, plan.pairs_s,
+                            warm_up=plan.pairs_warm_up_s)
+        pairs_events = bench_pairs(list(plan.pairs), 50.0, plan.pairs_s, executor='events',
+                                   warm_up=plan.pairs_warm_up_s)
     load = os.getloadavg() if hasattr(os, 'getloadavg') else (float('nan'),) * 3
-    return {'latency': latency, 'latency_events': latency_events, 'tick_rate': tick,
-            'tick_rate_events': tick_events, 'pairs': pairs, 'pairs_events': pairs_events,
-            'quick': quick, 'cpus': os.cpu_count(), 'load_average': list(load)}
+    return {'latency': latency['latency'], 'latency_events': latency['latency_events'],
+            'tick_rate': tick, 'tick_rate_events': tick_events, 'pairs': pairs,
+            'pairs_events': pairs_events, 'quick': quick, 'cpus': os.cpu_count(),
+            'load_average': list(load)}
 
 
 def to_markdown(result: Dict) -> str:
@@ -326,7 +412,7 @@ def to_markdown(result: Dict) -> str:
     lat = result['latency']
     lines = [
         '## Nodes (in-process, rclpy + Fast DDS)', '',
-        'Command: `chase bench --nodes` (or `python -m chase_planner.commands.node_bench`).', '',
+        'Command: `chase bench --nodes` (or `python -m chase_planner.bench.nodes`).', '',
         'Latency, target pose published -> the cmd_pose whose tick used it, at '
         '{rate_hz:g} Hz with {obstacles} obstacles:'.format(**lat), '',
         '| executor | measured from | samples | p50 ms | p99 ms |', '|---|---|---|---|---|']

@@ -21,36 +21,28 @@ are alike and only the total grows. Times are per planning tick, measured around
 ``Pursuer.tick`` alone.
 """
 
+import logging
 import multiprocessing as mp
-from pathlib import Path
 import platform
+import queue
 import resource
 import time
 from typing import Dict, List
 
+from chase_planner.bench.methods import PAPER_TABLE1
+from chase_planner.bench.worlds import generated_world
 from chase_planner.core.pursuit import PlannerConfig
 from chase_planner.core.sim import run_sim
 from chase_planner.core.target import make_motion
 from chase_planner.core.world import World
-from chase_planner.io.maps import load_map
+from chase_planner.io.maps import find_map, load_map
 import numpy as np
-from shapely.affinity import rotate
-from shapely.geometry import box
 
-MAPS = Path(__file__).resolve().parents[2] / 'config' / 'maps'
+__all__ = ['PAPER_METHODS', 'run_core_bench', 'to_markdown']
+
+_LOG = logging.getLogger(__name__)
+
 PAPER_METHODS = ('shortest_leap', 'iterative_recovery')
-
-
-def generated_world(n: int, seed: int = 0) -> World:
-    """Return ``n`` random rotated boxes at about one obstacle per 9 square metres."""
-    rng = np.random.default_rng(seed)
-    side = 3.0 * np.sqrt(n)
-    polys = []
-    for _ in range(n):
-        x, y = rng.uniform(0, side, 2)
-        w, h = rng.uniform(0.3, 1.5, 2)
-        polys.append(rotate(box(x, y, x + w, y + h), float(rng.uniform(0, 180))))
-    return World(polys)
 
 
 def _percentiles(seconds: List[float]) -> Dict[str, float]:
@@ -92,13 +84,29 @@ def _child(n: int, method: str, ticks: int, seeds: int, q) -> None:
     q.put(out)
 
 
-def run_core_bench(quick: bool = False) -> Dict[str, object]:
-    """Measure the core; return the figures (also rendered by :func:`to_markdown`)."""
-    ticks = 150 if quick else 400
-    seeds = 2 if quick else 5
+def _in_child(ctx, n: int, method: str, ticks: int, seeds: int) -> Dict[str, float]:
+    """Run one generated world in a fresh process (its peak memory is its own)."""
+    q = ctx.Queue()
+    p = ctx.Process(target=_child, args=(n, method, ticks, seeds, q))
+    p.start()
+    try:
+        while True:
+            try:
+                return q.get(timeout=1.0)
+            except queue.Empty:
+                if not p.is_alive():
+                    raise RuntimeError(f'the core benchmark process ({n} obstacles, {method}) '
+                                       f'died with exit code {p.exitcode}') from None
+    finally:
+        p.join()
+
+
+def _table1_series(quick: bool) -> List[Dict[str, object]]:
+    """Time both paper methods on the maps table1_1 .. table1_8 (fixed start and target)."""
     table1 = []
     for k in range(1, 9):
-        md = load_map(MAPS / f'table1_{k}.geojson')
+        _LOG.info('core: table1_%d (%d/8), %s', k, k, ', '.join(PAPER_METHODS))
+        md = load_map(find_map(f'table1_{k}'))
         world = World(md.polygons())
         row = {'obstacles': k}
         for method in PAPER_METHODS:
@@ -114,18 +122,30 @@ def run_core_bench(quick: bool = False) -> Dict[str, object]:
             row[method] = dict(_percentiles(secs), run_ms=1e3 * float(np.median(total)),
                                outcome=res.outcome, run_ticks=res.ticks)
         table1.append(row)
+    return table1
+
+
+def _generated_series(quick: bool) -> List[Dict[str, object]]:
+    """Time both paper methods on generated worlds of growing size, each in its own process."""
+    ticks = 150 if quick else 400
+    seeds = 2 if quick else 5
     sizes = [100, 1000, 10000] if quick else [100, 1000, 10000, 100000]
     generated = []
     ctx = mp.get_context('spawn')
-    for n in sizes:
+    for k, n in enumerate(sizes, 1):
         row = {'obstacles': n}
         for method in PAPER_METHODS:
-            q = ctx.Queue()
-            p = ctx.Process(target=_child, args=(n, method, ticks, seeds, q))
-            p.start()
-            row[method] = q.get()
-            p.join()
+            _LOG.info('core: generated world of %s obstacles (%d/%d), %s, %d seeds x %d ticks',
+                      f'{n:,}', k, len(sizes), method, seeds, ticks)
+            row[method] = _in_child(ctx, n, method, ticks, seeds)
         generated.append(row)
+    return generated
+
+
+def run_core_bench(quick: bool = False) -> Dict[str, object]:
+    """Measure the core; return the figures (also rendered by :func:`to_markdown`)."""
+    table1 = _table1_series(quick)
+    generated = _generated_series(quick)
     p50_8 = {m: table1[-1][m]['p50_us'] for m in PAPER_METHODS}
     p50_10k = {m: next(r[m]['p50_us'] for r in generated if r['obstacles'] == 10000)
                for m in PAPER_METHODS}
@@ -135,16 +155,16 @@ def run_core_bench(quick: bool = False) -> Dict[str, object]:
                        f'Python {platform.python_version()}', 'quick': quick}
 
 
-def to_markdown(r: Dict[str, object]) -> str:
-    """Render the figures as the core section of docs/benchmarks.md."""
-    lines = ['## Planning core (`chase bench --core`)', '',
-             f'Machine: {r["machine"]}. Time per planning tick around `Pursuer.tick` only.', '',
-             '### Table 1 series: fixed source and destination, 1-8 obstacles', '',
+def _met(ok: bool) -> str:
+    return 'yes' if ok else '**no**'
+
+
+def _table1_lines(r: Dict[str, object]) -> List[str]:
+    lines = ['### Table 1 series: fixed source and destination, 1-8 obstacles', '',
              '| obstacles | SL p50 us | SL p99 us | SL run ms (ticks) | IR p50 us | IR p99 us '
              '| IR run ms (ticks) | paper SL ms | paper IR ms |',
              '|---|---|---|---|---|---|---|---|---|']
-    paper = {1: (210, 189), 2: (249, 294), 3: (324, 351), 4: (506, 513), 5: (667, 778),
-             6: (1220, 1061), 7: (1420, 1568), 8: (1951, 2027)}
+    paper = PAPER_TABLE1
     for row in r['table1']:
         sl, ir = row['shortest_leap'], row['iterative_recovery']
         k = row['obstacles']
@@ -152,31 +172,44 @@ def to_markdown(r: Dict[str, object]) -> str:
                      f'{sl["run_ms"]:.2f} ({sl["run_ticks"]}) | {ir["p50_us"]:.1f} | '
                      f'{ir["p99_us"]:.1f} | {ir["run_ms"]:.2f} ({ir["run_ticks"]}) | '
                      f'{paper[k][0]} | {paper[k][1]} |')
-    lines += ['', '### Generated worlds (constant density, random-walk target)', '',
-              '| obstacles | build s | SL p50 us | SL p99 us | IR p50 us | IR p99 us '
-              '| peak MB |', '|---|---|---|---|---|---|---|']
+    return lines
+
+
+def _generated_lines(r: Dict[str, object]) -> List[str]:
+    lines = ['### Generated worlds (constant density, random-walk target)', '',
+             '| obstacles | build s | SL p50 us | SL p99 us | IR p50 us | IR p99 us '
+             '| peak MB |', '|---|---|---|---|---|---|---|']
     for row in r['generated']:
         sl, ir = row['shortest_leap'], row['iterative_recovery']
         lines.append(f'| {row["obstacles"]:,} | {sl["build_s"]:.2f} | {sl["p50_us"]:.1f} | '
                      f'{sl["p99_us"]:.1f} | {ir["p50_us"]:.1f} | {ir["p99_us"]:.1f} | '
                      f'{max(sl["peak_mb"], ir["peak_mb"]):.0f} |')
+    return lines
+
+
+def _goal_lines(r: Dict[str, object]) -> List[str]:
     ratio = r['ratio_10k_to_8']
     eight = r['table1'][-1]
     biggest = r['generated'][-1]
     peak = max(biggest[m]['peak_mb'] for m in PAPER_METHODS)
-
-    def met(ok: bool) -> str:
-        return 'yes' if ok else '**no**'
-
-    lines += ['', '### Goals', '', '| goal | measured | met |', '|---|---|---|']
+    lines = ['### Goals', '', '| goal | measured | met |', '|---|---|---|']
     for m in PAPER_METHODS:
         p50, p99 = eight[m]['p50_us'], eight[m]['p99_us']
-        lines.append(f'| {m}: p50 <= 50 us at 8 obstacles | {p50:.1f} us | {met(p50 <= 50)} |')
-        lines.append(f'| {m}: p99 <= 500 us at 8 obstacles | {p99:.1f} us | {met(p99 <= 500)} |')
+        lines.append(f'| {m}: p50 <= 50 us at 8 obstacles | {p50:.1f} us | {_met(p50 <= 50)} |')
+        lines.append(f'| {m}: p99 <= 500 us at 8 obstacles | {p99:.1f} us | '
+                     f'{_met(p99 <= 500)} |')
         lines.append(f'| {m}: p50 at 10,000 <= 5x p50 at 8 | {ratio[m]:.2f}x | '
-                     f'{met(ratio[m] <= 5)} |')
+                     f'{_met(ratio[m] <= 5)} |')
     lines += [f'| peak memory < 300 MB at {biggest["obstacles"]:,} obstacles | {peak:.0f} MB | '
-              f'{met(peak < 300)} |', '',
+              f'{_met(peak < 300)} |', '',
               'Peak memory is the maximum resident set of a process that generates the world, '
               'builds it and runs the chases; build s includes generating the polygons.', '']
+    return lines
+
+
+def to_markdown(r: Dict[str, object]) -> str:
+    """Render the figures as the core section of the benchmark report."""
+    lines = ['## Planning core (`chase bench --core`)', '',
+             f'Machine: {r["machine"]}. Time per planning tick around `Pursuer.tick` only.', '']
+    lines += _table1_lines(r) + [''] + _generated_lines(r) + [''] + _goal_lines(r)
     return '\n'.join(lines)

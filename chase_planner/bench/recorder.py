@@ -15,11 +15,12 @@
 """
 Recorder benchmarks: throughput without drops, and losses after SIGKILL.
 
-Not a subcommand of its own (no ``HELP``): ``chase bench`` calls :func:`throughput` and
-:func:`kill_trials`, each returns plain numbers. The recorder runs as its own process (as in
+``chase bench --recorder`` calls :func:`run_recorder_bench`, which runs :func:`throughput` and
+:func:`kill_trials`; each returns plain numbers. The recorder runs as its own process (as in
 use) on a random domain id with discovery limited to this host; this process publishes.
 """
 
+import logging
 import os
 import random
 import shutil
@@ -29,6 +30,10 @@ import sys
 import tempfile
 import time
 from typing import Any, Dict, List, Optional, Sequence
+
+__all__ = ['RATES', 'kill_trials', 'run_recorder_bench', 'throughput', 'to_markdown']
+
+_LOG = logging.getLogger(__name__)
 
 #: message rates tried by :func:`throughput`, messages/s (0: as fast as possible)
 RATES = (10000, 20000, 30000, 0)
@@ -153,6 +158,9 @@ def throughput(messages: int = 100000, rates: Sequence[int] = RATES) -> Dict[str
             pub = _Publisher(env.domain)
             try:
                 for i, rate in enumerate(rates):
+                    _LOG.info('recorder: throughput, %s messages at %s msg/s (%d/%d)',
+                              f'{messages:,}', f'{rate:,}' if rate else 'unpaced', i + 1,
+                              len(rates))
                     out = os.path.join(tmp, f'tp{i}')
                     pub.topic(f'bench_tp{i}')
                     proc = _start_recorder(out, f'bench_tp{i}')
@@ -214,6 +222,7 @@ def kill_trials(trials: int = 20, rate: float = 500.0, min_s: float = 1.0,
             pub = _Publisher(env.domain)
             try:
                 for i in range(trials):
+                    _LOG.info('recorder: SIGKILL trial %d/%d at %g msg/s', i + 1, trials, rate)
                     out = os.path.join(tmp, f'kill{i}')
                     pub.topic(f'bench_kill{i}')
                     proc = _start_recorder(out, f'bench_kill{i}')
@@ -262,18 +271,18 @@ def kill_trials(trials: int = 20, rate: float = 500.0, min_s: float = 1.0,
 
 def run_recorder_bench(quick: bool = False) -> Dict[str, Any]:
     """
-    Measure throughput and SIGKILL losses (the figures of docs/benchmarks.md).
+    Measure throughput and SIGKILL losses (the figures of the benchmark report).
 
-    :param quick: fewer messages and kills
+    :param quick: one throughput trial at 20,000 msg/s, two short kill trials
     """
     if quick:
-        return {'throughput': throughput(messages=20000, rates=(10000, 20000)),
-                'kill': kill_trials(trials=5, seed=1)}
+        return {'throughput': throughput(messages=20000, rates=(20000,)),
+                'kill': kill_trials(trials=2, min_s=0.5, max_s=1.0, seed=1)}
     return {'throughput': throughput(), 'kill': kill_trials(seed=1)}
 
 
 def to_markdown(r: Dict[str, Any]) -> str:
-    """Render the recorder figures as a section of docs/benchmarks.md."""
+    """Render the recorder figures as a section of the benchmark report."""
     tp, kill = r['throughput'], r['kill']
     lines = ['## Recorder (`chase bench --recorder`)', '',
              'A publisher in this process, the recorder in its own process, std_msgs/String.', '',
