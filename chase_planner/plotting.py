@@ -23,6 +23,7 @@ legend naming the method and the tick count.
 import logging
 from typing import Any, Dict, List, Optional, Sequence, Tuple
 
+from chase_planner.core.status import Outcome, Status
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.patches import PathPatch
@@ -75,7 +76,7 @@ def _detour_runs(ticks: Sequence[Dict[str, Any]]) -> List[List[List[float]]]:
     runs: List[List[List[float]]] = []
     current: List[List[float]] = []
     for t in ticks:
-        if t.get('state') == 'AVOIDING' and t.get('moved'):
+        if t.get('state') == Status.AVOIDING and t.get('moved'):
             pts = [list(p) for p in t['moved']]
             current.extend(pts if not current else pts[1:])
         elif current:
@@ -134,11 +135,11 @@ def plot_trace(trace: Dict[str, Any], obstacles: List[Any], path: str,
     ax.plot(*target[0], 'o', color=TARGET_COLOR, markeredgecolor='k', zorder=6,
             label='target start')
     end = chaser[-1]
-    outcome = trace.get('outcome', 'timeout')
-    if outcome == 'captured':
+    outcome = trace.get('outcome', Outcome.TIMEOUT)
+    if outcome == Outcome.CAPTURED:
         ax.plot(*end, '*', color='crimson', markersize=16, markeredgecolor='k', zorder=7,
                 label='capture')
-    elif outcome == 'unreachable':
+    elif outcome == Outcome.UNREACHABLE:
         ax.plot(*end, 'X', color='crimson', markersize=13, markeredgecolor='k', zorder=7,
                 label='unreachable')
         ax.plot(*target[-1], 'x', color='k', markersize=10, zorder=7)

@@ -42,6 +42,7 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple
 from chase_planner.bench.worlds import enclosed_scenario, random_scenario
 from chase_planner.core.pursuit import PlannerConfig
 from chase_planner.core.sim import run_sim
+from chase_planner.core.status import Outcome
 from chase_planner.core.target import make_motion
 from chase_planner.core.world import World
 from chase_planner.io.maps import load_map, maps_dir
@@ -188,11 +189,11 @@ def aggregate(rows: List[Row]) -> Dict[str, Any]:
         by.setdefault((r.scenario, r.method), []).append(r)
     stats: Dict[str, Dict[str, Any]] = {}
     for (scen, method), rs in sorted(by.items()):
-        cap = [r for r in rs if r.outcome == 'captured']
+        cap = [r for r in rs if r.outcome == Outcome.CAPTURED]
         ratios = []
         for r in cap:
             v = ref.get((scen, r.seed))
-            if v is not None and v.outcome == 'captured' and v.distance > 0:
+            if v is not None and v.outcome == Outcome.CAPTURED and v.distance > 0:
                 ratios.append(r.distance / v.distance)
         times = np.concatenate([r.times for r in rs]) * 1e3 if rs else np.zeros(0)
         unreach = [r for r in rs if not r.reachable]
@@ -204,13 +205,13 @@ def aggregate(rows: List[Row]) -> Dict[str, Any]:
             'ticks_median': _pct([r.ticks for r in cap], 50),
             'ticks_p90': _pct([r.ticks for r in cap], 90),
             'path_ratio_median': _pct(ratios, 50), 'path_ratio_p90': _pct(ratios, 90),
-            'verdicts_correct': sum(r.outcome == 'unreachable' for r in unreach),
-            'verdicts_missed': sum(r.outcome != 'unreachable' for r in unreach),
-            'verdicts_wrong': sum(r.outcome == 'unreachable' for r in reach),
+            'verdicts_correct': sum(r.outcome == Outcome.UNREACHABLE for r in unreach),
+            'verdicts_missed': sum(r.outcome != Outcome.UNREACHABLE for r in unreach),
+            'verdicts_wrong': sum(r.outcome == Outcome.UNREACHABLE for r in reach),
             'unreachable_runs': len(unreach), 'reachable_runs': len(reach),
             'verdict_ticks_median': _pct([r.ticks for r in unreach
-                                          if r.outcome == 'unreachable'], 50),
-            'timeouts': sum(r.outcome == 'timeout' for r in rs),
+                                          if r.outcome == Outcome.UNREACHABLE], 50),
+            'timeouts': sum(r.outcome == Outcome.TIMEOUT for r in rs),
             'tick_ms_p50': _pct(times, 50), 'tick_ms_p99': _pct(times, 99),
             'tick_ms_mean': float(times.mean()) if len(times) else math.nan,
             'run_ms_median': _pct([float(r.times.sum()) * 1e3 for r in rs], 50),
@@ -264,7 +265,7 @@ def _plots(stats: Dict[str, Dict[str, Any]], rows: List[Row], out_dir: Path,
     import matplotlib.pyplot as plt
     names = []
     fig, ax = plt.subplots(figsize=(8, 4.5))
-    data = [[r.ticks for r in rows if r.method == m and r.outcome == 'captured'
+    data = [[r.ticks for r in rows if r.method == m and r.outcome == Outcome.CAPTURED
              and r.scenario.startswith('random')] for m in METHODS]
     ax.boxplot([d if d else [np.nan] for d in data], showfliers=False)
     ax.set_xticks(range(1, len(METHODS) + 1), METHODS, rotation=20)

@@ -37,6 +37,7 @@ import time
 from typing import Dict, Iterator, List, Optional, Sequence, Tuple
 
 from chase_planner.bench.worlds import grid_map
+from chase_planner.core.status import Status
 
 __all__ = ['NodePlan', 'PLAN_FULL', 'PLAN_QUICK', 'TICK_TOLERANCE', 'bench_latency',
            'bench_pairs', 'bench_tick_rate', 'main', 'quiet_node_logs', 'run_node_bench',
@@ -363,7 +364,7 @@ def bench_pairs(counts: List[int], rate: float = 50.0, seconds: float = 3.0,
             expected = rate * (t1 - t0)
             worst = min(min(p.counts['ticks'] - a, e.steps - b) for (p, e), (a, b)
                         in zip(pairs, p0))
-            lost = sum(1 for p, _ in pairs if p.status in ('TARGET_LOST', 'IDLE'))
+            lost = sum(1 for p, _ in pairs if p.status in (Status.TARGET_LOST, Status.IDLE))
             trials.append({'pairs': n, 'expected': round(expected), 'worst_ticks': worst,
                            'pairs_without_target': lost,
                            'ok': _enough(worst, expected) and not lost})

@@ -24,14 +24,18 @@ the same, only faster).
 """
 
 import argparse
+import contextlib
 import datetime
 import math
 import os
 from pathlib import Path
 import time
-from typing import Any, Dict, List, Optional
+from typing import Any, Callable, Dict, Iterator, List, Optional, Tuple
 
+from chase_planner.core import params
+from chase_planner.core.status import Outcome, VERDICTS
 from chase_planner.errors import MapError, UsageError
+from chase_planner.io.maps import Scenario
 
 HELP = 'run obstacle_map, target_emulator, planner and recorder on a scenario; bag + PNG'
 DEFAULT_MAP = 'pendulum.geojson'
@@ -39,6 +43,8 @@ DEFAULT_MAP = 'pendulum.geojson'
 CHASER_STEP = 0.5
 TARGET_STEP = 0.25
 BASE_RATE = 10.0
+#: where the target starts on a map whose scenario names no target
+DEFAULT_TARGET = (10.0, 10.0)
 
 
 def resolve_map(name: Optional[str]) -> Path:
@@ -59,9 +65,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('--map', default=None,
                         help=f'scenario: a GeoJSON file or a name in config/maps '
                         f'(default {Path(DEFAULT_MAP).stem})')
-    parser.add_argument('--method', default='shortest_leap',
-                        help='avoidance method (default shortest_leap)')
-    parser.add_argument('--seed', type=int, default=0, help='random walk seed (default 0)')
+    parser.add_argument('--method', default=params.METHOD.default, choices=params.METHOD.choices,
+                        metavar='METHOD', help=f'{params.METHOD.description}: '
+                        f'{", ".join(params.METHOD.choices)} (default {params.METHOD.default})')
+    parser.add_argument('--seed', type=_seed, default=params.SEED.default,
+                        help='random walk seed (default 0)')
     parser.add_argument('--speed-up', type=float, default=1.0,
                         help='multiply every rate by this (default 1: 10 ticks/s)')
     parser.add_argument('--time-limit', type=float, default=60.0,
@@ -73,16 +81,135 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('--quiet', action='store_true', help='no progress lines')
 
 
+def _seed(text: str) -> int:
+    try:
+        return params.SEED.parse(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
 def _check(args: argparse.Namespace) -> None:
     if not (math.isfinite(args.speed_up) and 0.1 <= args.speed_up <= 100):
         raise UsageError(f'--speed-up {args.speed_up}: must be in [0.1, 100]')
     if not (math.isfinite(args.time_limit) and 0 < args.time_limit <= 3600):
         raise UsageError(f'--time-limit {args.time_limit}: must be in (0, 3600] seconds')
-    if not 0 <= args.seed <= 2 ** 31 - 1:
-        raise UsageError(f'--seed {args.seed}: must be in [0, 2147483647]')
-    from chase_planner.core.avoidance import METHODS
-    if args.method not in METHODS:
-        raise UsageError(f'--method {args.method}: unknown; one of {", ".join(sorted(METHODS))}')
+
+
+def default_output(map_file: Path, method: str) -> str:
+    """Return the default bag directory of a demo: ``bags/demo-<map>-<method>-<UTC>``."""
+    now = datetime.datetime.now(datetime.timezone.utc).strftime('%Y%m%dT%H%M%SZ')
+    return os.path.join('bags', f'demo-{map_file.stem}-{method}-{now}')
+
+
+@contextlib.contextmanager
+def _node_logs_at_warn(on: bool) -> Iterator[None]:
+    """Keep the nodes' INFO lines out of the progress lines (warnings still show)."""
+    import rclpy
+    from rclpy.logging import LoggingSeverity
+    names = ('recorder', 'planner', 'obstacle_map', 'target_emulator')
+    if on:
+        for name in names:
+            rclpy.logging.set_logger_level(name, LoggingSeverity.WARN)
+    try:
+        yield
+    finally:
+        if on:
+            for name in names:
+                rclpy.logging.set_logger_level(name, LoggingSeverity.INFO)
+
+
+class _Graph:
+    """The demo's nodes on one executor, destroyed (and the bag closed) on exit."""
+
+    def __init__(self, context: Any) -> None:
+        import rclpy
+        from rclpy.context import Context
+        from rclpy.executors import SingleThreadedExecutor
+        self._own = context is None
+        if self._own:
+            context = Context()
+            rclpy.init(context=context)
+        self.context = context
+        self.executor = SingleThreadedExecutor(context=context)
+        self.nodes: List[Any] = []
+        self.recorder: Any = None
+
+    def add(self, cls: Any, **values: Any) -> Any:
+        """Create a node of ``cls`` with these parameters and spin it."""
+        from rclpy.parameter import Parameter
+        node = cls(context=self.context, parameter_overrides=[
+            Parameter(k, value=v) for k, v in values.items()])
+        self.nodes.append(node)
+        self.executor.add_node(node)
+        return node
+
+    def spin_until(self, pred: Callable[[], bool], timeout: float) -> bool:
+        """Spin until ``pred()`` holds or ``timeout`` seconds pass; return ``pred()``."""
+        deadline = time.monotonic() + timeout
+        while not pred():
+            if time.monotonic() > deadline:
+                return False
+            self.executor.spin_once(timeout_sec=0.01)
+        return True
+
+    def __enter__(self) -> '_Graph':
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        import rclpy
+        if self.recorder is not None:
+            self.recorder.close()
+        for node in reversed(self.nodes):
+            node.destroy_node()
+        if self._own:
+            rclpy.try_shutdown(context=self.context)
+
+
+def _start(g: _Graph, map_file: Path, method: str, seed: int, rate: float, output: str,
+           reachability_guard: bool) -> Tuple[Any, Any]:
+    """Start recorder, planner and map; once both hold the obstacles, the target. Return them."""
+    from chase_planner.io.maps import load_map
+    from chase_planner.ros.obstacle_map_node import ObstacleMapNode
+    from chase_planner.ros.planner_node import PlannerNode
+    from chase_planner.ros.recorder_node import RecorderNode
+    from chase_planner.ros.target_emulator_node import TargetEmulatorNode
+
+    scenario = load_map(map_file).scenario or Scenario()
+    g.recorder = g.add(RecorderNode, output=str(output))
+    planner = g.add(PlannerNode, method=method, reachability_guard=bool(reachability_guard),
+                    tick_rate=rate, chaser_speed=CHASER_STEP * rate,
+                    target_timeout=max(0.05, 10.0 / rate),
+                    **params.chaser_defaults(scenario.chaser))
+    pieces = len(g.add(ObstacleMapNode, map_file=str(map_file)).published)
+    if not g.spin_until(lambda: g.recorder.counts['/obstacles'] >= pieces
+                        and g.recorder.counts['/chase/params'] >= 1, 10.0):
+        raise RuntimeError('the recorder did not receive the obstacles within 10 s')
+    g.spin_until(lambda: False, 0.2)
+    # the emulator takes start and bounds from the map's scenario; a map without a target
+    # there starts it at DEFAULT_TARGET
+    start = {} if scenario.target else {'start_x': DEFAULT_TARGET[0],
+                                        'start_y': DEFAULT_TARGET[1]}
+    emulator = g.add(TargetEmulatorNode, seed=int(seed), rate=rate,
+                     max_speed=TARGET_STEP * rate, map_file=str(map_file), **start)
+    return planner, emulator
+
+
+def _chase(g: _Graph, planner: Any, emulator: Any, time_limit: float,
+           say: Callable[[str], None]) -> Outcome:
+    """Spin until a verdict or the time limit, with a progress line every 0.5 s."""
+    deadline = time.monotonic() + time_limit
+    last_line = 0.0
+    while time.monotonic() < deadline:
+        g.executor.spin_once(timeout_sec=0.01)
+        status = planner.status
+        now = time.monotonic()
+        if now - last_line >= 0.5 or status in VERDICTS:
+            last_line = now
+            d = math.dist(planner.pursuer.position, emulator.position)
+            say(f'tick {planner.counts["ticks"]:5d}  distance {d:7.2f} m  {status}')
+        if status in VERDICTS:
+            return Outcome.of(status)
+    return Outcome.TIMEOUT
 
 
 def run_demo(map_file: Path, method: str = 'shortest_leap', seed: int = 0,
@@ -103,119 +230,26 @@ def run_demo(map_file: Path, method: str = 'shortest_leap', seed: int = 0,
     :param reachability_guard: the planner's ``reachability_guard`` parameter
     :return: outcome, ticks, bag, png, final distance, wall time
     """
-    import rclpy
-    from rclpy.context import Context
-    from rclpy.executors import SingleThreadedExecutor
-    from rclpy.logging import LoggingSeverity
-    from rclpy.parameter import Parameter
-
-    from chase_planner.io.maps import load_map
     from chase_planner.plotting import plot_bag
-    from chase_planner.ros.obstacle_map_node import ObstacleMapNode
-    from chase_planner.ros.planner_node import PlannerNode
-    from chase_planner.ros.recorder_node import RecorderNode
-    from chase_planner.ros.target_emulator_node import TargetEmulatorNode
 
-    md = load_map(map_file)
-    sc = md.scenario
-    chaser = tuple(sc.chaser) if sc and sc.chaser else (0.0, 0.0)
-    target = tuple(sc.target) if sc and sc.target else (10.0, 10.0)
-    bounds = list(sc.bounds) if sc and sc.bounds else [-50.0, -50.0, 50.0, 50.0]
     rate = BASE_RATE * speed_up
-    if output is None:
-        now = datetime.datetime.now(datetime.timezone.utc).strftime('%Y%m%dT%H%M%SZ')
-        output = os.path.join('bags', f'demo-{map_file.stem}-{method}-{now}')
+    output = output or default_output(map_file, method)
     Path(output).parent.mkdir(parents=True, exist_ok=True)
-
-    quiet_nodes = ('recorder', 'planner', 'obstacle_map', 'target_emulator')
-    if progress is not None:  # the progress lines tell the story; warnings still show
-        for name in quiet_nodes:
-            rclpy.logging.set_logger_level(name, LoggingSeverity.WARN)
-    own = context is None
-    if own:
-        context = Context()
-        rclpy.init(context=context)
-    nodes: List[Any] = []
-    recorder = None
     say = progress or (lambda line: None)
     t_start = time.monotonic()
-    try:
-        ex = SingleThreadedExecutor(context=context)
-
-        def add(node: Any) -> Any:
-            nodes.append(node)
-            ex.add_node(node)
-            return node
-
-        def spin_until(pred, timeout: float) -> bool:
-            deadline = time.monotonic() + timeout
-            while not pred():
-                if time.monotonic() > deadline:
-                    return False
-                ex.spin_once(timeout_sec=0.01)
-            return True
-
-        recorder = add(RecorderNode(context=context, parameter_overrides=[
-            Parameter('output', value=str(output))]))
-        planner = add(PlannerNode(context=context, parameter_overrides=[
-            Parameter('method', value=method),
-            Parameter('reachability_guard', value=bool(reachability_guard)),
-            Parameter('tick_rate', value=rate),
-            Parameter('chaser_speed', value=CHASER_STEP * rate),
-            Parameter('target_timeout', value=max(0.05, 10.0 / rate)),
-            Parameter('start_x', value=float(chaser[0])),
-            Parameter('start_y', value=float(chaser[1]))]))
-        omap = add(ObstacleMapNode(context=context, parameter_overrides=[
-            Parameter('map_file', value=str(map_file))]))
-        pieces = len(omap.published)
-        # the chase starts once recorder and planner hold the whole obstacle set
-        if not spin_until(lambda: recorder.counts['/obstacles'] >= pieces
-                          and recorder.counts['/chase/params'] >= 1, 10.0):
-            raise RuntimeError('the recorder did not receive the obstacles within 10 s')
-        spin_until(lambda: False, 0.2)
-        emulator = add(TargetEmulatorNode(context=context, parameter_overrides=[
-            Parameter('seed', value=int(seed)),
-            Parameter('rate', value=rate),
-            Parameter('max_speed', value=TARGET_STEP * rate),
-            Parameter('start_x', value=float(target[0])),
-            Parameter('start_y', value=float(target[1])),
-            Parameter('bounds', value=[float(b) for b in bounds]),
-            Parameter('map_file', value=str(map_file))]))
+    with _node_logs_at_warn(progress is not None), _Graph(context) as g:
+        planner, emulator = _start(g, map_file, method, seed, rate, output, reachability_guard)
         say(f'demo: {map_file.stem}, {method}, seed {seed}, {rate:g} ticks/s, '
             f'recording to {output}')
-        deadline = time.monotonic() + time_limit
-        last_line = 0.0
-        outcome = 'timeout'
-        while time.monotonic() < deadline:
-            ex.spin_once(timeout_sec=0.01)
-            status = planner.status
-            now = time.monotonic()
-            if now - last_line >= 0.5 or status in ('CAPTURED', 'UNREACHABLE'):
-                last_line = now
-                d = math.dist(planner.pursuer.position, emulator.position)
-                say(f'tick {planner.counts["ticks"]:5d}  distance {d:7.2f} m  {status}')
-            if status in ('CAPTURED', 'UNREACHABLE'):
-                outcome = status.lower()
-                break
-        spin_until(lambda: False, 0.3)  # the last messages reach the recorder
-        ticks = recorder.counts.get('/chaser/cmd_pose', 0)
+        outcome = _chase(g, planner, emulator, time_limit, say)
+        g.spin_until(lambda: False, 0.3)  # the last messages reach the recorder
+        ticks = g.recorder.counts.get('/chaser/cmd_pose', 0)
         distance = math.dist(planner.pursuer.position, emulator.position)
-    finally:
-        if recorder is not None:
-            recorder.close()
-        for node in reversed(nodes):
-            node.destroy_node()
-        if own:
-            rclpy.try_shutdown(context=context)
-        if progress is not None:
-            for name in quiet_nodes:
-                rclpy.logging.set_logger_level(name, LoggingSeverity.INFO)
     png = str(Path(output)) + '.png'
     trace = plot_bag(str(output), png, title=f'{map_file.stem}: {method}, seed {seed}')
-    return {'outcome': outcome, 'ticks': len(trace['ticks']) - 1, 'recorded_ticks': ticks,
-            'bag': str(output), 'png': png,
-            'distance': distance, 'seconds': time.monotonic() - t_start, 'method': method,
-            'map': str(map_file)}
+    return {'outcome': outcome.value, 'ticks': len(trace['ticks']) - 1,
+            'recorded_ticks': ticks, 'bag': str(output), 'png': png, 'distance': distance,
+            'seconds': time.monotonic() - t_start, 'method': method, 'map': str(map_file)}
 
 
 def run(args: argparse.Namespace) -> int:

@@ -19,15 +19,14 @@ import time
 from typing import Any, Callable, Dict, List, Optional
 
 from chase_planner.core.geometry import Point, polyline_length
-from chase_planner.core.pursuit import PlannerConfig, Pursuer, Status
+from chase_planner.core.pursuit import PlannerConfig, Pursuer
+from chase_planner.core.status import Outcome, Status, VERDICTS
 from chase_planner.core.target import Motion
 from chase_planner.core.trace import make_trace, Trace, trace_tick
 from chase_planner.core.world import World
 
-__all__ = ['CAPTURED', 'run_sim', 'SimResult', 'TIMEOUT', 'UNREACHABLE']
+__all__ = ['Outcome', 'run_sim', 'SimResult']
 
-#: outcome words of ``chase sim``
-CAPTURED, UNREACHABLE, TIMEOUT = 'captured', 'unreachable', 'timeout'
 
 
 @dataclass(frozen=True)
@@ -83,20 +82,17 @@ def run_sim(world: World, config: PlannerConfig, chaser: Point, motion: Motion,
     ticks = [trace_tick(0, motion.position, pursuer.position, Status.IDLE,
                         [pursuer.position])]
     seconds: List[float] = []
-    outcome = TIMEOUT
+    outcome = Outcome.TIMEOUT
     for k in range(1, max_ticks + 1):
         sensed = motion.position
         t0 = clock()
         result = pursuer.tick(sensed)
         seconds.append(clock() - t0)
         ticks.append(trace_tick(k, sensed, result.position, result.status, result.moved))
-        if result.status is Status.CAPTURED:
-            outcome = CAPTURED
-            break
-        if result.status is Status.UNREACHABLE:
-            outcome = UNREACHABLE
+        if result.status in VERDICTS:
+            outcome = Outcome.of(result.status)
             break
         motion.step()
     trace = make_trace(config.method, config.chaser_step, getattr(motion, 'max_step', 0.0),
-                       config.capture_radius, robot_radius, outcome, ticks)
+                       config.capture_radius, robot_radius, outcome.value, ticks)
     return SimResult(trace, seconds)

@@ -12,11 +12,11 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""The planner's status words: one vocabulary for the core, the nodes, bags and tools."""
+"""The planner's status words and a chase's outcomes: one vocabulary for every part."""
 
 import enum
 
-__all__ = ['Status', 'VERDICTS']
+__all__ = ['Outcome', 'Status', 'VERDICTS']
 
 
 class Status(str, enum.Enum):
@@ -39,3 +39,20 @@ class Status(str, enum.Enum):
 
 #: the words that end a chase
 VERDICTS = (Status.CAPTURED, Status.UNREACHABLE)
+
+
+class Outcome(str, enum.Enum):
+    """How a whole chase ended: the ``outcome`` of ``chase sim`` and of a trace (fixed)."""
+
+    CAPTURED = 'captured'
+    UNREACHABLE = 'unreachable'
+    TIMEOUT = 'timeout'
+
+    def __str__(self) -> str:
+        return self.value
+
+    @classmethod
+    def of(cls, status: str) -> 'Outcome':
+        """Return the outcome a chase has when its last status word is ``status``."""
+        return {Status.CAPTURED: cls.CAPTURED, Status.UNREACHABLE: cls.UNREACHABLE}.get(
+            status, cls.TIMEOUT)
