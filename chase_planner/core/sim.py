@@ -28,7 +28,6 @@ from chase_planner.core.world import World
 __all__ = ['Outcome', 'run_sim', 'SimResult']
 
 
-
 @dataclass(frozen=True)
 class SimResult:
     """A finished run: the trace (fixed keys) and the per-tick planning times (seconds)."""
