@@ -31,7 +31,7 @@ from dataclasses import dataclass
 import pathlib
 import re
 import subprocess
-from typing import FrozenSet, Iterable, List, Optional, Sequence, Tuple
+from typing import Dict, FrozenSet, Iterable, List, Optional, Sequence, Tuple
 
 import pytest
 
@@ -47,9 +47,7 @@ BINARY_SUFFIXES = {'.png', '.mcap', '.jpg', '.jpeg', '.gif', '.pdf', '.db3', '.z
 #: (test_pending_exemptions_are_still_needed), so that it is deleted here as soon as it is fixed
 D = 'design'
 R = 'ru' 'le'
-PENDING = {
-    'docs/architecture.md': (f'({R}s 1-7 of {D} sec. 3)',),
-}
+PENDING: Dict[str, Tuple[str, ...]] = {}
 
 _DOC = r'(?:\[docs/design\.md\]\([^)\s]*\)|docs/design\.md)'
 _RULE_ID = r'\d+[a-z]?'

@@ -291,7 +291,7 @@ def test_descriptors_come_from_the_core_table(context):
 
 def _design_table(heading: str):
     """Return name -> row cells of the parameter table after ``heading`` in docs/design.md."""
-    text = (ROOT / 'docs' / 'design.md').read_text(encoding='utf-8')
+    text = (ROOT / 'docs/design.md').read_text(encoding='utf-8')
     rows = {}
     lines = text[text.index(heading):].splitlines()[1:]
     start = next(i for i, line in enumerate(lines) if line.startswith('| name'))
