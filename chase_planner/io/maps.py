@@ -175,7 +175,13 @@ def load_map(path: Union[str, Path]) -> MapData:
         obj = json.loads(text, parse_constant=lambda c: float(c))
     except ValueError as exc:
         raise MapError(f'{p}: not valid JSON: {exc}') from None
-    return parse_map(obj, str(p))
+    except RecursionError:
+        raise MapError(f'{p}: JSON nested too deeply to read (a GeoJSON map needs a few '
+                       'levels)') from None
+    try:
+        return parse_map(obj, str(p))
+    except RecursionError:
+        raise MapError(f'{p}: a member is nested too deeply to be a GeoJSON map') from None
 
 
 def maps_dir() -> Path:
