@@ -16,6 +16,7 @@
 
 import math
 from pathlib import Path as FsPath
+import threading
 
 from chase_planner.core.geometry import dist, step_towards
 from chase_planner.core.pursuit import Pursuer
@@ -370,3 +371,27 @@ def test_exception_while_publishing_is_caught(probe, monkeypatch):
     assert probe.spin_until(lambda: planner.counts['tick_errors'] >= 5)
     monkeypatch.undo()
     assert probe.spin_until(lambda: 'CAPTURED' in probe.words())
+
+
+def test_ticks_go_on_while_the_new_world_is_built(probe, monkeypatch):
+    """Obstacles are checked and built off the tick path; the World swaps in when ready."""
+    from chase_planner.ros import world_builder
+    started, gate = threading.Event(), threading.Event()
+    real = world_builder.World
+
+    def slow_world(polygons, radius):
+        started.set()
+        gate.wait(20.0)
+        return real(polygons, radius)
+
+    monkeypatch.setattr(world_builder, 'World', slow_world)
+    planner = probe.planner(tick_rate=50.0)
+    probe.obstacle_pub.publish(obstacle_msg(1, [(10, -1), (12, -1), (12, 1), (10, 1)]))
+    assert probe.spin_until(started.is_set)
+    ticks = planner.counts['ticks']
+    assert probe.spin_until(lambda: planner.counts['ticks'] >= ticks + 10)
+    assert planner.world.empty and not planner.obstacles_settled   # still the old World
+    gate.set()
+    assert probe.spin_until(lambda: planner.obstacles_settled)
+    assert planner.world.obstacles[0].equals(box(10, -1, 12, 1))
+    assert planner.obstacle_ids == [1]

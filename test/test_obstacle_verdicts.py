@@ -17,7 +17,7 @@
 import json
 import math
 
-from chase_planner.core.obstacles import ObstacleError, ObstacleStore
+from chase_planner.core.obstacles import MAX_PIECES, MAX_VERTICES, ObstacleError, ObstacleStore
 from chase_planner.errors import MapError
 from chase_planner.io.maps import load_map
 from chase_planner.ros import conversions as conv
@@ -26,6 +26,19 @@ from ros_helpers import obstacle_msg
 from shapely.ops import unary_union
 
 NAN, INF = math.nan, math.inf
+
+
+def star(p: int, q: int):
+    """Return the star polygon {p/q}: a ring that crosses itself p * (q - 1) times."""
+    return [(math.cos(2 * math.pi * q * m / p), math.sin(2 * math.pi * q * m / p))
+            for m in range(p)]
+
+
+STAR = star(41, 20)      # make_valid cuts it into 410 pieces
+assert MAX_PIECES < 410
+N = MAX_VERTICES + 1
+MANY = [(math.cos(2 * math.pi * k / N), math.sin(2 * math.pi * k / N))
+        for k in range(MAX_VERTICES + 1)]
 
 #: outline -> (verdict, detail): rejected with the reason's words, or the parts kept
 CASES = [
@@ -38,9 +51,12 @@ CASES = [
     ([(0, 0), (1, 1), (2, 2)], ('rejected', 'make_valid leaves no area')),
     ([(0, 0), (2, 2), (2, 0), (0, 2)], ('repaired', 2)),
     ([(0, 0), (4, 0), (4, 4), (0, 4), (0, 0)], ('ok', 1)),
+    (star(31, 15), ('repaired', 218)),
+    (STAR, ('rejected', f'more than {MAX_PIECES}')),
+    (MANY, ('rejected', f'more than the {MAX_VERTICES}')),
 ]
 IDS = ['square', 'nan', 'inf', 'two', 'two-closed', 'duplicates', 'collinear', 'bow-tie',
-       'closed']
+       'closed', 'star-218', 'star-410', 'too-many-vertices']
 
 
 def reason(exc: Exception) -> str:

@@ -25,7 +25,9 @@ replay). So one polygon gets one verdict wherever it comes from:
 - rings that do not make a valid polygon (a self-intersection, a bow-tie): repaired with
   ``make_valid`` into their polygonal parts (never ``buffer(0)``, which drops lobes) and
   reported as repaired;
-- nothing with an area left: rejected.
+- nothing with an area left: rejected;
+- more than ``MAX_VERTICES`` vertices, or more than ``MAX_PIECES`` pieces after the repair:
+  rejected (this bounds the work one obstacle can cost a node).
 
 Finiteness is checked before any geometry is built (shapely takes a NaN point as free space).
 A rejection raises :class:`ObstacleError`; the caller keeps its last valid set.
@@ -43,12 +45,18 @@ from shapely.geometry import LineString, Polygon
 from shapely.geometry.base import BaseGeometry
 from shapely.ops import split, unary_union
 
-__all__ = ['ObstacleError', 'ObstacleStore', 'obstacle_pieces', 'polygons_from_rings',
-           'polygons_of', 'split_holes', 'union_matches']
+__all__ = ['MAX_PIECES', 'MAX_VERTICES', 'ObstacleError', 'ObstacleStore', 'obstacle_pieces',
+           'polygons_from_rings', 'polygons_of', 'split_holes', 'union_matches']
 
 _LOG = logging.getLogger(__name__)
 
 Ring = Sequence[Sequence[float]]
+
+#: the most vertices one obstacle (all its rings) may have; bounds the work per message
+MAX_VERTICES = 200_000
+#: the most pieces ``make_valid`` may split one obstacle into (a ring crossing itself
+#: everywhere gives thousands)
+MAX_PIECES = 256
 
 
 class ObstacleError(ValueError):
@@ -101,16 +109,25 @@ def polygons_from_rings(rings: Sequence[Ring], name: str) -> Tuple[Tuple[Polygon
         (further coordinates, such as a GeoJSON altitude, are ignored; closed or not)
     :param name: how messages name the obstacle, e.g. ``obstacle 3`` or
         ``map.geojson: feature 3 (id 'rock')``
-    :raises ObstacleError: a bad vertex, a degenerate ring, or no area left after repair
+    :raises ObstacleError: a bad vertex, a degenerate ring, no area left after repair, or more
+        than ``MAX_VERTICES`` vertices or ``MAX_PIECES`` repaired pieces
     """
     if not isinstance(rings, (list, tuple)) or not rings:
         raise ObstacleError(f'{name} rejected: a polygon needs at least an exterior ring')
+    count = sum(len(r) if isinstance(r, (list, tuple)) else 0 for r in rings)
+    if count > MAX_VERTICES:
+        raise ObstacleError(f'{name} rejected: {count} vertices, more than the {MAX_VERTICES} '
+                            'an obstacle may have (simplify it)')
     checked = [_ring(r, f'{name} ring {j}' if j else name) for j, r in enumerate(rings)]
     poly = Polygon(checked[0], checked[1:])
     if poly.is_valid and poly.area > 0.0:
         return (poly,), False
     reason = shapely.is_valid_reason(poly)
     parts = tuple(polygons_of(shapely.make_valid(poly)))
+    if len(parts) > MAX_PIECES:
+        raise ObstacleError(f'{name} rejected: not a valid polygon ({reason}) and make_valid '
+                            f'splits it into {len(parts)} pieces, more than {MAX_PIECES} '
+                            '(redraw the ring without crossings)')
     if not parts:
         raise ObstacleError(f'{name} rejected: not a usable polygon ({reason}) and make_valid '
                             'leaves no area')

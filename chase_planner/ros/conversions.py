@@ -230,6 +230,20 @@ def obstacle_from_msg(msg: PolygonInstanceStamped, frame_id: str
     return oid, polygons, repaired
 
 
+def obstacle_points(msg: PolygonInstanceStamped, frame_id: str
+                    ) -> Tuple[int, List[Tuple[float, float]]]:
+    """
+    Return ``(id, vertices)`` of one obstacle message (no vertices: remove the id).
+
+    The vertices are checked later, by :func:`chase_planner.core.obstacles.polygons_from_rings`.
+
+    :raises BadInput: the message is in another frame
+    """
+    oid = int(msg.polygon.id)
+    check_frame(msg.header.frame_id, frame_id, f'obstacle {oid}')
+    return oid, [(p.x, p.y) for p in msg.polygon.polygon.points]
+
+
 def apply_obstacle(store: ObstacleStore, msg: PolygonInstanceStamped, frame_id: str
                    ) -> Optional[str]:
     """
@@ -241,10 +255,9 @@ def apply_obstacle(store: ObstacleStore, msg: PolygonInstanceStamped, frame_id: 
     :return: a log line when the polygon was repaired, else None
     :raises BadInput: the message was rejected (the set is unchanged)
     """
-    oid = int(msg.polygon.id)
-    check_frame(msg.header.frame_id, frame_id, f'obstacle {oid}')
+    oid, points = obstacle_points(msg, frame_id)
     try:
-        return store.apply(oid, [(p.x, p.y) for p in msg.polygon.polygon.points])
+        return store.apply(oid, points)
     except ObstacleError as exc:
         raise BadInput('obstacle', str(exc)) from None
 

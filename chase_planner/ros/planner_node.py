@@ -37,6 +37,7 @@ from chase_planner.ros import qos
 from chase_planner.ros.params import load_map_param, ParamError, ParameterSet
 from chase_planner.ros.params_topic import make_params_publisher
 from chase_planner.ros.spin import spin_node
+from chase_planner.ros.world_builder import WorldBuilder
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import PolygonInstanceStamped, PoseStamped
 from nav_msgs.msg import Path
@@ -73,11 +74,12 @@ class PlannerNode(Node):
                                         check=self._check_params, on_change=self._on_params,
                                         defaults=self._map_defaults, first=('map_file',))
             p = self._params.value
-            self._store = ObstacleStore()
-            self._store.set_map(self._map.polygons())
-            self._world = World(self._store.polygons(), p.robot_radius)
-            self._world_version = self._store.version
-            self._world_radius = p.robot_radius
+            store = ObstacleStore()
+            store.set_map(self._map.polygons())
+            self._world = World(store.polygons(), p.robot_radius)
+            self._world_version = 0           # grows with every World swapped in
+            self._ids: Tuple[int, ...] = ()
+            map_size = len(store)
             try:
                 self._pursuer = Pursuer(self._world, p.config, start=p.start)
             except ValueError as exc:
@@ -85,6 +87,7 @@ class PlannerNode(Node):
         except BaseException:
             self.destroy_node()
             raise
+        self._builder = WorldBuilder(store, p.robot_radius)
         self._pending_map: Optional[Tuple[str, MapData]] = None
         self._target: Optional[Point] = None
         self._target_time: Optional[Time] = None
@@ -125,7 +128,7 @@ class PlannerNode(Node):
         self._set_status(Status.IDLE.value)
         self.get_logger().info(
             f'planning with {p.method} at {p.tick_rate:g} Hz, step {p.chaser_step:g} m, '
-            f'{len(self._store)} map obstacle(s), frame {p.frame_id!r}')
+            f'{map_size} map obstacle(s), frame {p.frame_id!r}')
 
     # --- state the tests and tools read ---------------------------------------------------
 
@@ -152,7 +155,7 @@ class PlannerNode(Node):
     @property
     def obstacle_ids(self) -> List[int]:
         """Return the ids of the obstacles received on the obstacles topic."""
-        return self._store.ids()
+        return list(self._ids)
 
     @property
     def status(self) -> Optional[str]:
@@ -182,7 +185,9 @@ class PlannerNode(Node):
             else:
                 data = load_map_param(new.map_file)
             self._pending_map = None
-            self._store.set_map(data.polygons())
+            self._builder.set_map(data.polygons())
+        if new.robot_radius != old.robot_radius:
+            self._builder.set_radius(new.robot_radius)
         if new.config != self._pursuer.config:
             self._pursuer.set_config(new.config)
         if new.tick_rate != old.tick_rate:
@@ -218,14 +223,12 @@ class PlannerNode(Node):
 
     def _on_obstacle(self, msg: PolygonInstanceStamped) -> None:
         try:
-            note = conv.apply_obstacle(self._store, msg, self.params.frame_id)
+            oid, points = conv.obstacle_points(msg, self.params.frame_id)
         except conv.BadInput as exc:
             self._counts['rejected_obstacles'] += 1
             self.get_logger().warning(f'{exc}; keeping the last valid obstacle set')
             return
-        if note:
-            self._counts['repaired_obstacles'] += 1
-            self.get_logger().warning(note)
+        self._builder.apply(oid, points)  # checked, repaired and built off the tick path
 
     def _fresh_target(self, now: Time) -> Optional[Point]:
         if self._target is None or self._target_time is None:
@@ -236,18 +239,31 @@ class PlannerNode(Node):
     # --- the tick -------------------------------------------------------------------------
 
     def _update_world(self) -> None:
-        p = self.params
-        if self._store.version == self._world_version and p.robot_radius == self._world_radius:
-            return
-        self._world_version, self._world_radius = self._store.version, p.robot_radius
-        try:
-            world = World(self._store.polygons(), p.robot_radius)
-        except Exception as exc:  # noqa: B902  (GEOS errors must not stop the node)
-            self._counts['world_errors'] += 1
-            self.get_logger().error(f'obstacle set not usable, keeping the last one: {exc!r}')
-            return
-        self._pursuer.set_world(world)
-        self._world = world
+        """Swap in the World the builder finished, and report what the updates did."""
+        counter = {'rejected': 'rejected_obstacles', 'repaired': 'repaired_obstacles',
+                   'world_error': 'world_errors'}
+        for update in self._builder.take():
+            for event in update.events:
+                self._counts[counter[event.kind]] += 1
+                log = self.get_logger()
+                (log.error if event.kind == 'world_error' else log.warning)(event.text)
+            self._ids = update.ids
+            if update.world is not None:
+                self._pursuer.set_world(update.world)
+                self._world = update.world
+                self._world_version += 1
+
+    @property
+    def obstacles_settled(self) -> bool:
+        """Return True when every obstacle update received is in the World it plans with."""
+        return self._builder.idle
+
+    def destroy_node(self) -> None:
+        """Stop the World builder, then destroy the node."""
+        builder = getattr(self, '_builder', None)
+        if builder is not None:
+            builder.close()
+        super().destroy_node()
 
     def _on_tick(self) -> None:
         start = time.perf_counter()

@@ -1,0 +1,174 @@
+# Copyright 2026 chase_planner developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Obstacle updates and World builds off the tick path, on one worker thread.
+
+A node hands every obstacle update (a map's polygons, a topic message's vertices, a new robot
+radius) to :class:`WorldBuilder` and goes on ticking with the World it has. The worker applies
+the pending updates to the :class:`~chase_planner.core.obstacles.ObstacleStore` in the order
+they came (validation and ``make_valid`` repair included), builds one World for all of them and
+leaves it, with what each update did, for the next tick to :meth:`~WorldBuilder.take`. Shapely
+releases the GIL for its geometry work, so a big or broken polygon costs the ticks nothing but
+the wait for the new World. No rclpy here.
+"""
+
+from dataclasses import dataclass
+import logging
+import threading
+from typing import Callable, List, Optional, Sequence, Tuple
+
+from chase_planner.core.obstacles import ObstacleError, ObstacleStore
+from chase_planner.core.world import World
+from shapely.geometry import Polygon
+
+__all__ = ['Event', 'Update', 'WorldBuilder']
+
+_LOG = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class Event:
+    """
+    What one update did.
+
+    :param kind: ``rejected``, ``repaired`` or ``world_error``
+    :param text: the one-line message
+    """
+
+    kind: str
+    text: str
+
+
+@dataclass(frozen=True)
+class Update:
+    """
+    A finished build: the World (None when it could not be built) and the updates' events.
+
+    :param world: the new World, or None (keep the last one)
+    :param version: the store version it was built from
+    :param ids: the ids of the topic obstacles in it
+    :param events: what the updates did, in order
+    """
+
+    world: Optional[World]
+    version: int
+    ids: Tuple[int, ...]
+    events: Tuple[Event, ...]
+
+
+class WorldBuilder:
+    """
+    Keep the obstacle set and build Worlds from it on a worker thread.
+
+    :param store: the obstacle set (owned by the builder from now on)
+    :param radius: the robot radius the obstacles are inflated by
+    :param build: makes a World from polygons and a radius (tests slow it down)
+    """
+
+    def __init__(self, store: ObstacleStore, radius: float,
+                 build: Optional[Callable[[Sequence[Polygon], float], World]] = None) -> None:
+        self._store = store
+        self._radius = radius
+        self._build = build or (lambda polygons, r: World(polygons, r))
+        self._built: Tuple[int, float] = (store.version, radius)
+        self._pending: List[Callable[[], Optional[Event]]] = []
+        self._done: List[Update] = []
+        self._cv = threading.Condition()
+        self._busy = False
+        self._stop = False
+        self._thread = threading.Thread(target=self._run, name='world_builder', daemon=True)
+        self._thread.start()
+
+    # --- the node's side ----------------------------------------------------------------
+
+    def set_map(self, polygons: Sequence[Polygon]) -> None:
+        """Replace the map's polygons."""
+        self._submit(lambda: self._store.set_map(polygons))
+
+    def apply(self, oid: int, points: Sequence[Sequence[float]]) -> None:
+        """Upsert (or, with no points, remove) one topic obstacle."""
+        def update() -> Optional[Event]:
+            try:
+                note = self._store.apply(oid, points)
+            except ObstacleError as exc:
+                return Event('rejected', f'{exc}; keeping the last valid obstacle set')
+            return Event('repaired', note) if note else None
+        self._submit(update)
+
+    def set_radius(self, radius: float) -> None:
+        """Inflate by another robot radius from the next build on."""
+        def update() -> None:
+            self._radius = radius
+        self._submit(update)
+
+    def take(self) -> List[Update]:
+        """Return the builds finished since the last call (oldest first)."""
+        with self._cv:
+            done, self._done = self._done, []
+        return done
+
+    @property
+    def idle(self) -> bool:
+        """Return True when no update is pending, being built or waiting to be taken."""
+        with self._cv:
+            return not self._pending and not self._busy and not self._done
+
+    def close(self) -> None:
+        """Stop the worker (pending updates are dropped)."""
+        with self._cv:
+            self._stop = True
+            self._cv.notify()
+        self._thread.join(timeout=5.0)
+
+    # --- the worker -----------------------------------------------------------------------
+
+    def _submit(self, update: Callable[[], Optional[Event]]) -> None:
+        with self._cv:
+            self._pending.append(update)
+            self._cv.notify()
+
+    def _run(self) -> None:
+        while True:
+            with self._cv:
+                while not self._pending and not self._stop:
+                    self._cv.wait()
+                if self._stop:
+                    return
+                updates, self._pending = self._pending, []
+                self._busy = True
+            try:
+                result = self._step(updates)
+            except Exception as exc:  # noqa: B902  (the worker must survive anything)
+                result = Update(None, self._store.version, tuple(self._store.ids()),
+                                (Event('world_error', f'obstacle update failed: {exc!r}'),))
+            with self._cv:
+                if result is not None:
+                    self._done.append(result)
+                self._busy = False
+
+    def _step(self, updates: List[Callable[[], Optional[Event]]]) -> Optional[Update]:
+        events = [e for e in (u() for u in updates) if e is not None]
+        key = (self._store.version, self._radius)
+        world = None
+        if key != self._built:
+            self._built = key
+            try:
+                world = self._build(self._store.polygons(), self._radius)
+            except Exception as exc:  # noqa: B902  (GEOS errors must not stop the node)
+                events.append(Event('world_error', 'obstacle set not usable, keeping the last '
+                                    f'one: {exc!r}'))
+        if world is None and not events:
+            return None
+        return Update(world, key[0], tuple(self._store.ids()), tuple(events))
