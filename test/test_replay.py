@@ -12,10 +12,18 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""``chase replay``: every committed bag is reproduced by the current core."""
+"""
+``chase replay``: every committed sample bag is reproduced by the current core.
+
+The samples are named here, never found by listing ``bags/``: what a user records there
+(``make demo``, a recorder run) is theirs, ignored by git and never read by the tests.
+"""
 
 import json
 from pathlib import Path
+import shutil
+import subprocess
+from typing import List
 
 from chase_planner import cli
 from chase_planner.commands.replay import replay_bag
@@ -23,17 +31,58 @@ from chase_planner.io.bag import bag_topics, BagWriter, read_messages, typestore
 import pytest
 from rosbags.typesys.stores.ros2_jazzy import std_msgs__msg__String as String
 
-BAGS = Path(__file__).resolve().parent.parent / 'bags'
-SAMPLES = sorted(p for p in BAGS.iterdir() if (p / 'metadata.yaml').is_file())
+ROOT = Path(__file__).resolve().parent.parent
+BAGS = ROOT / 'bags'
+#: the committed sample bags: each scenario chased with each of the paper's two methods
+SAMPLE_NAMES = tuple(f'{scenario}-{method}' for scenario in ('pendulum', 'enclosure')
+                     for method in ('shortest_leap', 'iterative_recovery'))
+
+
+def sample_bags(bags: Path = BAGS) -> List[Path]:
+    """Return the committed sample bags under ``bags``, whatever else lies there."""
+    return [bags / name for name in SAMPLE_NAMES]
+
+
+SAMPLES = sample_bags()
 
 
 def test_the_samples_are_committed():
-    names = {p.name for p in SAMPLES}
-    for scenario in ('pendulum', 'enclosure'):
-        for method in ('shortest_leap', 'iterative_recovery'):
-            assert f'{scenario}-{method}' in names
     for p in SAMPLES:
+        assert (p / 'metadata.yaml').is_file(), p
         assert sum(f.stat().st_size for f in p.iterdir()) < 300_000, p
+
+
+def test_a_users_bags_are_not_samples(tmp_path):
+    """A demo run and the README's recorder run under bags/ change nothing for the tests."""
+    for name in SAMPLE_NAMES:
+        shutil.copytree(BAGS / name, tmp_path / name)
+    for stray in ('demo-pendulum-shortest_leap-20261214T172501Z', 'run1',
+                  '2026-12-14T16-40-05Z'):
+        shutil.copytree(BAGS / SAMPLE_NAMES[0], tmp_path / stray)
+    assert sample_bags(tmp_path) == [tmp_path / name for name in SAMPLE_NAMES]
+
+
+def _git(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run(['git', '-C', str(ROOT), *args], capture_output=True, text=True,
+                          timeout=30)
+
+
+def test_the_samples_are_the_tracked_bags():
+    """Every bag git tracks is a sample, and a user's runs under bags/ are ignored by git."""
+    try:
+        tracked = _git('ls-files', 'bags')
+    except (OSError, subprocess.TimeoutExpired):
+        pytest.skip('git is not available')
+    if tracked.returncode != 0:
+        pytest.skip('not a git checkout')
+    bags = {Path(f).parts[1] for f in tracked.stdout.split() if f.endswith('/metadata.yaml')}
+    assert bags == set(SAMPLE_NAMES)
+    user_runs = ['bags/run1/run1.mcap', 'bags/demo-pendulum-shortest_leap-20261214T172501Z.png',
+                 'bags/2026-12-14T16-40-05Z/metadata.yaml']
+    ignored = _git('check-ignore', '--no-index', *user_runs)
+    assert ignored.stdout.split() == user_runs, ignored.stderr
+    samples = [f'bags/{name}/metadata.yaml' for name in SAMPLE_NAMES]
+    assert _git('check-ignore', '--no-index', *samples).stdout == ''
 
 
 @pytest.mark.parametrize('bag', SAMPLES, ids=[p.name for p in SAMPLES])
