@@ -166,7 +166,7 @@ def plot_bag(bag: str, path: str, title: Optional[str] = None,
     :param title: figure title
     :param size: width and height in pixels
     """
-    from chase_planner.io.bag import load_run, obstacle_polygons, trace_from_run
+    from chase_planner.io.run import load_run, obstacle_polygons, trace_from_run
 
     run = load_run(bag)
     trace = trace_from_run(run)

@@ -18,7 +18,8 @@ import json
 import struct
 
 from chase_planner import cli
-from chase_planner.io.bag import BagWriter, load_run, make_qos, trace_from_run, typestore
+from chase_planner.io.bag import BagWriter, make_qos, typestore
+from chase_planner.io.run import load_run, trace_from_run
 from PIL import Image
 import pytest
 from rosbags.typesys.stores.ros2_jazzy import (

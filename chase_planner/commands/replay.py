@@ -95,7 +95,7 @@ def replay_bag(path: str, tolerance: float = TOLERANCE) -> ReplayResult:
     """
     from chase_planner.core.pursuit import Pursuer
     from chase_planner.core.world import World
-    from chase_planner.io.bag import load_run
+    from chase_planner.io.run import load_run
     from chase_planner.ros import conversions as conv
 
     run = load_run(path)

@@ -1,0 +1,232 @@
+# Copyright 2026 chase_planner developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+A recorded chase: the chase topics of a bag, decoded.
+
+:func:`load_run` finds the planner's topics (in whatever namespace they were recorded) and
+decodes them into a :class:`Run`; :func:`trace_from_run` turns a run into a trace for plotting,
+:func:`obstacle_polygons` gives its final obstacle set. The container itself (reading, writing,
+repairing the MCAP file) is :mod:`chase_planner.io.bag`.
+"""
+
+import dataclasses
+import json
+import logging
+import os
+from typing import Any, Dict, Iterable, List, Optional, Tuple
+
+from chase_planner.io.bag import bag_topics, BagError, read_messages
+
+__all__ = ['Run', 'Stamped', 'find_topic', 'load_run', 'obstacle_polygons', 'trace_from_run']
+
+logger = logging.getLogger(__name__)
+
+
+def find_topic(topics: Iterable[str], relative: str) -> Optional[str]:
+    """Return the topic whose name is ``relative`` in some namespace, e.g. ``/ns/chase/status``."""
+    for name in topics:
+        if name == '/' + relative or name.endswith('/' + relative):
+            return name
+    return None
+
+
+def _stamp_ns(header: Any) -> int:
+    return int(header.stamp.sec) * 1_000_000_000 + int(header.stamp.nanosec)
+
+
+@dataclasses.dataclass(frozen=True)
+class Stamped:
+    """
+    One recorded item.
+
+    :param log_ns: the recorder's log time (ns)
+    :param stamp_ns: the message header stamp (ns), 0 for messages without a header
+    :param value: the payload: a point, a status word, a decoded message, a polyline
+    :param msg: the decoded message (poses only)
+    """
+
+    log_ns: int
+    stamp_ns: int
+    value: Any
+    msg: Any = None
+
+
+@dataclasses.dataclass
+class Run:
+    """
+    The chase topics of a bag, decoded (each list in log-time order).
+
+    :param params: the planner's first effective parameters from ``chase/params`` (or None)
+    :param cmd: ``chaser/cmd_pose``, one per planner tick, value (x, y)
+    :param targets: ``target/pose``, value (x, y)
+    :param statuses: ``chase/status``, value the status word
+    :param obstacles: ``obstacles``, value the decoded PolygonInstanceStamped
+    :param paths: ``chaser/path``, value the polyline
+    :param method: the planning method (from the params or the diagnostics)
+    :param param_changes: every ``chase/params`` message, value the parameters
+    """
+
+    params: Optional[Dict[str, Any]]
+    cmd: List[Stamped]
+    targets: List[Stamped]
+    statuses: List[Stamped]
+    obstacles: List[Stamped]
+    paths: List[Stamped]
+    method: Optional[str] = None
+    param_changes: List[Stamped] = dataclasses.field(default_factory=list)
+
+    def status_at(self, log_ns: int) -> Optional[str]:
+        """Return the last status word logged at or before ``log_ns``."""
+        word = None
+        for s in self.statuses:
+            if s.log_ns > log_ns:
+                break
+            word = s.value
+        return word
+
+
+def load_run(path: 'os.PathLike[str] | str') -> Run:
+    """
+    Read the chase topics of a bag (recorded in any namespace).
+
+    :param path: the bag directory
+    :raises BagError: not a readable bag, or no ``chaser/cmd_pose`` in it
+    """
+    topics = bag_topics(path)
+    names = {rel: find_topic(topics, rel) for rel in (
+        'chaser/cmd_pose', 'target/pose', 'chase/status', 'obstacles', 'chaser/path',
+        'chase/params', 'diagnostics')}
+    if names['chaser/cmd_pose'] is None:
+        raise BagError(f'{path}: no chaser/cmd_pose topic; not a chase recording')
+    by_topic = {v: k for k, v in names.items() if v is not None}
+    run = Run(None, [], [], [], [], [])
+    for m in read_messages(path, list(by_topic)):
+        rel = by_topic[m.topic]
+        msg = m.decode()
+        if rel in ('chaser/cmd_pose', 'target/pose'):
+            p = msg.pose.position
+            item = Stamped(m.timestamp, _stamp_ns(msg.header), (float(p.x), float(p.y)), msg)
+            (run.cmd if rel == 'chaser/cmd_pose' else run.targets).append(item)
+        elif rel == 'chase/status':
+            run.statuses.append(Stamped(m.timestamp, 0, msg.data))
+        elif rel == 'obstacles':
+            run.obstacles.append(Stamped(m.timestamp, _stamp_ns(msg.header), msg))
+        elif rel == 'chaser/path':
+            pts = [(float(q.pose.position.x), float(q.pose.position.y)) for q in msg.poses]
+            run.paths.append(Stamped(m.timestamp, _stamp_ns(msg.header), pts))
+        elif rel == 'chase/params':
+            try:
+                values = json.loads(msg.data)
+            except ValueError:
+                logger.warning('%s: chase/params is not JSON; ignored', path)
+                continue
+            run.param_changes.append(Stamped(m.timestamp, 0, values))
+            if run.params is None:
+                run.params = values
+        elif rel == 'diagnostics' and run.method is None:
+            for status in msg.status:
+                for kv in status.values:
+                    if kv.key == 'method':
+                        run.method = kv.value
+    if run.params and run.params.get('method'):
+        run.method = run.params['method']
+    return run
+
+
+def obstacle_polygons(run: Run) -> List[Any]:
+    """Return the final obstacle set of a run (upsert by id, an empty polygon removes it)."""
+    from shapely.geometry import Polygon
+    from shapely.validation import make_valid
+
+    by_id: Dict[int, Any] = {}
+    for item in run.obstacles:
+        msg = item.value
+        pts = [(float(p.x), float(p.y)) for p in msg.polygon.polygon.points]
+        if len(pts) < 3:
+            by_id.pop(int(msg.polygon.id), None)
+            continue
+        poly = Polygon(pts)
+        if not poly.is_valid:
+            poly = make_valid(poly)
+        by_id[int(msg.polygon.id)] = poly
+    out: List[Any] = []
+    for oid in sorted(by_id):
+        g = by_id[oid]
+        out.extend(getattr(g, 'geoms', [g]))
+    return [g for g in out if g.geom_type == 'Polygon' and not g.is_empty]
+
+
+def _moved(prev: Tuple[float, float], cur: Tuple[float, float],
+           path: Optional[List[Tuple[float, float]]]) -> List[List[float]]:
+    """Return the polyline travelled in one tick: the tick's path up to the command pose."""
+    if path:
+        for i, q in enumerate(path):
+            if abs(q[0] - cur[0]) <= 1e-9 and abs(q[1] - cur[1]) <= 1e-9:
+                pts = path[:i + 1]
+                if abs(pts[0][0] - prev[0]) > 1e-9 or abs(pts[0][1] - prev[1]) > 1e-9:
+                    pts = [prev] + pts
+                return [list(p) for p in pts]
+    return [list(prev), list(cur)]
+
+
+def trace_from_run(run: Run) -> Dict[str, Any]:
+    """
+    Return a trace (design sec. 4 keys) of a recorded run, for plotting.
+
+    Tick ``k`` is the ``k``-th ``chaser/cmd_pose``; its target is the last target logged
+    before it, its state the last status word logged before the next tick. Ticks before the
+    first target (IDLE) and after CAPTURED or UNREACHABLE (holds) are left out, so the tick
+    count is that of the chase.
+    """
+    params = run.params or {}
+    if 'start_x' in params and 'start_y' in params:
+        start = (float(params['start_x']), float(params['start_y']))
+    else:
+        start = run.cmd[0].value
+    paths = {p.stamp_ns: p.value for p in run.paths}
+    first_target = run.targets[0].value if run.targets else start
+    ticks = [{'tick': 0, 'target': list(first_target), 'chaser': list(start), 'state': 'IDLE',
+              'moved': [list(start)]}]
+    ti = 0
+    target = None
+    prev = start
+    for k, c in enumerate(run.cmd, 1):
+        while ti < len(run.targets) and run.targets[ti].log_ns <= c.log_ns:
+            target = run.targets[ti].value
+            ti += 1
+        # the planner publishes the status word after the command pose of the same tick
+        until = run.cmd[k].log_ns - 1 if k < len(run.cmd) else 2 ** 63 - 1
+        ticks.append({'tick': k, 'target': list(target or first_target), 'chaser': list(c.value),
+                      'state': run.status_at(until) or 'IDLE',
+                      'moved': _moved(prev, c.value, paths.get(c.stamp_ns))})
+        prev = c.value
+    # ticks before the first target (IDLE holds) and after the verdict (holds) are left out
+    first = next((i for i, t in enumerate(ticks) if i and t['state'] != 'IDLE'), len(ticks))
+    ticks = ticks[:1] + ticks[first:]
+    for i, t in enumerate(ticks):
+        t['tick'] = i
+    ticks[0]['target'] = ticks[1]['target'] if len(ticks) > 1 else ticks[0]['target']
+    end = next((i for i, t in enumerate(ticks) if t['state'] in ('CAPTURED', 'UNREACHABLE')),
+               None)
+    if end is not None:
+        ticks = ticks[:end + 1]
+    last = ticks[-1]['state']
+    outcome = {'CAPTURED': 'captured', 'UNREACHABLE': 'unreachable'}.get(last, 'timeout')
+    step = None
+    if 'chaser_speed' in params and params.get('tick_rate'):
+        step = float(params['chaser_speed']) / float(params['tick_rate'])
+    return {'method': run.method or 'unknown', 'chaser_step': step, 'target_step': None,
+            'capture_radius': params.get('capture_radius'),
+            'robot_radius': params.get('robot_radius'), 'outcome': outcome, 'ticks': ticks}
