@@ -25,11 +25,12 @@ import shutil
 import subprocess
 from typing import List
 
+from bag_helpers import moves, rewrite_bag, stamp_ns, target_matched_late, with_params
 from chase_planner import cli
 from chase_planner.commands.replay import replay_bag
 from chase_planner.io.bag import bag_topics, BagWriter, read_messages, typestore
+from chase_planner.io.run import load_run
 import pytest
-from rosbags.typesys.stores.ros2_jazzy import std_msgs__msg__String as String
 
 ROOT = Path(__file__).resolve().parent.parent
 BAGS = ROOT / 'bags'
@@ -97,18 +98,9 @@ def test_replay_reproduces_recorded_cmd_pose(bag, capsys):
 
 def _doctored(src: Path, dst: Path, **changes) -> None:
     """Copy a bag with some recorded planner parameters changed."""
-    conns = bag_topics(src)
-    w = BagWriter(dst)
-    out = {t: w.add_topic(t, c.msgtype, c.ext.offered_qos_profiles) for t, c in conns.items()}
-    for m in read_messages(src):
-        data = m.data
-        if m.topic.endswith('chase/params'):
-            values = json.loads(m.decode().data)
-            values.update(changes)
-            data = bytes(typestore().serialize_cdr(String(data=json.dumps(values)),
-                                                   'std_msgs/msg/String'))
-        w.write(out[m.topic], m.timestamp, data)
-    w.close()
+    def edit(topic, log_ns, msg):
+        return log_ns, (with_params(msg, changes) if topic.endswith('chase/params') else msg)
+    rewrite_bag(src, dst, edit)
 
 
 def test_replay_detects_a_changed_planner(tmp_path, capsys):
@@ -152,3 +144,108 @@ def test_replay_of_a_bag_recorded_mid_run_starts_from_its_first_command(tmp_path
     result = replay_bag(str(dst))
     assert any('mid-run' in n for n in result.notes)
     assert result.max_deviation < 0.5        # a pendulum flip or two at most, not metres
+
+
+PENDULUM = BAGS / 'pendulum-shortest_leap'
+
+
+def test_replay_of_a_bag_whose_target_record_starts_after_the_chase(tmp_path, capsys):
+    """The recorder received target/pose only after the chaser moved: those ticks are named."""
+    bag = tmp_path / 'late-target'
+    blind = target_matched_late(PENDULUM, bag, 3)
+    assert cli.main(['replay', str(bag)]) == 0
+    line = json.loads(capsys.readouterr().out)
+    assert line['reproduced'] is True and line['max_deviation'] <= 1e-6
+    # the moves without a target, and at most the next tick (the first pose may come late)
+    resynced = line['resynced_ticks']
+    assert resynced == list(range(blind[0], blind[0] + len(resynced)))
+    assert blind[-1] <= resynced[-1] <= blind[-1] + 1
+    assert line['ticks'] == len(load_run(bag).cmd) - len(resynced)
+    assert any(f'tick(s) {blind[0]}-{blind[-1]} moved the chaser before any target/pose' in n
+               and 'target/pose is recorded from' in n for n in line['notes']), line['notes']
+
+
+def test_replay_detects_a_changed_planner_in_a_bag_whose_target_record_starts_late(
+        tmp_path, capsys):
+    """Re-synchronising the first ticks does not hide a changed planner."""
+    bag = tmp_path / 'late-target-changed'
+    params = load_run(PENDULUM).params
+    target_matched_late(PENDULUM, bag, 3, chaser_speed=params['chaser_speed'] * 0.9)
+    assert cli.main(['replay', str(bag)]) == 1
+    line = json.loads(capsys.readouterr().out)
+    assert line['reproduced'] is False and line['max_deviation'] > 0.01
+
+
+@pytest.mark.parametrize('late', [0.06, 0.56, 2.0],
+                         ids=['one-tick', 'beyond-target-timeout', 'clock-2s-behind'])
+def test_replay_when_target_poses_reach_the_planner_late(tmp_path, late):
+    """
+    Poses stamped ``late`` s before they reached the planner (a loaded machine, a slow link).
+
+    A pose stamped before a tick may arrive after it, and one that looks older than
+    target_timeout by its stamp may have been fresh when it arrived: the planner measures the
+    age from the arrival.
+    """
+    run = load_run(PENDULUM)
+    assert run.params['tick_rate'] == 20.0 and run.params['target_timeout'] == 0.5
+    shift = int(late * 1e9)
+    bag = tmp_path / 'late'
+
+    def edit(topic, log_ns, msg):
+        if topic.endswith('target/pose'):
+            ns = stamp_ns(msg) - shift
+            msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(ns, 1_000_000_000)
+        return log_ns, msg
+    rewrite_bag(PENDULUM, bag, edit)
+    result = replay_bag(str(bag))
+    assert result.max_deviation <= 1e-6, result
+    assert result.ticks == len(run.cmd) and result.resynced == ()
+
+
+def test_replay_when_the_obstacles_are_logged_after_the_chase_began(tmp_path):
+    """A late-matched obstacles subscription logs the transient-local history late."""
+    run = load_run(PENDULUM)
+    late = run.cmd[moves(run)[-1] - 1].log_ns    # after the last move, wall long passed
+    bag = tmp_path / 'late-obstacles'
+
+    def edit(topic, log_ns, msg):
+        return (late if topic.endswith('/obstacles') else log_ns), msg
+    rewrite_bag(PENDULUM, bag, edit)
+    assert all(o.log_ns == late for o in load_run(bag).obstacles)
+    result = replay_bag(str(bag))
+    assert result.max_deviation <= 1e-6, result
+    assert result.resynced == ()
+
+
+def _namespaced(src: Path, dst: Path, namespaces: List[str], stray: str = '') -> None:
+    """Copy a bag with its topics under each of ``namespaces``, and a ``stray`` topic first."""
+    conns = bag_topics(src)
+    w = BagWriter(dst)
+    if stray:   # another robot's target, far away, recorded first
+        other = w.add_topic(stray, 'geometry_msgs/msg/PoseStamped')
+    out = {(ns, t): w.add_topic(ns + t, c.msgtype, c.ext.offered_qos_profiles)
+           for ns in namespaces for t, c in conns.items()}
+    for m in read_messages(src):
+        for ns in namespaces:
+            w.write(out[ns, m.topic], m.timestamp, m.data)
+        if stray and m.topic == '/target/pose':
+            msg = m.decode()
+            msg.pose.position.x += 40.0
+            w.write(other, m.timestamp + 1, bytes(typestore().serialize_cdr(msg, m.msgtype)))
+    w.close()
+
+
+def test_replay_reads_the_planners_namespace_only(tmp_path, capsys):
+    """Topics of the same name in another namespace belong to another robot."""
+    bag = tmp_path / 'robot1'
+    _namespaced(PENDULUM, bag, ['/robot1'], stray='/target/pose')
+    run = load_run(bag)
+    assert run.params['node'] == '/planner' and len(run.targets) == len(load_run(PENDULUM).targets)
+    assert all(t.value[0] < 20.0 for t in run.targets)
+    assert cli.main(['replay', str(bag)]) == 0
+    assert json.loads(capsys.readouterr().out)['max_deviation'] == 0.0
+    both = tmp_path / 'two-planners'
+    _namespaced(PENDULUM, both, ['/robot1', '/robot2'])
+    assert cli.main(['replay', str(both)]) == 2
+    err = capsys.readouterr().err
+    assert '/robot1/chaser/cmd_pose' in err and '/robot2/chaser/cmd_pose' in err

@@ -17,47 +17,85 @@
 
 Offline and deterministic, no ROS graph: the core is driven tick by tick with the recorded
 parameters (``chase/params``), the recorded obstacles and the recorded target poses, and each
-tick's position is compared with the recorded ``chaser/cmd_pose``.
+tick's position is compared with the recorded ``chaser/cmd_pose`` (tick ``k`` is the ``k``-th
+``cmd_pose`` of the bag).
 
-Which target pose the planner had at a tick is not in the bag, only when the recorder logged
-each pose; a pose published just before a tick may reach the planner after it. So for each tick
-the newest pose stamped at or before the tick is tried first, then the one or two before it
-(and "no fresh target" when they are older than ``target_timeout``); the first that reproduces
-the recorded command within the tolerance is taken. A changed planner reproduces none of them,
-and the largest deviation shows it. The summary counts the ticks that needed an older pose.
+What the planner had at a tick is not in the bag, only what the recorder received and when.
+So each tick tries the inputs the planner can have had, and the first that reproduces the
+recorded command within the tolerance is taken:
+
+- the target: the pose it had the tick before and the next ones (a pose published just before
+  a tick may reach the planner after it), the newest poses stamped at or before the tick, and
+  no target (none received yet, or older than ``target_timeout``; the planner measures the age
+  from the pose's arrival, so a pose that looks too old by its stamp may still have been
+  fresh);
+- the obstacles: those the recorder logged before the command, and if that does not reproduce
+  it, also those stamped before the tick but logged later (a subscription that matched late
+  receives the transient-local history late).
+
+The pose the planner has only ever moves forward, mostly one at a time, so those candidates come
+first: in a tick that several of them reproduce (boundary following hardly depends on the
+target) the nearest guess keeps the method's state right. A changed planner reproduces none of
+them, and the largest deviation shows it. The summary counts the ticks that needed an older
+pose than the newest.
+
+A recorder started on its own can begin without inputs the planner had: started after the
+planner, its first command is far from the start pose and the method's state then is not in the
+bag; and since each subscription matches its publisher separately, ``target/pose`` can start
+being recorded after ``chaser/cmd_pose`` while the planner already chases. A tick that moves
+the chaser with no recorded target before it shows this. From then on, until a move is
+reproduced with a recorded target, a tick that nothing reproduces is re-synchronised: replay
+takes its recorded position with the method's state afresh, leaves it out of the comparison and
+lists it (``resynced``); the notes say why. The ticks after are compared as usual. When no move
+is reproduced at all, nothing shows the inputs complete again, and the deviations of the
+re-synchronised ticks count (a changed planner is not hidden by a late recorder).
 """
 
 import argparse
+import bisect
 import copy
 import dataclasses
 import json
 import logging
 import math
 from pathlib import Path
-from typing import Any, Dict, List, Optional, Tuple
+from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 from chase_planner.errors import UsageError
+
+__all__ = ['CANDIDATES', 'FOLLOWERS', 'HELP', 'ReplayResult', 'TOLERANCE', 'add_arguments',
+           'replay_bag', 'run']
 
 logger = logging.getLogger(__name__)
 
 HELP = 're-run the planner core on a recorded bag and compare with its cmd_pose'
 #: default tolerance on the position per tick, metres
 TOLERANCE = 1e-6
-#: target poses tried per tick (newest first)
+#: newest target poses tried per tick
 CANDIDATES = 3
+#: poses tried after the one the planner had the tick before
+FOLLOWERS = 2
+
+#: a target candidate: (index of the recorded pose or None, the point or None for no target)
+Candidate = Tuple[Optional[int], Optional[Tuple[float, float]]]
 
 
-@dataclasses.dataclass
+@dataclasses.dataclass(frozen=True)
 class ReplayResult:
     """
     The outcome of a replay.
 
-    :param ticks: ticks replayed (recorded cmd_pose messages)
+    :param ticks: ticks compared (recorded cmd_pose messages, less the re-synchronised ones
+        and the first command of a bag that starts mid-run)
     :param max_deviation: largest distance between replayed and recorded position, m
-    :param at_tick: the tick (1-based) of the largest deviation (0 when none)
-    :param older_target: ticks reproduced with an older target pose than the newest
+    :param at_tick: the tick (1-based, the bag's cmd_pose count) of the largest deviation (0
+        when none)
+    :param older_target: ticks reproduced with an older target pose than the newest one
+        stamped before the tick
     :param method: the planning method
-    :param notes: warnings (map file missing, parameter changes ignored, ...)
+    :param notes: warnings (map file missing, parameter changes ignored, inputs not in the
+        bag, ...)
+    :param resynced: ticks whose inputs are not in the bag: replay took their recorded position
     """
 
     ticks: int
@@ -66,6 +104,7 @@ class ReplayResult:
     older_target: int
     method: str
     notes: List[str]
+    resynced: Tuple[int, ...] = ()
 
 
 def _config(params: Dict[str, Any]):
@@ -85,6 +124,320 @@ def _config(params: Dict[str, Any]):
         raise UsageError(f'chase/params: {exc}') from None
 
 
+def _recorded_params(run: Any, path: str) -> Tuple[Dict[str, Any], List[str]]:
+    """Return the first recorded planner parameters and the notes about them."""
+    if run.params is None:
+        raise UsageError(f'{path}: no chase/params in the bag; replay needs the planner '
+                         'parameters (record the chase/params topic)')
+    if run.params.get('pose_feedback'):
+        raise UsageError(f'{path}: recorded with pose_feedback; replay supports integrated '
+                         'commands only')
+    notes: List[str] = []
+    if len(run.param_changes) > 1:
+        notes.append(f'{len(run.param_changes) - 1} parameter change(s) ignored; '
+                     'the first parameters are used')
+    return run.params, notes
+
+
+class _Obstacles:
+    """
+    The obstacle set the planner had, tick by tick: the map file, then the recorded messages.
+
+    :param run: the decoded bag
+    :param params: the recorded planner parameters
+    :param notes: where to say that the map file is missing
+    """
+
+    def __init__(self, run: Any, params: Dict[str, Any], notes: List[str]) -> None:
+        from chase_planner.ros import conversions as conv
+
+        self._conv = conv
+        self._frame = params.get('frame_id', 'map')
+        self._radius = float(params.get('robot_radius', 0.0))
+        self._store = conv.ObstacleStore()
+        map_file = params.get('map_file') or ''
+        if map_file:
+            from chase_planner.io.maps import load_map
+            if Path(map_file).is_file():
+                self._store.set_map(load_map(map_file).polygons())
+            else:
+                notes.append(f'map_file {map_file!r} not found; only the obstacles topic is '
+                             'used')
+        self._msgs = list(run.obstacles)   # in log-time order
+        self._applied = [False] * len(self._msgs)
+        self._next = 0                     # every message before this one is applied
+        self._world: Any = None
+        self._version = -1
+
+    def _apply(self, store: Any, i: int) -> None:
+        try:
+            store.apply(self._msgs[i].value, self._frame)
+        except self._conv.BadInput as exc:
+            logger.info('obstacle rejected as by the planner: %s', exc)
+
+    def advance(self, until_log_ns: int) -> None:
+        """Apply the messages the recorder logged before ``until_log_ns``."""
+        while self._next < len(self._msgs) and self._msgs[self._next].log_ns < until_log_ns:
+            if not self._applied[self._next]:
+                self._apply(self._store, self._next)
+                self._applied[self._next] = True
+            self._next += 1
+
+    def world(self) -> Any:
+        """Return the World of the obstacles applied so far (rebuilt only when they changed)."""
+        from chase_planner.core.world import World
+
+        if self._store.version != self._version:
+            self._version = self._store.version
+            self._world = World(self._store.polygons(), self._radius)
+        return self._world
+
+    def pending(self, stamp_ns: int) -> List[int]:
+        """Return the messages not applied yet that are stamped at or before ``stamp_ns``."""
+        return [i for i in range(self._next, len(self._msgs))
+                if not self._applied[i] and 0 < self._msgs[i].stamp_ns <= stamp_ns]
+
+    def with_pending(self, pending: Sequence[int]) -> Tuple[Any, Any]:
+        """Return (store, World) with the ``pending`` messages applied too (a trial)."""
+        from chase_planner.core.world import World
+
+        store = copy.deepcopy(self._store)
+        for i in pending:
+            self._apply(store, i)
+        return store, World(store.polygons(), self._radius)
+
+    def adopt(self, pending: Sequence[int], store: Any, world: Any) -> None:
+        """Keep a trial of :meth:`with_pending`: its messages count as applied."""
+        self._store = store
+        for i in pending:
+            self._applied[i] = True
+        self._world, self._version = world, store.version
+
+
+class _Targets:
+    """
+    The recorded target poses the planner accepts, and the candidates for one tick.
+
+    :param run: the decoded bag
+    :param params: the recorded planner parameters
+    """
+
+    def __init__(self, run: Any, params: Dict[str, Any]) -> None:
+        from chase_planner.ros import conversions as conv
+
+        frame = params.get('frame_id', 'map')
+        self.stamps: List[int] = []
+        self.points: List[Tuple[float, float]] = []
+        self.first_log_ns: Optional[int] = None
+        for t in run.targets:
+            try:
+                point = conv.point_from_pose(t.msg, frame)
+            except conv.BadInput:
+                continue  # the planner drops it too
+            self.stamps.append(t.stamp_ns)
+            self.points.append(point)
+            if self.first_log_ns is None:
+                self.first_log_ns = t.log_ns
+        self.timeout_ns = int(float(params.get('target_timeout', 1.0)) * 1e9)
+
+    def recorded_before(self, stamp_ns: int) -> int:
+        """Return how many poses are stamped at or before ``stamp_ns``."""
+        return bisect.bisect_right(self.stamps, stamp_ns)
+
+    def candidates(self, stamp_ns: int, prev: Optional[int]) -> List[Candidate]:
+        """
+        Return the targets the planner may have had at the tick stamped ``stamp_ns``.
+
+        :param stamp_ns: the tick's stamp (that of its cmd_pose)
+        :param prev: the last pose the planner was found to have (None: none yet)
+        :return: the likeliest first, each point once
+        """
+        newest = self.recorded_before(stamp_ns)
+        last = -1 if prev is None else prev
+        # the planner's pose only moves forward, mostly by one: the one after its last, that
+        # one, the next ones, then the newest
+        indices = [j for j in [last + 1, last] + list(range(last + 2, last + 1 + FOLLOWERS))
+                   if 0 <= j < newest]
+        for j in range(newest - 1, max(-1, newest - 1 - CANDIDATES), -1):
+            if j not in indices:
+                indices.append(j)
+        out: List[Candidate] = []
+        for j in indices:
+            out.append((j, self.points[j]))
+            if stamp_ns - self.stamps[j] > self.timeout_ns:
+                out.append((j, None))    # too old by its stamp: maybe lost, maybe late
+        if prev is None or not indices:
+            out.append((None, None))
+        seen: set = set()
+        unique: List[Candidate] = []
+        for cand in out:
+            if cand[1] not in seen:
+                seen.add(cand[1])
+                unique.append(cand)
+        return unique
+
+
+def _starting_pose(cmds: List[Any], params: Dict[str, Any], step: float,
+                   notes: List[str]) -> Tuple[Tuple[float, float], int, bool]:
+    """
+    Return (start, index of the first tick to replay, starts mid-run).
+
+    A first command further than one step from ``start_x``/``start_y`` means the recorder
+    began after the planner: replay starts at that command.
+    """
+    start = (float(params.get('start_x', 0.0)), float(params.get('start_y', 0.0)))
+    if cmds and math.dist(cmds[0].value, start) > step + 1e-6:
+        gap = math.dist(cmds[0].value, start)
+        notes.append(f'the bag starts mid-run (first cmd_pose {gap:.2f} m from start_x/start_y):'
+                     " replay starts there; the chaser's earlier path and the state the method "
+                     'had then are not in the bag')
+        return (float(cmds[0].value[0]), float(cmds[0].value[1])), 1, True
+    return start, 0, False
+
+
+def _ranges(ticks: Sequence[int]) -> str:
+    """Return e.g. ``2-13, 20`` for ticks 2, 3, ..., 13, 20."""
+    parts: List[Tuple[int, int]] = []
+    for k in ticks:
+        if parts and parts[-1][1] == k - 1:
+            parts[-1] = (parts[-1][0], k)
+        else:
+            parts.append((k, k))
+    return ', '.join(f'{a}' if a == b else f'{a}-{b}' for a, b in parts)
+
+
+class _Replay:
+    """
+    The tick-by-tick replay: the pursuer, the inputs it is fed and the comparison so far.
+
+    :param pursuer: the core, at the starting pose
+    :param obstacles: the obstacle feed
+    :param targets: the recorded targets
+    :param tolerance: a tick within this distance (m) of the recording counts as reproduced
+    :param warm_up: the bag lacks the planner's state at its start (mid-run)
+    """
+
+    def __init__(self, pursuer: Any, obstacles: _Obstacles, targets: _Targets,
+                 tolerance: float, warm_up: bool) -> None:
+        self.pursuer = pursuer
+        self.obstacles = obstacles
+        self.targets = targets
+        self.tolerance = tolerance
+        self.warm_up = warm_up
+        self.unrecorded_target: List[int] = []
+        self.resynced: List[int] = []
+        self.compared_ticks: List[int] = []
+        self.worst, self.worst_tick, self.older = 0.0, 0, 0
+        self._resynced_deviation: Dict[int, float] = {}
+        self._prev: Optional[int] = None
+        self._world = obstacles.world()
+
+    def _trials(self, cmd: Any, world: Any, candidates: List[Candidate]
+                ) -> Tuple[float, Any, Candidate]:
+        """Tick a copy of the pursuer on each candidate; return the first reproducing one."""
+        best: Optional[Tuple[float, Any, Candidate]] = None
+        for cand in candidates:
+            trial = copy.deepcopy(self.pursuer, {id(self._world): self._world, id(world): world})
+            if world is not self._world:
+                trial.set_world(world)
+            d = math.dist(trial.tick(cand[1]).position, cmd.value)
+            if best is None or d < best[0]:
+                best = (d, trial, cand)
+            if d <= self.tolerance:
+                break
+        return best
+
+    def _update_world(self, cmd: Any) -> None:
+        self.obstacles.advance(cmd.log_ns)
+        world = self.obstacles.world()
+        if world is not self._world:
+            self._world = world
+            self.pursuer.set_world(world)
+
+    def _best(self, cmd: Any) -> Tuple[float, Any, Candidate]:
+        """Return the best trial, with the late-logged obstacles if that is needed."""
+        candidates = self.targets.candidates(cmd.stamp_ns, self._prev)
+        best = self._trials(cmd, self._world, candidates)
+        pending = self.obstacles.pending(cmd.stamp_ns) if best[0] > self.tolerance else []
+        if pending:
+            store, world = self.obstacles.with_pending(pending)
+            other = self._trials(cmd, world, candidates)
+            if other[0] < best[0]:
+                self.obstacles.adopt(pending, store, world)
+                self._world = world
+                best = other
+        return best
+
+    def _resync(self, k: int, cmd: Any, d: float) -> None:
+        """Take the recorded position with the method's state afresh (inputs not in the bag)."""
+        self.resynced.append(k)
+        self._resynced_deviation[k] = d
+        self.pursuer.set_position(cmd.value)
+        self.pursuer.set_world(self._world)
+
+    def tick(self, k: int, cmd: Any) -> None:
+        """Replay tick ``k`` (1-based) against its recorded command ``cmd``."""
+        self._update_world(cmd)
+        d, trial, (index, point) = self._best(cmd)
+        if d > self.tolerance and self.targets.recorded_before(cmd.stamp_ns) == 0:
+            # the chaser moved, so the planner had a target, and the bag has none before it
+            self.unrecorded_target.append(k)
+            self.warm_up = True
+        if self.warm_up and d > self.tolerance:
+            self._resync(k, cmd, d)
+            return
+        if self.warm_up and point is not None and math.dist(
+                cmd.value, self.pursuer.position) > self.tolerance:
+            self.warm_up = False   # a move reproduced with a recorded target: inputs complete
+        self.pursuer = trial
+        if point is not None:   # no target says nothing about the pose the planner holds
+            self._prev = index
+        self.compared_ticks.append(k)
+        if point is not None and index != self.targets.recorded_before(cmd.stamp_ns) - 1:
+            self.older += 1
+        if d > self.worst:
+            self.worst, self.worst_tick = d, k
+
+    def explain(self, cmds: List[Any], notes: List[str]) -> None:
+        """Add the notes that say which ticks could not be replayed, and why."""
+        if self.unrecorded_target:
+            first = self.targets.first_log_ns
+            when = ('the bag has no target/pose' if first is None else
+                    f'target/pose is recorded from {(first - cmds[0].log_ns) * 1e-9:.2f} s '
+                    "after the first cmd_pose: the recorder's subscription matched late")
+            notes.append(f'tick(s) {_ranges(self.unrecorded_target)} moved the chaser before '
+                         f'any target/pose in the bag ({when}); the target the planner had '
+                         'then is not in the bag')
+        if self.resynced:
+            compared = (f'; ticks {_ranges(self.compared_ticks)} compared'
+                        if self.compared_ticks else '')
+            notes.append(f'tick(s) {_ranges(self.resynced)} not compared: nothing in the bag '
+                         'reproduces them while its inputs are incomplete, so replay took their '
+                         f"recorded position, with the method's state afresh{compared}")
+        if self.warm_up and self.resynced:
+            notes.append('no tick after them was reproduced with a recorded target, so nothing '
+                         'shows that the inputs were complete again: their largest deviation '
+                         'counts')
+
+    def result(self, method: str, notes: List[str]) -> ReplayResult:
+        """
+        Return the summary.
+
+        When no move was reproduced after the re-synchronised ticks, their deviations count:
+        those of ticks with recorded inputs if there are any (a tick without a target in the
+        bag says nothing about the planner), else those of the others.
+        """
+        worst, at = self.worst, self.worst_tick
+        if self.warm_up and self.resynced:
+            unknown = set(self.unrecorded_target)
+            ticks = [k for k in self.resynced if k not in unknown] or self.resynced
+            d, k = max((self._resynced_deviation[k], k) for k in ticks)
+            if d > worst:
+                worst, at = d, k
+        return ReplayResult(len(self.compared_ticks), worst, at, self.older, method, notes,
+                            tuple(self.resynced))
+
+
 def replay_bag(path: str, tolerance: float = TOLERANCE) -> ReplayResult:
     """
     Re-run the core on a bag and measure how far it is from the recorded commands.
@@ -94,104 +447,24 @@ def replay_bag(path: str, tolerance: float = TOLERANCE) -> ReplayResult:
     :raises UsageError: not a chase bag, or no ``chase/params`` in it
     """
     from chase_planner.core.pursuit import Pursuer
-    from chase_planner.core.world import World
     from chase_planner.io.run import load_run
-    from chase_planner.ros import conversions as conv
 
     run = load_run(path)
-    if run.params is None:
-        raise UsageError(f'{path}: no chase/params in the bag; replay needs the planner '
-                         'parameters (record the chase/params topic)')
-    params = run.params
-    notes: List[str] = []
-    if params.get('pose_feedback'):
-        raise UsageError(f'{path}: recorded with pose_feedback; replay supports integrated '
-                         'commands only')
-    if len(run.param_changes) > 1:
-        notes.append(f'{len(run.param_changes) - 1} parameter change(s) ignored; '
-                     'the first parameters are used')
+    params, notes = _recorded_params(run, path)
     cfg = _config(params)
-    frame = params.get('frame_id', 'map')
-    radius = float(params.get('robot_radius', 0.0))
-    store = conv.ObstacleStore()
-    map_file = params.get('map_file') or ''
-    if map_file:
-        from chase_planner.io.maps import load_map
-        if Path(map_file).is_file():
-            store.set_map(load_map(map_file).polygons())
-        else:
-            notes.append(f'map_file {map_file!r} not found; only the obstacles topic is used')
-
-    obstacles = list(run.obstacles)
-    oi = 0
-
-    def apply_obstacles(until_ns: int) -> None:
-        nonlocal oi
-        while oi < len(obstacles) and obstacles[oi].log_ns < until_ns:
-            try:
-                store.apply(obstacles[oi].value, frame)
-            except conv.BadInput as exc:
-                logger.info('obstacle rejected as by the planner: %s', exc)
-            oi += 1
-
-    first_cmd = run.cmd[0].log_ns if run.cmd else 0
-    apply_obstacles(first_cmd)
-    world = World(store.polygons(), radius)
-    version = store.version
-    start = (float(params.get('start_x', 0.0)), float(params.get('start_y', 0.0)))
+    obstacles = _Obstacles(run, params, notes)
     cmds = list(run.cmd)
-    if cmds and math.dist(cmds[0].value, start) > cfg.chaser_step + 1e-6:
-        # recorded mid-run: the chaser's start is not in the bag, its first command is
-        gap = math.dist(cmds[0].value, start)
-        notes.append(f'the bag starts mid-run (first cmd_pose {gap:.2f} m from start_x/start_y):'
-                     ' replay starts there; the state the method had then is not in the bag, '
-                     'so the first ticks may differ')
-        start = (float(cmds[0].value[0]), float(cmds[0].value[1]))
-        cmds = cmds[1:]
+    start, first, mid_run = _starting_pose(cmds, params, cfg.chaser_step, notes)
+    obstacles.advance(cmds[0].log_ns if cmds else 0)
     try:
-        pursuer = Pursuer(world, cfg, start=start)
+        pursuer = Pursuer(obstacles.world(), cfg, start=start)
     except ValueError as exc:
         raise UsageError(f'{path}: cannot replay from {start}: {exc}') from None
-
-    targets: List[Tuple[int, Tuple[float, float]]] = []
-    for t in run.targets:
-        try:
-            targets.append((t.stamp_ns, conv.point_from_pose(t.msg, frame)))
-        except conv.BadInput:
-            continue  # the planner drops it too
-    timeout_ns = int(float(params.get('target_timeout', 1.0)) * 1e9)
-
-    worst, worst_tick, older = 0.0, 0, 0
-    ti = 0
-    for k, cmd in enumerate(cmds, 1):
-        apply_obstacles(cmd.log_ns)
-        if store.version != version:
-            version = store.version
-            world = World(store.polygons(), radius)
-            pursuer.set_world(world)
-        while ti < len(targets) and targets[ti][0] <= cmd.stamp_ns:
-            ti += 1
-        candidates: List[Optional[Tuple[float, float]]] = []
-        for j in range(ti - 1, max(-1, ti - 1 - CANDIDATES), -1):
-            stamp, point = targets[j]
-            candidates.append(point if cmd.stamp_ns - stamp <= timeout_ns else None)
-        if not candidates or ti == len(targets) and len(candidates) < CANDIDATES:
-            candidates.append(None)
-        best: Optional[Tuple[float, Any, int]] = None
-        for n, cand in enumerate(dict.fromkeys(candidates)):
-            trial = copy.deepcopy(pursuer, {id(world): world})
-            result = trial.tick(cand)
-            d = math.dist(result.position, cmd.value)
-            if best is None or d < best[0]:
-                best = (d, trial, n)
-            if d <= tolerance:
-                break
-        d, pursuer, n = best
-        if n:
-            older += 1
-        if d > worst:
-            worst, worst_tick = d, k
-    return ReplayResult(len(cmds), worst, worst_tick, older, cfg.method, notes)
+    replay = _Replay(pursuer, obstacles, _Targets(run, params), tolerance, warm_up=mid_run)
+    for k in range(first, len(cmds)):
+        replay.tick(k + 1, cmds[k])
+    replay.explain(cmds, notes)
+    return replay.result(cfg.method, notes)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -219,5 +492,6 @@ def run(args: argparse.Namespace) -> int:
     print(json.dumps({'bag': str(args.bag), 'method': r.method, 'ticks': r.ticks,
                       'max_deviation': r.max_deviation, 'at_tick': r.at_tick,
                       'tolerance': args.tolerance, 'reproduced': ok,
-                      'older_target_ticks': r.older_target, 'notes': r.notes}))
+                      'older_target_ticks': r.older_target,
+                      'resynced_ticks': list(r.resynced), 'notes': r.notes}))
     return 0 if ok else 1

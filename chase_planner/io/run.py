@@ -29,17 +29,48 @@ from typing import Any, Dict, Iterable, List, Optional, Tuple
 
 from chase_planner.io.bag import bag_topics, BagError, read_messages
 
-__all__ = ['Run', 'Stamped', 'find_topic', 'load_run', 'obstacle_polygons', 'trace_from_run']
+__all__ = ['RUN_TOPICS', 'Run', 'Stamped', 'find_topic', 'find_topics', 'load_run',
+           'obstacle_polygons', 'trace_from_run']
 
 logger = logging.getLogger(__name__)
 
 
-def find_topic(topics: Iterable[str], relative: str) -> Optional[str]:
-    """Return the topic whose name is ``relative`` in some namespace, e.g. ``/ns/chase/status``."""
-    for name in topics:
-        if name == '/' + relative or name.endswith('/' + relative):
-            return name
-    return None
+#: the chase topics a run is read from, relative to the planner's namespace
+RUN_TOPICS = ('chaser/cmd_pose', 'target/pose', 'chase/status', 'obstacles', 'chaser/path',
+              'chase/params', 'diagnostics')
+
+
+def find_topics(topics: Iterable[str], relative: str) -> List[str]:
+    """Return the topics named ``relative`` in any namespace, e.g. ``/ns/chase/status``."""
+    return sorted(name for name in topics
+                  if name == '/' + relative or name.endswith('/' + relative))
+
+
+def find_topic(topics: Iterable[str], relative: str,
+               namespace: Optional[str] = None) -> Optional[str]:
+    """
+    Return the topic named ``relative`` in ``namespace``, or in some namespace if it is None.
+
+    :param topics: fully qualified topic names
+    :param relative: e.g. ``chase/status``
+    :param namespace: e.g. ``/robot1`` or ``/``
+    """
+    if namespace is not None:
+        name = namespace.rstrip('/') + '/' + relative
+        return name if name in set(topics) else None
+    found = find_topics(topics, relative)
+    return found[0] if found else None
+
+
+def _planner_namespace(path: 'os.PathLike[str] | str', topics: Iterable[str]) -> str:
+    """Return the namespace of the one planner whose chaser/cmd_pose the bag holds."""
+    cmds = find_topics(topics, 'chaser/cmd_pose')
+    if not cmds:
+        raise BagError(f'{path}: no chaser/cmd_pose topic; not a chase recording')
+    if len(cmds) > 1:
+        raise BagError(f'{path}: the chase of several planners ({", ".join(cmds)}); record one '
+                       'namespace per bag')
+    return cmds[0][:-len('chaser/cmd_pose')] or '/'
 
 
 def _stamp_ns(header: Any) -> int:
@@ -99,17 +130,17 @@ class Run:
 
 def load_run(path: 'os.PathLike[str] | str') -> Run:
     """
-    Read the chase topics of a bag (recorded in any namespace).
+    Read the chase topics of a bag, recorded in any namespace.
+
+    The planner's namespace is that of ``chaser/cmd_pose``; the other topics are read from the
+    same namespace only (a topic of that name elsewhere belongs to another robot).
 
     :param path: the bag directory
-    :raises BagError: not a readable bag, or no ``chaser/cmd_pose`` in it
+    :raises BagError: not a readable bag, no ``chaser/cmd_pose`` in it, or several
     """
     topics = bag_topics(path)
-    names = {rel: find_topic(topics, rel) for rel in (
-        'chaser/cmd_pose', 'target/pose', 'chase/status', 'obstacles', 'chaser/path',
-        'chase/params', 'diagnostics')}
-    if names['chaser/cmd_pose'] is None:
-        raise BagError(f'{path}: no chaser/cmd_pose topic; not a chase recording')
+    namespace = _planner_namespace(path, topics)
+    names = {rel: find_topic(topics, rel, namespace) for rel in RUN_TOPICS}
     by_topic = {v: k for k, v in names.items() if v is not None}
     run = Run(None, [], [], [], [], [])
     for m in read_messages(path, list(by_topic)):
