@@ -285,7 +285,7 @@ def bag_topics(path: 'os.PathLike[str] | str') -> Dict[str, Connection]:
         reader.close()
 
 
-@dataclasses.dataclass
+@dataclasses.dataclass(frozen=True)
 class RepairReport:
     """
     What :func:`repair_bag` found and wrote.
@@ -366,6 +366,79 @@ def _is_readable(path: Path) -> bool:
         return False
 
 
+def _valid_report(bag_dir: Path) -> RepairReport:
+    """Return the report on a bag that is readable already (left unchanged)."""
+    reader = open_reader(bag_dir)
+    try:
+        return RepairReport(bag_dir, reader.message_count, len(reader.topics), 0,
+                            was_valid=True)
+    finally:
+        reader.close()
+
+
+def _repair_target(bag_dir: Path, output: Optional['os.PathLike[str] | str']
+                   ) -> Tuple[Path, Path, Optional[Path]]:
+    """
+    Return (the repaired bag, the directory to write, a scratch directory or None).
+
+    In place, the new bag is written into a scratch directory beside the damaged one first, so
+    a failure leaves the damaged bag as it was.
+    """
+    if output is not None:
+        target = Path(output)
+        if target.exists():
+            raise BagError(f'output {target} exists already; refusing to overwrite it')
+        return target, target, None
+    scratch = bag_dir.parent / f'.{bag_dir.name}.repair-{os.getpid()}'
+    if scratch.exists():
+        shutil.rmtree(scratch)
+    scratch.mkdir()
+    return bag_dir, scratch / bag_dir.name, scratch
+
+
+def _add_salvaged_topics(writer: BagWriter, schemas: list, channels: list
+                         ) -> Dict[int, Connection]:
+    """Register each salvaged channel with its type, type hash and offered QoS."""
+    schema_by_id = {s.id: s for s in schemas}
+    conns: Dict[int, Connection] = {}
+    for ch in sorted(channels, key=lambda c: c.id):
+        schema = schema_by_id.get(ch.schema_id)
+        if schema is None:
+            logger.warning('channel %s has no schema; dropped', ch.topic)
+            continue
+        qos = parse_qos(ch.metadata.get('offered_qos_profiles', '')) \
+            if ch.metadata.get('offered_qos_profiles') else []
+        digest = ch.metadata.get('topic_type_hash')
+        msgdef = schema.data.decode() if digest else None
+        conns[ch.id] = writer.add_topic(ch.topic, schema.name, qos, msgdef=msgdef,
+                                        rihs01=digest)
+    return conns
+
+
+def _write_salvaged(write_to: Path, schemas: list, channels: list,
+                    messages: List[Tuple[int, int, bytes]]) -> Tuple[int, int]:
+    """Write what :func:`salvage_mcap` recovered as a new bag; return (messages, topics)."""
+    writer = BagWriter(write_to)
+    conns = _add_salvaged_topics(writer, schemas, channels)
+    count = 0
+    for cid, log_time, data in messages:
+        if cid in conns:
+            writer.write(conns[cid], log_time, data)
+            count += 1
+    writer.close()
+    return count, len(conns)
+
+
+def _swap_in(src: Path, bag_dir: Path, written: Path, scratch: Path) -> Path:
+    """Keep the damaged file as ``<name>.mcap.damaged`` and move the repaired bag in place."""
+    backup = src.with_name(src.name + '.damaged')
+    src.replace(backup)
+    for item in written.iterdir():
+        item.replace(bag_dir / item.name)
+    shutil.rmtree(scratch)
+    return backup
+
+
 def repair_bag(path: 'os.PathLike[str] | str',
                output: Optional['os.PathLike[str] | str'] = None) -> RepairReport:
     """
@@ -383,12 +456,7 @@ def repair_bag(path: 'os.PathLike[str] | str',
     bag_dir = path.parent if path.is_file() else path
     files = mcap_files(path)
     if output is None and _is_readable(bag_dir):
-        report = RepairReport(bag_dir, 0, 0, 0, was_valid=True)
-        reader = open_reader(bag_dir)
-        report.messages = reader.message_count
-        report.topics = len(reader.topics)
-        reader.close()
-        return report
+        return _valid_report(bag_dir)
     if len(files) != 1:
         raise BagError(f'{bag_dir}: expected one .mcap file, found {len(files)}')
     src = files[0]
@@ -396,52 +464,12 @@ def repair_bag(path: 'os.PathLike[str] | str',
     if not channels:
         # killed before the first flush: nothing was recorded yet, an empty bag says so
         logger.warning('%s: no complete chunk survived; the repaired bag is empty', src)
-    schema_by_id = {s.id: s for s in schemas}
-
-    if output is not None:
-        target = Path(output)
-        if target.exists():
-            raise BagError(f'output {target} exists already; refusing to overwrite it')
-        tmp_parent = None
-        write_to = target
-    else:
-        target = bag_dir
-        tmp_parent = bag_dir.parent / f'.{bag_dir.name}.repair-{os.getpid()}'
-        if tmp_parent.exists():
-            shutil.rmtree(tmp_parent)
-        tmp_parent.mkdir()
-        write_to = tmp_parent / bag_dir.name
-
-    writer = BagWriter(write_to)
-    conns: Dict[int, Connection] = {}
+    target, write_to, scratch = _repair_target(bag_dir, output)
     try:
-        for ch in sorted(channels, key=lambda c: c.id):
-            schema = schema_by_id.get(ch.schema_id)
-            if schema is None:
-                logger.warning('channel %s has no schema; dropped', ch.topic)
-                continue
-            qos = parse_qos(ch.metadata.get('offered_qos_profiles', '')) \
-                if ch.metadata.get('offered_qos_profiles') else []
-            digest = ch.metadata.get('topic_type_hash')
-            msgdef = schema.data.decode() if digest else None
-            conns[ch.id] = writer.add_topic(ch.topic, schema.name, qos, msgdef=msgdef,
-                                            rihs01=digest)
-        count = 0
-        for cid, log_time, data in messages:
-            if cid in conns:
-                writer.write(conns[cid], log_time, data)
-                count += 1
-        writer.close()
+        count, topics = _write_salvaged(write_to, schemas, channels, messages)
     except BaseException:
-        if tmp_parent is not None:
-            shutil.rmtree(tmp_parent, ignore_errors=True)
+        if scratch is not None:
+            shutil.rmtree(scratch, ignore_errors=True)
         raise
-
-    backup = None
-    if tmp_parent is not None:
-        backup = src.with_name(src.name + '.damaged')
-        src.replace(backup)
-        for item in write_to.iterdir():
-            item.replace(bag_dir / item.name)
-        shutil.rmtree(tmp_parent)
-    return RepairReport(target, count, len(conns), dropped, backup=backup)
+    backup = _swap_in(src, bag_dir, write_to, scratch) if scratch is not None else None
+    return RepairReport(target, count, topics, dropped, backup=backup)
