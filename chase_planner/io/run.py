@@ -1,0 +1,270 @@
+# Copyright 2026 chase_planner developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+A recorded chase: the chase topics of a bag, decoded.
+
+:func:`load_run` finds the planner's topics (in whatever namespace they were recorded) and
+decodes them into a :class:`Run`; :func:`trace_from_run` turns a run into a trace for plotting,
+:func:`obstacle_polygons` gives its final obstacle set. The container itself (reading, writing,
+repairing the MCAP file) is :mod:`chase_planner.io.bag`.
+"""
+
+import dataclasses
+import json
+import logging
+import os
+from typing import Any, Dict, Iterable, List, Optional, Tuple
+
+from chase_planner.core.obstacles import ObstacleError, ObstacleStore
+from chase_planner.core.params import step_per_tick
+from chase_planner.core.status import Outcome, Status, VERDICTS
+from chase_planner.core.trace import make_trace, Trace, trace_tick, TraceTick
+from chase_planner.io.bag import bag_topics, BagError, read_messages
+
+__all__ = ['RUN_TOPICS', 'Run', 'Stamped', 'find_topic', 'find_topics', 'load_run',
+           'obstacle_polygons', 'trace_from_run']
+
+logger = logging.getLogger(__name__)
+
+
+#: the chase topics a run is read from, relative to the planner's namespace
+RUN_TOPICS = ('chaser/cmd_pose', 'target/pose', 'chase/status', 'obstacles', 'chaser/path',
+              'chase/params', 'diagnostics')
+
+
+def find_topics(topics: Iterable[str], relative: str) -> List[str]:
+    """Return the topics named ``relative`` in any namespace, e.g. ``/ns/chase/status``."""
+    return sorted(name for name in topics
+                  if name == '/' + relative or name.endswith('/' + relative))
+
+
+def find_topic(topics: Iterable[str], relative: str,
+               namespace: Optional[str] = None) -> Optional[str]:
+    """
+    Return the topic named ``relative`` in ``namespace``, or in some namespace if it is None.
+
+    :param topics: fully qualified topic names
+    :param relative: e.g. ``chase/status``
+    :param namespace: e.g. ``/robot1`` or ``/``
+    """
+    if namespace is not None:
+        name = namespace.rstrip('/') + '/' + relative
+        return name if name in set(topics) else None
+    found = find_topics(topics, relative)
+    return found[0] if found else None
+
+
+def _planner_namespace(path: 'os.PathLike[str] | str', topics: Iterable[str]) -> str:
+    """Return the namespace of the one planner whose chaser/cmd_pose the bag holds."""
+    cmds = find_topics(topics, 'chaser/cmd_pose')
+    if not cmds:
+        raise BagError(f'{path}: no chaser/cmd_pose topic; not a chase recording')
+    if len(cmds) > 1:
+        raise BagError(f'{path}: the chase of several planners ({", ".join(cmds)}); record one '
+                       'namespace per bag')
+    return cmds[0][:-len('chaser/cmd_pose')] or '/'
+
+
+def _stamp_ns(header: Any) -> int:
+    return int(header.stamp.sec) * 1_000_000_000 + int(header.stamp.nanosec)
+
+
+@dataclasses.dataclass(frozen=True)
+class Stamped:
+    """
+    One recorded item.
+
+    :param log_ns: the recorder's log time (ns)
+    :param stamp_ns: the message header stamp (ns), 0 for messages without a header
+    :param value: the payload: a point, a status word, a decoded message, a polyline
+    :param msg: the decoded message (poses only)
+    """
+
+    log_ns: int
+    stamp_ns: int
+    value: Any
+    msg: Any = None
+
+
+@dataclasses.dataclass
+class Run:
+    """
+    The chase topics of a bag, decoded (each list in log-time order).
+
+    :param params: the planner's first effective parameters from ``chase/params`` (or None)
+    :param cmd: ``chaser/cmd_pose``, one per planner tick, value (x, y)
+    :param targets: ``target/pose``, value (x, y)
+    :param statuses: ``chase/status``, value the status word
+    :param obstacles: ``obstacles``, value the decoded PolygonInstanceStamped
+    :param paths: ``chaser/path``, value the polyline
+    :param method: the planning method (from the params or the diagnostics)
+    :param param_changes: every ``chase/params`` message, value the parameters
+    """
+
+    params: Optional[Dict[str, Any]]
+    cmd: List[Stamped]
+    targets: List[Stamped]
+    statuses: List[Stamped]
+    obstacles: List[Stamped]
+    paths: List[Stamped]
+    method: Optional[str] = None
+    param_changes: List[Stamped] = dataclasses.field(default_factory=list)
+
+    def status_at(self, log_ns: int) -> Optional[str]:
+        """Return the last status word logged at or before ``log_ns``."""
+        word = None
+        for s in self.statuses:
+            if s.log_ns > log_ns:
+                break
+            word = s.value
+        return word
+
+
+def load_run(path: 'os.PathLike[str] | str') -> Run:
+    """
+    Read the chase topics of a bag, recorded in any namespace.
+
+    The planner's namespace is that of ``chaser/cmd_pose``; the other topics are read from the
+    same namespace only (a topic of that name elsewhere belongs to another robot).
+
+    :param path: the bag directory
+    :raises BagError: not a readable bag, no ``chaser/cmd_pose`` in it, or several
+    """
+    topics = bag_topics(path)
+    namespace = _planner_namespace(path, topics)
+    names = {rel: find_topic(topics, rel, namespace) for rel in RUN_TOPICS}
+    by_topic = {v: k for k, v in names.items() if v is not None}
+    run = Run(None, [], [], [], [], [])
+    for m in read_messages(path, list(by_topic)):
+        rel = by_topic[m.topic]
+        msg = m.decode()
+        if rel in ('chaser/cmd_pose', 'target/pose'):
+            p = msg.pose.position
+            item = Stamped(m.timestamp, _stamp_ns(msg.header), (float(p.x), float(p.y)), msg)
+            (run.cmd if rel == 'chaser/cmd_pose' else run.targets).append(item)
+        elif rel == 'chase/status':
+            run.statuses.append(Stamped(m.timestamp, 0, msg.data))
+        elif rel == 'obstacles':
+            run.obstacles.append(Stamped(m.timestamp, _stamp_ns(msg.header), msg))
+        elif rel == 'chaser/path':
+            pts = [(float(q.pose.position.x), float(q.pose.position.y)) for q in msg.poses]
+            run.paths.append(Stamped(m.timestamp, _stamp_ns(msg.header), pts))
+        elif rel == 'chase/params':
+            try:
+                values = json.loads(msg.data)
+            except ValueError:
+                logger.warning('%s: chase/params is not JSON; ignored', path)
+                continue
+            run.param_changes.append(Stamped(m.timestamp, 0, values))
+            if run.params is None:
+                run.params = values
+        elif rel == 'diagnostics' and run.method is None:
+            for status in msg.status:
+                for kv in status.values:
+                    if kv.key == 'method':
+                        run.method = kv.value
+    if run.params and run.params.get('method'):
+        run.method = run.params['method']
+    return run
+
+
+def obstacle_polygons(run: Run) -> List[Any]:
+    """
+    Return the final obstacle set of a run, as the planner kept it.
+
+    Each message goes through the planner's obstacle pipeline (``core.obstacles``): upsert by
+    id, an empty polygon removes it, a rejected one keeps the last valid set, a message in
+    another frame than the recorded ``frame_id`` is dropped.
+    """
+    store = ObstacleStore()
+    frame = (run.params or {}).get('frame_id')
+    for item in run.obstacles:
+        msg = item.value
+        if frame is not None and msg.header.frame_id != frame:
+            continue
+        oid = int(msg.polygon.id)
+        try:
+            store.apply(oid, [(p.x, p.y) for p in msg.polygon.polygon.points])
+        except ObstacleError as exc:
+            logger.info('%s', exc)
+    return store.polygons()
+
+
+def _moved(prev: Tuple[float, float], cur: Tuple[float, float],
+           path: Optional[List[Tuple[float, float]]]) -> List[List[float]]:
+    """Return the polyline travelled in one tick: the tick's path up to the command pose."""
+    if path:
+        for i, q in enumerate(path):
+            if abs(q[0] - cur[0]) <= 1e-9 and abs(q[1] - cur[1]) <= 1e-9:
+                pts = path[:i + 1]
+                if abs(pts[0][0] - prev[0]) > 1e-9 or abs(pts[0][1] - prev[1]) > 1e-9:
+                    pts = [prev] + pts
+                return [list(p) for p in pts]
+    return [list(prev), list(cur)]
+
+
+def _recorded_ticks(run: Run, start: Tuple[float, float]) -> List[TraceTick]:
+    """Return one trace tick per ``chaser/cmd_pose``, tick 0 the start."""
+    paths = {p.stamp_ns: p.value for p in run.paths}
+    first_target = run.targets[0].value if run.targets else start
+    ticks = [trace_tick(0, first_target, start, Status.IDLE, [start])]
+    ti = 0
+    target = None
+    prev = start
+    for k, c in enumerate(run.cmd, 1):
+        while ti < len(run.targets) and run.targets[ti].log_ns <= c.log_ns:
+            target = run.targets[ti].value
+            ti += 1
+        # the planner publishes the status word after the command pose of the same tick
+        until = run.cmd[k].log_ns - 1 if k < len(run.cmd) else 2 ** 63 - 1
+        ticks.append(trace_tick(k, target or first_target, c.value,
+                                run.status_at(until) or Status.IDLE,
+                                _moved(prev, c.value, paths.get(c.stamp_ns))))
+        prev = c.value
+    return ticks
+
+
+def _chase_ticks(ticks: List[TraceTick]) -> List[TraceTick]:
+    """Leave out the IDLE holds before the first target and the holds after the verdict."""
+    first = next((i for i, t in enumerate(ticks) if i and t['state'] != Status.IDLE),
+                 len(ticks))
+    ticks = ticks[:1] + ticks[first:]
+    for i, t in enumerate(ticks):
+        t['tick'] = i
+    ticks[0]['target'] = ticks[1]['target'] if len(ticks) > 1 else ticks[0]['target']
+    end = next((i for i, t in enumerate(ticks) if t['state'] in VERDICTS), None)
+    return ticks if end is None else ticks[:end + 1]
+
+
+def trace_from_run(run: Run) -> Trace:
+    """
+    Return a trace (the keys of docs/design.md section 5.6) of a recorded run, for plotting.
+
+    Tick ``k`` is the ``k``-th ``chaser/cmd_pose``; its target is the last target logged
+    before it, its state the last status word logged before the next tick. Ticks before the
+    first target (IDLE) and after CAPTURED or UNREACHABLE (holds) are left out, so the tick
+    count is that of the chase.
+    """
+    params = run.params or {}
+    if 'start_x' in params and 'start_y' in params:
+        start = (float(params['start_x']), float(params['start_y']))
+    else:
+        start = run.cmd[0].value
+    ticks = _chase_ticks(_recorded_ticks(run, start))
+    step = None
+    if 'chaser_speed' in params and params.get('tick_rate'):
+        step = step_per_tick(float(params['chaser_speed']), float(params['tick_rate']))
+    return make_trace(run.method or 'unknown', step, None, params.get('capture_radius'),
+                      params.get('robot_radius'), Outcome.of(ticks[-1]['state']).value, ticks)
