@@ -19,10 +19,14 @@ import math
 
 from chase_planner.core.obstacles import MAX_PIECES, MAX_VERTICES, ObstacleError, ObstacleStore
 from chase_planner.errors import MapError
+from chase_planner.io.bag import BagWriter
 from chase_planner.io.maps import load_map
+from chase_planner.io.run import load_run, obstacle_polygons
 from chase_planner.ros import conversions as conv
 import pytest
-from ros_helpers import obstacle_msg
+from rclpy.serialization import serialize_message
+from ros_helpers import obstacle_msg, pose_msg
+from shapely.geometry import Polygon
 from shapely.ops import unary_union
 
 NAN, INF = math.nan, math.inf
@@ -88,6 +92,20 @@ def via_topic(outline):
     return ('repaired' if note else 'ok'), tuple(store.polygons())
 
 
+def via_bag(tmp_path, outline):
+    """Record a valid obstacle 7, then this outline for it; read the run back."""
+    with BagWriter(tmp_path / 'bag') as w:
+        obstacles = w.add_topic('/obstacles', 'geometry_msgs/msg/PolygonInstanceStamped')
+        cmd = w.add_topic('/chaser/cmd_pose', 'geometry_msgs/msg/PoseStamped')
+        w.write(cmd, 1, serialize_message(pose_msg(0.0, 0.0)))
+        w.write(obstacles, 2, serialize_message(obstacle_msg(7, [(9, 9), (10, 9), (10, 10)])))
+        w.write(obstacles, 3, serialize_message(obstacle_msg(7, outline)))
+    polys = obstacle_polygons(load_run(tmp_path / 'bag'))
+    if len(polys) == 1 and polys[0].equals(Polygon([(9, 9), (10, 9), (10, 10)])):
+        return 'rejected', None            # the last valid set is kept
+    return ('repaired' if len(polys) > 1 else 'ok'), tuple(polys)
+
+
 def via_store(outline):
     store = ObstacleStore()
     try:
@@ -100,15 +118,16 @@ def via_store(outline):
 @pytest.mark.parametrize('outline, expected', CASES, ids=IDS)
 def test_map_topic_and_store_agree(tmp_path, outline, expected):
     results = {'map': via_map(tmp_path, outline), 'topic': via_topic(outline),
-               'store': via_store(outline)}
+               'store': via_store(outline), 'bag': via_bag(tmp_path, outline)}
     kinds = {k: v[0] for k, v in results.items()}
     assert set(kinds.values()) == {expected[0]}, kinds
     if expected[0] == 'rejected':
-        reasons = {v[1] for v in results.values()}
+        reasons = {v[1] for k, v in results.items() if k != 'bag'}
         assert len(reasons) == 1, results            # word for word the same reason
         assert expected[1] in reasons.pop()
     else:
         for name, (_, polys) in results.items():
             assert len(polys) == expected[1], name
-        areas = {round(unary_union(list(v[1])).area, 9) for v in results.values()}
-        assert len(areas) == 1
+        areas = [unary_union(list(v[1])).area for v in results.values()]
+        # messages carry float32 vertices (geometry_msgs/Point32), files float64
+        assert areas == pytest.approx([areas[0]] * len(areas), rel=1e-6)
