@@ -15,6 +15,8 @@
     frame_id: map
     reachability_guard: true     # false: the paper's behaviour
     pose_feedback: false         # true: plan from chaser/pose
+    # start_x and start_y given here win over a map's scenario member; delete them to start
+    # at the scenario's chaser position (docs/design.md section 5.3)
     start_x: 0.0                 # m
     start_y: 0.0                 # m
     map_file: ''                 # GeoJSON obstacle map ('' : obstacles topic only)

@@ -10,6 +10,8 @@
     max_speed: 0.5               # m/s; maximum step per tick a = max_speed / rate
     rate: 10.0                   # Hz
     seed: 0
+    # start_x, start_y and bounds given here win over a map's scenario member; delete them
+    # to take the scenario's target start and bounds (docs/design.md section 5.3)
     start_x: 10.0                # m
     start_y: 5.0                 # m
     frame_id: map
