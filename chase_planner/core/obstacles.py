@@ -20,7 +20,10 @@ GeoJSON map (``chase_planner.io.maps``), a message on the ``obstacles`` topic
 (``chase_planner.ros.conversions``), an obstacle recorded in a bag (``chase_planner.io.run``,
 replay). So one polygon gets one verdict wherever it comes from:
 
-- a vertex that is not two real numbers, or not finite: rejected;
+- a vertex that is not two real numbers, not finite, or outside the working range
+  (``|x|, |y| <= MAX_COORDINATE``, docs/design.md section 3.1): rejected;
+- coordinates below ``TINY`` (1e-100 m) are set to zero first, so what follows judges the
+  polygon that the planner will use;
 - a ring with fewer than three distinct vertices: rejected;
 - rings that do not make a valid polygon (a self-intersection, a bow-tie): repaired with
   ``make_valid`` into their polygonal parts (never ``buffer(0)``, which drops lobes) and
@@ -38,6 +41,7 @@ import math
 from numbers import Real
 from typing import Any, Dict, Iterable, List, Optional, Sequence, Tuple
 
+from chase_planner.core.geometry import MAX_COORDINATE, TINY
 import shapely
 from shapely.geometry import LineString, Polygon
 from shapely.geometry.base import BaseGeometry
@@ -73,11 +77,17 @@ def _vertex(value: Any, name: str, k: int) -> Tuple[float, float]:
         shown = repr(value)
         shown = shown if len(shown) <= 60 else shown[:57] + '...'
         raise ObstacleError(f'{name} rejected: vertex {k} must be [x, y] numbers, got {shown}')
-    x, y = float(value[0]), float(value[1])
+    try:
+        x, y = float(value[0]), float(value[1])
+    except OverflowError:             # an integer beyond the float range
+        x = y = math.inf
     if not (math.isfinite(x) and math.isfinite(y)):
         raise ObstacleError(f'{name} rejected: vertex {k} has a non-finite coordinate '
                             f'({x!r}, {y!r})')
-    return (x, y)
+    if abs(x) > MAX_COORDINATE or abs(y) > MAX_COORDINATE:
+        raise ObstacleError(f'{name} rejected: vertex {k} ({x:.6g}, {y:.6g}) is outside the '
+                            f'working range |x|, |y| <= {MAX_COORDINATE:g} m')
+    return (x if abs(x) >= TINY else 0.0, y if abs(y) >= TINY else 0.0)
 
 
 def _ring(coords: Any, name: str) -> List[Tuple[float, float]]:

@@ -20,8 +20,7 @@ from typing import Optional, Tuple
 
 from chase_planner.core.avoidance import METHODS
 from chase_planner.core.avoidance.base import Step
-from chase_planner.core.geometry import (
-    as_point, dist, is_finite_point, Point, truncate_polyline)
+from chase_planner.core.geometry import checked_point, dist, Point, truncate_polyline
 from chase_planner.core.params import PlannerConfig
 from chase_planner.core.status import Status
 from chase_planner.core.world import World
@@ -43,6 +42,12 @@ class TickResult:
     :param target: the sensed target (None when absent).
     :param aim: the point planned towards (the target, or the boundary point nearest it when
         it is inside an obstacle).
+    :param target_in_obstacle: the target lies inside an obstacle (docs/design.md rule 4b).
+    :param pendulum_locked: Shortest Leap's pendulum lock is engaged (docs/design.md rule 6c).
+    :param flags: the words of the tick's flags (docs/design.md section 4), in this order
+        where set: ``target_in_obstacle``, ``pendulum_locked``, ``chaser_in_obstacle``,
+        ``grid_no_path`` (dstar_lite's grid has no path) and ``no_path`` (the method found no
+        way though the reachability guard finds the aim reachable; the chaser holds).
     """
 
     status: Status
@@ -75,9 +80,7 @@ class Pursuer:
 
     @staticmethod
     def _checked_start(world: World, start: Point) -> Point:
-        if not is_finite_point(start):
-            raise ValueError(f'chaser position must be finite, got {start!r}')
-        p = as_point(start)
+        p = checked_point(start, 'chaser position')
         i = world.obstacle_at(p)
         if i is not None:
             raise ValueError(f'chaser position {p} is inside obstacle {i}')
@@ -125,9 +128,7 @@ class Pursuer:
         A reported pose never equals the command exactly; the method keeps its state (pendulum
         count, committed detour) unless the pose jumped by more than one step h.
         """
-        if not is_finite_point(position):
-            raise ValueError(f'chaser position must be finite, got {position!r}')
-        p = as_point(position)
+        p = checked_point(position, 'chaser position')
         if dist(p, self._position) > self._config.chaser_step:
             self._avoider.reset()      # a jump: what the method planned no longer applies
         self._position = p
@@ -165,9 +166,7 @@ class Pursuer:
         self.ticks += 1
         if target is None:
             return self._hold(Status.TARGET_LOST if self._seen_target else Status.IDLE)
-        if not is_finite_point(target):
-            raise ValueError(f'target must be finite, got {target!r}')
-        t = as_point(target)
+        t = checked_point(target, 'target')
         self._seen_target = True
         c = self._position
         inside_c = self._world.obstacle_at(c)
@@ -180,16 +179,26 @@ class Pursuer:
         inside = self._world.obstacle_at(t)
         if inside is not None:
             aim, in_obstacle = self._world.nearest_boundary_point(inside, t), True
-        if self._config.reachability_guard and not self._world.same_region(c, aim):
+        guard = self._config.reachability_guard
+        if guard and not self._world.same_region(c, aim):
             self._avoider.reset()
             return self._hold(Status.UNREACHABLE, t, aim, in_obstacle)
         step: Step = self._avoider.step(c, aim)
+        extra = step.flags
+        if guard and step.status is Status.UNREACHABLE:
+            # docs/design.md rule 7 is exact and finds the aim reachable: the method's own
+            # verdict (a leave rule without a point, walks that met) is the method's failure
+            _LOG.warning('%s found no way to %s though it is reachable; holding',
+                         self._config.method, aim)
+            self._avoider.reset()
+            step = Step((c,), Status.AVOIDING)
+            extra = extra + ('no_path',)
         self._position = step.moved[-1]
         status = step.status
         if status is not Status.UNREACHABLE and dist(self._position, t) <= eps:
             status = Status.CAPTURED
         path = step.moved + tuple(step.plan[1:]) if step.plan else step.moved
         flags = tuple(n for n, on in (('target_in_obstacle', in_obstacle),
-                                      ('pendulum_locked', step.pendulum_locked)) if on)
+                                      ('pendulum_locked', step.pendulum_locked)) if on) + extra
         return TickResult(status, self._position, step.moved, path, t, aim, in_obstacle,
                           step.pendulum_locked, flags)

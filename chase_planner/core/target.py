@@ -19,7 +19,8 @@ import logging
 import math
 from typing import Any, List, Optional, Sequence, Tuple
 
-from chase_planner.core.geometry import as_point, dist, is_finite_point, Point, step_towards
+from chase_planner.core.geometry import (
+    checked_point, dist, MAX_COORDINATE, Point, shown, step_towards)
 from chase_planner.core.world import World
 import numpy as np
 
@@ -34,11 +35,18 @@ Bounds = Tuple[float, float, float, float]
 def _check_bounds(bounds: Optional[Sequence[float]]) -> Optional[Bounds]:
     if bounds is None:
         return None
-    b = tuple(float(v) for v in bounds)
-    if len(b) != 4 or not all(math.isfinite(v) for v in b) or b[0] >= b[2] or b[1] >= b[3]:
-        raise ValueError(f'bounds must be [xmin, ymin, xmax, ymax] with xmin < xmax and '
-                         f'ymin < ymax, got {list(bounds)!r}')
-    return b  # type: ignore[return-value]
+    error = ValueError(f'bounds must be [xmin, ymin, xmax, ymax] of real numbers in the working '
+                       f'range with xmin < xmax and ymin < ymax, got {shown(bounds)}')
+    if not isinstance(bounds, (list, tuple, np.ndarray)) or len(bounds) != 4:
+        raise error
+    try:
+        lo = checked_point((bounds[0], bounds[1]))
+        hi = checked_point((bounds[2], bounds[3]))
+    except ValueError:
+        raise error from None
+    if lo[0] >= hi[0] or lo[1] >= hi[1]:
+        raise error
+    return (lo[0], lo[1], hi[0], hi[1])
 
 
 def bounds_around(polygons: Sequence[Any], points: Sequence[Point] = (),
@@ -69,12 +77,11 @@ class Motion(ABC):
 
     def __init__(self, start: Point, world: Optional[World] = None,
                  bounds: Optional[Sequence[float]] = None) -> None:
-        if not is_finite_point(start):
-            raise ValueError(f'target start must be finite, got {start!r}')
+        self._position = checked_point(start, 'target start')
         self.world = world if world is not None else World()
         self.bounds = _check_bounds(bounds)
         # A start inside an obstacle is allowed: the planner reports it (target_in_obstacle).
-        self._position = as_point(start)
+        start = self._position
         b = self.bounds
         if b is not None and not (b[0] <= start[0] <= b[2] and b[1] <= start[1] <= b[3]):
             raise ValueError(f'target start {self._position} is outside the bounds '
@@ -86,7 +93,13 @@ class Motion(ABC):
         return self._position
 
     def allowed(self, p: Point) -> bool:
-        """Return True when ``p`` is inside the bounds and outside every obstacle interior."""
+        """
+        Return True when ``p`` is inside the bounds and outside every obstacle interior.
+
+        A point outside the working range (``MAX_COORDINATE``) is never allowed.
+        """
+        if not (abs(p[0]) <= MAX_COORDINATE and abs(p[1]) <= MAX_COORDINATE):
+            return False
         b = self.bounds
         if b is not None and not (b[0] <= p[0] <= b[2] and b[1] <= p[1] <= b[3]):
             return False
@@ -156,9 +169,9 @@ class Waypoints(Motion):
                  world: Optional[World] = None, bounds: Optional[Sequence[float]] = None
                  ) -> None:
         super().__init__(start, world, bounds)
-        pts = [as_point(p) for p in waypoints if is_finite_point(p)]
-        if len(pts) != len(waypoints) or not pts:
-            raise ValueError('waypoints must be a non-empty list of finite [x, y] points')
+        if not isinstance(waypoints, (list, tuple)) or not waypoints:
+            raise ValueError('waypoints must be a non-empty list of [x, y] points')
+        pts = [checked_point(p, f'waypoint {k}') for k, p in enumerate(waypoints)]
         self.max_step = float(max_step)
         self.waypoints = tuple(pts)
         self._next = 0

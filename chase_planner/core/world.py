@@ -24,9 +24,11 @@ STRtree, so its cost grows with the obstacles near the query, not with all of th
 from dataclasses import dataclass
 import logging
 import math
+from numbers import Real
 from typing import Iterable, List, Optional, Sequence, Tuple
 
-from chase_planner.core.geometry import as_point, dist, EPS, Point
+from chase_planner.core.geometry import (
+    as_point, check_coordinates, dist, EPS, MAX_COORDINATE, Point, shown, TINY)
 from chase_planner.core.obstacles import polygons_of
 import numpy as np
 import shapely
@@ -35,7 +37,7 @@ from shapely.geometry.base import BaseGeometry
 from shapely.geometry.polygon import orient
 from shapely.ops import unary_union
 
-__all__ = ['BoundaryPos', 'Entry', 'World']
+__all__ = ['BoundaryPos', 'Entry', 'inflation_radius', 'World']
 
 _LOG = logging.getLogger(__name__)
 
@@ -108,10 +110,28 @@ class _Ring:
         return end % self.length, pts
 
 
-#: segments per quarter circle of the robot-radius inflation
-_QUAD_SEGS = 8
-#: coordinates smaller than this (in metres) are taken as zero
-_TINY = 1e-100
+#: segments per quarter circle of the robot-radius inflation (10: the outline lies at most
+#: 0.7 % of the radius further out than the radius, see :func:`inflation_radius`)
+_QUAD_SEGS = 10
+#: the buffer distance per metre of robot radius (see :func:`inflation_radius`)
+_WIDEN = (1.0 + 1e-7) / math.cos(0.75 * math.pi / (2 * _QUAD_SEGS))
+
+
+def inflation_radius(radius: float) -> float:
+    """
+    Return the buffer distance that keeps every point of the outline at least ``radius`` away.
+
+    GEOS draws the round join of a turn by A as n = round(A / q) equal chords, with
+    q = pi / (2 quad_segs) and none at all when n = 0; their vertices lie on the circle of the
+    buffer distance d. A chord of angle A / n comes closest to the corner at its middle, at
+    d cos(A / 2n), and A / n < 1.5 q (the worst case is n = 1 with A just below 1.5 q); so
+    d = radius / cos(0.75 q) keeps every chord at ``radius`` or more. Straight offset edges lie
+    at d, the corners of concave turns further out; the factor 1 + 1e-7 covers GEOS's own
+    rounding and its merging of offset points closer than 1e-6 d. (The former
+    radius / cos(q / 2) assumed chords of q exactly and left the outline up to 0.6 % of the
+    radius short.)
+    """
+    return radius * _WIDEN
 
 
 def _merge(polys: List[Polygon], radius: float) -> List[Polygon]:
@@ -126,17 +146,11 @@ def _merge(polys: List[Polygon], radius: float) -> List[Polygon]:
     if not polys:
         return []
     geoms = np.array(polys, dtype=object)
-    xy = shapely.get_coordinates(geoms)
-    if ((xy != 0.0) & (np.abs(xy) < _TINY)).any():
-        # GEOS overlays go wrong on subnormal coordinates (they return segments that are not
-        # there); a sub-femtometre offset is zero for any map
-        geoms = shapely.transform(geoms, lambda c: np.where(np.abs(c) < _TINY, 0.0, c))
     if radius > 0.0:
-        # the arcs of a buffer are polygons whose vertices lie on the circle; widening the
-        # radius by 1 / cos(half the angle step) puts their edges outside it, so the inflated
-        # obstacle holds every point closer than ``radius`` to the obstacle (clearance kept)
-        wide = radius / math.cos(math.pi / (4 * _QUAD_SEGS))
-        geoms = shapely.buffer(geoms, wide, quad_segs=_QUAD_SEGS)
+        # the arcs of a buffer are chords of a circle: a widened distance keeps them outside
+        # the circle of ``radius``, so the inflated obstacle holds every point closer than
+        # ``radius`` to the obstacle (clearance kept, docs/design.md section 7)
+        geoms = shapely.buffer(geoms, inflation_radius(radius), quad_segs=_QUAD_SEGS)
     left, right = shapely.STRtree(geoms).query(geoms, predicate='intersects')
     parent = list(range(len(geoms)))
 
@@ -167,24 +181,24 @@ class World:
     """
     Obstacles as the planner sees them: unioned, inflated by the robot radius, indexed.
 
-    :param polygons: valid shapely Polygons in the map frame (see :mod:`chase_planner.io.maps`
-        for loading and repairing them).
+    :param polygons: valid shapely Polygons in the map frame, every vertex within the working
+        range (``MAX_COORDINATE``); see :mod:`chase_planner.core.obstacles` for checking and
+        repairing them.
     :param robot_radius: inflation of every obstacle, metres (>= 0).
+    :raises ValueError: a polygon that is not valid, has a vertex outside the working range,
+        or degenerates when its coordinates below ``TINY`` are set to zero (never dropped
+        silently)
     """
 
     def __init__(self, polygons: Iterable[Polygon] = (), robot_radius: float = 0.0) -> None:
-        if not (math.isfinite(robot_radius) and robot_radius >= 0.0):
-            raise ValueError(f'robot_radius must be finite and >= 0, got {robot_radius!r}')
-        polys = list(polygons)
-        for i, p in enumerate(polys):
-            if not isinstance(p, Polygon) or p.is_empty:
-                raise ValueError(f'obstacle {i} is not a non-empty Polygon')
-            if not np.isfinite(np.asarray(p.exterior.coords)).all():
-                raise ValueError(f'obstacle {i} has non-finite coordinates')
-            if not p.is_valid:
-                raise ValueError(f'obstacle {i} is not a valid polygon: '
-                                 f'{shapely.is_valid_reason(p)}')
+        if not (isinstance(robot_radius, Real) and not isinstance(robot_radius, bool)
+                and 0.0 <= robot_radius <= MAX_COORDINATE):
+            raise ValueError(f'robot_radius must be a number in [0, {MAX_COORDINATE:g}] m, got '
+                             f'{shown(robot_radius)}')
+        polys = [self._checked(i, p) for i, p in enumerate(polygons)]
         self.robot_radius = float(robot_radius)
+        if self.robot_radius < TINY:
+            robot_radius = 0.0
         parts = [orient(p, 1.0) for p in _merge(polys, robot_radius) if p.area > 0.0]
         self.obstacles: Tuple[Polygon, ...] = tuple(parts)
         self._geoms = np.array(self.obstacles, dtype=object)
@@ -210,8 +224,34 @@ class World:
         for h in holes:
             shapely.prepare(h)
         self._hole_tree = shapely.STRtree(self._holes)
+        # region bookkeeping (made lazily): hole ids by owner, the hole around each obstacle,
+        # and pinch aliases (a hole joined to the region its rings touch)
+        self._hole_ids: Optional[dict] = None
+        self._outside: dict = {}
+        self._alias: dict = {}
+        self._pinch_done: set = set()
         if len(self.obstacles) < len(polys):
             _LOG.debug('%d polygons merged into %d obstacles', len(polys), len(self.obstacles))
+
+    @staticmethod
+    def _checked(i: int, p: object) -> Polygon:
+        """Return obstacle ``i`` checked, with its coordinates below ``TINY`` set to zero."""
+        if not isinstance(p, Polygon) or p.is_empty:
+            raise ValueError(f'obstacle {i} is not a non-empty Polygon')
+        xy = shapely.get_coordinates(p)
+        check_coordinates(xy, f'obstacle {i}')
+        if ((xy != 0.0) & (np.abs(xy) < TINY)).any():
+            # GEOS overlays go wrong on subnormal coordinates (they return segments that are
+            # not there); a sub-femtometre offset is zero for any map. The polygon that is left
+            # must still be one: it is never dropped silently.
+            p = shapely.transform(p, lambda c: np.where(np.abs(c) < TINY, 0.0, c))
+            if not p.is_valid or p.area <= 0.0:
+                raise ValueError(f'obstacle {i} is not a valid polygon once its coordinates '
+                                 f'below {TINY:g} m are set to zero')
+        if not p.is_valid:
+            raise ValueError(f'obstacle {i} is not a valid polygon: '
+                             f'{shapely.is_valid_reason(p)}')
+        return p
 
     def _helpers(self, i: int) -> Tuple[BaseGeometry, np.ndarray, List[_Ring]]:
         """Return obstacle i's prepared boundary, its vertices and its rings (made once)."""
@@ -471,14 +511,14 @@ class World:
 
     # --- free-space regions --------------------------------------------------------------------
 
-    def region(self, p: Point) -> int:
-        """
-        Return an id of the connected free-space region holding ``p`` (-1 = the outside).
+    def _hole_id(self, index: int, ring: int) -> int:
+        """Return the global id of hole ``ring`` (>= 1) of obstacle ``index``."""
+        if self._hole_ids is None:
+            self._hole_ids = {owner: k for k, owner in enumerate(self._hole_owner)}
+        return self._hole_ids[(index, ring)]
 
-        The plane is unbounded and obstacles are disjoint after the union, so the bounded free
-        regions are exactly the holes (minus any islands in them): a point belongs to the
-        smallest hole that covers it.
-        """
+    def _smallest_hole(self, p: Point) -> int:
+        """Return the smallest hole whose closed polygon holds ``p``, -1 for none."""
         best, best_area = -1, math.inf
         if len(self._holes) == 0:
             return best
@@ -487,6 +527,94 @@ class World:
             if area < best_area:
                 best, best_area = int(j), area
         return best
+
+    def _outside_of(self, index: int) -> int:
+        """Return the raw region id around obstacle ``index``: the smallest hole holding it."""
+        got = self._outside.get(index)
+        if got is None:
+            # an interior point of the obstacle lies in exactly the holes (of other obstacles)
+            # that hold the whole obstacle, since obstacles are disjoint
+            inner = self.obstacles[index].representative_point()
+            got = self._smallest_hole((inner.x, inner.y))
+            self._outside[index] = got
+        return got
+
+    def _join_pinches(self, index: int) -> None:
+        """
+        Give the holes of obstacle ``index`` that touch its outline or each other one region.
+
+        A valid polygon's rings may touch at single points; the boundary is free, so a chaser
+        passes such a pinch (the segment check of docs/design.md rule 5 lets it), and the two
+        sides are one free region. Computed once per obstacle, the first time a region query
+        meets it.
+        """
+        if index in self._pinch_done:
+            return
+        self._pinch_done.add(index)
+        p = self.obstacles[index]
+        if not p.interiors:
+            return
+        rings = np.array([p.exterior, *p.interiors], dtype=object)
+        left, right = shapely.STRtree(rings).query(rings, predicate='intersects')
+        pairs = [(int(a), int(b)) for a, b in zip(left.tolist(), right.tolist()) if a < b]
+        if not pairs:
+            return
+        comp = list(range(len(rings)))
+
+        def root(k: int) -> int:
+            while comp[k] != k:
+                k = comp[k]
+            return k
+
+        for a, b in pairs:
+            ra, rb = root(a), root(b)
+            if ra != rb:
+                comp[max(ra, rb)] = min(ra, rb)
+        for k in range(1, len(rings)):
+            r = root(k)
+            if r != k:
+                # the component's representative: the outline (0) means the region around
+                # the obstacle, else its first hole
+                self._alias[self._hole_id(index, k)] = (
+                    self._outside_of(index) if r == 0 else self._hole_id(index, r))
+        _LOG.debug('obstacle %d: %d pinch contact(s) between its rings', index, len(pairs))
+
+    def _root(self, region: int) -> int:
+        """Follow the pinch aliases of a raw region id to its representative."""
+        while region >= 0:
+            self._join_pinches(self._hole_owner[region][0])
+            nxt = self._alias.get(region)
+            if nxt is None:
+                return region
+            region = nxt
+        return region
+
+    def region(self, p: Point) -> int:
+        """
+        Return an id of the connected free-space region holding ``p`` (-1 = the outside).
+
+        The plane is unbounded and obstacles are disjoint after the union, so the bounded free
+        regions are exactly the holes (minus any islands in them). A point on an obstacle's
+        boundary, or in the obstacle's closed set within rounding of it (an aim of docs/design.md
+        rule 4b, a chaser sliding along a wall), belongs to the region on the free side of the ring
+        nearest to it: a hole's own region, or for the outline the region around the
+        obstacle. Any other point belongs to the smallest hole that covers it, or to the
+        outside. Holes that touch the outline or each other at a point are one region with
+        it (the boundary is free, so a chaser passes the pinch).
+
+        :param p: a point outside every interior (deeper points get the region of the
+            nearest ring too)
+        """
+        if not (math.isfinite(p[0]) and math.isfinite(p[1])):
+            raise ValueError(f'non-finite point {p!r}')
+        for i in self._candidates(p[0], p[1], p[0], p[1]):
+            i = int(i)
+            self._helpers(i)           # prepares the obstacle
+            if shapely.intersects_xy(self.obstacles[i], p[0], p[1]):
+                ring = self.locate(i, p).ring
+                raw = self._hole_id(i, ring) if ring > 0 else self._outside_of(i)
+                return self._root(raw)
+        return self._root(self._smallest_hole(p))
 
     def same_region(self, p: Point, q: Point) -> bool:
         """Return True when ``p`` and ``q`` lie in the same connected free-space region."""

@@ -45,12 +45,15 @@ class Step:
     :param status: CHASING, AVOIDING or UNREACHABLE (then ``moved`` holds the position).
     :param plan: the committed path beyond this tick, if any (starts where ``moved`` ends).
     :param pendulum_locked: Shortest Leap's pendulum lock is engaged.
+    :param flags: further words the tick reports (e.g. ``grid_no_path``), in
+        ``TickResult.flags``.
     """
 
     moved: Tuple[Point, ...]
     status: Status
     plan: Tuple[Point, ...] = ()
     pendulum_locked: bool = False
+    flags: Tuple[str, ...] = ()
 
 
 class Avoider(ABC):

@@ -33,6 +33,11 @@ D* Lite (Sun, Yeoh & Koenig 2010) is beyond a baseline.
 
 The chaser follows the grid path: from where it stands to the next cell centre, from centre to
 centre, and from the goal cell's centre to the aim, h per tick.
+
+A grid can miss a way that the polygons leave (a gap narrower than about two cells). Then the
+tick reports the flag ``grid_no_path`` and takes the exact shortest path of the polygons
+instead (the ``visibility`` method's step); only when that finds no path either, the polygons
+leave none and the tick is UNREACHABLE. The status word never blames the grid.
 """
 
 import heapq
@@ -41,8 +46,8 @@ import math
 from typing import Dict, List, Optional, Tuple
 import weakref
 
-from chase_planner.core.avoidance.base import (
-    Avoider, AVOIDING, CHASING, hold, Step, UNREACHABLE)
+from chase_planner.core.avoidance.base import Avoider, AVOIDING, CHASING, Step
+from chase_planner.core.avoidance.visibility import Visibility
 from chase_planner.core.geometry import (
     dist, drop_polyline, Point, polyline_length, truncate_polyline)
 from chase_planner.core.params import Method
@@ -313,7 +318,9 @@ class DStarLite(Avoider):
     Each tick: the goal cell is the free cell nearest the aim that a free segment joins to it;
     the start cell is the next cell of the path being followed (or the nearest joinable one).
     A changed goal cell re-initializes the search (a replan, :attr:`replans`); otherwise the
-    start's move only bumps km. No path on the grid: UNREACHABLE (at this resolution).
+    start's move only bumps km. No path on the grid (or no free cell joinable to the chaser or
+    the aim): the flag ``grid_no_path`` and the visibility method's step, UNREACHABLE only when
+    the polygons leave no path either.
     """
 
     name = Method.DSTAR_LITE
@@ -321,6 +328,8 @@ class DStarLite(Avoider):
     def __init__(self, world: World, config) -> None:
         super().__init__(world, config)
         self.replans = 0
+        self.fallbacks = 0
+        self._exact = Visibility(world, config)
         self.reset()
 
     def reset(self) -> None:
@@ -343,7 +352,7 @@ class DStarLite(Avoider):
         goal = grid.anchor(aim)
         start = self._next if self._next is not None else grid.anchor(position)
         if goal is None or start is None:
-            return hold(position, UNREACHABLE)
+            return self._no_grid_path(position, aim)
         search = self._search
         if search is None or search.goal != goal:
             search = _DStarLite(grid, start, goal)
@@ -356,8 +365,7 @@ class DStarLite(Avoider):
         self.expansions += search.expansions - before
         cells = search.path()
         if cells is None:
-            self._next = None
-            return hold(position, UNREACHABLE)
+            return self._no_grid_path(position, aim)
         pts = [position] + [grid.centre(s) for s in cells]
         direct = start == goal and self.world.segment_free(position, aim)
         if direct:
@@ -370,6 +378,15 @@ class DStarLite(Avoider):
         self._next = None if direct else self._following(path, cells, h)
         status = AVOIDING if any(grid.near[s] for s in cells) else CHASING
         return Step(moved, status, plan=rest if len(rest) > 1 else ())
+
+    def _no_grid_path(self, position: Point, aim: Point) -> Step:
+        """Take the exact shortest path's step where the grid has none (flag grid_no_path)."""
+        self._next = None
+        self.fallbacks += 1
+        _LOG.debug('dstar_lite: no grid path at %g m from %s to %s; visibility step',
+                   self.config.grid_resolution, position, aim)
+        step = self._exact.step(position, aim)
+        return Step(step.moved, step.status, step.plan, flags=('grid_no_path',))
 
     @staticmethod
     def _following(path: Tuple[Point, ...], cells: List[int], h: float) -> Optional[int]:

@@ -24,8 +24,6 @@ from chase_planner.core.geometry import (
 from chase_planner.core.params import Method
 from chase_planner.core.world import BoundaryPos, World
 import numpy as np
-import shapely
-from shapely.geometry import LineString
 
 _LOG = logging.getLogger(__name__)
 
@@ -40,6 +38,11 @@ def find_recovery_vertex(world: World, entry_pos: BoundaryPos,
     does not enter the interior of that same obstacle is returned (other obstacles are ignored,
     as in the paper) as the signed walk length to it and its coordinates. None means the two
     walks met without such a vertex: the target cannot be reached around this obstacle.
+
+    "Enters" is the World's own test (deeper than ``EPS``, ``World.first_entry``): an aim of
+    docs/design.md rule 4b lies on the boundary only to within rounding, and the segment from
+    a vertex of its edge to it runs along that edge; a strict interior test would refuse every
+    such vertex and announce a reachable aim unreachable.
     """
     index, ring = entry_pos.index, entry_pos.ring
     coords = world.ring_coords(index, ring)[:-1]
@@ -49,12 +52,11 @@ def find_recovery_vertex(world: World, entry_pos: BoundaryPos,
     fwd = (cum - entry_pos.s) % length
     bwd = (entry_pos.s - cum) % length
     reach = np.minimum(fwd, bwd)
-    obstacle = world.obstacles[index]
     for j in np.argsort(reach, kind='stable'):
         k = as_point(coords[j])
         if dist(k, aim) <= EPS:
             return (float(fwd[j]), k)
-        if not shapely.relate_pattern(obstacle, LineString([k, aim]), 'T********'):
+        if world.segment_free(k, aim, index):
             signed = float(fwd[j]) if fwd[j] <= bwd[j] else -float(bwd[j])
             return (signed, k)
     return None
