@@ -85,7 +85,7 @@ def _vertex(value: Any, name: str, k: int) -> Tuple[float, float]:
         raise ObstacleError(f'{name} rejected: vertex {k} has a non-finite coordinate '
                             f'({x!r}, {y!r})')
     if abs(x) > MAX_COORDINATE or abs(y) > MAX_COORDINATE:
-        raise ObstacleError(f'{name} rejected: vertex {k} ({x:.6g}, {y:.6g}) is outside the '
+        raise ObstacleError(f'{name} rejected: vertex {k} ({x!r}, {y!r}) is outside the '
                             f'working range |x|, |y| <= {MAX_COORDINATE:g} m')
     return (x if abs(x) >= TINY else 0.0, y if abs(y) >= TINY else 0.0)
 
