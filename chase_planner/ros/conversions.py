@@ -23,7 +23,7 @@ import math
 from typing import Iterable, List, Mapping, Optional, Sequence, Tuple
 
 from builtin_interfaces.msg import Time
-from chase_planner.core.geometry import Point
+from chase_planner.core.geometry import MAX_COORDINATE, Point
 from chase_planner.core.obstacles import ObstacleError, ObstacleStore, polygons_from_rings
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import (Point as PointMsg, Point32, PolygonInstanceStamped, Pose,
@@ -41,7 +41,7 @@ class BadInput(ValueError):
     """
     A message the nodes drop; ``kind`` says which counter it goes to.
 
-    :param kind: ``nonfinite``, ``quaternion``, ``frame`` or ``obstacle``
+    :param kind: ``nonfinite``, ``range``, ``quaternion``, ``frame`` or ``obstacle``
     :param message: one line for the log
     """
 
@@ -91,7 +91,8 @@ def point_from_pose(msg: PoseStamped, frame_id: str, what: str = 'pose') -> Poin
     :param frame_id: the frame it must be in
     :param what: what the pose is, for the log line
     :return: the position
-    :raises BadInput: another frame, a non-finite value or a zero quaternion
+    :raises BadInput: another frame, a non-finite value, a position outside the core's working
+        range (``|x|, |y| <= MAX_COORDINATE``, kind ``range``) or a zero quaternion
     """
     check_frame(msg.header.frame_id, frame_id, what)
     p, q = msg.pose.position, msg.pose.orientation
@@ -99,6 +100,9 @@ def point_from_pose(msg: PoseStamped, frame_id: str, what: str = 'pose') -> Poin
     if not all(math.isfinite(v) for v in values):
         raise BadInput('nonfinite', f'{what} with a non-finite value dropped: position '
                        f'({p.x}, {p.y}, {p.z}), orientation ({q.x}, {q.y}, {q.z}, {q.w})')
+    if abs(p.x) > MAX_COORDINATE or abs(p.y) > MAX_COORDINATE:
+        raise BadInput('range', f'{what} outside the working range |x|, |y| <= '
+                       f'{MAX_COORDINATE:g} m dropped: position ({p.x!r}, {p.y!r})')
     if math.sqrt(q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w) < MIN_QUATERNION_NORM:
         raise BadInput('quaternion', f'{what} with a zero quaternion dropped')
     return (float(p.x), float(p.y))

@@ -95,7 +95,8 @@ class PlannerNode(Node):
         self._last: Optional[TickResult] = None
         self._counts: Dict[str, int] = {k: 0 for k in (
             'ticks', 'tick_errors', 'world_errors', 'late_ticks', 'rejected_target_nonfinite',
-            'rejected_target_quaternion', 'rejected_target_frame', 'rejected_obstacles',
+            'rejected_target_range', 'rejected_target_quaternion', 'rejected_target_frame',
+            'rejected_obstacles',
             'repaired_obstacles', 'rejected_chaser_pose')}
         self._tick_times: List[float] = []
         self._warned: Dict[str, float] = {}
@@ -328,9 +329,11 @@ class PlannerNode(Node):
         r = self._last
         status = self._status or Status.IDLE.value
         level = DiagnosticStatus.OK
-        inside = r is not None and 'chaser_in_obstacle' in r.flags
+        flags = r.flags if r is not None else ()
+        inside = 'chaser_in_obstacle' in flags
         if status in (Status.UNREACHABLE.value, Status.TARGET_LOST.value) or inside or (
-                r is not None and r.target_in_obstacle):
+                r is not None and r.target_in_obstacle) or (
+                'grid_no_path' in flags or 'no_path' in flags):
             level = DiagnosticStatus.WARN
         values = {
             'method': self.params.method,
@@ -338,6 +341,8 @@ class PlannerNode(Node):
             'pendulum_locked': bool(r is not None and r.pendulum_locked),
             'target_in_obstacle': bool(r is not None and r.target_in_obstacle),
             'chaser_in_obstacle': inside,
+            'grid_no_path': 'grid_no_path' in flags,
+            'no_path': 'no_path' in flags,
             'obstacles': len(self._world.obstacles),
             'chaser_step': self.params.chaser_step,
         }
