@@ -118,7 +118,8 @@ def _scenario(obj: Any) -> Optional[Scenario]:
     if 'bounds' in obj:
         b = obj['bounds']
         if (not isinstance(b, list) or len(b) != 4
-                or not all(isinstance(v, (int, float)) and math.isfinite(v) for v in b)
+                or not all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                           and math.isfinite(v) for v in b)
                 or b[0] >= b[2] or b[1] >= b[3]):
             raise MapError(f'scenario.bounds must be [xmin, ymin, xmax, ymax] finite with '
                            f'xmin < xmax and ymin < ymax, got {b!r}')
