@@ -126,7 +126,7 @@ def test_target_in_the_wall_near_the_room_is_unreachable_from_outside(method):
 
 
 def test_every_sampled_in_wall_target_gets_the_exact_verdict():
-    """Rule 4b aims at the nearest boundary point: reachable from the side that ring faces."""
+    """docs/design.md rule 4b aims at the nearest boundary point: reachable from that side."""
     world = World([ROOM])
     truth = FreeRegions(world)
     hole_ring, outline = ROOM.interiors[0], ROOM.exterior
