@@ -607,6 +607,8 @@ class World:
         """
         if not (math.isfinite(p[0]) and math.isfinite(p[1])):
             raise ValueError(f'non-finite point {p!r}')
+        if len(self._holes) == 0:
+            return -1                  # no bounded region at all: the plane is one region
         for i in self._candidates(p[0], p[1], p[0], p[1]):
             i = int(i)
             self._helpers(i)           # prepares the obstacle

@@ -24,6 +24,8 @@ from chase_planner.core.geometry import (
 from chase_planner.core.params import Method
 from chase_planner.core.world import BoundaryPos, World
 import numpy as np
+import shapely
+from shapely.geometry import LineString
 
 _LOG = logging.getLogger(__name__)
 
@@ -52,11 +54,15 @@ def find_recovery_vertex(world: World, entry_pos: BoundaryPos,
     fwd = (cum - entry_pos.s) % length
     bwd = (entry_pos.s - cum) % length
     reach = np.minimum(fwd, bwd)
+    obstacle = world.obstacles[index]
     for j in np.argsort(reach, kind='stable'):
         k = as_point(coords[j])
         if dist(k, aim) <= EPS:
             return (float(fwd[j]), k)
-        if world.segment_free(k, aim, index):
+        # a segment that does not meet the interior at all is free (one GEOS call); one that
+        # does is judged by the world's own test
+        if (not shapely.relate_pattern(obstacle, LineString([k, aim]), 'T********')
+                or world.segment_free(k, aim, index)):
             signed = float(fwd[j]) if fwd[j] <= bwd[j] else -float(bwd[j])
             return (signed, k)
     return None
