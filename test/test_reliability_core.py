@@ -327,9 +327,27 @@ def test_guarantees_hold_far_out_in_the_working_range(method, case, off, data):
         assert polyline_length(r.moved) <= 0.5 + 1e-9
         assert all(world.obstacle_at(q) is None for q in r.moved)
         assert world.polyline_free(r.moved)
+        assert 'no_path' not in r.flags                  # no method fails a reachable aim
         prev = r.position
         if r.status in (Status.CAPTURED, Status.UNREACHABLE):
             break
+
+
+@pytest.mark.parametrize('method', ALL_METHODS)
+def test_chaser_on_an_edge_far_out_still_finds_its_way(method):
+    """At 1e6 m a point interpolated on an edge is off its line by ~1e-10 m, not 1e-16."""
+    x, y = 987654.321, -654321.987
+    a, b = (x + 3.1, y + 0.7), (x + 1.3, y + 2.9)
+    world = World([Polygon([(x, y), a, b])])
+    for k in range(1, 40):
+        c = (a[0] + k / 40 * (b[0] - a[0]), a[1] + k / 40 * (b[1] - a[1]))
+        if not world.is_free(c):
+            continue
+        p = Pursuer(world, config(method, capture_radius=0.1), start=c)
+        for _ in range(3):
+            r = p.tick((x + 0.2, y - 1.0))
+            assert r.status is not Status.UNREACHABLE and 'no_path' not in r.flags, (k, r)
+            assert len(r.moved) > 1
 
 
 def test_obstacle_vertex_beyond_the_range_is_rejected_in_one_place():

@@ -40,7 +40,7 @@ import weakref
 from chase_planner.core.avoidance.base import (
     Avoider, AVOIDING, CHASING, hold, Step, UNREACHABLE)
 from chase_planner.core.geometry import (
-    as_point, drop_polyline, Point, polyline_length, truncate_polyline)
+    as_point, drop_polyline, EPS, Point, polyline_length, truncate_polyline)
 from chase_planner.core.params import Method
 from chase_planner.core.world import World
 import numpy as np
@@ -67,6 +67,10 @@ def _tangent(dx: np.ndarray, dy: np.ndarray, a: np.ndarray, b: np.ndarray) -> np
 
     ``a`` and ``b`` are the vectors from the vertex to its previous and next vertices (one pair,
     or one per line); the line enters at the vertex when they lie strictly on opposite sides.
+    A side within tolerance counts as neither: |cross(d, a)| / |a| is the distance of the
+    line's other end from the edge's line, so an end within ``EPS`` of it (a chaser standing on
+    that edge, off it by rounding only) lies on the edge, as everywhere else in the core; far
+    out in the working range that rounding is ~1e-10 m, beyond any purely relative tolerance.
     """
     a = np.asarray(a, dtype=float)
     b = np.asarray(b, dtype=float)
@@ -74,8 +78,9 @@ def _tangent(dx: np.ndarray, dy: np.ndarray, a: np.ndarray, b: np.ndarray) -> np
     dn = np.hypot(dx, dy)
     s1 = _cross(dx, dy, ax, ay)
     s2 = _cross(dx, dy, bx, by)
-    t1 = _SIDE_TOL * dn * np.hypot(ax, ay)
-    t2 = _SIDE_TOL * dn * np.hypot(bx, by)
+    na, nb = np.hypot(ax, ay), np.hypot(bx, by)
+    t1 = (_SIDE_TOL * dn + EPS) * na
+    t2 = (_SIDE_TOL * dn + EPS) * nb
     return ~(((s1 > t1) & (s2 < -t2)) | ((s1 < -t1) & (s2 > t2)))
 
 
