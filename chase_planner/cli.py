@@ -24,6 +24,7 @@ exception is a bug: it is printed with its traceback and the exit code is 1.
 import argparse
 import importlib
 import logging
+import os
 import sys
 from typing import List, Optional
 
@@ -80,6 +81,9 @@ def main(argv: Optional[List[str]] = None) -> int:
         return 2
     except KeyboardInterrupt:
         return 130
+    except BrokenPipeError:    # the reader went away (``chase sim ... | head``)
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141
 
 
 if __name__ == '__main__':

@@ -77,6 +77,8 @@ def test_same_seed_same_trace(capsys, tmp_path):
     (['--map', '/no/such/map.geojson'], 'cannot read map'),
     (['--map', str(MAPS / 'single_obstacle.geojson'), '--chaser', '5.5,0'], 'inside obstacle'),
     (['--max-ticks', '0'], 'max-ticks'),
+    (['--chaser', '2e6,0'], 'working range'),
+    (['--target', '0,-1e7'], 'working range'),
 ])
 def test_bad_arguments_exit_2_with_one_line(capsys, argv, match):
     code, out, err = sim(capsys, *argv)

@@ -21,6 +21,7 @@ import sys
 from typing import List, Optional, Tuple
 
 from chase_planner.core import params
+from chase_planner.core.geometry import checked_point
 from chase_planner.core.params import PlannerConfig, Spec
 from chase_planner.core.sim import run_sim, SimResult
 from chase_planner.core.target import make_motion
@@ -35,14 +36,17 @@ SIM_MOTIONS = ('random_walk', 'static')
 
 
 def point_arg(text: str) -> Tuple[float, float]:
-    """Parse ``X,Y`` into a finite point."""
+    """Parse ``X,Y`` into a point of the working range."""
     try:
         x, y = (float(v) for v in text.split(','))
     except ValueError:
         raise argparse.ArgumentTypeError(f'expected X,Y, got {text!r}') from None
     if not (math.isfinite(x) and math.isfinite(y)):
         raise argparse.ArgumentTypeError(f'coordinates must be finite, got {text!r}')
-    return (x, y)
+    try:
+        return checked_point((x, y), text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
 
 
 def _number(kind, low: float):
@@ -119,6 +123,7 @@ def build(args: argparse.Namespace) -> Tuple[World, PlannerConfig, Tuple[float, 
     bounds = scen.bounds if scen else None
     polys = md.polygons() if md else []
     try:
+        chaser = checked_point(chaser, 'chaser start')
         world = World(polys, robot_radius=args.robot_radius)
         raw = world if args.robot_radius == 0.0 else World(polys)
         config = config_of(args)

@@ -32,7 +32,7 @@ import enum
 import math
 from typing import Any, Callable, Dict, Iterable, Mapping, Optional, Sequence, Tuple, Type
 
-from chase_planner.core.geometry import Point
+from chase_planner.core.geometry import MAX_COORDINATE, Point
 from chase_planner.core.target import bounds_around, MOTIONS
 from chase_planner.errors import UsageError
 
@@ -43,8 +43,8 @@ __all__ = [
     'step_per_tick', 'target_defaults', 'unknown_names', 'values_class',
 ]
 
-#: the largest coordinate a start position may have, m
-BIG = 1e6
+#: the largest coordinate a position parameter may have: the core's working range, m
+BIG = MAX_COORDINATE
 
 
 class ParamError(UsageError, ValueError):
