@@ -119,14 +119,21 @@ def test_target_in_a_rooms_wall_is_reachable_from_the_room(method):
 
 
 @pytest.mark.parametrize('method', ALL_METHODS)
-def test_target_in_the_wall_near_the_room_is_unreachable_from_outside(method):
-    """The reverse: from outside, the aim on the hole's ring is not reachable."""
+def test_target_in_the_wall_is_reachable_from_outside_too(method):
+    """The wall's outline faces the outside: from there the aim is on the outline."""
     r = Pursuer(World([ROOM]), config(method), start=(-8.0, 0.0)).tick(IN_WALL)
-    assert r.status is Status.UNREACHABLE and r.position == (-8.0, 0.0)
+    assert r.target_in_obstacle and r.status is not Status.UNREACHABLE
+    assert ROOM.exterior.distance(shapely.Point(r.aim)) < 1e-9
+    assert len(r.moved) > 1
 
 
 def test_every_sampled_in_wall_target_gets_the_exact_verdict():
-    """docs/design.md rule 4b aims at the nearest boundary point: reachable from that side."""
+    """
+    docs/design.md rule 4b aims at the nearest boundary point on the chaser's side.
+
+    A target in the wall is approached from the room through the wall's inner face and from
+    outside through its outline: reachable from both, and the aim lies in the chaser's region.
+    """
     world = World([ROOM])
     truth = FreeRegions(world)
     hole_ring, outline = ROOM.interiors[0], ROOM.exterior
@@ -136,13 +143,12 @@ def test_every_sampled_in_wall_target_gets_the_exact_verdict():
         pt = shapely.Point(t)
         if not ROOM.contains(pt):
             continue
-        near_room = hole_ring.distance(pt) < outline.distance(pt)
-        for start, inside in (((0.0, 0.0), True), ((-8.0, 0.0), False)):
+        for start, ring in (((0.0, 0.0), hole_ring), ((-8.0, 0.0), outline)):
             r = Pursuer(world, config('shortest_leap'), start=start).tick(t)
             assert r.target_in_obstacle
-            assert (r.status is Status.UNREACHABLE) == (near_room != inside), (t, start)
-            if truth.of(r.aim) is not None:
-                assert (truth.of(start) == truth.of(r.aim)) == (near_room == inside)
+            assert r.status is not Status.UNREACHABLE, (t, start)
+            assert ring.distance(shapely.Point(r.aim)) < 1e-9, (t, start)
+            assert truth.of(start) == truth.of(r.aim)
             checked += 1
     assert checked > 1000
 

@@ -178,7 +178,7 @@ class Pursuer:
         aim, in_obstacle = t, False
         inside = self._world.obstacle_at(t)
         if inside is not None:
-            aim, in_obstacle = self._world.nearest_boundary_point(inside, t), True
+            aim, in_obstacle = self._world.nearest_boundary_point_from(inside, t, c), True
         guard = self._config.reachability_guard
         if guard and not self._world.same_region(c, aim):
             self._avoider.reset()

@@ -481,6 +481,35 @@ class World:
         """Return the point of obstacle ``index``'s boundary nearest to ``p``."""
         return self.point_at(self.locate(index, p))
 
+    def nearest_boundary_point_from(self, index: int, p: Point, seen_from: Point) -> Point:
+        """
+        Return the nearest point to ``p`` on the rings of ``index`` facing ``seen_from``.
+
+        This is the aim of docs/design.md rule 4b. A target inside a wall is approached from
+        the side the chaser is on: of the obstacle's rings, only those on the chaser's region's
+        side count (a room's inner face for a chaser in the room, the outline for one outside).
+        When none does, the nearest point overall.
+
+        :param index: the obstacle holding ``p``
+        :param p: the point inside it (the sensed target)
+        :param seen_from: a free point (the chaser)
+        """
+        if len(self._holes) == 0:
+            return self.nearest_boundary_point(index, p)
+        mine = self.region(seen_from)
+        sp = shapely.Point(p)
+        best: Optional[Tuple[float, int, float]] = None
+        for r, ring in enumerate(self._ring_list(index)):
+            raw = self._hole_id(index, r) if r > 0 else self._outside_of(index)
+            if self._root(raw) != mine:
+                continue
+            d = ring.line.distance(sp)
+            if best is None or d < best[0]:
+                best = (d, r, float(ring.line.project(sp)))
+        if best is None:
+            return self.nearest_boundary_point(index, p)
+        return self.point_at(BoundaryPos(index, best[1], best[2]))
+
     def circle_boundary_points(self, index: int, center: Point,
                                radius: float) -> List[Tuple[Point, BoundaryPos]]:
         """
