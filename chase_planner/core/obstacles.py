@@ -43,7 +43,7 @@ import math
 from numbers import Real
 from typing import Any, Dict, Iterable, List, Optional, Sequence, Tuple
 
-from chase_planner.core.geometry import MAX_COORDINATE, TINY
+from chase_planner.core.geometry import MAX_COORDINATE, shown, TINY
 import shapely
 from shapely.geometry import LineString, Polygon
 from shapely.geometry.base import BaseGeometry
@@ -82,9 +82,8 @@ def polygons_of(geom: BaseGeometry) -> List[Polygon]:
 def _vertex(value: Any, name: str, k: int) -> Tuple[float, float]:
     if (not isinstance(value, (list, tuple)) or len(value) < 2
             or not all(isinstance(v, Real) and not isinstance(v, bool) for v in value[:2])):
-        shown = repr(value)
-        shown = shown if len(shown) <= 60 else shown[:57] + '...'
-        raise ObstacleError(f'{name} rejected: vertex {k} must be [x, y] numbers, got {shown}')
+        raise ObstacleError(f'{name} rejected: vertex {k} must be [x, y] numbers, got '
+                            f'{shown(value)}')
     try:
         x, y = float(value[0]), float(value[1])
     except OverflowError:             # an integer beyond the float range

@@ -28,9 +28,10 @@ from dataclasses import dataclass
 import json
 import math
 from pathlib import Path
+import sys
 from typing import Any, List, Mapping, Optional, Tuple, Union
 
-from chase_planner.core.geometry import Point
+from chase_planner.core.geometry import Point, shown
 from chase_planner.core.obstacles import ObstacleError, polygons_from_rings
 from chase_planner.errors import MapError
 from shapely.geometry import Polygon
@@ -74,10 +75,13 @@ def _finite_xy(value: Any, what: str) -> Point:
     if (not isinstance(value, (list, tuple)) or len(value) < 2
             or not all(isinstance(v, (int, float)) and not isinstance(v, bool)
                        for v in value[:2])):
-        raise MapError(f'{what} must be [x, y] numbers, got {value!r}')
-    x, y = float(value[0]), float(value[1])
+        raise MapError(f'{what} must be [x, y] numbers, got {shown(value)}')
+    try:
+        x, y = float(value[0]), float(value[1])
+    except OverflowError:             # an integer beyond the float range
+        x = y = math.inf
     if not (math.isfinite(x) and math.isfinite(y)):
-        raise MapError(f'{what} has a non-finite coordinate: {value!r}')
+        raise MapError(f'{what} has a non-finite coordinate: {shown(value)}')
     return (x, y)
 
 
@@ -93,7 +97,7 @@ def _feature_polygons(geom: Any, name: str) -> Tuple[Tuple[Polygon, ...], bool]:
             raise MapError(f'{name}: MultiPolygon needs a non-empty coordinates list')
         polys = coords
     else:
-        raise MapError(f'{name}: geometry type {kind!r} is not Polygon or MultiPolygon')
+        raise MapError(f'{name}: geometry type {shown(kind)} is not Polygon or MultiPolygon')
     out: List[Polygon] = []
     repaired = False
     for k, rings in enumerate(polys):
@@ -119,10 +123,10 @@ def _scenario(obj: Any) -> Optional[Scenario]:
         b = obj['bounds']
         if (not isinstance(b, list) or len(b) != 4
                 or not all(isinstance(v, (int, float)) and not isinstance(v, bool)
-                           and math.isfinite(v) for v in b)
+                           and abs(v) <= sys.float_info.max and math.isfinite(v) for v in b)
                 or b[0] >= b[2] or b[1] >= b[3]):
             raise MapError(f'scenario.bounds must be [xmin, ymin, xmax, ymax] finite with '
-                           f'xmin < xmax and ymin < ymax, got {b!r}')
+                           f'xmin < xmax and ymin < ymax, got {shown(b)}')
         bounds = (float(b[0]), float(b[1]), float(b[2]), float(b[3]))
     return Scenario(chaser, target, bounds)
 
@@ -146,7 +150,8 @@ def parse_map(obj: Any, source: str = '<map>') -> MapData:
             raise MapError(f'{source}: feature {i} is not an object')
         props = f.get('properties') or {}
         fid = props.get('id', f.get('id', i)) if isinstance(props, Mapping) else f.get('id', i)
-        name = f'{source}: feature {i} (id {fid!r})'
+        fid = fid if isinstance(fid, str) else shown(fid)
+        name = f'{source}: feature {i} (id {shown(fid)})'
         polys, repaired = _feature_polygons(f.get('geometry'), name)
         out.append(Feature(i, str(fid), polys, repaired))
     try:

@@ -23,7 +23,7 @@ import math
 from typing import Iterable, List, Mapping, Optional, Sequence, Tuple
 
 from builtin_interfaces.msg import Time
-from chase_planner.core.geometry import MAX_COORDINATE, Point
+from chase_planner.core.geometry import MAX_COORDINATE, Point, shown
 from chase_planner.core.obstacles import ObstacleError, ObstacleStore, polygons_from_rings
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import (Point as PointMsg, Point32, PolygonInstanceStamped, Pose,
@@ -51,7 +51,7 @@ class BadInput(ValueError):
 
 
 def _frame(name: str) -> str:
-    return repr(name) if name else "'' (empty)"
+    return shown(name) if name else "'' (empty)"
 
 
 def check_frame(frame_id: str, expected: str, what: str) -> None:
