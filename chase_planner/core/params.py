@@ -32,7 +32,7 @@ import enum
 import math
 from typing import Any, Callable, Dict, Iterable, Mapping, Optional, Sequence, Tuple, Type
 
-from chase_planner.core.geometry import MAX_COORDINATE, Point
+from chase_planner.core.geometry import MAX_COORDINATE, Point, shown
 from chase_planner.core.target import bounds_around, MOTIONS
 from chase_planner.errors import UsageError
 
@@ -132,8 +132,8 @@ class Spec:
 
     def error(self, value: Any, why: str) -> ParamError:
         """Return the one-line error of a bad value of this parameter."""
-        shown = list(value) if isinstance(value, tuple) else value
-        return ParamError(f"parameter '{self.name}' = {shown!r}: {why} ({self.doc})")
+        value = list(value) if isinstance(value, tuple) else value
+        return ParamError(f"parameter '{self.name}' = {shown(value)}: {why} ({self.doc})")
 
     def check(self, value: Any) -> Any:
         """
@@ -155,14 +155,17 @@ class Spec:
     def _scalar(self, v: Any, whole: Any) -> Any:
         kind = self.kind
         if kind is float and isinstance(v, int) and not isinstance(v, bool):
-            v = float(v)
+            try:
+                v = float(v)
+            except OverflowError:         # an integer beyond the float range
+                raise self.error(whole, self.range_text()) from None
         elif kind is str and isinstance(v, str):
             v = str.__str__(v)  # a Method member is its plain name
         if type(v) is not kind:
             raise self.error(whole, f'must be {self.type_text()}')
         if self.lo is not None:
             low_ok = v > self.lo if self.lo_open else v >= self.lo
-            if not (math.isfinite(v) and low_ok and v <= self.hi):
+            if not ((kind is int or math.isfinite(v)) and low_ok and v <= self.hi):
                 raise self.error(whole, self.range_text())
         return v
 
