@@ -829,3 +829,116 @@ class _QuietCore:
 
     def __exit__(self, *exc: object) -> None:
         self.logger.setLevel(self.saved)
+
+
+# --- parameters -------------------------------------------------------------------------------
+
+def _bad_value(rng: np.random.Generator, spec: Any) -> object:
+    pick = int(rng.integers(10))
+    if pick == 0:
+        return _nasty_number(rng)
+    if pick == 1:
+        return str(rng.choice(['', 'x', 'nan', '1e9', 'shortest_leap ', 'SHORTEST_LEAP']))
+    if pick == 2:
+        return [_nasty_number(rng) for _ in range(int(rng.integers(0, 5)))]
+    if pick == 3:
+        return tuple(str(v) for v in range(int(rng.integers(0, 3))))
+    if pick == 4:
+        return {'value': 1}
+    if pick == 5 and spec.lo is not None:
+        return spec.lo - 1 if spec.kind is int else float(spec.lo) - float(rng.uniform(0, 1))
+    if pick == 6 and spec.hi is not None:
+        return spec.hi + 1 if spec.kind is int else float(spec.hi) * 2 + 1
+    if pick == 7:
+        return b'\xff'
+    if pick == 8:
+        return spec.default                             # a good one
+    return object()
+
+
+def fuzz_params(count: int, seed: int = 0) -> Dict[str, Any]:
+    """
+    Build the parameter values classes of core/params.py with ``count`` bad values.
+
+    One or two fields get a bad value (wrong type, NaN, infinities, out of range, huge
+    integers, bytes, containers); a refusal is a ParamError of one line. ``Spec.parse`` gets the
+    same values as words.
+    """
+    from chase_planner.core import params as P
+    classes = (P.PlannerConfig, P.PlannerParams, P.EmulatorParams, P.ObstacleMapParams,
+               P.RecorderParams)
+    rng = np.random.default_rng([seed, 5])
+    counts, words = FuzzCounts(), FuzzCounts()
+    for i in range(count):
+        cls = classes[i % len(classes)]
+        specs = cls.SPECS
+        chosen = [specs[int(rng.integers(len(specs)))] for _ in range(int(rng.integers(1, 3)))]
+        values = {s.name: _bad_value(rng, s) for s in chosen}
+        _refusal(counts, values, lambda: cls(**values), (P.ParamError,))
+        s = chosen[0]
+        text = str(values[s.name])[:80]
+        _refusal(words, (s.name, text), lambda: s.parse(text), (ValueError,))
+    return {'values_classes': counts.as_dict(), 'spec_parse': words.as_dict()}
+
+
+#: (node, parameter, value): bad values given to real nodes at start and at run time
+NODE_CASES = (
+    ('planner', 'chaser_speed', -1.0), ('planner', 'chaser_speed', math.nan),
+    ('planner', 'tick_rate', 0.0), ('planner', 'method', 'teleport'),
+    ('planner', 'robot_radius', 1e9), ('planner', 'capture_radius', math.inf),
+    ('planner', 'frame_id', '/map'), ('planner', 'start_x', 1e7),
+    ('planner', 'map_file', '<deep>'), ('planner', 'map_file', '/nonexistent/map.geojson'),
+    ('target_emulator', 'max_speed', -0.5), ('target_emulator', 'map_file', '<deep>'),
+    ('target_emulator', 'bounds', [1.0, 2.0]), ('target_emulator', 'rate', 1e9),
+)
+
+
+def fuzz_node_params(count: int) -> Dict[str, Any]:
+    """
+    Give the first ``count`` of :data:`NODE_CASES` to real nodes, at start and at run time.
+
+    At start: a ParamError of one line. At run time (``set_parameters`` on a running node): an
+    unsuccessful result with a one-line reason and the value unchanged.
+    """
+    import tempfile
+    from chase_planner.bench.nodes import _isolated
+    from chase_planner.core.params import ParamError
+    from chase_planner.ros.planner_node import PlannerNode
+    from chase_planner.ros.target_emulator_node import TargetEmulatorNode
+    from rclpy.parameter import Parameter
+    classes = {'planner': PlannerNode, 'target_emulator': TargetEmulatorNode}
+    start, runtime = FuzzCounts(), FuzzCounts()
+    with tempfile.TemporaryDirectory(prefix='chase-reliability-') as tmp, _isolated() as ctx:
+        deep = os.path.join(tmp, 'deep.json')
+        with open(deep, 'w', encoding='utf-8') as f:
+            f.write('[' * 5000 + ']' * 5000)
+        for node_name, name, value in NODE_CASES[:count]:
+            value = deep if value == '<deep>' else value
+            cls = classes[node_name]
+
+            def make() -> None:
+                node = cls(context=ctx, parameter_overrides=[Parameter(name, value=value)])
+                node.destroy_node()
+            if _refusal(start, (node_name, name, value), make, (ParamError,)) is not None:
+                start.violation(f'{node_name} started with {name}={value!r}')
+            node = cls(context=ctx)
+            try:
+                before = node.get_parameter(name).value
+                runtime.tried += 1
+                try:
+                    result = node.set_parameters([Parameter(name, value=value)])[0]
+                except Exception as exc:  # noqa: B902
+                    runtime.violation(f'{name}={value!r}: {type(exc).__name__}: {exc}', True)
+                    continue
+                reason = result.reason or ''
+                if result.successful:
+                    runtime.violation(f'{node_name} took {name}={value!r}')
+                elif '\n' in reason.strip() or len(reason) > MAX_MESSAGE or not reason:
+                    runtime.violation(f'{name}={value!r}: reason {reason[:100]!r}')
+                elif node.get_parameter(name).value != before:
+                    runtime.violation(f'{name}={value!r}: refused but changed')
+                else:
+                    runtime.refused += 1
+            finally:
+                node.destroy_node()
+    return {'at_start': start.as_dict(), 'at_run_time': runtime.as_dict()}
