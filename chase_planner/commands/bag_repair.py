@@ -12,13 +12,19 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""``chase bag-repair BAG``: make the bag of a killed recorder readable again."""
+"""
+``chase bag-repair BAG``: make the bag of a killed recorder, or a damaged bag, readable again.
+
+A bag that reads and passes its checks (CRCs, structure, ``metadata.yaml``) is left unchanged;
+otherwise every good chunk is kept and the line says what was dropped.
+"""
 
 import argparse
 
 from chase_planner.io.bag import repair_bag
 
-HELP = 'rewrite the bag of a killed recorder into a valid bag (complete chunks are kept)'
+HELP = ('rewrite the bag of a killed recorder, or a damaged bag, into a valid bag (good chunks '
+        'are kept)')
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -46,7 +52,11 @@ def run(args: argparse.Namespace) -> int:
               f'{report.topics} topics); left unchanged')
         return 0
     line = (f'{report.path}: repaired, {report.messages} messages on {report.topics} topics '
-            f'recovered, {report.dropped_bytes} bytes of incomplete tail dropped')
+            f'recovered, {report.dropped_bytes} unusable bytes dropped')
+    if report.dropped_chunks:
+        line += f', {report.dropped_chunks} damaged chunk(s) dropped'
+    if report.dropped_messages:
+        line += f', {report.dropped_messages} message(s) of unusable topics dropped'
     if report.backup is not None:
         line += f'; damaged file kept as {report.backup}'
     print(line)

@@ -16,6 +16,7 @@
 
 import argparse
 from pathlib import Path
+import sys
 from typing import Tuple
 
 from chase_planner.errors import UsageError
@@ -55,7 +56,7 @@ def run(args: argparse.Namespace) -> int:
     :param args: the parsed arguments
     :return: 0
     """
-    from chase_planner.plotting import plot_bag, plot_trace
+    from chase_planner.plotting import plot_trace
 
     src = Path(args.source)
     out = Path(args.output)
@@ -66,7 +67,12 @@ def run(args: argparse.Namespace) -> int:
     if src.is_dir():
         if args.map:
             raise UsageError('--map is for trace files; a bag holds its obstacles')
-        trace = plot_bag(str(src), str(out), args.title, args.size)
+        from chase_planner.io.run import load_run, obstacle_polygons, trace_from_run
+        run = load_run(src)
+        trace = trace_from_run(run)
+        plot_trace(trace, obstacle_polygons(run), str(out), args.title, args.size)
+        for note in run.notes:    # what a damaged bag lacked
+            print(f'note: {note}', file=sys.stderr)
     elif src.is_file():
         from chase_planner.io.trace import read_trace
         trace = read_trace(src)

@@ -340,6 +340,8 @@ class _Replay:
             if world is not self._world:
                 trial.set_world(world)
             d = math.dist(trial.tick(cand[1]).position, cmd.value)
+            if not math.isfinite(d):
+                d = math.inf    # a recorded command that is not finite reproduces nothing
             if best is None or d < best[0]:
                 best = (d, trial, cand)
             if d <= self.tolerance:
@@ -456,13 +458,15 @@ def replay_bag(path: str, tolerance: float = TOLERANCE) -> ReplayResult:
 
     :param path: the bag directory
     :param tolerance: a tick within this distance (m) of the recording counts as reproduced
-    :raises UsageError: not a chase bag, or no ``chase/params`` in it
+    :raises UsageError: not a chase bag, or no ``chase/params`` in it (a damaged bag: a
+        :class:`~chase_planner.io.bag.BagError`)
     """
     from chase_planner.core.pursuit import Pursuer
     from chase_planner.io.run import load_run
 
     run = load_run(path)
     params, notes = _recorded_params(run, path)
+    notes = run.notes + notes     # what a damaged bag lacks comes first
     cfg = params.config
     obstacles = _Obstacles(run, params, notes)
     cmds = list(run.cmd)

@@ -19,11 +19,16 @@ A recorded chase: the chase topics of a bag, decoded.
 decodes them into a :class:`Run`; :func:`trace_from_run` turns a run into a trace for plotting,
 :func:`obstacle_polygons` gives its final obstacle set. The container itself (reading, writing,
 repairing the MCAP file) is :mod:`chase_planner.io.bag`.
+
+A damaged bag: a chase topic of another type than the planner publishes is left out (a
+``chaser/cmd_pose`` of another type is an error), and a message whose CDR does not decode is
+skipped; both are counted in :attr:`Run.notes`.
 """
 
 import dataclasses
 import json
 import logging
+import math
 import os
 from typing import Any, Dict, Iterable, List, Optional, Tuple
 
@@ -42,6 +47,16 @@ logger = logging.getLogger(__name__)
 #: the chase topics a run is read from, relative to the planner's namespace
 RUN_TOPICS = ('chaser/cmd_pose', 'target/pose', 'chase/status', 'obstacles', 'chaser/path',
               'chase/params', 'diagnostics')
+#: the type of each chase topic, as the planner publishes it
+RUN_TYPES = {
+    'chaser/cmd_pose': 'geometry_msgs/msg/PoseStamped',
+    'target/pose': 'geometry_msgs/msg/PoseStamped',
+    'chase/status': 'std_msgs/msg/String',
+    'obstacles': 'geometry_msgs/msg/PolygonInstanceStamped',
+    'chaser/path': 'nav_msgs/msg/Path',
+    'chase/params': 'std_msgs/msg/String',
+    'diagnostics': 'diagnostic_msgs/msg/DiagnosticArray',
+}
 
 
 def find_topics(topics: Iterable[str], relative: str) -> List[str]:
@@ -111,6 +126,9 @@ class Run:
     :param paths: ``chaser/path``, value the polyline
     :param method: the planning method (from the params or the diagnostics)
     :param param_changes: every ``chase/params`` message, value the parameters
+    :param notes: what was left out of a damaged bag (topics of another type, messages that do
+        not decode), one line each
+    :param skipped: messages left out because they do not decode
     """
 
     params: Optional[Dict[str, Any]]
@@ -121,6 +139,8 @@ class Run:
     paths: List[Stamped]
     method: Optional[str] = None
     param_changes: List[Stamped] = dataclasses.field(default_factory=list)
+    notes: List[str] = dataclasses.field(default_factory=list)
+    skipped: int = 0
 
     def status_at(self, log_ns: int) -> Optional[str]:
         """Return the last status word logged at or before ``log_ns``."""
@@ -132,50 +152,86 @@ class Run:
         return word
 
 
+def _chase_topics(path: 'os.PathLike[str] | str', topics: Dict[str, Any],
+                  notes: List[str]) -> Dict[str, str]:
+    """Return topic -> relative name of the chase topics to read, each of its planner type."""
+    namespace = _planner_namespace(path, topics)
+    by_topic = {}
+    for rel in RUN_TOPICS:
+        name = find_topic(topics, rel, namespace)
+        if name is None:
+            continue
+        msgtype = topics[name].msgtype
+        if msgtype == RUN_TYPES[rel]:
+            by_topic[name] = rel
+        elif rel == 'chaser/cmd_pose':
+            raise BagError(f'{path}: {name} is of type {msgtype}, not {RUN_TYPES[rel]}; not a '
+                           'chase recording')
+        else:
+            notes.append(f'{name} is of type {msgtype}, not {RUN_TYPES[rel]}: left out')
+    return by_topic
+
+
+def _add(run: Run, path: 'os.PathLike[str] | str', rel: str, log_ns: int, msg: Any) -> None:
+    """Add one decoded message of the chase topic ``rel`` to the run."""
+    if rel in ('chaser/cmd_pose', 'target/pose'):
+        p = msg.pose.position
+        item = Stamped(log_ns, _stamp_ns(msg.header), (float(p.x), float(p.y)), msg)
+        (run.cmd if rel == 'chaser/cmd_pose' else run.targets).append(item)
+    elif rel == 'chase/status':
+        run.statuses.append(Stamped(log_ns, 0, msg.data))
+    elif rel == 'obstacles':
+        run.obstacles.append(Stamped(log_ns, _stamp_ns(msg.header), msg))
+    elif rel == 'chaser/path':
+        pts = [(float(q.pose.position.x), float(q.pose.position.y)) for q in msg.poses]
+        run.paths.append(Stamped(log_ns, _stamp_ns(msg.header), pts))
+    elif rel == 'chase/params':
+        try:
+            values = json.loads(msg.data)
+        except ValueError:
+            values = None
+        if not isinstance(values, dict):
+            logger.warning('%s: chase/params is not a JSON object; ignored', path)
+            return
+        run.param_changes.append(Stamped(log_ns, 0, values))
+        if run.params is None:
+            run.params = values
+    elif rel == 'diagnostics' and run.method is None:
+        for status in msg.status:
+            for kv in status.values:
+                if kv.key == 'method':
+                    run.method = kv.value
+
+
 def load_run(path: 'os.PathLike[str] | str') -> Run:
     """
     Read the chase topics of a bag, recorded in any namespace.
 
     The planner's namespace is that of ``chaser/cmd_pose``; the other topics are read from the
-    same namespace only (a topic of that name elsewhere belongs to another robot).
+    same namespace only (a topic of that name elsewhere belongs to another robot). A message
+    whose CDR does not decode is skipped and counted (:attr:`Run.skipped`, :attr:`Run.notes`).
 
     :param path: the bag directory
-    :raises BagError: not a readable bag, no ``chaser/cmd_pose`` in it, or several
+    :raises BagError: not a readable bag, no ``chaser/cmd_pose`` in it (or of another type), or
+        several
     """
-    topics = bag_topics(path)
-    namespace = _planner_namespace(path, topics)
-    names = {rel: find_topic(topics, rel, namespace) for rel in RUN_TOPICS}
-    by_topic = {v: k for k, v in names.items() if v is not None}
-    run = Run(None, [], [], [], [], [])
+    notes: List[str] = []
+    by_topic = _chase_topics(path, bag_topics(path), notes)
+    run = Run(None, [], [], [], [], [], notes=notes)
+    skipped: Dict[str, int] = {}
     for m in read_messages(path, list(by_topic)):
-        rel = by_topic[m.topic]
-        msg = m.decode()
-        if rel in ('chaser/cmd_pose', 'target/pose'):
-            p = msg.pose.position
-            item = Stamped(m.timestamp, _stamp_ns(msg.header), (float(p.x), float(p.y)), msg)
-            (run.cmd if rel == 'chaser/cmd_pose' else run.targets).append(item)
-        elif rel == 'chase/status':
-            run.statuses.append(Stamped(m.timestamp, 0, msg.data))
-        elif rel == 'obstacles':
-            run.obstacles.append(Stamped(m.timestamp, _stamp_ns(msg.header), msg))
-        elif rel == 'chaser/path':
-            pts = [(float(q.pose.position.x), float(q.pose.position.y)) for q in msg.poses]
-            run.paths.append(Stamped(m.timestamp, _stamp_ns(msg.header), pts))
-        elif rel == 'chase/params':
-            try:
-                values = json.loads(msg.data)
-            except ValueError:
-                logger.warning('%s: chase/params is not JSON; ignored', path)
-                continue
-            run.param_changes.append(Stamped(m.timestamp, 0, values))
-            if run.params is None:
-                run.params = values
-        elif rel == 'diagnostics' and run.method is None:
-            for status in msg.status:
-                for kv in status.values:
-                    if kv.key == 'method':
-                        run.method = kv.value
-    if run.params and run.params.get('method'):
+        try:
+            msg = m.decode()
+        except BagError as exc:
+            logger.info('%s', exc)
+            skipped[m.topic] = skipped.get(m.topic, 0) + 1
+            continue
+        _add(run, path, by_topic[m.topic], m.timestamp, msg)
+    if skipped:
+        run.skipped = sum(skipped.values())
+        run.notes.append(f'{run.skipped} message(s) skipped: their CDR does not decode ('
+                         + ', '.join(f'{t}: {n}' for t, n in sorted(skipped.items())) + ')')
+    if run.params and isinstance(run.params.get('method'), str) and run.params['method']:
         run.method = run.params['method']
     return run
 
@@ -258,13 +314,27 @@ def trace_from_run(run: Run) -> Trace:
     count is that of the chase.
     """
     params = run.params or {}
-    if 'start_x' in params and 'start_y' in params:
-        start = (float(params['start_x']), float(params['start_y']))
-    else:
+    sx, sy = _real(params, 'start_x'), _real(params, 'start_y')
+    if sx is not None and sy is not None:
+        start = (sx, sy)
+    elif run.cmd:
         start = run.cmd[0].value
+    else:
+        raise BagError('the bag has no chaser/cmd_pose message and chase/params no start_x, '
+                       'start_y: nothing to draw')
     ticks = _chase_ticks(_recorded_ticks(run, start))
     step = None
-    if 'chaser_speed' in params and params.get('tick_rate'):
-        step = step_per_tick(float(params['chaser_speed']), float(params['tick_rate']))
-    return make_trace(run.method or 'unknown', step, None, params.get('capture_radius'),
-                      params.get('robot_radius'), Outcome.of(ticks[-1]['state']).value, ticks)
+    speed, rate = _real(params, 'chaser_speed'), _real(params, 'tick_rate')
+    if speed is not None and rate:
+        step = step_per_tick(speed, rate)
+    return make_trace(run.method or 'unknown', step, None, _real(params, 'capture_radius'),
+                      _real(params, 'robot_radius'), Outcome.of(ticks[-1]['state']).value,
+                      ticks)
+
+
+def _real(params: Dict[str, Any], key: str) -> Optional[float]:
+    """Return a recorded parameter if it is a finite real number (not a bool), else None."""
+    value = params.get(key)
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return None
+    return float(value) if math.isfinite(value) else None
