@@ -7,11 +7,15 @@
 #   make bench                  the benchmarks, report in ./chase-bench.md (BENCH_ARGS=--quick)
 #   make bench-docs             the benchmarks, rewriting the committed docs/benchmarks*.md
 #                               and docs/bench_methods_*.png (= chase bench --update-docs)
+#   make reliability            the reliability suite at full size (about 15 min), report in
+#                               ./chase-reliability.md (RELIABILITY_ARGS=--quick; --update-docs
+#                               rewrites the committed docs/reliability.md)
 #   make setup                  only the set-up
 #   make clean                  remove .venv and its set-up files
 #
 # Variables: PYTHON (interpreter for the venv, Python >= 3.10; default: found on PATH),
-# VENV (default .venv), PYTEST_ARGS (default: test), DEMO_ARGS, BENCH_ARGS (default: none).
+# VENV (default .venv), PYTEST_ARGS (default: test), DEMO_ARGS, BENCH_ARGS, RELIABILITY_ARGS
+# (default: none).
 
 SHELL := /bin/bash
 .DEFAULT_GOAL := test
@@ -22,6 +26,7 @@ PYTHON ?=
 PYTEST_ARGS ?= test
 DEMO_ARGS ?=
 BENCH_ARGS ?=
+RELIABILITY_ARGS ?=
 
 venv_dir := $(abspath $(VENV))
 stamp := $(VENV)/.chase-setup-stamp
@@ -37,7 +42,7 @@ setup_inputs := tools/setup_venv.sh requirements.txt requirements-ros.txt setup.
 run := env VIRTUAL_ENV='$(venv_dir)' PATH='$(venv_dir)/bin:$(PATH)' \
 	AMENT_PREFIX_PATH='$(venv_dir)$(if $(AMENT_PREFIX_PATH),:$(AMENT_PREFIX_PATH))'
 
-.PHONY: test demo bench bench-docs setup clean FORCE
+.PHONY: test demo bench bench-docs reliability setup clean FORCE
 
 setup: $(stamp)
 
@@ -65,6 +70,10 @@ bench: $(stamp)
 bench-docs: $(stamp)
 	@echo '+ chase bench --update-docs $(BENCH_ARGS)'
 	@$(run) '$(venv_dir)/bin/chase' bench --update-docs $(BENCH_ARGS)
+
+reliability: $(stamp)
+	@echo '+ chase reliability $(RELIABILITY_ARGS)'
+	@$(run) '$(venv_dir)/bin/chase' reliability $(RELIABILITY_ARGS)
 
 clean:
 	rm -rf -- '$(VENV)' '$(VENV)-setup.log' '$(VENV).lock' '$(request)'

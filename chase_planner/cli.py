@@ -34,6 +34,7 @@ from chase_planner.errors import UsageError
 SUBCOMMANDS = {
     'sim': 'sim',
     'bench': 'bench',
+    'reliability': 'reliability',
     'replay': 'replay',
     'plot': 'plot',
     'demo': 'demo',
@@ -61,6 +62,8 @@ def build_parser() -> argparse.ArgumentParser:
     """Build the parser with every installed subcommand."""
     parser = _Parser(prog='chase', description=__doc__.strip().splitlines()[0])
     parser.add_argument('-v', '--verbose', action='store_true', help='log at INFO level')
+    # a command that runs other commands in this process (chase reliability) gets main this way
+    parser.set_defaults(chase_main=main)
     sub = parser.add_subparsers(dest='command', required=True, parser_class=_Parser)
     for name, module in _available():
         p = sub.add_parser(name, help=module.HELP, description=module.HELP)

@@ -118,7 +118,7 @@ def _gap_pair(rng: np.random.Generator, c: Tuple[float, float], h: float) -> Lis
 
 
 def _enclosure(rng: np.random.Generator, c: Tuple[float, float], h: float) -> List[Polygon]:
-    """A room with walls 0.2-1 m thick; half of them with a door 1 to 3 steps wide."""
+    """Return a room with walls 0.2-1 m thick; half of them with a door 1 to 3 steps wide."""
     w, hh, t = rng.uniform(3, 7), rng.uniform(3, 7), rng.uniform(0.2, 1.0)
     room = box(-w, -hh, w, hh).difference(box(-w + t, -hh + t, w - t, hh - t))
     if rng.random() < 0.5:
@@ -456,7 +456,7 @@ class FuzzCounts:
             self.examples = []
 
     def violation(self, what: str, traceback: bool = False) -> None:
-        """Count a violation (and an escaped exception when ``traceback``)."""
+        """Count one broken contract; ``traceback``: an exception escaped."""
         self.violations += 1
         self.tracebacks += traceback
         if len(self.examples) < 5:
@@ -819,16 +819,18 @@ def fuzz_maps(count: int, seed: int = 0) -> Dict[str, Any]:
 
 
 class _QuietCore:
-    """Raise the core's loggers to ERROR for a block (the fuzzers' repairs are expected)."""
+    """Raise the core's and io's loggers to ERROR for a block (fuzzers expect the repairs)."""
 
     def __enter__(self) -> '_QuietCore':
-        self.logger = logging.getLogger('chase_planner.core')
-        self.saved = self.logger.level
-        self.logger.setLevel(logging.ERROR)
+        self.loggers = [logging.getLogger(n) for n in ('chase_planner.core', 'chase_planner.io')]
+        self.saved = [g.level for g in self.loggers]
+        for g in self.loggers:
+            g.setLevel(logging.ERROR)
         return self
 
     def __exit__(self, *exc: object) -> None:
-        self.logger.setLevel(self.saved)
+        for g, level in zip(self.loggers, self.saved):
+            g.setLevel(level)
 
 
 # --- parameters -------------------------------------------------------------------------------
@@ -942,3 +944,429 @@ def fuzz_node_params(count: int) -> Dict[str, Any]:
             finally:
                 node.destroy_node()
     return {'at_start': start.as_dict(), 'at_run_time': runtime.as_dict()}
+
+
+# --- bags ---------------------------------------------------------------------------------------
+
+def _sample_bags() -> List[str]:
+    from pathlib import Path
+    root = Path(__file__).resolve().parents[2] / 'bags'
+    return sorted(str(p) for p in root.glob('*-*') if p.is_dir())
+
+
+def fuzz_bag_files(count: int, seed: int = 0, sources: Optional[Sequence[str]] = None,
+                   main: Any = None) -> Dict[str, Any]:
+    """
+    Damage ``count`` copies of the committed sample bags; run every entry point on each.
+
+    Uses :func:`chase_planner.bench.badbags.fuzz_bags` (each variant through ``chase replay``,
+    ``chase plot``, ``chase bag-repair`` and the library readers, in this process).
+
+    :param count: variants in all (spread over the sample bags, damaged as they are and as a
+        copy with CRCs)
+    :param main: ``chase``'s main function to run the commands in this process (None: in
+        subprocesses, much slower)
+    """
+    import shutil
+    import tempfile
+    try:
+        from chase_planner.bench.badbags import fuzz_bags
+    except ImportError:
+        return {'available': False}
+    sources = list(sources) if sources is not None else _sample_bags()
+    per = max(1, count // (2 * len(sources)))
+    work = tempfile.mkdtemp(prefix='chase-reliability-bags-')
+    try:
+        r = fuzz_bags(sources, work, per, seed=seed, main=main)
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+    return {'available': True, 'variants': r.variants, 'runs': r.runs,
+            'tracebacks': r.tracebacks, 'violations': len(r.violations),
+            'examples': [' / '.join(v)[:300] for v in r.violations[:5]], 'codes': r.codes}
+
+
+def fuzz(sizes: Dict[str, int], seed: int = 0, main: Any = None) -> Dict[str, Any]:
+    """Run every fuzzer at ``sizes`` (keys as in :data:`SIZES`); return their counts."""
+    with _QuietCore():
+        _LOG.info('fuzz: %d targets and poses', sizes['targets'])
+        out = {'targets': fuzz_targets(sizes['targets'], seed)}
+        _LOG.info('fuzz: %d polygons', sizes['polygons'])
+        out['polygons'] = fuzz_polygons(sizes['polygons'], seed)
+        _LOG.info('fuzz: %d maps', sizes['maps'])
+        out['maps'] = fuzz_maps(sizes['maps'], seed)
+        _LOG.info('fuzz: %d parameters, %d through nodes', sizes['params'],
+                  sizes['node_params'])
+        out['params'] = fuzz_params(sizes['params'], seed)
+        out['node_params'] = fuzz_node_params(sizes['node_params'])
+        _LOG.info('fuzz: %d damaged bags', sizes['bags'])
+        out['bags'] = fuzz_bag_files(sizes['bags'], seed, main=main)
+    return out
+
+
+# --- nodes --------------------------------------------------------------------------------------
+
+def _rss_mb(pid: int) -> Optional[float]:
+    try:
+        with open(f'/proc/{pid}/status', encoding='ascii') as f:
+            for line in f:
+                if line.startswith('VmRSS:'):
+                    return int(line.split()[1]) / 1024.0
+    except OSError:
+        return None
+    return None
+
+
+def flood_rings(points: int, seed: int = 0) -> List[Tuple[str, np.ndarray]]:
+    """
+    Return the obstacles of the flood: ten star-shaped rings and a circle of ``points`` points.
+
+    And a 150-vertex random self-intersecting ring last.
+
+    :param points: vertices of each big ring (100,000 at full size)
+    """
+    rng = np.random.default_rng([seed, 6])
+    out = []
+    ang = np.linspace(0.0, 2 * math.pi, points, endpoint=False)
+    for k in range(10):
+        rad = 1.5 + 0.5 * rng.random(points)
+        c = (8.0 * (k % 5) - 16.0, 10.0 if k < 5 else -10.0)
+        out.append((f'star{k}', np.c_[c[0] + rad * np.cos(ang), c[1] + rad * np.sin(ang)]))
+    out.append(('circle', np.c_[2.0 * np.cos(ang), 25.0 + 2.0 * np.sin(ang)]))
+    out.append(('crossing', rng.uniform(-3, 3, (150, 2)) + np.array([20.0, 0.0])))
+    return out
+
+
+def planner_flood(points: int = 100000, rate: float = 10.0, settle_s: float = 10.0,
+                  seed: int = 0) -> Dict[str, Any]:
+    """
+    Run a planner (own process, ``rate`` Hz) while :func:`flood_rings` arrive on ``obstacles``.
+
+    The gap between consecutive commands is read from their stamps (the planner's clock at each
+    tick), so the harness's own delays do not count; RSS is the planner process's.
+
+    :return: largest gap in periods, commands received and expected, RSS before and at peak
+    """
+    import signal
+    import subprocess
+    import sys
+    import time
+    from chase_planner.bench.recorder import _Env
+    from chase_planner.ros import qos
+    rings = flood_rings(points, seed)
+    with _Env():
+        import rclpy
+        from rclpy.context import Context
+        from rclpy.executors import SingleThreadedExecutor
+        from geometry_msgs.msg import Point32, PolygonInstanceStamped, PoseStamped
+        msgs = []
+        for k, (_, xy) in enumerate(rings):
+            m = PolygonInstanceStamped()
+            m.header.frame_id = 'map'
+            m.polygon.id = 100 + k
+            m.polygon.polygon.points = [Point32(x=float(x), y=float(y)) for x, y in xy]
+            msgs.append(m)
+        proc = subprocess.Popen(
+            [sys.executable, '-m', 'chase_planner.ros.planner_node', '--ros-args', '-p',
+             f'tick_rate:={rate}', '-p', 'start_x:=-30.0', '-p', 'start_y:=0.0',
+             '--log-level', 'error'], env=dict(os.environ), stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL)
+        ctx = Context()
+        rclpy.init(context=ctx)
+        node = rclpy.create_node('reliability_flood', context=ctx)
+        ex = SingleThreadedExecutor(context=ctx)
+        ex.add_node(node)
+        stamps: List[float] = []
+        node.create_subscription(
+            PoseStamped, 'chaser/cmd_pose',
+            lambda m: stamps.append(m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec), 100)
+        diag: Dict[str, str] = {}
+
+        def on_diag(msg: Any) -> None:
+            for st in msg.status:
+                diag.update({kv.key: kv.value for kv in st.values})
+        from diagnostic_msgs.msg import DiagnosticArray
+        node.create_subscription(DiagnosticArray, 'diagnostics', on_diag, 10)
+        target_pub = node.create_publisher(PoseStamped, 'target/pose', 10)
+        obst_pub = node.create_publisher(PolygonInstanceStamped, 'obstacles',
+                                         qos.obstacles_qos())
+        target = PoseStamped()
+        target.header.frame_id = 'map'
+        target.pose.position.x, target.pose.orientation.w = 30.0, 1.0
+        rss: List[float] = []
+
+        def spin(seconds: float) -> None:
+            end = time.monotonic() + seconds
+            next_target = 0.0
+            while time.monotonic() < end:
+                if time.monotonic() >= next_target:
+                    target.header.stamp = node.get_clock().now().to_msg()
+                    target_pub.publish(target)
+                    next_target = time.monotonic() + 1.0 / rate
+                    v = _rss_mb(proc.pid)
+                    if v is not None:
+                        rss.append(v)
+                ex.spin_once(timeout_sec=0.01)
+        try:
+            deadline = time.monotonic() + 30.0
+            while not stamps and time.monotonic() < deadline:
+                spin(0.2)
+            if not stamps:
+                raise RuntimeError('the planner published no command within 30 s')
+            spin(2.0)
+            base_rss = max(rss[-5:])
+            first = len(stamps)
+            t0 = time.monotonic()
+            for m in msgs:
+                obst_pub.publish(m)
+                spin(0.3)
+            spin(settle_s)
+            seconds = time.monotonic() - t0
+            during = stamps[first - 1:]
+        finally:
+            proc.send_signal(signal.SIGINT)
+            try:
+                proc.wait(10)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.wait(10)
+            ex.shutdown()
+            node.destroy_node()
+            rclpy.try_shutdown(context=ctx)
+    gaps = [b - a for a, b in zip(during, during[1:])]
+    return {'points': points, 'rings': [n for n, _ in rings], 'rate': rate,
+            'seconds': seconds, 'commands': len(during) - 1,
+            'expected': int(seconds * rate),
+            'max_gap_periods': (max(gaps) * rate) if gaps else math.inf,
+            'gaps_over_2_periods': sum(1 for g in gaps if g * rate > 2.0),
+            'rss_before_mb': base_rss, 'rss_peak_mb': max(rss) if rss else None,
+            'rss_end_mb': rss[-1] if rss else None,
+            'planner_counts': {k: diag.get(k) for k in (
+                'ticks', 'late_ticks', 'rejected_obstacles', 'repaired_obstacles', 'obstacles',
+                'tick_time_max_ms')}}
+
+
+def big_map(path: str, count: int, seed: int = 0) -> Dict[str, Any]:
+    """
+    Write a GeoJSON map of ``count`` random 8-gons on a 3 m grid (140,000: about 58 MB).
+
+    :return: its size in MB and polygon count
+    """
+    import json
+    rng = np.random.default_rng([seed, 7])
+    side = int(math.ceil(math.sqrt(count)))
+    ang = np.sort(rng.uniform(0, 2 * math.pi, (count, 8)), axis=1)
+    rad = rng.uniform(0.4, 1.2, (count, 8))
+    feats = []
+    for k in range(count):
+        cx, cy = 3.0 * (k % side), 3.0 * (k // side)
+        ring = np.c_[cx + rad[k] * np.cos(ang[k]), cy + rad[k] * np.sin(ang[k])].tolist()
+        ring.append(ring[0])
+        feats.append({'type': 'Feature', 'properties': {'id': f'p{k}'},
+                      'geometry': {'type': 'Polygon', 'coordinates': [ring]}})
+    with open(path, 'w', encoding='utf-8') as f:
+        json.dump({'type': 'FeatureCollection', 'features': feats}, f)
+    return {'mb': os.path.getsize(path) / 1e6, 'polygons': count}
+
+
+_LOADER = """
+import json, resource, sys, time
+from chase_planner.io.maps import load_map
+from chase_planner.core.world import World
+t0 = time.perf_counter(); data = load_map(sys.argv[1]); t1 = time.perf_counter()
+world = World(data.polygons(), float(sys.argv[2])); t2 = time.perf_counter()
+print(json.dumps({"load_s": t1 - t0, "world_s": t2 - t1, "obstacles": len(world.obstacles),
+                  "peak_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0}))
+"""
+
+
+def loader_cost(count: int, seed: int = 0, radius: float = 0.0) -> Dict[str, Any]:
+    """Measure load_map and the World build of a :func:`big_map` in a fresh process."""
+    import json
+    import subprocess
+    import sys
+    import tempfile
+    with tempfile.TemporaryDirectory(prefix='chase-reliability-') as tmp:
+        path = os.path.join(tmp, 'big.geojson')
+        out = big_map(path, count, seed)
+        run = subprocess.run([sys.executable, '-c', _LOADER, path, str(radius)],
+                             capture_output=True, text=True, timeout=600)
+        if run.returncode != 0:
+            return dict(out, error=(run.stderr.strip().splitlines() or ['?'])[-1][:300])
+        out.update(json.loads(run.stdout))
+    return out
+
+
+def nodes(sizes: Dict[str, int], seed: int = 0) -> Dict[str, Any]:
+    """Run the node part at ``sizes``: the planner flood, recorder SIGKILLs, the loader."""
+    from chase_planner.bench.recorder import kill_trials
+    _LOG.info('nodes: planner flood of %d-point polygons', sizes['flood_points'])
+    out = {'flood': planner_flood(sizes['flood_points'], seed=seed,
+                                  settle_s=10.0 if sizes['flood_points'] >= 100000 else 4.0)}
+    _LOG.info('nodes: %d recorder SIGKILLs', sizes['kills'])
+    short = sizes['kills'] < 5
+    out['kills'] = kill_trials(sizes['kills'], min_s=0.5 if short else 1.0,
+                               max_s=1.0 if short else 4.0, seed=1)
+    out['kills'].pop('trials', None)
+    out['kills']['count'] = sizes['kills']
+    _LOG.info('nodes: loading a map of %d polygons', sizes['map_polygons'])
+    out['loader'] = loader_cost(sizes['map_polygons'], seed)
+    return out
+
+
+# --- the whole suite and its report ------------------------------------------------------------
+
+def run_reliability(quick: bool = False, parts: Sequence[str] = ('sweep', 'fuzz', 'nodes'),
+                    seed: int = 0, workers: Optional[int] = None, main: Any = None
+                    ) -> Dict[str, Any]:
+    """
+    Run the chosen parts at full or quick size (:data:`SIZES`); return their counts.
+
+    :param quick: the quick sizes
+    :param parts: any of ``sweep``, ``fuzz``, ``nodes``
+    :param seed: the seed of every part
+    :param workers: sweep processes (default: the CPUs this process may use)
+    :param main: ``chase``'s main function for the bag fuzzer (see :func:`fuzz_bag_files`)
+    """
+    sizes = SIZES['quick' if quick else 'full']
+    out: Dict[str, Any] = {'quick': quick, 'seed': seed, 'sizes': dict(sizes)}
+    if 'sweep' in parts:
+        _LOG.info('sweep: %d worlds x %d methods x %d ticks', sizes['worlds'],
+                  len(ALL_METHODS), sizes['ticks'])
+        out['sweep'] = sweep(sizes['worlds'], sizes['ticks'], seed,
+                             workers if workers is not None else _workers())
+    if 'fuzz' in parts:
+        out['fuzz'] = fuzz(sizes, seed, main)
+    if 'nodes' in parts:
+        out['nodes'] = nodes(sizes, seed)
+    return out
+
+
+def _met(ok: bool) -> str:
+    return 'met' if ok else '**not met**'
+
+
+def _fuzz_row(item: str, what: str, c: Dict[str, Any]) -> str:
+    return (f'| {item} | {what} | {c["tried"]:,} | {c["refused"]:,} | {c["accepted"]:,} | '
+            f'{c["violations"]:,} | {c["tracebacks"]:,} |')
+
+
+def to_markdown(r: Dict[str, Any]) -> str:
+    """Return the report of a :func:`run_reliability` result (docs/reliability.md)."""
+    lines = ['## Goals', '', '| goal | result |', '|---|---|']
+    goals: List[Tuple[str, str]] = []
+    s = r.get('sweep')
+    if s:
+        v = s['violations']
+        wrong = v['false_unreachable'] + v['missed_unreachable'] + v['false_capture']
+        goals += [('0 false verdicts with the guard on',
+                   f'{v["false_unreachable"]} false UNREACHABLE, {v["missed_unreachable"]} '
+                   f'missed, {v["false_capture"]} wrong captures: '
+                   f'{_met(wrong == 0)}'),
+                  ('0 non-finite outputs', f'{v["nonfinite"]}: {_met(v["nonfinite"] == 0)}'),
+                  ('clearance >= r in every tick',
+                   f'{v["clearance"]} short, {v["inside"]} inside (r = 0), worst ratio '
+                   f'{s["worst_clearance_ratio"] or math.nan:.6f}: '
+                   f'{_met(v["clearance"] + v["inside"] == 0)}')]
+    f = r.get('fuzz')
+    if f:
+        counted = [f['targets']['pursuer_tick'], f['targets']['point_from_pose'], f['polygons'],
+                   f['maps']['parse_map'], f['maps']['load_map'], f['params']['values_classes'],
+                   f['params']['spec_parse'], f['node_params']['at_start'],
+                   f['node_params']['at_run_time']]
+        tb = sum(c['tracebacks'] for c in counted) + f['bags'].get('tracebacks', 0)
+        bad = sum(c['violations'] for c in counted) + f['bags'].get('violations', 0)
+        goals.append(('0 tracebacks, every refusal one line, nothing changed on refusal',
+                      f'{tb} tracebacks, {bad} contract violations: {_met(tb + bad == 0)}'))
+    n = r.get('nodes')
+    if n:
+        fl, k = n['flood'], n['kills']
+        goals.append(('no tick gap over 2 periods while 100k-point polygons arrive',
+                      f'largest gap {fl["max_gap_periods"]:.1f} periods ({fl["points"]:,}-point '
+                      f'polygons): {_met(fl["max_gap_periods"] <= 2.0)}'))
+        goals.append((f'recorder SIGKILL x {k["count"]}: every bag repaired, nothing older than '
+                      '0.5 s lost',
+                      f'repaired {k["all_repaired"]}, oldest lost {k["max_oldest_lost_age_s"]:.2f}'
+                      f' s: {_met(k["all_repaired"] and k["max_oldest_lost_age_s"] <= 0.5)}'))
+    lines += [f'| {g} | {res} |' for g, res in goals]
+    if s:
+        v = s['violations']
+        lines += ['', '## Sweep (items 1, 2, 5)', '',
+                  f'{s["worlds"]:,} random worlds ({", ".join(s["kinds"])}; robot_radius 0-0.3) '
+                  f'x {len(s["methods"])} methods x {s["ticks_per_run"]} ticks = '
+                  f'{s["ticks"]:,} ticks, a moving target (into obstacles and walls of rooms, '
+                  f'{s["targets_in_obstacles"]:,} ticks). Every tick is checked against the raw '
+                  'polygons; verdicts (guard on) against free regions computed with shapely '
+                  '(a box minus the inflated obstacles, split into its parts), not World.region.',
+                  '', '| check | ticks checked | violations |', '|---|---|---|',
+                  f'| finite output (item 2) | {s["ticks"]:,} | {v["nonfinite"]} |',
+                  f'| step <= h (1 + 1e-9) | {s["ticks"]:,} | {v["overlong_step"]} |',
+                  f'| clearance >= r (1 - 1e-9) from the raw polygons (item 5) | '
+                  f'{s["inflated_ticks"]:,} | {v["clearance"]} |',
+                  f'| not inside a raw polygon (r = 0) | {s["ticks"] - s["inflated_ticks"]:,} | '
+                  f'{v["inside"]} |',
+                  f'| no false UNREACHABLE (item 1) | {s["verdict_checks"]:,} | '
+                  f'{v["false_unreachable"]} |',
+                  f'| every truly unreachable pair UNREACHABLE (item 1) | '
+                  f'{s["verdict_checks"]:,} | {v["missed_unreachable"]} |',
+                  f'| capture only within capture_radius | {s["ticks"]:,} | '
+                  f'{v["false_capture"]} |',
+                  f'| no exception | {s["ticks"]:,} | {v["exception"]} |', '',
+                  f'UNREACHABLE ticks: {s["unreachable_ticks"]:,}; verdicts not checked (a point '
+                  f'within 1e-7 m of two free parts): {s["ambiguous"]:,}. Worst clearance '
+                  f'{s["worst_clearance_ratio"] or math.nan:.6f} r.']
+        lines += [f'- {e}' for e in s['examples']]
+    if f:
+        lines += ['', '## Fuzzers (items 3, 6, 7)', '',
+                  'Contract: no traceback and no unexpected exception type; a refusal is one '
+                  'line of at most 300 characters; nothing changes state on refusal.', '',
+                  '| item | input | tried | refused | accepted | violations | tracebacks |',
+                  '|---|---|---|---|---|---|---|',
+                  _fuzz_row('7', 'targets: Pursuer.tick', f['targets']['pursuer_tick']),
+                  _fuzz_row('2, 7', 'poses: conversions.point_from_pose',
+                            f['targets']['point_from_pose']),
+                  _fuzz_row('4, 7', 'polygons: ObstacleStore.apply', f['polygons']),
+                  _fuzz_row('3', 'GeoJSON documents: parse_map', f['maps']['parse_map']),
+                  _fuzz_row('3', 'GeoJSON files: load_map', f['maps']['load_map']),
+                  _fuzz_row('7', 'parameters: values classes', f['params']['values_classes']),
+                  _fuzz_row('7', 'parameters: Spec.parse', f['params']['spec_parse']),
+                  _fuzz_row('3, 7', 'parameters: node start', f['node_params']['at_start']),
+                  _fuzz_row('3, 7', 'parameters: set_parameters', f['node_params']['at_run_time'])]
+        b = f['bags']
+        if b.get('available'):
+            lines.append(f'| 6 | damaged bags x 7 entry points | {b["variants"]:,} bags, '
+                         f'{b["runs"]:,} runs | exit codes {b["codes"]} | | {b["violations"]} | '
+                         f'{b["tracebacks"]} |')
+        else:
+            lines.append('| 6 | damaged bags | not available in this version | | | | |')
+        for c in [*f['targets'].values(), f['polygons'], *f['maps'].values(),
+                  *f['params'].values(), *f['node_params'].values(), b]:
+            lines += [f'- {e}' for e in c.get('examples', [])]
+    if n:
+        fl, k, ld = n['flood'], n['kills'], n['loader']
+        lines += ['', '## Nodes (item 4) and the recorder', '',
+                  f'A planner at {fl["rate"]:g} Hz in its own process while ten '
+                  f'{fl["points"]:,}-point polygons, a {fl["points"]:,}-point circle and a '
+                  '150-vertex random self-intersecting ring arrive on `obstacles` (one every '
+                  "0.3 s): the gaps are read from the commands' stamps.", '',
+                  f'- commands received {fl["commands"]} of {fl["expected"]} expected in '
+                  f'{fl["seconds"]:.1f} s; largest gap {fl["max_gap_periods"]:.1f} periods; gaps '
+                  f'over 2 periods: {fl["gaps_over_2_periods"]}',
+                  f'- planner RSS {fl["rss_before_mb"]:.0f} MB before, {fl["rss_peak_mb"]:.0f} MB '
+                  'at peak',
+                  f'- recorder SIGKILL x {k["count"]} at 500 msg/s: every bag repaired: '
+                  f'{k["all_repaired"]}; oldest lost message {k["max_oldest_lost_age_s"]:.2f} s; '
+                  f'lost before the last second: {k["lost_before_last_second"]}', '',
+                  "## The loader's cost (item 4)", '']
+        if 'error' in ld:
+            lines.append(f'A map of {ld["polygons"]:,} polygons ({ld["mb"]:.0f} MB): '
+                         f'failed: {ld["error"]}')
+        else:
+            lines.append(f'A map of {ld["polygons"]:,} random 8-gons ({ld["mb"]:.0f} MB): '
+                         f'load_map {ld["load_s"]:.1f} s, World build {ld["world_s"]:.1f} s, '
+                         f'peak {ld["peak_mb"]:.0f} MB (one process).')
+    lines += ['', '## Item 8 (a flaky test under load)', '',
+              'Not measured by this command: the suite has no timed asserts, replay reproduces '
+              'bags recorded under load (test/test_replay_recorded.py), and the test-size suite '
+              '(test/test_reliability_suite.py) is run five times in a row under two busy loops '
+              'when this report is renewed.']
+    return '\n'.join(lines) + '\n'
