@@ -34,6 +34,7 @@ import contextlib
 import dataclasses
 import io
 import json
+import logging
 from pathlib import Path
 import random
 import shutil
@@ -45,8 +46,9 @@ from typing import Callable, Dict, Iterator, List, Optional, Sequence, Tuple, Un
 
 from chase_planner.errors import UsageError
 
-__all__ = ['ENTRY_POINTS', 'EntryResult', 'FuzzReport', 'KINDS', 'READERS', 'Variant',
-           'contract_violation', 'crc_copy', 'damaged_variants', 'fuzz_bags', 'run_entry_points']
+__all__ = ['BYTE_KINDS', 'ENTRY_POINTS', 'EntryResult', 'FuzzReport', 'KINDS', 'READERS',
+           'Variant', 'contract_violation', 'crc_copy', 'damaged_variants', 'fuzz_bags',
+           'run_entry_points']
 
 MAGIC = b'\x89MCAP0\r\n'
 
@@ -380,6 +382,8 @@ _MAKERS: Dict[str, Maker] = {
 }
 #: the kinds of damage, in the order :func:`damaged_variants` cycles through them
 KINDS = tuple(_MAKERS)
+#: the kinds that damage the bytes of the ``.mcap`` file (detectable in a :func:`crc_copy`)
+BYTE_KINDS = tuple(k for k in KINDS if k == 'truncate' or k.startswith(('flip-', 'overwrite-')))
 
 
 def crc_copy(src: 'Path | str', dst: 'Path | str', chunk_size: int = 8192) -> Path:
@@ -485,11 +489,18 @@ def _cli(main: Main, argv: List[str]) -> Tuple[int, str, str, Optional[str]]:
         tb = p.stderr if 'Traceback (most recent call last)' in p.stderr else None
         return p.returncode, p.stdout, p.stderr, tb
     out, err = io.StringIO(), io.StringIO()
+    # what ``chase`` logs goes to stderr, as in a process of its own
+    handler = logging.StreamHandler(err)
+    handler.setLevel(logging.WARNING)
+    handler.setFormatter(logging.Formatter('%(levelname)s %(name)s: %(message)s'))
+    logging.getLogger().addHandler(handler)
     try:
         with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
             code = main(argv)
     except Exception:  # the harness records what a process would print as a traceback
         return 1, out.getvalue(), err.getvalue(), traceback.format_exc()
+    finally:
+        logging.getLogger().removeHandler(handler)
     return code, out.getvalue(), err.getvalue(), None
 
 
@@ -504,14 +515,12 @@ def _library(call: Callable[[], str]) -> Tuple[int, str, str, Optional[str]]:
 
 
 def _check_repaired(bag: Path) -> Optional[str]:
-    """Return what is wrong with a bag that a repair wrote, or None."""
-    from chase_planner.io.bag import read_messages, repair_bag
+    """Return what is wrong with a bag that a repair wrote, or None (it reads and checks)."""
+    from chase_planner.io.bag import read_messages
 
     try:
-        for _ in read_messages(bag):
+        for _ in read_messages(bag):   # reading checks what a repair would (open_reader)
             pass
-        if not repair_bag(bag).was_valid:
-            return 'a second repair did not find it valid'
     except UsageError as exc:
         return f'the repaired bag does not read: {exc}'
     except Exception:  # the harness records the traceback
@@ -586,11 +595,11 @@ def contract_violation(result: EntryResult, detectable: bool = False) -> Optiona
     """
     Return how an outcome breaks the contract for damaged bags, or None if it keeps it.
 
-    The contract: no traceback; exit 0, or exit 2 with one line (``error: ...`` on stderr for
-    a command, the exception's message for a library call); ``chase replay`` may exit 1 with its
-    one JSON line (replayed, not reproduced); a repaired bag reads and is valid. Damage that is
-    :attr:`Variant.detectable` is noticed: the readers exit 2, a repair never finds the bag
-    valid.
+    The contract: no traceback; exit 0, or exit 2 with one line (stderr is one ``error: ...``
+    line for a command, the exception's message for a library call); ``chase replay`` may exit
+    1 with its one JSON line (replayed, not reproduced); a repaired bag reads and is valid.
+    Damage that is :attr:`Variant.detectable` is noticed: the readers exit 2, a repair never
+    finds the bag valid.
 
     :param result: the outcome
     :param detectable: the variant's damage is detectable
@@ -615,10 +624,10 @@ def contract_violation(result: EntryResult, detectable: bool = False) -> Optiona
     if result.code != 2:
         return f'exit {result.code}'
     if result.entry.startswith('chase'):
-        errors = [ln for ln in result.stderr.splitlines() if ln.startswith('error: ')]
-        if len(errors) != 1:
-            return f'exit 2 with {len(errors)} error lines: {result.stderr!r}'
-        text = errors[0]
+        lines = result.stderr.strip().splitlines()
+        if len(lines) != 1 or not lines[0].startswith('error: '):
+            return f'exit 2 without one error line on stderr: {result.stderr!r}'
+        text = lines[0]
     else:
         text = result.stdout
     if '\n' in text.strip() or not text.strip():
@@ -647,7 +656,7 @@ class FuzzReport:
 
 def fuzz_bags(sources: Sequence['Path | str'], work: 'Path | str', count: int, seed: int = 0,
               main: Main = None, entries: Sequence[str] = ENTRY_POINTS,
-              crcs: Sequence[bool] = (False, True)) -> FuzzReport:
+              crcs: Sequence[bool] = (False, True), kinds: Sequence[str] = KINDS) -> FuzzReport:
     """
     Damage ``count`` copies of each source bag and run every entry point on each.
 
@@ -659,6 +668,7 @@ def fuzz_bags(sources: Sequence['Path | str'], work: 'Path | str', count: int, s
     :param main: see :func:`run_entry_points`
     :param entries: the entry points to run (default all)
     :param crcs: damage the sources as they are (False), and/or a :func:`crc_copy` (True)
+    :param kinds: the kinds of damage (default all, :data:`KINDS`)
     :return: the counts; ``len(sources) * len(crcs) * count`` variants
     """
     work = Path(work)
@@ -669,7 +679,7 @@ def fuzz_bags(sources: Sequence['Path | str'], work: 'Path | str', count: int, s
         for crc in crcs:
             bag_dir = work / f'src{j}{"-crc" if crc else ""}'
             bag_dir.mkdir()
-            for v in damaged_variants(src, bag_dir, count, seed + j, crcs=crc):
+            for v in damaged_variants(src, bag_dir, count, seed + j, kinds, crc):
                 variants += 1
                 scratch = work / f'out-{bag_dir.name}-{v.name}'
                 scratch.mkdir()

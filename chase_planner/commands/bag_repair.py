@@ -54,7 +54,7 @@ def run(args: argparse.Namespace) -> int:
     line = (f'{report.path}: repaired, {report.messages} messages on {report.topics} topics '
             f'recovered, {report.dropped_bytes} unusable bytes dropped')
     if report.dropped_chunks:
-        line += f', {report.dropped_chunks} damaged chunk(s) dropped'
+        line += f', {report.dropped_chunks} of {report.chunks} chunks damaged and dropped'
     if report.dropped_messages:
         line += f', {report.dropped_messages} message(s) of unusable topics dropped'
     if report.backup is not None:

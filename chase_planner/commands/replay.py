@@ -117,6 +117,10 @@ def _recorded_params(run: Any, path: str) -> Tuple[Any, List[str]]:
     from chase_planner.core.params import PLANNER_SPECS, PlannerParams
 
     if run.params is None:
+        why = next((n for n in run.notes if 'chase/params' in n), None)
+        if why is not None:     # a damaged bag
+            raise UsageError(f'{path}: no usable chase/params in the bag ({why}); replay needs '
+                             'the planner parameters')
         raise UsageError(f'{path}: no chase/params in the bag; replay needs the planner '
                          'parameters (record the chase/params topic)')
     try:

@@ -566,6 +566,7 @@ class RepairReport:
     :param dropped_chunks: chunks dropped because they fail their CRC or do not parse
     :param dropped_messages: messages dropped because their channel cannot be kept (no schema,
         not CDR, no type hash for a type the typestore does not know)
+    :param chunks: chunks found in the damaged file, good or not
     """
 
     path: Path
@@ -576,6 +577,7 @@ class RepairReport:
     backup: Optional[Path] = None
     dropped_chunks: int = 0
     dropped_messages: int = 0
+    chunks: int = 0
 
 
 @dataclasses.dataclass(frozen=True)
@@ -589,6 +591,7 @@ class Salvage:
     :param dropped_bytes: bytes no good record covers
     :param dropped_chunks: chunks that fail their CRC or do not parse
     :param problems: the damage found
+    :param chunks: chunks found, good or not
     """
 
     schemas: Tuple[Any, ...]
@@ -597,6 +600,7 @@ class Salvage:
     dropped_bytes: int
     dropped_chunks: int
     problems: Tuple[str, ...]
+    chunks: int = 0
 
 
 def _ros_channel(ch: Any, schemas: Dict[int, Any]) -> bool:
@@ -628,7 +632,7 @@ def salvage_mcap(path: 'os.PathLike[str] | str') -> Salvage:
         logger.info('%s: %s', path, problem)
     messages = tuple((m.channel_id, m.log_time, m.data) for m in scan.all_messages())
     return Salvage(tuple(scan.schemas.values()), tuple(scan.channels.values()), messages,
-                   scan.unusable, scan.damaged_chunks, tuple(scan.problems))
+                   scan.unusable, scan.damaged_chunks, tuple(scan.problems), len(scan.chunks))
 
 
 def _valid_report(bag_dir: Path) -> RepairReport:
@@ -756,4 +760,5 @@ def repair_bag(path: 'os.PathLike[str] | str',
         raise
     backup = _swap_in(src, bag_dir, write_to, scratch) if scratch is not None else None
     return RepairReport(target, count, topics, salvage.dropped_bytes, backup=backup,
-                        dropped_chunks=salvage.dropped_chunks, dropped_messages=lost)
+                        dropped_chunks=salvage.dropped_chunks, dropped_messages=lost,
+                        chunks=salvage.chunks)

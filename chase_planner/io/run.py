@@ -172,7 +172,7 @@ def _chase_topics(path: 'os.PathLike[str] | str', topics: Dict[str, Any],
     return by_topic
 
 
-def _add(run: Run, path: 'os.PathLike[str] | str', rel: str, log_ns: int, msg: Any) -> None:
+def _add(run: Run, rel: str, log_ns: int, msg: Any) -> None:
     """Add one decoded message of the chase topic ``rel`` to the run."""
     if rel in ('chaser/cmd_pose', 'target/pose'):
         p = msg.pose.position
@@ -191,7 +191,9 @@ def _add(run: Run, path: 'os.PathLike[str] | str', rel: str, log_ns: int, msg: A
         except ValueError:
             values = None
         if not isinstance(values, dict):
-            logger.warning('%s: chase/params is not a JSON object; ignored', path)
+            note = 'a chase/params message is not a JSON object: ignored'
+            if note not in run.notes:
+                run.notes.append(note)
             return
         run.param_changes.append(Stamped(log_ns, 0, values))
         if run.params is None:
@@ -226,7 +228,7 @@ def load_run(path: 'os.PathLike[str] | str') -> Run:
             logger.info('%s', exc)
             skipped[m.topic] = skipped.get(m.topic, 0) + 1
             continue
-        _add(run, path, by_topic[m.topic], m.timestamp, msg)
+        _add(run, by_topic[m.topic], m.timestamp, msg)
     if skipped:
         run.skipped = sum(skipped.values())
         run.notes.append(f'{run.skipped} message(s) skipped: their CDR does not decode ('
