@@ -108,7 +108,7 @@ def test_damaged_copies_of_a_sample_keep_the_contract(tmp_path):
                       crcs=(False,))
     crc = fuzz_bags([SMALL], tmp_path / 'crc', len(BYTE_KINDS), seed=15, main=cli.main,
                     crcs=(True,), kinds=BYTE_KINDS)
-    assert (plain.variants, crc.variants) == (len(KINDS), len(BYTE_KINDS))
+    assert (plain.variants, crc.variants) == (len(KINDS), len(BYTE_KINDS)) == (18, 10)
     assert plain.runs == 7 * plain.variants
     assert plain.tracebacks == crc.tracebacks == 0
     assert plain.violations == () and crc.violations == ()
@@ -211,6 +211,33 @@ def test_messages_that_do_not_decode_are_skipped_and_counted(tmp_path, capsys):
     code, out, err = _main(['plot', str(bag), '-o', str(tmp_path / 'p.png')], capsys)
     assert code == 0 and (tmp_path / 'p.png').is_file()
     assert err.strip() == f'note: {run.notes[0]}'
+
+
+@pytest.mark.parametrize('x', [float('nan'), float('inf'), 1e300])
+def test_a_recorded_command_that_is_no_position_deviates(tmp_path, capsys, x):
+    """Replay neither crashes on it nor resyncs to it: it is an infinite deviation."""
+    bag = tmp_path / 'cmd'
+    conns = bag_topics(SMALL)
+    w = BagWriter(bag)
+    out = {t: w.add_topic(t, c.msgtype, c.ext.offered_qos_profiles) for t, c in conns.items()}
+    k = 0
+    for m in read_messages(SMALL):
+        data = m.data
+        if m.topic == '/chaser/cmd_pose':
+            k += 1
+            if k in (1, 5):
+                msg = m.decode()
+                msg.pose.position.x = x
+                data = bytes(typestore().serialize_cdr(msg, m.msgtype))
+        w.write(out[m.topic], m.timestamp, data)
+    w.close()
+    code, out, err = _main(['replay', str(bag)], capsys)
+    line = json.loads(out)
+    assert code == 1 and line['reproduced'] is False and 'Traceback' not in err
+    assert line['max_deviation'] == float('inf') and line['at_tick'] == 1
+    assert line['resynced_ticks'] == []
+    assert any(n.startswith('tick(s) 1, 5: the recorded cmd_pose is not a usable position')
+               for n in line['notes'])
 
 
 def test_chase_params_that_are_not_json(tmp_path, capsys):

@@ -19,8 +19,9 @@ Damaged bags, seeded: a fuzzer for every command and library call that reads a b
 (to 0 bytes, to the 8-byte magic, at chunk boundaries, anywhere), flipped bits and overwritten
 bytes (in chunk data, chunk headers, message indexes, the header, the summary, the footer),
 a ``metadata.yaml`` of random bytes, of invalid YAML, of valid YAML of the wrong shape, or
-missing, an MCAP of non-ROS JSON messages, an unknown ROS message type, and paths that are no
-bag at all (an empty directory, a file). Variant ``i`` of a seed is the same on every machine.
+missing, an MCAP of non-ROS JSON messages, an unknown ROS message type, messages of values no
+planner publishes (NaN, infinities, 1e300), and paths that are no bag at all (an empty
+directory, a file). Variant ``i`` of a seed is the same on every machine.
 
 :func:`run_entry_points` hands one variant to ``chase replay``, ``chase plot``,
 ``chase bag-repair`` (with an output and in place) and to ``load_run``, ``read_messages`` and
@@ -333,6 +334,45 @@ def _unknown_type(src: Path, dst: Path, rng: random.Random, nth: int) -> str:
             2: 'chaser/cmd_pose recorded as std_msgs/msg/String'}[mode]
 
 
+_BAD_VALUES = (float('nan'), float('inf'), float('-inf'), 1e300, -1e12, 0.0)
+_BAD_FLOAT32 = (float('nan'), float('inf'), float('-inf'), 3e38, -1e12, 0.0)
+
+
+def _bad_values(src: Path, dst: Path, rng: random.Random, nth: int) -> str:
+    """Rewrite a few messages of one chase topic with values no planner publishes."""
+    from chase_planner.io.bag import bag_topics, BagWriter, read_messages, typestore
+
+    topic = ('/chaser/cmd_pose', '/target/pose', '/obstacles', '/chaser/path')[nth % 4]
+    conns = bag_topics(src)
+    w = BagWriter(dst)
+    out = {t: w.add_topic(t, c.msgtype, c.ext.offered_qos_profiles) for t, c in conns.items()}
+    msgs = list(read_messages(src))
+    mine = [i for i, m in enumerate(msgs) if m.topic == topic]
+    hit = set(rng.sample(mine, min(len(mine), rng.randint(1, 3))))
+    done = []
+    for i, m in enumerate(msgs):
+        data = m.data
+        if i in hit:
+            msg = m.decode()
+            if topic == '/obstacles':
+                points = msg.polygon.polygon.points
+                if points:
+                    setattr(rng.choice(points), rng.choice('xy'), rng.choice(_BAD_FLOAT32))
+            elif topic == '/chaser/path':
+                if msg.poses:
+                    setattr(rng.choice(msg.poses).pose.position, rng.choice('xy'),
+                            rng.choice(_BAD_VALUES))
+            else:
+                setattr(msg.pose.position, rng.choice('xy'), rng.choice(_BAD_VALUES))
+            if rng.random() < 0.3:
+                msg.header.stamp.sec = rng.choice([0, -1, 2 ** 31 - 1])
+            data = bytes(typestore().serialize_cdr(msg, m.msgtype))
+            done.append(i)
+        w.write(out[m.topic], m.timestamp, data)
+    w.close()
+    return f'{topic}: messages {done} with values no planner publishes'
+
+
 def _layout(src: Path, dst: Path, rng: random.Random, nth: int) -> str:
     mode = nth % 7
     if mode == 0:
@@ -378,6 +418,7 @@ _MAKERS: Dict[str, Maker] = {
     'metadata-missing': _metadata_deleted,
     'json-mcap': _json_mcap,
     'unknown-type': _unknown_type,
+    'bad-values': _bad_values,
     'not-a-bag': _layout,
 }
 #: the kinds of damage, in the order :func:`damaged_variants` cycles through them

@@ -78,6 +78,14 @@ FOLLOWERS = 2
 
 #: a target candidate: (index of the recorded pose or None, the point or None for no target)
 Candidate = Tuple[Optional[int], Optional[Tuple[float, float]]]
+#: largest |coordinate| of a recorded command that replay takes as a position (m); beyond it
+#: (or not finite) the command is damage, or a planner fault, and only ever deviates
+MAX_COORDINATE = 1e7
+
+
+def _usable(point: Tuple[float, float]) -> bool:
+    """Return True if a recorded command can be taken as the chaser's position."""
+    return all(math.isfinite(v) and abs(v) <= MAX_COORDINATE for v in point)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -288,7 +296,7 @@ def _starting_pose(cmds: List[Any], params: Any, step: float,
     began after the planner: replay starts at that command.
     """
     start = params.start
-    if cmds and math.dist(cmds[0].value, start) > step + 1e-6:
+    if cmds and _usable(cmds[0].value) and math.dist(cmds[0].value, start) > step + 1e-6:
         gap = math.dist(cmds[0].value, start)
         notes.append(f'the bag starts mid-run (first cmd_pose {gap:.2f} m from start_x/start_y):'
                      " replay starts there; the chaser's earlier path and the state the method "
@@ -328,6 +336,7 @@ class _Replay:
         self.warm_up = warm_up
         self.unrecorded_target: List[int] = []
         self.resynced: List[int] = []
+        self.unusable: List[int] = []
         self.compared_ticks: List[int] = []
         self.worst, self.worst_tick, self.older = 0.0, 0, 0
         self._resynced_deviation: Dict[int, float] = {}
@@ -396,6 +405,14 @@ class _Replay:
     def tick(self, k: int, cmd: Any) -> None:
         """Replay tick ``k`` (1-based) against its recorded command ``cmd``."""
         self._update_world(cmd)
+        if not _usable(cmd.value):
+            # damage (or a planner fault), never a late recorder: it deviates, and the replay
+            # stays where it is
+            self.unusable.append(k)
+            self.compared_ticks.append(k)
+            if self.worst < math.inf:
+                self.worst, self.worst_tick = math.inf, k
+            return
         d, trial, (index, point) = self._best(cmd)
         if d > self.tolerance and self.targets.recorded_before(cmd.stamp_ns) == 0:
             # the chaser moved, so the planner had a target, and the bag has none before it
@@ -418,6 +435,10 @@ class _Replay:
 
     def explain(self, cmds: List[Any], notes: List[str]) -> None:
         """Add the notes that say which ticks could not be replayed, and why."""
+        if self.unusable:
+            notes.append(f'tick(s) {_ranges(self.unusable)}: the recorded cmd_pose is not a '
+                         f'usable position (not finite, or beyond {MAX_COORDINATE:g} m), so it '
+                         'counts as an infinite deviation: a damaged bag, or a planner fault')
         if self.unrecorded_target:
             first = self.targets.first_log_ns
             when = ('the bag has no target/pose' if first is None else

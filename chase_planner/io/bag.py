@@ -56,8 +56,6 @@ from rosbags.rosbag2.storage_mcap import Channel as McapChannel
 from rosbags.rosbag2.storage_mcap import McapWriter, write_channel, write_string
 from rosbags.serde import SerdeError
 from rosbags.typesys import get_typestore, Stores
-from ruamel.yaml import YAML
-from ruamel.yaml.error import YAMLError
 
 try:
     from compression import zstd    # Python >= 3.14, as rosbags imports it
@@ -416,37 +414,28 @@ def check_mcap(path: 'os.PathLike[str] | str') -> McapCheck:
         key, _checked(path, scan_mcap(_read_mcap(path))))
 
 
-def _metadata_files(bag: Path) -> List[str]:
-    """Check that ``metadata.yaml`` is rosbag2 metadata; return the file names it lists."""
+def _metadata_text(bag: Path) -> None:
+    """
+    Check that ``metadata.yaml`` is there and is text; rosbags' reader parses it.
+
+    rosbags reads the file with ``read_text()`` and would let a UnicodeDecodeError through.
+    """
     meta = bag / 'metadata.yaml'
     fix = f'{_REPAIR.format(bag)} (it writes metadata.yaml from the .mcap file)'
     if not meta.exists():
         raise BagError(f'{bag}: no metadata.yaml; {fix}')
-    key = ('metadata',) + _file_key(meta)
-    found = _CHECKS.get(key)
-    return list(found) if found is not None else list(_remember(key, tuple(
-        _metadata_names(meta, fix))))
-
-
-def _metadata_names(meta: Path, fix: str) -> List[str]:
     try:
-        raw = meta.read_bytes()
-    except OSError as exc:
-        raise BagError(f'{meta}: cannot read it ({exc.strerror or exc}); {fix}') from None
-    try:
-        doc = YAML(typ='safe').load(raw.decode('utf-8'))
+        meta.read_bytes().decode('utf-8')
     except UnicodeDecodeError:
         raise BagError(f'{meta}: not UTF-8 text (damaged); {fix}') from None
-    except YAMLError as exc:
-        raise BagError(f'{meta}: not valid YAML ({_one_line(exc, 100)}); {fix}') from None
-    except RecursionError:   # ruamel's parser recurses once per level
-        raise BagError(f'{meta}: not rosbag2 metadata (nested too deeply); {fix}') from None
-    info = doc.get('rosbag2_bagfile_information') if isinstance(doc, dict) else None
-    files = info.get('relative_file_paths') if isinstance(info, dict) else None
-    if not isinstance(files, list) or not all(isinstance(f, str) for f in files):
-        raise BagError(f'{meta}: not rosbag2 metadata (no rosbag2_bagfile_information with '
-                       f'relative_file_paths); {fix}')
-    return [Path(f).name for f in files]
+    except OSError as exc:
+        raise BagError(f'{meta}: cannot read it ({exc.strerror or exc}); {fix}') from None
+
+
+def _opened(reader: Reader) -> List[str]:
+    """Return the names of the ``.mcap`` files rosbags' reader opened (those listed)."""
+    storages = getattr(reader.storage, 'storages', None)   # a bag directory
+    return [Path(s.path).name for s in storages] if storages is not None else []
 
 
 def _check_agrees(bag: Path, reader: Reader, checks: Sequence[McapCheck]) -> None:
@@ -489,21 +478,25 @@ def open_reader(path: 'os.PathLike[str] | str') -> Reader:
     if not path.exists():
         raise BagError(f'{path}: no such bag')
     checks = {f.name: check_mcap(f) for f in mcap_files(path)}
-    if path.is_dir():
-        listed = _metadata_files(path)
-        checks = {name: c for name, c in checks.items() if name in listed}
     for check in checks.values():
         if not check.ok:
             raise check.error(path)
+    if path.is_dir():
+        _metadata_text(path)
     try:
         reader = Reader(path)
         reader.open()
     except READER_ERRORS as exc:
-        raise BagError(f'{path}: cannot read bag ({_one_line(exc)}); '
+        # the .mcap files check, so what rosbags refuses is its metadata.yaml
+        what = f'{path / "metadata.yaml"}: not usable' if path.is_dir() else \
+            f'{path}: cannot read bag'
+        raise BagError(f'{what} ({_one_line(exc)}); {_REPAIR.format(path)}') from None
+    except RecursionError:    # ruamel's YAML parser recurses once per level of nesting
+        raise BagError(f'{path / "metadata.yaml"}: not rosbag2 metadata (nested too deeply); '
                        f'{_REPAIR.format(path)}') from None
     if path.is_dir():
         try:
-            _check_agrees(path, reader, list(checks.values()))
+            _check_agrees(path, reader, [checks[n] for n in _opened(reader) if n in checks])
         except BagError:
             reader.close()
             raise
