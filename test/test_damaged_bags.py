@@ -116,7 +116,7 @@ def test_damaged_copies_of_a_sample_keep_the_contract(tmp_path):
     assert _digests() == before                         # the samples are only read
 
 
-# -- the failures of issue 15 -------------------------------------------------------------------
+# -- the failures seen: each a traceback or a false "valid" before ----------------------------
 
 def test_an_mcap_cut_to_its_magic_is_one_line_in_a_real_process(tmp_path):
     bag = tmp_path / 'cut'
@@ -367,7 +367,7 @@ def test_the_writer_writes_chunk_and_summary_crcs(tmp_path):
 
 
 def test_a_bit_flip_in_any_chunk_is_found_and_repair_keeps_the_other_chunks(tmp_path, capsys):
-    """Issue 15: 4 of 6 bit-flipped bags passed bag-repair as "already a valid bag"."""
+    """A bit flip in a chunk's data was "already a valid bag" for bag-repair; not any more."""
     src = tmp_path / 'src'
     msgs = _chunked_copy(SMALL, src)
     data = (src / 'src.mcap').read_bytes()
