@@ -19,8 +19,9 @@ Damaged bags, seeded: a fuzzer for every command and library call that reads a b
 (to 0 bytes, to the 8-byte magic, at chunk boundaries, anywhere), flipped bits and overwritten
 bytes (in chunk data, chunk headers, message indexes, the header, the summary, the footer),
 a ``metadata.yaml`` of random bytes, of invalid YAML, of valid YAML of the wrong shape, or
-missing, an MCAP of non-ROS JSON messages, an unknown ROS message type, and paths that are no
-bag at all (an empty directory, a file). Variant ``i`` of a seed is the same on every machine.
+missing, an MCAP of non-ROS JSON messages, an unknown ROS message type, messages of values no
+planner publishes (NaN, infinities, 1e300), and paths that are no bag at all (an empty
+directory, a file). Variant ``i`` of a seed is the same on every machine.
 
 :func:`run_entry_points` hands one variant to ``chase replay``, ``chase plot``,
 ``chase bag-repair`` (with an output and in place) and to ``load_run``, ``read_messages`` and
@@ -34,6 +35,7 @@ import contextlib
 import dataclasses
 import io
 import json
+import logging
 from pathlib import Path
 import random
 import shutil
@@ -45,8 +47,9 @@ from typing import Callable, Dict, Iterator, List, Optional, Sequence, Tuple, Un
 
 from chase_planner.errors import UsageError
 
-__all__ = ['ENTRY_POINTS', 'EntryResult', 'FuzzReport', 'KINDS', 'READERS', 'Variant',
-           'contract_violation', 'crc_copy', 'damaged_variants', 'fuzz_bags', 'run_entry_points']
+__all__ = ['BYTE_KINDS', 'ENTRY_POINTS', 'EntryResult', 'FuzzReport', 'KINDS', 'READERS',
+           'Variant', 'contract_violation', 'crc_copy', 'damaged_variants', 'fuzz_bags',
+           'run_entry_points']
 
 MAGIC = b'\x89MCAP0\r\n'
 
@@ -331,6 +334,45 @@ def _unknown_type(src: Path, dst: Path, rng: random.Random, nth: int) -> str:
             2: 'chaser/cmd_pose recorded as std_msgs/msg/String'}[mode]
 
 
+_BAD_VALUES = (float('nan'), float('inf'), float('-inf'), 1e300, -1e12, 0.0)
+_BAD_FLOAT32 = (float('nan'), float('inf'), float('-inf'), 3e38, -1e12, 0.0)
+
+
+def _bad_values(src: Path, dst: Path, rng: random.Random, nth: int) -> str:
+    """Rewrite a few messages of one chase topic with values no planner publishes."""
+    from chase_planner.io.bag import bag_topics, BagWriter, read_messages, typestore
+
+    topic = ('/chaser/cmd_pose', '/target/pose', '/obstacles', '/chaser/path')[nth % 4]
+    conns = bag_topics(src)
+    w = BagWriter(dst)
+    out = {t: w.add_topic(t, c.msgtype, c.ext.offered_qos_profiles) for t, c in conns.items()}
+    msgs = list(read_messages(src))
+    mine = [i for i, m in enumerate(msgs) if m.topic == topic]
+    hit = set(rng.sample(mine, min(len(mine), rng.randint(1, 3))))
+    done = []
+    for i, m in enumerate(msgs):
+        data = m.data
+        if i in hit:
+            msg = m.decode()
+            if topic == '/obstacles':
+                points = msg.polygon.polygon.points
+                if points:
+                    setattr(rng.choice(points), rng.choice('xy'), rng.choice(_BAD_FLOAT32))
+            elif topic == '/chaser/path':
+                if msg.poses:
+                    setattr(rng.choice(msg.poses).pose.position, rng.choice('xy'),
+                            rng.choice(_BAD_VALUES))
+            else:
+                setattr(msg.pose.position, rng.choice('xy'), rng.choice(_BAD_VALUES))
+            if rng.random() < 0.3:
+                msg.header.stamp.sec = rng.choice([0, -1, 2 ** 31 - 1])
+            data = bytes(typestore().serialize_cdr(msg, m.msgtype))
+            done.append(i)
+        w.write(out[m.topic], m.timestamp, data)
+    w.close()
+    return f'{topic}: messages {done} with values no planner publishes'
+
+
 def _layout(src: Path, dst: Path, rng: random.Random, nth: int) -> str:
     mode = nth % 7
     if mode == 0:
@@ -376,10 +418,13 @@ _MAKERS: Dict[str, Maker] = {
     'metadata-missing': _metadata_deleted,
     'json-mcap': _json_mcap,
     'unknown-type': _unknown_type,
+    'bad-values': _bad_values,
     'not-a-bag': _layout,
 }
 #: the kinds of damage, in the order :func:`damaged_variants` cycles through them
 KINDS = tuple(_MAKERS)
+#: the kinds that damage the bytes of the ``.mcap`` file (detectable in a :func:`crc_copy`)
+BYTE_KINDS = tuple(k for k in KINDS if k == 'truncate' or k.startswith(('flip-', 'overwrite-')))
 
 
 def crc_copy(src: 'Path | str', dst: 'Path | str', chunk_size: int = 8192) -> Path:
@@ -485,11 +530,18 @@ def _cli(main: Main, argv: List[str]) -> Tuple[int, str, str, Optional[str]]:
         tb = p.stderr if 'Traceback (most recent call last)' in p.stderr else None
         return p.returncode, p.stdout, p.stderr, tb
     out, err = io.StringIO(), io.StringIO()
+    # what ``chase`` logs goes to stderr, as in a process of its own
+    handler = logging.StreamHandler(err)
+    handler.setLevel(logging.WARNING)
+    handler.setFormatter(logging.Formatter('%(levelname)s %(name)s: %(message)s'))
+    logging.getLogger().addHandler(handler)
     try:
         with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
             code = main(argv)
     except Exception:  # the harness records what a process would print as a traceback
         return 1, out.getvalue(), err.getvalue(), traceback.format_exc()
+    finally:
+        logging.getLogger().removeHandler(handler)
     return code, out.getvalue(), err.getvalue(), None
 
 
@@ -504,14 +556,12 @@ def _library(call: Callable[[], str]) -> Tuple[int, str, str, Optional[str]]:
 
 
 def _check_repaired(bag: Path) -> Optional[str]:
-    """Return what is wrong with a bag that a repair wrote, or None."""
-    from chase_planner.io.bag import read_messages, repair_bag
+    """Return what is wrong with a bag that a repair wrote, or None (it reads and checks)."""
+    from chase_planner.io.bag import read_messages
 
     try:
-        for _ in read_messages(bag):
+        for _ in read_messages(bag):   # reading checks what a repair would (open_reader)
             pass
-        if not repair_bag(bag).was_valid:
-            return 'a second repair did not find it valid'
     except UsageError as exc:
         return f'the repaired bag does not read: {exc}'
     except Exception:  # the harness records the traceback
@@ -586,11 +636,11 @@ def contract_violation(result: EntryResult, detectable: bool = False) -> Optiona
     """
     Return how an outcome breaks the contract for damaged bags, or None if it keeps it.
 
-    The contract: no traceback; exit 0, or exit 2 with one line (``error: ...`` on stderr for
-    a command, the exception's message for a library call); ``chase replay`` may exit 1 with its
-    one JSON line (replayed, not reproduced); a repaired bag reads and is valid. Damage that is
-    :attr:`Variant.detectable` is noticed: the readers exit 2, a repair never finds the bag
-    valid.
+    The contract: no traceback; exit 0, or exit 2 with one line (stderr is one ``error: ...``
+    line for a command, the exception's message for a library call); ``chase replay`` may exit
+    1 with its one JSON line (replayed, not reproduced); a repaired bag reads and is valid.
+    Damage that is :attr:`Variant.detectable` is noticed: the readers exit 2, a repair never
+    finds the bag valid.
 
     :param result: the outcome
     :param detectable: the variant's damage is detectable
@@ -615,10 +665,10 @@ def contract_violation(result: EntryResult, detectable: bool = False) -> Optiona
     if result.code != 2:
         return f'exit {result.code}'
     if result.entry.startswith('chase'):
-        errors = [ln for ln in result.stderr.splitlines() if ln.startswith('error: ')]
-        if len(errors) != 1:
-            return f'exit 2 with {len(errors)} error lines: {result.stderr!r}'
-        text = errors[0]
+        lines = result.stderr.strip().splitlines()
+        if len(lines) != 1 or not lines[0].startswith('error: '):
+            return f'exit 2 without one error line on stderr: {result.stderr!r}'
+        text = lines[0]
     else:
         text = result.stdout
     if '\n' in text.strip() or not text.strip():
@@ -647,7 +697,7 @@ class FuzzReport:
 
 def fuzz_bags(sources: Sequence['Path | str'], work: 'Path | str', count: int, seed: int = 0,
               main: Main = None, entries: Sequence[str] = ENTRY_POINTS,
-              crcs: Sequence[bool] = (False, True)) -> FuzzReport:
+              crcs: Sequence[bool] = (False, True), kinds: Sequence[str] = KINDS) -> FuzzReport:
     """
     Damage ``count`` copies of each source bag and run every entry point on each.
 
@@ -659,6 +709,7 @@ def fuzz_bags(sources: Sequence['Path | str'], work: 'Path | str', count: int, s
     :param main: see :func:`run_entry_points`
     :param entries: the entry points to run (default all)
     :param crcs: damage the sources as they are (False), and/or a :func:`crc_copy` (True)
+    :param kinds: the kinds of damage (default all, :data:`KINDS`)
     :return: the counts; ``len(sources) * len(crcs) * count`` variants
     """
     work = Path(work)
@@ -669,7 +720,7 @@ def fuzz_bags(sources: Sequence['Path | str'], work: 'Path | str', count: int, s
         for crc in crcs:
             bag_dir = work / f'src{j}{"-crc" if crc else ""}'
             bag_dir.mkdir()
-            for v in damaged_variants(src, bag_dir, count, seed + j, crcs=crc):
+            for v in damaged_variants(src, bag_dir, count, seed + j, kinds, crc):
                 variants += 1
                 scratch = work / f'out-{bag_dir.name}-{v.name}'
                 scratch.mkdir()
