@@ -200,3 +200,17 @@ def test_markers_and_diagnostics():
     kv = {v.key: v.value for v in diag.status[0].values}
     assert kv == {'a': 'true', 'b': '1.5', 'c': '3'}
     assert diag.status[0].level == DiagnosticStatus.WARN
+
+
+@pytest.mark.parametrize('frame', ['', 'm', 'map', 'mapp', 'abcde', 'x' * 9])
+@pytest.mark.parametrize('n', [0, 1, 3, 4, 5, 100])
+def test_obstacle_cdr_decoding_is_the_messages(frame, n):
+    """The raw decoder reads what rclpy reads, whatever the string padding and point count."""
+    from rclpy.serialization import deserialize_message, serialize_message
+    msg = obstacle_msg(-(2 ** 40) - n, [(0.1 * k, -3.7 * k) for k in range(n)], frame)
+    data = serialize_message(msg)
+    oid, points = conv.obstacle_points_from_cdr(data, frame)
+    want = conv.obstacle_points(deserialize_message(data, type(msg)), frame)
+    assert oid == want[0] and [tuple(p) for p in points.tolist()] == want[1]
+    with pytest.raises(conv.BadInput):
+        conv.obstacle_points_from_cdr(data, frame + 'z')

@@ -129,7 +129,9 @@ def polygons_from_rings(rings: Sequence[Ring], name: str) -> Tuple[Tuple[Polygon
                             'an obstacle may have (simplify it)')
     checked = [_ring(r, f'{name} ring {j}' if j else name) for j, r in enumerate(rings)]
     poly = Polygon(checked[0], checked[1:])
-    if poly.is_valid and poly.area > 0.0:
+    # shapely.is_valid releases the GIL (the .is_valid property does not), so a long check of
+    # a big polygon on the planner's World builder thread leaves the ticks alone
+    if shapely.is_valid(poly) and poly.area > 0.0:
         return (poly,), False
     reason = shapely.is_valid_reason(poly)
     parts = tuple(polygons_of(shapely.make_valid(poly)))

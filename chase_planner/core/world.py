@@ -245,10 +245,10 @@ class World:
             # not there); a sub-femtometre offset is zero for any map. The polygon that is left
             # must still be one: it is never dropped silently.
             p = shapely.transform(p, lambda c: np.where(np.abs(c) < TINY, 0.0, c))
-            if not p.is_valid or p.area <= 0.0:
+            if not shapely.is_valid(p) or p.area <= 0.0:
                 raise ValueError(f'obstacle {i} is not a valid polygon once its coordinates '
                                  f'below {TINY:g} m are set to zero')
-        if not p.is_valid:
+        if not shapely.is_valid(p):  # the ufunc releases the GIL; the .is_valid property not
             raise ValueError(f'obstacle {i} is not a valid polygon: '
                              f'{shapely.is_valid_reason(p)}')
         return p

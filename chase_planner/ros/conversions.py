@@ -20,7 +20,8 @@ looks free to shapely). A message that cannot be used raises :class:`BadInput` n
 """
 
 import math
-from typing import Iterable, List, Mapping, Optional, Sequence, Tuple
+import struct
+from typing import Any, Iterable, List, Mapping, Optional, Sequence, Tuple
 
 from builtin_interfaces.msg import Time
 from chase_planner.core.geometry import MAX_COORDINATE, Point, shown
@@ -29,6 +30,8 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import (Point as PointMsg, Point32, PolygonInstanceStamped, Pose,
                                PoseStamped, Quaternion)
 from nav_msgs.msg import Path
+import numpy as np
+from rclpy.serialization import deserialize_message
 from shapely.geometry import Polygon
 from std_msgs.msg import ColorRGBA, String
 from visualization_msgs.msg import Marker, MarkerArray
@@ -246,6 +249,44 @@ def obstacle_points(msg: PolygonInstanceStamped, frame_id: str
     oid = int(msg.polygon.id)
     check_frame(msg.header.frame_id, frame_id, f'obstacle {oid}')
     return oid, [(p.x, p.y) for p in msg.polygon.polygon.points]
+
+
+def _aligned(pos: int, n: int) -> int:
+    """Return ``pos`` (counted from the CDR payload's start, after its 4-byte header) aligned."""
+    return pos + (-(pos - 4)) % n
+
+
+def obstacle_points_from_cdr(data: bytes, frame_id: str) -> Tuple[int, Sequence[Any]]:
+    """
+    Return ``(id, vertices)`` of a serialized PolygonInstanceStamped (raw subscription).
+
+    rclpy turns each of a big polygon's points into a Python message object, about 2.5 us a
+    point on the executor's thread (a quarter of a 10 Hz period for 100,000 points); this reads
+    the little-endian CDR layout of the message (header stamp, frame_id, the Point32 sequence,
+    the int64 id) with numpy instead. Anything unexpected falls back to rclpy's own
+    deserialization, so the result is the message's either way. The vertices come as an
+    ``(n, 2)`` float array (the World builder turns them into a list on its own thread).
+
+    :raises BadInput: the message is in another frame
+    """
+    try:
+        buf = memoryview(data)
+        if bytes(buf[:2]) != b'\x00\x01':          # CDR little endian
+            raise ValueError('not little-endian CDR')
+        (slen,) = struct.unpack_from('<I', buf, 12)
+        frame = bytes(buf[16:16 + slen - 1]).decode('utf-8')
+        pos = _aligned(16 + slen, 4)
+        (n,) = struct.unpack_from('<I', buf, pos)
+        xyz = np.frombuffer(buf, dtype='<f4', count=3 * n, offset=pos + 4)
+        pos = _aligned(pos + 4 + 12 * n, 8)
+        (oid,) = struct.unpack_from('<q', buf, pos)
+        if pos + 8 != len(buf) and len(buf) - (pos + 8) >= 8:
+            raise ValueError('trailing bytes')
+    except (ValueError, struct.error, UnicodeDecodeError):
+        msg = deserialize_message(bytes(data), PolygonInstanceStamped)
+        return obstacle_points(msg, frame_id)
+    check_frame(frame, frame_id, f'obstacle {oid}')
+    return int(oid), xyz.reshape(n, 3)[:, :2].astype(np.float64)   # an (n, 2) array
 
 
 def apply_obstacle(store: ObstacleStore, msg: PolygonInstanceStamped, frame_id: str

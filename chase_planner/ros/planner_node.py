@@ -119,8 +119,9 @@ class PlannerNode(Node):
         self._marker_pub = self.create_publisher(MarkerArray, 'chase/markers', qos.MARKERS_QOS)
         self._publish_params = make_params_publisher(self, p)
         self.create_subscription(PoseStamped, 'target/pose', self._on_target, qos.TARGET_SUB_QOS)
+        # raw: a 100,000-point polygon decodes in a millisecond instead of a quarter second
         self.create_subscription(PolygonInstanceStamped, 'obstacles', self._on_obstacle,
-                                 qos.obstacles_qos())
+                                 qos.obstacles_qos(), raw=True)
         if p.pose_feedback:
             self.create_subscription(PoseStamped, 'chaser/pose', self._on_chaser_pose,
                                      qos.CHASER_POSE_SUB_QOS)
@@ -222,9 +223,9 @@ class PlannerNode(Node):
             return
         self._have_feedback = True
 
-    def _on_obstacle(self, msg: PolygonInstanceStamped) -> None:
+    def _on_obstacle(self, data: bytes) -> None:
         try:
-            oid, points = conv.obstacle_points(msg, self.params.frame_id)
+            oid, points = conv.obstacle_points_from_cdr(data, self.params.frame_id)
         except conv.BadInput as exc:
             self._counts['rejected_obstacles'] += 1
             self.get_logger().warning(f'{exc}; keeping the last valid obstacle set')

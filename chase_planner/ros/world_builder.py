@@ -100,8 +100,9 @@ class WorldBuilder:
     def apply(self, oid: int, points: Sequence[Sequence[float]]) -> None:
         """Upsert (or, with no points, remove) one topic obstacle."""
         def update() -> Optional[Event]:
+            vertices = points.tolist() if hasattr(points, 'tolist') else points
             try:
-                note = self._store.apply(oid, points)
+                note = self._store.apply(oid, vertices)
             except ObstacleError as exc:
                 return Event('rejected', f'{exc}; keeping the last valid obstacle set')
             return Event('repaired', note) if note else None
