@@ -30,6 +30,9 @@ import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
+#: seconds between the executor's wake-ups that notice a shutdown
+SHUTDOWN_POLL = 0.25
+
 
 def spin_node(make_node: Callable[[], Node], name: str,
               args: Optional[List[str]] = None) -> int:
@@ -59,6 +62,9 @@ def spin_node(make_node: Callable[[], Node], name: str,
         rclpy.logging.get_logger(name).fatal(str(exc))
         rclpy.try_shutdown()
         return 2
+    # a node with nothing to wake it (obstacle_map: no timer, no subscription) sometimes slept
+    # through SIGINT / SIGTERM; a heartbeat lets the executor see the shutdown
+    node.create_timer(SHUTDOWN_POLL, lambda: None)
     try:
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
