@@ -87,25 +87,41 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument('--plot', metavar='FILE.png', help='draw the run here')
 
 
+#: the metavar of each flag that has one (the paper's letters)
+METAVARS = {'chaser_step': 'H', 'target_step': 'A', 'capture_radius': 'E', 'robot_radius': 'R',
+            'pendulum_threshold': 'N', 'grid_resolution': 'G', 'seed': 'S'}
+
+
+def _spec_flag(p: argparse.ArgumentParser, spec: Spec) -> None:
+    """Add one parameter's flag; a bool that is on by default becomes ``--no-NAME``."""
+    if spec.kind is bool:
+        flag = spec.name.replace('_', '-')
+        if spec.default:
+            p.add_argument(f'--no-{flag}', dest=spec.name, action='store_false',
+                           help=f'off: {spec.description}')
+        else:
+            p.add_argument(f'--{flag}', dest=spec.name, action='store_true',
+                           help=spec.description)
+        return
+    _flag(p, spec, METAVARS.get(spec.name))
+
+
 def add_world_arguments(p: argparse.ArgumentParser) -> None:
-    """Add the flags that describe one chase (shared with other subcommands)."""
+    """
+    Add the flags that describe one chase (shared with other subcommands).
+
+    Every planning parameter (``CONFIG_SPECS``) gets its flag from its spec, so a new one
+    needs no edit here; then the target's step and the seed.
+    """
     p.add_argument('--map', metavar='FILE', help='GeoJSON obstacle map (default: open field)')
-    _flag(p, params.METHOD)
     p.add_argument('--chaser', type=point_arg, metavar='X,Y',
                    help="chaser start (default: the map's scenario, else 0,0)")
     p.add_argument('--target', type=point_arg, metavar='X,Y',
                    help="target start (default: the map's scenario, else 10,10)")
-    _flag(p, params.CHASER_STEP, 'H')
-    _flag(p, params.TARGET_STEP, 'A')
-    _flag(p, params.CAPTURE_RADIUS, 'E')
-    _flag(p, params.ROBOT_RADIUS, 'R')
-    _flag(p, params.PENDULUM_THRESHOLD, 'N')
-    _flag(p, params.GRID_RESOLUTION, 'G')
-    _flag(p, params.SEED, 'S')
+    for spec in params.CONFIG_SPECS + (params.ROBOT_RADIUS, params.TARGET_STEP, params.SEED):
+        _spec_flag(p, spec)
     p.add_argument('--target-motion', choices=SIM_MOTIONS, default=SIM_MOTIONS[0],
                    help=f'target motion (default {SIM_MOTIONS[0]})')
-    p.add_argument('--no-reachability-guard', dest='reachability_guard', action='store_false',
-                   help="the paper's behaviour: " + params.REACHABILITY_GUARD.description)
 
 
 def config_of(args: argparse.Namespace) -> PlannerConfig:
