@@ -130,3 +130,20 @@ def test_bounds_around_holds_polygons_and_points_with_a_margin():
     assert b == pytest.approx((-2.4, -3.4, 14.4, 6.4))     # 20 % of the larger side, 12 m
     assert bounds_around([], [(3.0, 4.0)]) == (2.0, 3.0, 4.0, 5.0)  # at least 1 m
     assert bounds_around([], []) is None
+
+
+def test_a_scenario_target_on_an_empty_map_gets_bounds_around_it(context, tmp_path):
+    node = make(TargetEmulatorNode, context,
+                map_file=write_map(tmp_path, {'target': [95, 95]}, polygons=()))
+    try:
+        assert node.params.start == (95.0, 95.0)
+        assert node.params.bounds == (45.0, 45.0, 145.0, 145.0)
+    finally:
+        node.destroy_node()
+
+
+def test_a_scenario_point_outside_the_working_range_is_a_map_error(context, tmp_path):
+    from chase_planner.core.params import ParamError
+    path = write_map(tmp_path, {'target': [1e9, 0]})
+    with pytest.raises(ParamError, match='scenario.target.*working range'):
+        make(TargetEmulatorNode, context, map_file=path)

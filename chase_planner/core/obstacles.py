@@ -142,8 +142,9 @@ def polygons_from_rings(rings: Sequence[Ring], name: str) -> Tuple[Tuple[Polygon
     if not parts:
         raise ObstacleError(f'{name} rejected: not a usable polygon ({reason}) and make_valid '
                             'leaves no area')
-    _LOG.warning('%s: repaired with make_valid (%s) into %d polygon(s)', name, reason,
-                 len(parts))
+    # the caller reports the repair (the node's log, the map loader): debug here, not twice
+    _LOG.debug('%s: repaired with make_valid (%s) into %d polygon(s)', name, reason,
+               len(parts))
     return parts, True
 
 

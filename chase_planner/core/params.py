@@ -415,7 +415,9 @@ def target_defaults(target: Optional[Point], bounds: Optional[Sequence[float]],
     Return the target emulator's defaults that a map gives (explicit values win).
 
     The start is the scenario's target; the bounds are the scenario's, else the map's extent
-    (with the start) plus a margin (:func:`~chase_planner.core.target.bounds_around`).
+    (with the start) plus a margin (:func:`~chase_planner.core.target.bounds_around`), else
+    (a map without obstacles) the default bounds, moved to centre on the start when they do
+    not hold it.
 
     :param target: the scenario's target start, or None
     :param bounds: the scenario's bounds, or None
@@ -427,11 +429,19 @@ def target_defaults(target: Optional[Point], bounds: Optional[Sequence[float]],
         out.update(start_x=target[0], start_y=target[1])
     where = start or target or (spec_of(EMULATOR_SPECS, 'start_x').default,
                                 spec_of(EMULATOR_SPECS, 'start_y').default)
-    box = tuple(bounds) if bounds is not None else (
-        bounds_around(polygons, [where]) if polygons else None)
-    if box is not None:
-        out['bounds'] = box
+    if bounds is not None:
+        out['bounds'] = tuple(bounds)
+    elif polygons:
+        out['bounds'] = bounds_around(polygons, [where])
+    elif not _holds(DEFAULT_BOUNDS, where):
+        # no obstacles to go by: the default box's size, centred on the start
+        half = 0.5 * (DEFAULT_BOUNDS[2] - DEFAULT_BOUNDS[0])
+        out['bounds'] = (where[0] - half, where[1] - half, where[0] + half, where[1] + half)
     return out
+
+
+def _holds(box: Sequence[float], p: Point) -> bool:
+    return box[0] <= p[0] <= box[2] and box[1] <= p[1] <= box[3]
 
 
 # --- obstacle map -------------------------------------------------------------------------------

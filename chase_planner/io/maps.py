@@ -26,15 +26,18 @@ never yields a silently emptier world.
 
 from dataclasses import dataclass
 import json
+import logging
 import math
 from pathlib import Path
 import sys
 from typing import Any, List, Mapping, Optional, Tuple, Union
 
-from chase_planner.core.geometry import Point, shown
+from chase_planner.core.geometry import MAX_COORDINATE, Point, shown
 from chase_planner.core.obstacles import ObstacleError, polygons_from_rings
 from chase_planner.errors import MapError
 from shapely.geometry import Polygon
+
+_LOG = logging.getLogger(__name__)
 
 __all__ = ['Feature', 'load_map', 'MapData', 'MapError', 'parse_map', 'Scenario']
 
@@ -82,6 +85,9 @@ def _finite_xy(value: Any, what: str) -> Point:
         x = y = math.inf
     if not (math.isfinite(x) and math.isfinite(y)):
         raise MapError(f'{what} has a non-finite coordinate: {shown(value)}')
+    if max(abs(x), abs(y)) > MAX_COORDINATE:
+        raise MapError(f'{what} = {shown(value)} is outside the working range |x|, |y| <= '
+                       f'{MAX_COORDINATE:g} m')
     return (x, y)
 
 
@@ -106,6 +112,9 @@ def _feature_polygons(geom: Any, name: str) -> Tuple[Tuple[Polygon, ...], bool]:
             ps, rep = polygons_from_rings(rings, part)
         except ObstacleError as exc:
             raise MapError(str(exc)) from None
+        if rep:
+            _LOG.warning('%s: not a valid polygon; repaired with make_valid into %d polygon(s)',
+                         part, len(ps))
         out.extend(ps)
         repaired = repaired or rep
     return tuple(out), repaired

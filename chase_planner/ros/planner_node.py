@@ -129,8 +129,8 @@ class PlannerNode(Node):
         self.create_timer(DIAGNOSTICS_PERIOD, self._publish_diagnostics)
         self._set_status(Status.IDLE.value)
         self.get_logger().info(
-            f'planning with {p.method} at {p.tick_rate:g} Hz, step {p.chaser_step:g} m, '
-            f'{map_size} map obstacle(s), frame {p.frame_id!r}')
+            f'planning with {p.method} at {p.tick_rate:g} Hz, step {p.chaser_step:g} m, from '
+            f'{p.start}, {map_size} map obstacle(s), frame {p.frame_id!r}')
 
     # --- state the tests and tools read ---------------------------------------------------
 
