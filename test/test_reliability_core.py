@@ -28,7 +28,7 @@ import math
 from chase_planner.core.avoidance import METHODS
 from chase_planner.core.avoidance.base import Step
 from chase_planner.core.geometry import checked_point, MAX_COORDINATE, polyline_length
-from chase_planner.core.obstacles import ObstacleError, polygons_from_rings
+from chase_planner.core.obstacles import ObstacleError, ObstacleStore, polygons_from_rings
 from chase_planner.core.pursuit import PlannerConfig, Pursuer, Status
 from chase_planner.core.target import make_motion
 from chase_planner.core.world import inflation_radius, World
@@ -517,9 +517,13 @@ def test_tiny_coordinates_never_drop_a_polygon_silently(caplog):
     # a notch that reaches the left edge once zeroed: repaired, with a warning
     notch = [(0, 0), (2, 0), (1e-101, 1), (2, 2), (0, 2)]
     assert Polygon(notch).is_valid
+    parts, repaired = polygons_from_rings([notch], 'obstacle 2')
+    assert repaired            # the caller warns, once: the store's note, the map loader's log
+    assert 'obstacle 2' in ObstacleStore().apply(2, notch)
     with caplog.at_level(logging.WARNING):
-        parts, repaired = polygons_from_rings([notch], 'obstacle 2')
-    assert repaired and 'obstacle 2' in caplog.text
+        parse_map({'type': 'FeatureCollection', 'features': [{'type': 'Feature', 'properties': {
+            'id': 'notch'}, 'geometry': {'type': 'Polygon', 'coordinates': [notch]}}]})
+    assert "id 'notch'" in caplog.text and 'make_valid' in caplog.text
     assert sum(p.area for p in parts) == pytest.approx(Polygon(notch).area)
     assert len(World(parts)) >= 1
     with pytest.raises(ValueError, match='below 1e-100'):
