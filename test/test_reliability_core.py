@@ -25,6 +25,7 @@ from fractions import Fraction
 import logging
 import math
 
+from chase_planner.bench import reliability as rel
 from chase_planner.core.avoidance import METHODS
 from chase_planner.core.avoidance.base import Step
 from chase_planner.core.geometry import checked_point, MAX_COORDINATE, polyline_length
@@ -59,28 +60,11 @@ def config(method, **kw):
 
 # --- an exact oracle of free regions ---------------------------------------------------------
 
-class FreeRegions:
-    """The connected parts of (a large box minus the obstacles); parts that touch are one."""
-
-    def __init__(self, world: World, pad: float = 50.0) -> None:
-        b = world.bounds() or (0.0, 0.0, 1.0, 1.0)
-        frame = box(b[0] - pad, b[1] - pad, b[2] + pad, b[3] + pad)
-        free = frame.difference(unary_union(list(world.obstacles))) if world.obstacles \
-            else frame
-        self.parts = [p for p in getattr(free, 'geoms', [free]) if p.area > 0.0]
-        label = list(range(len(self.parts)))
-        for i in range(len(self.parts)):
-            for j in range(i):
-                if self.parts[i].intersects(self.parts[j]):
-                    old, new = label[i], label[j]
-                    label = [new if v == old else v for v in label]
-        self.label = label
-
-    def of(self, p, tol: float = 1e-7):
-        """Return the label of the part nearest ``p`` (within ``tol``); None when ambiguous."""
-        pt = shapely.Point(p)
-        near = {self.label[i] for i, part in enumerate(self.parts) if part.distance(pt) <= tol}
-        return near.pop() if len(near) == 1 else None
+def FreeRegions(world: World, pad: float = 50.0) -> rel.FreeRegions:  # noqa: N802
+    """Return the reliability suite's exact oracle, in a box about this world."""
+    b = world.bounds() or (0.0, 0.0, 1.0, 1.0)
+    return rel.FreeRegions(world.obstacles,
+                           frame=box(b[0] - pad, b[1] - pad, b[2] + pad, b[3] + pad))
 
 
 @st.composite

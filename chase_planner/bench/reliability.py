@@ -179,8 +179,16 @@ class FreeRegions:
     connected parts; parts that touch (a pinch) are one, as the boundary is free.
     """
 
-    def __init__(self, obstacles: Sequence[Polygon], pad: float = 3 * ARENA) -> None:
-        frame = box(-pad, -pad, pad, pad)
+    def __init__(self, obstacles: Sequence[Polygon], pad: float = 3 * ARENA,
+                 frame: Optional[Polygon] = None) -> None:
+        """
+        Compute the regions.
+
+        :param obstacles: the (inflated) obstacles
+        :param pad: half-side of the box about the origin
+        :param frame: the box to use instead (worlds far from the origin)
+        """
+        frame = frame if frame is not None else box(-pad, -pad, pad, pad)
         free = frame.difference(unary_union(list(obstacles))) if obstacles else frame
         self.parts = [p for p in getattr(free, 'geoms', [free]) if p.area > 0.0]
         label = list(range(len(self.parts)))
