@@ -79,10 +79,12 @@ def test_pose_stamped_and_path():
 
 
 def test_obstacle_valid_and_removal():
-    oid, polys, repaired = conv.obstacle_from_msg(obstacle_msg(7, [(0, 0), (1, 0), (1, 1)]), 'map')
-    assert (oid, repaired) == (7, False)
-    assert polys[0].equals(Polygon([(0, 0), (1, 0), (1, 1)]))
-    assert conv.obstacle_from_msg(obstacle_msg(7, []), 'map') == (7, (), False)
+    store = ObstacleStore()
+    assert conv.apply_obstacle(store, obstacle_msg(7, [(0, 0), (1, 0), (1, 1)]), 'map') is None
+    assert store.ids() == [7]
+    assert store.polygons()[0].equals(Polygon([(0, 0), (1, 0), (1, 1)]))
+    assert conv.apply_obstacle(store, obstacle_msg(7, []), 'map') is None
+    assert store.ids() == [] and store.polygons() == []
 
 
 @pytest.mark.parametrize('coords, word', [
@@ -93,21 +95,22 @@ def test_obstacle_valid_and_removal():
 ])
 def test_obstacle_rejected_names_id(coords, word):
     with pytest.raises(conv.BadInput) as info:
-        conv.obstacle_from_msg(obstacle_msg(42, coords), 'map')
+        conv.apply_obstacle(ObstacleStore(), obstacle_msg(42, coords), 'map')
     assert 'obstacle 42' in str(info.value) and word in str(info.value)
 
 
 def test_obstacle_in_other_frame_rejected():
     with pytest.raises(conv.BadInput) as info:
-        conv.obstacle_from_msg(obstacle_msg(3, [(0, 0), (1, 0), (1, 1)], 'odom'), 'map')
+        conv.apply_obstacle(ObstacleStore(), obstacle_msg(3, [(0, 0), (1, 0), (1, 1)], 'odom'),
+                            'map')
     assert info.value.kind == 'frame' and 'odom' in str(info.value)
 
 
 def test_bow_tie_repaired_keeps_both_lobes():
-    oid, polys, repaired = conv.obstacle_from_msg(
-        obstacle_msg(5, [(0, 0), (2, 2), (2, 0), (0, 2)]), 'map')
-    assert repaired and len(polys) == 2
-    assert unary_union(polys).area == pytest.approx(2.0)
+    store = ObstacleStore()
+    note = conv.apply_obstacle(store, obstacle_msg(5, [(0, 0), (2, 2), (2, 0), (0, 2)]), 'map')
+    assert note and 'make_valid' in note and len(store.polygons()) == 2
+    assert unary_union(store.polygons()).area == pytest.approx(2.0)
 
 
 def test_store_keeps_last_valid_set():
@@ -128,8 +131,9 @@ def test_obstacle_msg_round_trip():
     poly = Polygon([(0, 0), (3, 0), (3, 2), (0, 2)])
     msg = conv.obstacle_msg(9, poly, 'map', conv.Time())
     assert len(msg.polygon.polygon.points) == 4
-    oid, polys, _ = conv.obstacle_from_msg(msg, 'map')
-    assert oid == 9 and polys[0].equals(poly)
+    store = ObstacleStore()
+    conv.apply_obstacle(store, msg, 'map')
+    assert store.ids() == [9] and store.polygons()[0].equals(poly)
     assert conv.obstacle_msg(9, None, 'map', conv.Time()).polygon.polygon.points == []
     with pytest.raises(ValueError):
         conv.obstacle_msg(1, box(0, 0, 4, 4).difference(box(1, 1, 2, 2)), 'map', conv.Time())

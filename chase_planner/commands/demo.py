@@ -32,6 +32,7 @@ from pathlib import Path
 import time
 from typing import Any, Callable, Dict, Iterator, List, Optional, Tuple
 
+from chase_planner.commands.sim import spec_type
 from chase_planner.core import params
 from chase_planner.core.status import Outcome, VERDICTS
 from chase_planner.errors import MapError, UsageError
@@ -68,7 +69,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('--method', default=params.METHOD.default, choices=params.METHOD.choices,
                         metavar='METHOD', help=f'{params.METHOD.description}: '
                         f'{", ".join(params.METHOD.choices)} (default {params.METHOD.default})')
-    parser.add_argument('--seed', type=_seed, default=params.SEED.default,
+    parser.add_argument('--seed', type=spec_type(params.SEED), default=params.SEED.default,
                         help='random walk seed (default 0)')
     parser.add_argument('--speed-up', type=float, default=1.0,
                         help='multiply every rate by this (default 1: 10 ticks/s)')
@@ -79,13 +80,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('--no-reachability-guard', action='store_true',
                         help="the paper's behaviour: no free-space reachability check")
     parser.add_argument('--quiet', action='store_true', help='no progress lines')
-
-
-def _seed(text: str) -> int:
-    try:
-        return params.SEED.parse(text)
-    except ValueError as exc:
-        raise argparse.ArgumentTypeError(str(exc)) from None
 
 
 def _check(args: argparse.Namespace) -> None:

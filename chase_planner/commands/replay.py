@@ -61,6 +61,7 @@ import math
 from pathlib import Path
 from typing import Any, Dict, List, Optional, Sequence, Tuple
 
+from chase_planner.core.geometry import MAX_COORDINATE
 from chase_planner.errors import UsageError
 
 __all__ = ['CANDIDATES', 'FOLLOWERS', 'HELP', 'ReplayResult', 'TOLERANCE', 'add_arguments',
@@ -78,13 +79,15 @@ FOLLOWERS = 2
 
 #: a target candidate: (index of the recorded pose or None, the point or None for no target)
 Candidate = Tuple[Optional[int], Optional[Tuple[float, float]]]
-#: largest |coordinate| of a recorded command that replay takes as a position (m); beyond it
-#: (or not finite) the command is damage, or a planner fault, and only ever deviates
-MAX_COORDINATE = 1e7
 
 
 def _usable(point: Tuple[float, float]) -> bool:
-    """Return True if a recorded command can be taken as the chaser's position."""
+    """
+    Return True if a recorded command can be taken as the chaser's position.
+
+    The planner never commands a position outside the core's working range (or not finite):
+    such a command is damage, or a planner fault, and only ever deviates.
+    """
     return all(math.isfinite(v) and abs(v) <= MAX_COORDINATE for v in point)
 
 
@@ -437,7 +440,7 @@ class _Replay:
         """Add the notes that say which ticks could not be replayed, and why."""
         if self.unusable:
             notes.append(f'tick(s) {_ranges(self.unusable)}: the recorded cmd_pose is not a '
-                         f'usable position (not finite, or beyond {MAX_COORDINATE:g} m), so it '
+                         f'usable position (not finite, or outside the working range), so it '
                          'counts as an infinite deviation: a damaged bag, or a planner fault')
         if self.unrecorded_target:
             first = self.targets.first_log_ns

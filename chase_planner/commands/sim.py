@@ -61,7 +61,8 @@ def _number(kind, low: float):
     return parse
 
 
-def _spec_type(spec: Spec):
+def spec_type(spec: Spec):
+    """Return an argparse ``type`` that parses and checks a value of ``spec``."""
     def parse(text: str):
         try:
             return spec.parse(text)
@@ -73,7 +74,7 @@ def _spec_type(spec: Spec):
 def _flag(p: argparse.ArgumentParser, spec: Spec, metavar: Optional[str] = None) -> None:
     """Add the flag of one parameter: type, range, default and help come from its spec."""
     unit = f', {spec.unit}' if spec.unit else ''
-    p.add_argument('--' + spec.name.replace('_', '-'), dest=spec.name, type=_spec_type(spec),
+    p.add_argument('--' + spec.name.replace('_', '-'), dest=spec.name, type=spec_type(spec),
                    default=spec.default, metavar=metavar, choices=spec.choices or None,
                    help=f'{spec.description}{unit} (default {spec.default})')
 

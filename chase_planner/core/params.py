@@ -119,6 +119,8 @@ class Spec:
             return 'one of ' + ', '.join(self.choices)
         if self.lo is not None:
             left = '(' if self.lo_open else '['
+            if self.kind is int:
+                return f'must be in {left}{int(self.lo)}, {int(self.hi)}]'
             return f'must be in {left}{self.lo:g}, {self.hi:g}]'
         return self.constraints or 'invalid'
 

@@ -32,7 +32,7 @@ This module knows the MCAP format only (https://mcap.dev/spec), nothing of rosba
 
 import dataclasses
 import struct
-from typing import Callable, Dict, List, Optional, Tuple
+from typing import Any, Callable, Dict, List, Optional, Tuple
 import zlib
 
 __all__ = ['MAGIC', 'McapChannel', 'McapChunk', 'McapMessage', 'McapScan', 'McapSchema',
@@ -105,20 +105,8 @@ class _Fields:
         except UnicodeDecodeError:
             raise _Bad('a string is not UTF-8') from None
 
-    def text_map(self) -> Dict[str, str]:
-        n = self.u32()
-        end = self.pos + n
-        if end > self.end:
-            raise _Bad('a map runs past the end of its record')
-        out = {}
-        while self.pos < end:
-            key = self.text()
-            out[key] = self.text()
-        if self.pos != end:
-            raise _Bad('a map does not end where its length says')
-        return out
-
-    def int_map(self, key: Callable[['_Fields'], int]) -> Dict[int, int]:
+    def _map(self, key: Callable[['_Fields'], Any], value: Callable[['_Fields'], Any]
+             ) -> Dict[Any, Any]:
         n = self.u32()
         end = self.pos + n
         if end > self.end:
@@ -126,10 +114,16 @@ class _Fields:
         out = {}
         while self.pos < end:
             k = key(self)
-            out[k] = self.u64()
+            out[k] = value(self)
         if self.pos != end:
             raise _Bad('a map does not end where its length says')
         return out
+
+    def text_map(self) -> Dict[str, str]:
+        return self._map(_Fields.text, _Fields.text)
+
+    def int_map(self, key: Callable[['_Fields'], int]) -> Dict[int, int]:
+        return self._map(key, _Fields.u64)
 
 
 @dataclasses.dataclass(frozen=True)

@@ -25,7 +25,7 @@ from typing import Any, Iterable, List, Mapping, Optional, Sequence, Tuple
 
 from builtin_interfaces.msg import Time
 from chase_planner.core.geometry import MAX_COORDINATE, Point, shown
-from chase_planner.core.obstacles import ObstacleError, ObstacleStore, polygons_from_rings
+from chase_planner.core.obstacles import ObstacleError, ObstacleStore
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import (Point as PointMsg, Point32, PolygonInstanceStamped, Pose,
                                PoseStamped, Quaternion)
@@ -211,31 +211,6 @@ class PathWriter:
 
 
 # --- obstacles -------------------------------------------------------------------------------
-
-def obstacle_from_msg(msg: PolygonInstanceStamped, frame_id: str
-                      ) -> Tuple[int, Tuple[Polygon, ...], bool]:
-    """
-    Return ``(id, polygons, repaired)`` of one obstacle message (checked by the core).
-
-    An empty polygon removes the id (``polygons`` is empty). The vertices go through
-    :func:`chase_planner.core.obstacles.polygons_from_rings`: a self-intersecting ring is
-    repaired with ``make_valid`` (``repaired`` is True) and may give several polygons.
-
-    :param msg: the message
-    :param frame_id: the frame it must be in
-    :raises BadInput: another frame, or a polygon the core rejects; the message names the id
-    """
-    oid = int(msg.polygon.id)
-    check_frame(msg.header.frame_id, frame_id, f'obstacle {oid}')
-    points = [(p.x, p.y) for p in msg.polygon.polygon.points]
-    if not points:
-        return oid, (), False
-    try:
-        polygons, repaired = polygons_from_rings([points], f'obstacle {oid}')
-    except ObstacleError as exc:
-        raise BadInput('obstacle', str(exc)) from None
-    return oid, polygons, repaired
-
 
 def obstacle_points(msg: PolygonInstanceStamped, frame_id: str
                     ) -> Tuple[int, List[Tuple[float, float]]]:
