@@ -137,7 +137,8 @@ def test_round_trip(context, tmp_path):
 def test_default_topics_are_the_fixed_topics():
     assert set(KNOWN_TOPICS) == {
         'target/pose', 'obstacles', 'chaser/pose', 'chaser/cmd_pose', 'chaser/path',
-        'chase/status', 'diagnostics', 'chase/markers', 'chase/params'}
+        'chase/status', 'diagnostics', 'chase/markers', 'chase/params',
+        'chase/obstacle_markers', 'chase/distance'}
 
 
 def test_existing_output_is_refused(context, tmp_path):

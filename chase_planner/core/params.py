@@ -472,6 +472,9 @@ CHASE_TOPICS: Dict[str, str] = {
     'diagnostics': 'diagnostic_msgs/msg/DiagnosticArray',
     'chase/markers': 'visualization_msgs/msg/MarkerArray',
     'chase/params': 'std_msgs/msg/String',
+    # the viewers' topics (docs/design.md section 15)
+    'chase/obstacle_markers': 'visualization_msgs/msg/MarkerArray',
+    'chase/distance': 'std_msgs/msg/Float64',
 }
 
 

@@ -33,6 +33,7 @@ from chase_planner.core.pursuit import Pursuer, Status, TickResult
 from chase_planner.core.world import World
 from chase_planner.io.maps import MapData
 from chase_planner.ros import conversions as conv
+from chase_planner.ros import markers
 from chase_planner.ros import qos
 from chase_planner.ros.params import load_map_param, ParamError, ParameterSet
 from chase_planner.ros.params_topic import make_params_publisher
@@ -43,7 +44,7 @@ from geometry_msgs.msg import PolygonInstanceStamped, PoseStamped
 from nav_msgs.msg import Path
 from rclpy.node import Node
 from rclpy.time import Time
-from std_msgs.msg import String
+from std_msgs.msg import Float64, String
 from visualization_msgs.msg import MarkerArray
 
 #: markers are published at most this often, Hz (and only while someone listens)
@@ -118,6 +119,14 @@ class PlannerNode(Node):
                                                qos.DIAGNOSTICS_QOS)
         self._marker_pub = self.create_publisher(MarkerArray, 'chase/markers', qos.MARKERS_QOS)
         self._publish_params = make_params_publisher(self, p)
+        # the viewers' topics (docs/design.md section 15)
+        self._distance_pub = self.create_publisher(Float64, 'chase/distance', qos.DISTANCE_QOS)
+        self._obstacle_markers = markers.ObstacleMarkerPublisher(
+            self.create_publisher(MarkerArray, 'chase/obstacle_markers',
+                                  qos.OBSTACLE_MARKERS_QOS),
+            lambda: self.get_clock().now().to_msg(),
+            lambda exc: self.get_logger().error(f'obstacle markers failed: {exc!r}'))
+        self._obstacle_markers.show(p.frame_id, self._world.obstacles)
         self.create_subscription(PoseStamped, 'target/pose', self._on_target, qos.TARGET_SUB_QOS)
         # raw: a 100,000-point polygon decodes in a millisecond instead of a quarter second
         self.create_subscription(PolygonInstanceStamped, 'obstacles', self._on_obstacle,
@@ -254,6 +263,7 @@ class PlannerNode(Node):
                 self._pursuer.set_world(update.world)
                 self._world = update.world
                 self._world_version += 1
+                self._obstacle_markers.show(self.params.frame_id, update.world.obstacles)
 
     @property
     def obstacles_settled(self) -> bool:
@@ -265,6 +275,9 @@ class PlannerNode(Node):
         builder = getattr(self, '_builder', None)
         if builder is not None:
             builder.close()
+        shown = getattr(self, '_obstacle_markers', None)
+        if shown is not None:
+            shown.close()
         super().destroy_node()
 
     def _on_tick(self) -> None:
@@ -313,6 +326,8 @@ class PlannerNode(Node):
         if self._path_pub.get_subscription_count() > 0:  # only viewers and recorders need it
             self._path_pub.publish(self._path_writer.write(r.path, frame, stamp, self._yaw))
         self._set_status(str(r.status))
+        if r.target is not None and self._distance_pub.get_subscription_count() > 0:
+            self._distance_pub.publish(Float64(data=math.dist(r.position, r.target)))
         if len(r.moved) > 1:
             self._chaser_trail.append(r.position)
         if r.target is not None and (not self._target_trail
@@ -337,9 +352,13 @@ class PlannerNode(Node):
         obstacles = None
         if self._world_shown != self._world_version:
             obstacles, self._world_shown = self._world.obstacles, self._world_version
-        self._marker_pub.publish(conv.markers_msg(
+        arr = conv.markers_msg(
             self.params.frame_id, stamp, obstacles, r.position, r.target,
-            list(self._chaser_trail), list(self._target_trail), self.params.capture_radius))
+            list(self._chaser_trail), list(self._target_trail), self.params.capture_radius)
+        gap = '' if r.target is None else f'  {math.dist(r.position, r.target):.2f} m'
+        arr.markers.append(markers.status_marker(self.params.frame_id, stamp, r.position,
+                                                 f'{r.status}{gap}'))
+        self._marker_pub.publish(arr)
 
     def _publish_diagnostics(self) -> None:
         times, self._tick_times = self._tick_times, []

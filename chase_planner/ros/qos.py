@@ -63,6 +63,10 @@ CMD_QOS = _profile(10)
 PATH_QOS = _profile(10)
 DIAGNOSTICS_QOS = _profile(10)
 MARKERS_QOS = _profile(10)
+#: ``chase/obstacle_markers``: latched, so a viewer that joins late gets the obstacles at once
+OBSTACLE_MARKERS_QOS = _profile(1, latched=True)
+#: ``chase/distance``, every tick like the command
+DISTANCE_QOS = _profile(10)
 
 #: offered profile of every topic, by relative name (for recorders and tools)
 TOPIC_QOS: Dict[str, QoSProfile] = {
@@ -74,4 +78,7 @@ TOPIC_QOS: Dict[str, QoSProfile] = {
     'chase/status': STATUS_QOS,
     'diagnostics': DIAGNOSTICS_QOS,
     'chase/markers': MARKERS_QOS,
+    # the viewers' topics (docs/design.md section 15)
+    'chase/obstacle_markers': OBSTACLE_MARKERS_QOS,
+    'chase/distance': DISTANCE_QOS,
 }

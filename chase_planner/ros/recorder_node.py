@@ -49,7 +49,7 @@ from rosbags.interfaces import QosTime
 #: relative topic name -> type: the chase topics, recorded by default
 KNOWN_TOPICS: Dict[str, str] = CHASE_TOPICS
 #: topics published reliable + transient local (latched)
-LATCHED_TOPICS = ('obstacles', 'chase/status', 'chase/params')
+LATCHED_TOPICS = ('obstacles', 'chase/status', 'chase/params', 'chase/obstacle_markers')
 #: topics that may come from a best-effort publisher
 BEST_EFFORT_TOPICS = ('chaser/pose',)
 #: history depth of every recorder subscription
