@@ -36,6 +36,7 @@ from chase_planner.commands.sim import spec_type
 from chase_planner.core import params
 from chase_planner.core.status import Outcome, VERDICTS
 from chase_planner.errors import MapError, UsageError
+from chase_planner.io import live
 from chase_planner.io.maps import Scenario
 
 HELP = 'run obstacle_map, target_emulator, planner and recorder on a scenario; bag + PNG'
@@ -80,6 +81,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('--no-reachability-guard', action='store_true',
                         help="the paper's behaviour: no free-space reachability check")
     parser.add_argument('--quiet', action='store_true', help='no progress lines')
+    live.add_live_arguments(parser, paced=False)
 
 
 def _check(args: argparse.Namespace) -> None:
@@ -189,13 +191,18 @@ def _start(g: _Graph, map_file: Path, method: str, seed: int, rate: float, outpu
 
 
 def _chase(g: _Graph, planner: Any, emulator: Any, time_limit: float,
-           say: Callable[[str], None]) -> Outcome:
+           say: Callable[[str], None], view: Optional[Any] = None) -> Outcome:
     """Spin until a verdict or the time limit, with a progress line every 0.5 s."""
     deadline = time.monotonic() + time_limit
     last_line = 0.0
+    shown = -1
     while time.monotonic() < deadline:
         g.executor.spin_once(timeout_sec=0.01)
         status = planner.status
+        r = planner.last_result
+        if view is not None and r is not None and planner.counts['ticks'] != shown:
+            shown = planner.counts['ticks']
+            view.show(live.LiveFrame(shown, r.position, r.target, str(r.status), r.moved))
         now = time.monotonic()
         if now - last_line >= 0.5 or status in VERDICTS:
             last_line = now
@@ -209,7 +216,7 @@ def _chase(g: _Graph, planner: Any, emulator: Any, time_limit: float,
 def run_demo(map_file: Path, method: str = 'shortest_leap', seed: int = 0,
              speed_up: float = 1.0, time_limit: float = 60.0, output: Optional[str] = None,
              progress: Any = print, context: Any = None,
-             reachability_guard: bool = True) -> Dict[str, Any]:
+             reachability_guard: bool = True, view: Optional[Any] = None) -> Dict[str, Any]:
     """
     Run the four nodes on one executor and return a summary.
 
@@ -222,6 +229,8 @@ def run_demo(map_file: Path, method: str = 'shortest_leap', seed: int = 0,
     :param progress: called with each progress line (None: silent)
     :param context: an initialized rclpy Context (default: a new one, shut down at the end)
     :param reachability_guard: the planner's ``reachability_guard`` parameter
+    :param view: a :class:`chase_planner.io.live.LiveView` that is shown every tick (None: no
+        live view)
     :return: outcome, ticks, bag, png, final distance, wall time
     """
     from chase_planner.plotting import plot_bag
@@ -235,7 +244,9 @@ def run_demo(map_file: Path, method: str = 'shortest_leap', seed: int = 0,
         planner, emulator = _start(g, map_file, method, seed, rate, output, reachability_guard)
         say(f'demo: {map_file.stem}, {method}, seed {seed}, {rate:g} ticks/s, '
             f'recording to {output}')
-        outcome = _chase(g, planner, emulator, time_limit, say)
+        if view is not None:
+            view.show_obstacles(planner.world.obstacles)
+        outcome = _chase(g, planner, emulator, time_limit, say, view)
         g.spin_until(lambda: False, 0.3)  # the last messages reach the recorder
         ticks = g.recorder.counts.get('/chaser/cmd_pose', 0)
         distance = math.dist(planner.pursuer.position, emulator.position)
@@ -257,9 +268,16 @@ def run(args: argparse.Namespace) -> int:
     map_file = resolve_map(args.map)
     if args.output and Path(args.output).exists():
         raise UsageError(f'--output {args.output}: exists already; refusing to overwrite it')
-    s = run_demo(map_file, args.method, args.seed, args.speed_up, args.time_limit,
-                 args.output, None if args.quiet else print,
-                 reachability_guard=not args.no_reachability_guard)
+    view = live.open_live(args, params.CAPTURE_RADIUS.default)   # None without --live
+    try:
+        s = run_demo(map_file, args.method, args.seed, args.speed_up, args.time_limit,
+                     args.output, None if args.quiet else print,
+                     reachability_guard=not args.no_reachability_guard, view=view)
+        if view is not None:
+            time.sleep(args.live_hold)   # the clients' queues drain before the server stops
+    finally:
+        if view is not None:
+            view.close()
     print(f'{s["outcome"].upper()} after {s["ticks"]} ticks ({s["seconds"]:.1f} s), final '
           f'distance {s["distance"]:.2f} m')
     print(f'bag:    {s["bag"]}')

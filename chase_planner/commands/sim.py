@@ -27,6 +27,7 @@ from chase_planner.core.sim import run_sim, SimResult
 from chase_planner.core.target import make_motion
 from chase_planner.core.world import World
 from chase_planner.errors import UsageError
+from chase_planner.io import live
 from chase_planner.io.maps import load_map, MapData
 from chase_planner.io.trace import write_trace
 
@@ -86,6 +87,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help='the most ticks to run (default 2000)')
     p.add_argument('--trace', metavar='FILE.json', help='write the trace here')
     p.add_argument('--plot', metavar='FILE.png', help='draw the run here')
+    live.add_live_arguments(p)
 
 
 #: the metavar of each flag that has one (the paper's letters)
@@ -164,6 +166,9 @@ def run(args: argparse.Namespace) -> int:
     world, config, chaser, motion, md = build(args)
     result: SimResult = run_sim(world, config, chaser, motion, args.max_ticks,
                                 robot_radius=args.robot_radius)
+    view = live.open_live(args, config.capture_radius)   # None without --live
+    if view is not None:
+        live.serve_trace(view, result.trace, world.obstacles, args)   # paced, then closed
     if args.trace:
         try:
             write_trace(result.trace, args.trace)

@@ -173,6 +173,11 @@ class PlannerNode(Node):
         """Return the last published status word."""
         return self._status
 
+    @property
+    def last_result(self) -> Optional[TickResult]:
+        """Return the last tick's result (None before the first tick)."""
+        return self._last
+
     # --- parameters -----------------------------------------------------------------------
 
     def _map_defaults(self, values: Dict[str, Any]) -> Dict[str, Any]:
