@@ -27,6 +27,7 @@ gets the current set at once. A big polygon takes a while to cut and convert, so
 """
 
 import threading
+import time
 from typing import Optional, Sequence, Tuple
 
 from builtin_interfaces.msg import Time
@@ -47,6 +48,9 @@ STATUS_NS = 'status'
 FILL_Z = -0.01
 FILL_COLOR = (0.8, 0.2, 0.2, 0.35)
 OUTLINE_COLOR = (0.8, 0.2, 0.2, 1.0)
+#: points converted between two yields of the GIL, so the worker thread never holds it long
+#: against the node's tick (a few milliseconds of Python at a time)
+YIELD_EVERY = 2048
 
 
 def _marker(kind: int, ns: str, mid: int, frame_id: str, stamp: Time,
@@ -64,7 +68,12 @@ def _marker(kind: int, ns: str, mid: int, frame_id: str, stamp: Time,
 
 
 def _points(xy) -> list:
-    return [PointMsg(x=float(x), y=float(y), z=0.0) for x, y in xy]
+    out: list = []
+    for k, (x, y) in enumerate(xy):
+        if k % YIELD_EVERY == YIELD_EVERY - 1:
+            time.sleep(0)   # lets a waiting thread (the executor's) take the GIL
+        out.append(PointMsg(x=float(x), y=float(y), z=0.0))
+    return out
 
 
 def fill_marker(polygon: Polygon, mid: int, frame_id: str, stamp: Time) -> Marker:
