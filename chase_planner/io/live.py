@@ -399,7 +399,7 @@ def add_live_arguments(p: argparse.ArgumentParser, paced: bool = True) -> None:
     """
     g = p.add_argument_group('live view (Foxglove WebSocket, no ROS graph)')
     g.add_argument('--live', action='store_true',
-                   help='serve the run to Foxglove on ws://127.0.0.1:PORT while it runs')
+                   help='serve the run to Foxglove on ws://127.0.0.1:PORT, in real time')
     g.add_argument('--live-port', type=_port, default=DEFAULT_PORT, metavar='PORT',
                    help=f'TCP port on localhost, 0 for any free one (default {DEFAULT_PORT})')
     g.add_argument('--live-mcap', metavar='FILE.mcap',
