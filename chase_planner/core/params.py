@@ -37,10 +37,10 @@ from chase_planner.core.target import bounds_around, MOTIONS
 from chase_planner.errors import UsageError
 
 __all__ = [
-    'CONFIG_SPECS', 'EMULATOR_SPECS', 'Method', 'OBSTACLE_MAP_SPECS', 'ParamError',
+    'CONFIG_SPECS', 'EMULATOR_SPECS', 'GEO_SPECS', 'GpsOutput', 'Method', 'OBSTACLE_MAP_SPECS', 'ParamError',
     'PLANNER_SPECS', 'PlannerConfig', 'PlannerParams', 'EmulatorParams', 'ObstacleMapParams',
     'RECORDER_SPECS', 'RecorderParams', 'Spec', 'as_mapping', 'chaser_defaults', 'spec_of',
-    'step_per_tick', 'target_defaults', 'unknown_names', 'values_class',
+    'step_per_tick', 'target_defaults', 'TargetSource', 'unknown_names', 'values_class',
 ]
 
 #: the largest coordinate a position parameter may have: the core's working range, m
@@ -307,6 +307,75 @@ def _start(axis: str, who: str) -> Spec:
                 'else 0)', 'm', -BIG, BIG, read_only=True)
 
 
+# --- the Earth: GPS fixes and geographic maps (issue 10, docs/design.md section 11) --------------
+
+
+class TargetSource(str, enum.Enum):
+    """Where the planner takes the target from (the values of ``target_source``)."""
+
+    POSE = 'pose'
+    FIX = 'fix'
+
+    def __str__(self) -> str:
+        return self.value
+
+
+class GpsOutput(str, enum.Enum):
+    """What the target emulator publishes (the values of its ``output``)."""
+
+    POSE = 'pose'
+    FIX = 'fix'
+    BOTH = 'both'
+
+    def __str__(self) -> str:
+        return self.value
+
+
+#: the value of an unset datum parameter (a double, so the parameter's type stays fixed)
+UNSET = math.nan
+
+DATUM_LATITUDE = Spec('datum_latitude', UNSET, 'latitude of the map frame origin, the datum '
+                      '(NaN: unset; the centre of a geographic map_file, else the first valid '
+                      'fix)', 'deg', read_only=True,
+                      constraints='NaN (unset) or in [-90, 90], set together with '
+                      'datum_longitude')
+DATUM_LONGITUDE = Spec('datum_longitude', UNSET, 'longitude of the map frame origin, the datum '
+                       '(NaN: unset, see datum_latitude)', 'deg', read_only=True,
+                       constraints='NaN (unset) or in [-180, 180], set together with '
+                       'datum_latitude')
+MAP_CRS = Spec('map_crs', '', "CRS of a map_file that has no crs member (empty: the map frame, "
+               "metres; 'EPSG:4326' for RFC 7946 longitude/latitude)", read_only=True,
+               constraints="empty or a CRS pyproj knows ('EPSG:4326', 'OGC:CRS84', "
+               "'EPSG:2249', a PROJ string)")
+TARGET_SOURCE = Spec('target_source', TargetSource.POSE.value, 'where the target comes from: '
+                     'target/pose (map frame) or target/fix (NavSatFix)', read_only=True,
+                     choices=tuple(t.value for t in TargetSource))
+GPS_OUTPUT = Spec('output', GpsOutput.POSE.value, 'what the target is published as: target/pose, '
+                  'target/fix (NavSatFix, needs a datum) or both', read_only=True,
+                  choices=tuple(o.value for o in GpsOutput))
+GPS_NOISE = Spec('gps_noise', 0.0, 'target/fix: 1-sigma noise added to each horizontal axis',
+                 'm', 0.0, 1e3)
+GPS_STATUS = Spec('gps_status', 0, 'target/fix: status.status of the fixes (-2 UNKNOWN, '
+                  '-1 NO_FIX, 0 FIX, 1 SBAS_FIX, 2 GBAS_FIX)', lo=-2, hi=2)
+#: the specs of the map frame every node that reads a map or a fix shares
+GEO_SPECS: Tuple[Spec, ...] = (DATUM_LATITUDE, DATUM_LONGITUDE, MAP_CRS)
+
+
+def _check_datum(obj: Any) -> None:
+    lat, lon = obj.datum_latitude, obj.datum_longitude
+    if math.isnan(lat) != math.isnan(lon):
+        s = spec_of(obj.SPECS, 'datum_latitude' if math.isnan(lat) else 'datum_longitude')
+        raise s.error(math.nan, 'the datum needs both datum_latitude and datum_longitude '
+                      '(or neither)')
+    for name, bound in (('datum_latitude', 90.0), ('datum_longitude', 180.0)):
+        v = getattr(obj, name)
+        if math.isnan(v):
+            object.__setattr__(obj, name, UNSET)  # one NaN object: equal values compare equal
+        elif not (-bound <= v <= bound):
+            s = spec_of(obj.SPECS, name)
+            raise s.error(v, s.constraints)
+
+
 # --- core planning configuration ----------------------------------------------------------------
 
 #: the parameters one chase's planning depends on (the fields of PlannerConfig)
@@ -332,6 +401,8 @@ PLANNER_SPECS: Tuple[Spec, ...] = (
     METHOD, CHASER_SPEED, TICK_RATE, CAPTURE_RADIUS, PENDULUM_THRESHOLD, ROBOT_RADIUS,
     TARGET_TIMEOUT, _frame('frame of every pose, path and obstacle'), REACHABILITY_GUARD,
     POSE_FEEDBACK, _start('x', 'chaser'), _start('y', 'chaser'), MAP_FILE, GRID_RESOLUTION,
+    # issue 10: the Earth
+    *GEO_SPECS, TARGET_SOURCE,
 )
 
 
@@ -347,7 +418,7 @@ PlannerParams = values_class('PlannerParams', PLANNER_SPECS, """
 
     ``config`` is the core's :class:`PlannerConfig` of them, ``chaser_step`` h and ``start``
     the start position.
-    """, checks=(_check_frame,), namespace={
+    """, checks=(_check_frame, _check_datum), namespace={
     'config': property(_planner_config),
     'chaser_step': property(lambda self: step_per_tick(self.chaser_speed, self.tick_rate),
                             doc='h, the chaser step per tick (chaser_speed / tick_rate), m'),
@@ -388,11 +459,13 @@ EMULATOR_SPECS: Tuple[Spec, ...] = (
          'the obstacles topic are added; its scenario member gives the default start and '
          'bounds', constraints='a readable GeoJSON file'),
     Spec('stop_on_capture', True, 'stop moving while chase/status is CAPTURED'),
+    # issue 10: the Earth
+    *GEO_SPECS, GPS_OUTPUT, GPS_NOISE, GPS_STATUS,
 )
 
 EmulatorParams = values_class('EmulatorParams', EMULATOR_SPECS, """
     Validated parameters of the target emulator node (one field per spec of EMULATOR_SPECS).
-    """, checks=(_check_frame, _check_emulator), namespace={
+    """, checks=(_check_frame, _check_emulator, _check_datum), namespace={
     'max_step': property(lambda self: step_per_tick(self.max_speed, self.rate),
                          doc='a, the target maximum step per tick (max_speed / rate), m'),
     'start': property(lambda self: (self.start_x, self.start_y), doc='the start position'),
@@ -452,11 +525,13 @@ OBSTACLE_MAP_SPECS: Tuple[Spec, ...] = (
     Spec('map_file', '', 'GeoJSON obstacle map to publish (empty: none); a change replaces the '
          'published set', constraints='a readable GeoJSON file'),
     _frame('frame of the published polygons'),
+    # issue 10: the Earth
+    *GEO_SPECS,
 )
 
 ObstacleMapParams = values_class('ObstacleMapParams', OBSTACLE_MAP_SPECS, """
     Validated parameters of the obstacle map node.
-    """, checks=(_check_frame,))
+    """, checks=(_check_frame, _check_datum))
 
 
 # --- recorder -----------------------------------------------------------------------------------

@@ -24,7 +24,7 @@ id), self-intersections are repaired with ``make_valid`` and the repair is logge
 never yields a silently emptier world.
 """
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 import json
 import logging
 import math
@@ -32,9 +32,11 @@ from pathlib import Path
 import sys
 from typing import Any, List, Mapping, Optional, Tuple, Union
 
+from chase_planner.core.geo import LocalFrame
 from chase_planner.core.geometry import MAX_COORDINATE, Point, shown
 from chase_planner.core.obstacles import ObstacleError, polygons_from_rings
 from chase_planner.errors import MapError
+from chase_planner.io import geo_maps
 from shapely.geometry import Polygon
 
 _LOG = logging.getLogger(__name__)
@@ -68,6 +70,8 @@ class MapData:
     features: Tuple[Feature, ...]
     scenario: Optional[Scenario] = None
     source: str = '<map>'
+    #: a geographic map's CRS and map frame (None: the file was in the map frame, metres)
+    geo: Optional[geo_maps.GeoRef] = None
 
     def polygons(self) -> List[Polygon]:
         """Return every obstacle polygon of the map."""
@@ -172,10 +176,14 @@ def parse_map(obj: Any, source: str = '<map>') -> MapData:
     return MapData(tuple(out), scenario, source)
 
 
-def load_map(path: Union[str, Path]) -> MapData:
+def load_map(path: Union[str, Path], crs: str = '',
+             frame: Optional[LocalFrame] = None) -> MapData:
     """
     Load and validate a GeoJSON map file.
 
+    :param path: the file
+    :param crs: the CRS of a file without a ``crs`` member ('' : the map frame, metres)
+    :param frame: the map frame a geographic map is projected into (None: about its centre)
     :raises MapError: when the file is missing, not JSON, or has a bad feature.
     """
     p = Path(path)
@@ -194,7 +202,10 @@ def load_map(path: Union[str, Path]) -> MapData:
         raise MapError(f'{p}: JSON nested too deeply to read (a GeoJSON map needs a few '
                        'levels)') from None
     try:
-        return parse_map(obj, str(p))
+        ref = geo_maps.georef(obj, crs, frame, str(p))  # a geographic map: projected
+        if ref is None:
+            return parse_map(obj, str(p))
+        return replace(parse_map(geo_maps.project_document(obj, ref), str(p)), geo=ref)
     except RecursionError:
         raise MapError(f'{p}: a member is nested too deeply to be a GeoJSON map') from None
 
