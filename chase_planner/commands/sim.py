@@ -21,6 +21,7 @@ import sys
 from typing import List, Optional, Tuple
 
 from chase_planner.core import params
+from chase_planner.core.geo import frame_from_values
 from chase_planner.core.geometry import checked_point
 from chase_planner.core.params import PlannerConfig, Spec
 from chase_planner.core.sim import run_sim, SimResult
@@ -123,6 +124,8 @@ def add_world_arguments(p: argparse.ArgumentParser) -> None:
         _spec_flag(p, spec)
     p.add_argument('--target-motion', choices=SIM_MOTIONS, default=SIM_MOTIONS[0],
                    help=f'target motion (default {SIM_MOTIONS[0]})')
+    for spec in params.GEO_SPECS:  # issue 10: --datum-latitude, --datum-longitude, --map-crs
+        _flag(p, spec)
 
 
 def config_of(args: argparse.Namespace) -> PlannerConfig:
@@ -133,10 +136,19 @@ def config_of(args: argparse.Namespace) -> PlannerConfig:
 def build(args: argparse.Namespace) -> Tuple[World, PlannerConfig, Tuple[float, float],
                                              object, Optional[MapData]]:
     """Turn parsed flags into a world, a config, a chaser start and a target motion."""
-    md = load_map(args.map) if args.map else None
+    try:
+        frame = frame_from_values(args.datum_latitude, args.datum_longitude)
+    except ValueError as exc:
+        raise UsageError(f'--datum-latitude, --datum-longitude: {exc}') from None
+    if frame is None and math.isnan(args.datum_latitude) != math.isnan(args.datum_longitude):
+        raise UsageError('--datum-latitude and --datum-longitude go together')
+    md = load_map(args.map, args.map_crs, frame) if args.map else None
     scen = md.scenario if md else None
-    chaser = args.chaser or (scen.chaser if scen and scen.chaser else (0.0, 0.0))
-    target = args.target or (scen.target if scen and scen.target else (10.0, 10.0))
+    geo = md.geo if md else None     # positions given on the command line are in map units
+    chaser = (geo.point(args.chaser) if geo and args.chaser else args.chaser) or (
+        scen.chaser if scen and scen.chaser else (0.0, 0.0))
+    target = (geo.point(args.target) if geo and args.target else args.target) or (
+        scen.target if scen and scen.target else (10.0, 10.0))
     bounds = scen.bounds if scen else None
     polys = md.polygons() if md else []
     try:
@@ -159,11 +171,24 @@ def build(args: argparse.Namespace) -> Tuple[World, PlannerConfig, Tuple[float, 
     return world, config, chaser, motion, md
 
 
+def add_lonlat(trace: dict, frame) -> None:
+    """Add ``chaser_lonlat`` and ``target_lonlat`` ([lon, lat], degrees) to every tick."""
+    import numpy as np
+    ticks = trace['ticks']
+    for key in ('chaser', 'target'):
+        xy = np.array([t[key] for t in ticks], dtype=float).reshape(-1, 2)
+        lon, lat = frame.to_lonlat(xy[:, 0], xy[:, 1])
+        for t, a, b in zip(ticks, np.atleast_1d(lon), np.atleast_1d(lat)):
+            t[f'{key}_lonlat'] = [float(a), float(b)]
+
+
 def run(args: argparse.Namespace) -> int:
     """Run the chase and print its summary."""
     world, config, chaser, motion, md = build(args)
     result: SimResult = run_sim(world, config, chaser, motion, args.max_ticks,
                                 robot_radius=args.robot_radius)
+    if md is not None and md.geo is not None:
+        add_lonlat(result.trace, md.geo.frame)
     if args.trace:
         try:
             write_trace(result.trace, args.trace)
@@ -175,5 +200,8 @@ def run(args: argparse.Namespace) -> int:
         plot_trace(result.trace, obstacles, args.plot)
     summary = result.summary()
     summary['seed'] = args.seed
+    frame = md.geo.frame if md and md.geo else frame_from_values(args.datum_latitude,
+                                                                 args.datum_longitude)
+    summary['datum'] = [frame.latitude, frame.longitude] if frame else None
     print(json.dumps(summary))
     return 0

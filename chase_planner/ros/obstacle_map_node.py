@@ -22,27 +22,29 @@ replaces the set: ids of the old set that the new one lacks are removed with emp
 """
 
 import sys
-from typing import Dict, List, Optional, Tuple
+from typing import Any, Dict, List, Optional, Tuple
 
 from chase_planner.core.obstacles import obstacle_pieces
 from chase_planner.core.params import OBSTACLE_MAP_SPECS, ObstacleMapParams
 from chase_planner.ros import conversions as conv
 from chase_planner.ros import qos
-from chase_planner.ros.params import load_map_param, ParameterSet
+from chase_planner.ros.params import datum_of, load_map_param, ParameterSet
 from chase_planner.ros.spin import spin_node
 from geometry_msgs.msg import PolygonInstanceStamped
 from rclpy.node import Node
 from shapely.geometry import Polygon
 
 
-def load_pieces(path: str) -> List[Tuple[int, Polygon]]:
+def load_pieces(path: str, crs: str = '', frame: Any = None) -> List[Tuple[int, Polygon]]:
     """
     Return the ``(id, hole-free piece)`` list of a map file ('' gives none).
 
     :param path: the GeoJSON file
+    :param crs: the ``map_crs`` parameter
+    :param frame: the map frame (a LocalFrame) a geographic map is projected into
     :raises ParamError: the file cannot be read or is not a valid map (one line)
     """
-    return obstacle_pieces(f.polygons for f in load_map_param(path).features)
+    return obstacle_pieces(f.polygons for f in load_map_param(path, crs, frame).features)
 
 
 class ObstacleMapNode(Node):
@@ -59,7 +61,11 @@ class ObstacleMapNode(Node):
         try:
             self._params = ParameterSet(self, OBSTACLE_MAP_SPECS, ObstacleMapParams,
                                         check=self._check_params, on_change=self._on_params)
-            pieces = load_pieces(self._params.value.map_file)
+            p = self._params.value
+            data = load_map_param(p.map_file, p.map_crs, datum_of(p))
+            #: the map frame on the Earth: the datum, else the first geographic map's centre
+            self.frame = datum_of(p) or (data.geo.frame if data.geo else None)
+            pieces = obstacle_pieces(f.polygons for f in data.features)
         except BaseException:
             self.destroy_node()
             raise
@@ -78,7 +84,8 @@ class ObstacleMapNode(Node):
     def _check_params(self, old: ObstacleMapParams, new: ObstacleMapParams) -> Optional[str]:
         if new.map_file != old.map_file:
             try:
-                self._pending = (new.map_file, load_pieces(new.map_file))
+                self._pending = (new.map_file, load_pieces(new.map_file, new.map_crs,
+                                                           self.frame))
             except ValueError as exc:
                 return str(exc)
         return None
@@ -89,7 +96,7 @@ class ObstacleMapNode(Node):
         if self._pending is not None and self._pending[0] == new.map_file:
             pieces = self._pending[1]
         else:
-            pieces = load_pieces(new.map_file)
+            pieces = load_pieces(new.map_file, new.map_crs, self.frame)
         self._pending = None
         self._publish_set(pieces)
 

@@ -25,6 +25,7 @@ swaps the whole object. A bad value at start raises :class:`ParamError` with one
 
 from typing import Any, Callable, Dict, Generic, List, Optional, Sequence, TypeVar
 
+from chase_planner.core.geo import frame_from_values, LocalFrame
 from chase_planner.core.params import ParamError, Spec, unknown_names
 from chase_planner.io.maps import load_map, MapData
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
@@ -33,7 +34,7 @@ from rclpy.exceptions import ParameterException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-__all__ = ['declare', 'descriptor', 'load_map_param', 'override', 'ParamError', 'ParameterSet']
+__all__ = ['datum_of', 'declare', 'descriptor', 'load_map_param', 'override', 'ParamError', 'ParameterSet']
 
 T = TypeVar('T')
 
@@ -124,17 +125,32 @@ def override(node: Node, name: str) -> Any:
     return None if o is None else _plain(o.value)
 
 
-def load_map_param(path: str) -> MapData:
+def datum_of(values: Any) -> Optional[LocalFrame]:
+    """
+    Return the map frame of ``datum_latitude`` / ``datum_longitude`` (a mapping or parameters).
+
+    None when unset, or when the values are bad (the parameter check names them).
+    """
+    get = values.get if isinstance(values, dict) else lambda k: getattr(values, k)
+    try:
+        return frame_from_values(float(get('datum_latitude')), float(get('datum_longitude')))
+    except (TypeError, ValueError):
+        return None
+
+
+def load_map_param(path: str, crs: str = '', frame: Optional[LocalFrame] = None) -> MapData:
     """
     Return the map of a ``map_file`` parameter ('' gives an empty map without a scenario).
 
     :param path: the GeoJSON file
+    :param crs: the ``map_crs`` parameter (the CRS of a file without a crs member)
+    :param frame: the map frame a geographic map is projected into (None: about its centre)
     :raises ParamError: the file cannot be read or is not a valid map (one line)
     """
     if not path:
         return MapData(())
     try:
-        return load_map(path)
+        return load_map(path, crs, frame)
     except (OSError, ValueError) as exc:
         raise ParamError(f"parameter 'map_file' = {path!r}: {exc}") from None
 

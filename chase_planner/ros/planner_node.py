@@ -26,15 +26,16 @@ import sys
 import time
 from typing import Any, Dict, List, Optional, Tuple
 
+from chase_planner.core.geo import SensedTarget
 from chase_planner.core.geometry import Point
 from chase_planner.core.obstacles import ObstacleStore
-from chase_planner.core.params import chaser_defaults, PLANNER_SPECS, PlannerParams
+from chase_planner.core.params import chaser_defaults, PLANNER_SPECS, PlannerParams, TargetSource
 from chase_planner.core.pursuit import Pursuer, Status, TickResult
 from chase_planner.core.world import World
 from chase_planner.io.maps import MapData
 from chase_planner.ros import conversions as conv
-from chase_planner.ros import qos
-from chase_planner.ros.params import load_map_param, ParamError, ParameterSet
+from chase_planner.ros import gps, qos
+from chase_planner.ros.params import datum_of, load_map_param, ParamError, ParameterSet
 from chase_planner.ros.params_topic import make_params_publisher
 from chase_planner.ros.spin import spin_node
 from chase_planner.ros.world_builder import WorldBuilder
@@ -54,6 +55,8 @@ DIAGNOSTICS_PERIOD = 1.0
 TRAIL_LENGTH = 2000
 #: a tick that comes later than this many periods after the previous one counts as late
 LATE_FACTOR = 1.5
+#: the parameters declared before the map is loaded (the map's projection depends on them)
+FIRST = ('map_file', 'map_crs', 'datum_latitude', 'datum_longitude')
 
 
 class PlannerNode(Node):
@@ -72,7 +75,7 @@ class PlannerNode(Node):
         try:
             self._params = ParameterSet(self, PLANNER_SPECS, PlannerParams,
                                         check=self._check_params, on_change=self._on_params,
-                                        defaults=self._map_defaults, first=('map_file',))
+                                        defaults=self._map_defaults, first=FIRST)
             p = self._params.value
             store = ObstacleStore()
             store.set_map(self._map.polygons())
@@ -90,6 +93,7 @@ class PlannerNode(Node):
         self._builder = WorldBuilder(store, p.robot_radius)
         self._pending_map: Optional[Tuple[str, MapData]] = None
         self._target: Optional[Point] = None
+        self._sensed: Optional[SensedTarget] = None
         self._target_time: Optional[Time] = None
         self._feedback: Optional[Point] = None
         self._have_feedback = False
@@ -100,7 +104,8 @@ class PlannerNode(Node):
             'ticks', 'tick_errors', 'world_errors', 'late_ticks', 'rejected_target_nonfinite',
             'rejected_target_range', 'rejected_target_quaternion', 'rejected_target_frame',
             'rejected_obstacles',
-            'repaired_obstacles', 'rejected_chaser_pose')}
+            'repaired_obstacles', 'rejected_chaser_pose',
+            'rejected_target_no_fix', 'rejected_chaser_fix')}
         self._tick_times: List[float] = []
         self._warned: Dict[str, float] = {}
         self._last_tick_wall: Optional[float] = None
@@ -118,7 +123,14 @@ class PlannerNode(Node):
                                                qos.DIAGNOSTICS_QOS)
         self._marker_pub = self.create_publisher(MarkerArray, 'chase/markers', qos.MARKERS_QOS)
         self._publish_params = make_params_publisher(self, p)
-        self.create_subscription(PoseStamped, 'target/pose', self._on_target, qos.TARGET_SUB_QOS)
+        if p.target_source == TargetSource.POSE:
+            self.create_subscription(PoseStamped, 'target/pose', self._on_target,
+                                     qos.TARGET_SUB_QOS)
+        self._datum = gps.Datum(self, datum_of(p) or (self._map.geo.frame if self._map.geo
+                                                      else None), p.frame_id)
+        self._gps = gps.PlannerGps(self, self._datum, self._on_target_fix, self._reject_target,
+                                   self._on_chaser_point, self._reject_chaser_fix,
+                                   p.target_source == TargetSource.FIX, p.pose_feedback)
         # raw: a 100,000-point polygon decodes in a millisecond instead of a quarter second
         self.create_subscription(PolygonInstanceStamped, 'obstacles', self._on_obstacle,
                                  qos.obstacles_qos(), raw=True)
@@ -160,6 +172,16 @@ class PlannerNode(Node):
         return list(self._ids)
 
     @property
+    def sensed_target(self) -> Optional[SensedTarget]:
+        """Return the last good target with its covariance (a fix's, in map-frame axes)."""
+        return self._sensed
+
+    @property
+    def datum(self):
+        """Return the map frame on the Earth (a LocalFrame), or None while unknown."""
+        return self._datum.frame
+
+    @property
     def status(self) -> Optional[str]:
         """Return the last published status word."""
         return self._status
@@ -168,14 +190,15 @@ class PlannerNode(Node):
 
     def _map_defaults(self, values: Dict[str, Any]) -> Dict[str, Any]:
         """Load ``map_file``; its scenario's chaser start is the default start."""
-        self._map = load_map_param(values['map_file'])
+        self._map = load_map_param(values['map_file'], values['map_crs'], datum_of(values))
         scenario = self._map.scenario
         return chaser_defaults(scenario.chaser if scenario is not None else None)
 
     def _check_params(self, old: PlannerParams, new: PlannerParams) -> Optional[str]:
         if new.map_file != old.map_file:
             try:
-                self._pending_map = (new.map_file, load_map_param(new.map_file))
+                self._pending_map = (new.map_file, load_map_param(
+                    new.map_file, new.map_crs, self._datum.frame))
             except ParamError as exc:
                 return str(exc)
         return None
@@ -185,8 +208,10 @@ class PlannerNode(Node):
             if self._pending_map is not None and self._pending_map[0] == new.map_file:
                 data = self._pending_map[1]
             else:
-                data = load_map_param(new.map_file)
+                data = load_map_param(new.map_file, new.map_crs, self._datum.frame)
             self._pending_map = None
+            if data.geo is not None:
+                self._datum.adopt(data.geo.frame, f'the centre of {new.map_file}')
             self._builder.set_map(data.polygons())
         if new.robot_radius != old.robot_radius:
             self._builder.set_radius(new.robot_radius)
@@ -205,14 +230,29 @@ class PlannerNode(Node):
         try:
             point = conv.point_from_pose(msg, self.params.frame_id, 'target pose')
         except conv.BadInput as exc:
-            self._counts[f'rejected_target_{exc.kind}'] += 1
-            now = time.monotonic()     # throttled per kind: one kind must not hide another
-            if now - self._warned.get(exc.kind, -math.inf) >= 1.0:
-                self._warned[exc.kind] = now
-                self.get_logger().warning(f'{exc}; keeping the last good target')
+            self._reject_target(exc)
             return
-        self._target = point
+        self._on_target_fix(SensedTarget(point))
+
+    def _reject_target(self, exc: conv.BadInput) -> None:
+        self._counts[f'rejected_target_{exc.kind}'] += 1
+        now = time.monotonic()     # throttled per kind: one kind must not hide another
+        if now - self._warned.get(exc.kind, -math.inf) >= 1.0:
+            self._warned[exc.kind] = now
+            self.get_logger().warning(f'{exc}; keeping the last good target')
+
+    def _on_target_fix(self, sensed: SensedTarget) -> None:
+        self._sensed = sensed
+        self._target = sensed.position
         self._target_time = self.get_clock().now()
+
+    def _on_chaser_point(self, point: Point) -> None:
+        self._feedback = point
+        self._have_feedback = True
+
+    def _reject_chaser_fix(self, exc: conv.BadInput) -> None:
+        self._counts['rejected_chaser_fix'] += 1
+        self.get_logger().warning(str(exc), throttle_duration_sec=1.0)
 
     def _on_chaser_pose(self, msg: PoseStamped) -> None:
         try:
@@ -299,6 +339,7 @@ class PlannerNode(Node):
         try:
             self._cmd_pub.publish(conv.fill_pose_stamped(PoseStamped(), c, self._yaw, frame,
                                                          stamp))
+            self._gps.publish_cmd(c, stamp, frame)
             self._path_pub.publish(conv.path_msg([c], frame, stamp, self._yaw))
         except Exception as exc:  # noqa: B902  (the node keeps running whatever happens)
             self.get_logger().error(f'cannot publish the holding command: {exc!r}',
@@ -310,6 +351,7 @@ class PlannerNode(Node):
         self._yaw = conv.heading(r.moved, self._yaw)
         self._cmd_pub.publish(conv.fill_pose_stamped(self._cmd_msg, r.position, self._yaw, frame,
                                                      stamp))
+        self._gps.publish_cmd(r.position, stamp, frame)
         if self._path_pub.get_subscription_count() > 0:  # only viewers and recorders need it
             self._path_pub.publish(self._path_writer.write(r.path, frame, stamp, self._yaw))
         self._set_status(str(r.status))

@@ -26,20 +26,27 @@ it).
 import sys
 from typing import Any, Dict, List, Optional
 
+import numpy as np
+
 from chase_planner.core.geometry import Point
 from chase_planner.core.obstacles import ObstacleStore
-from chase_planner.core.params import EMULATOR_SPECS, EmulatorParams, target_defaults
+from chase_planner.core.params import EMULATOR_SPECS, EmulatorParams, GpsOutput, target_defaults
 from chase_planner.core.status import Status
 from chase_planner.core.target import make_motion, Motion
 from chase_planner.core.world import World
 from chase_planner.io.maps import MapData
 from chase_planner.ros import conversions as conv
-from chase_planner.ros import qos
-from chase_planner.ros.params import load_map_param, override, ParamError, ParameterSet
+from chase_planner.ros import gps, qos
+from chase_planner.ros.params import (datum_of, load_map_param, override, ParamError,
+                                      ParameterSet)
 from chase_planner.ros.spin import spin_node
 from geometry_msgs.msg import PolygonInstanceStamped, PoseStamped
 from rclpy.node import Node
+from sensor_msgs.msg import NavSatFix
 from std_msgs.msg import String
+
+#: the parameters declared before the map is loaded (the map's projection depends on them)
+FIRST = ('map_file', 'map_crs', 'datum_latitude', 'datum_longitude')
 
 
 class TargetEmulatorNode(Node):
@@ -57,8 +64,13 @@ class TargetEmulatorNode(Node):
         try:
             self._params = ParameterSet(self, EMULATOR_SPECS, EmulatorParams,
                                         check=self._check_params, on_change=self._on_params,
-                                        defaults=self._map_defaults, first=('map_file',))
+                                        defaults=self._map_defaults, first=FIRST)
             p = self._params.value
+            self._frame = datum_of(p) or (self._map.geo.frame if self._map.geo else None)
+            if p.output != GpsOutput.POSE and self._frame is None:
+                raise ParamError(f"parameter 'output' = {p.output!r}: publishing target/fix "
+                                 'needs a datum: set datum_latitude and datum_longitude, or '
+                                 'use a geographic map_file')
             self._store = ObstacleStore()
             self._store.set_map(self._map.polygons())
             self._world_version = self._store.version
@@ -79,7 +91,12 @@ class TargetEmulatorNode(Node):
         #: ticks run so far
         self.steps = 0
         self._msg = PoseStamped()
-        self._pub = self.create_publisher(PoseStamped, 'target/pose', qos.TARGET_PUB_QOS)
+        self._pub = (self.create_publisher(PoseStamped, 'target/pose', qos.TARGET_PUB_QOS)
+                     if p.output != GpsOutput.FIX else None)
+        self._fix = NavSatFix()
+        self._fix_pub = (self.create_publisher(NavSatFix, 'target/fix', qos.TARGET_PUB_QOS)
+                         if p.output != GpsOutput.POSE else None)
+        self._noise = np.random.default_rng([p.seed, 10])  # a stream of its own: same walk
         self.create_subscription(PolygonInstanceStamped, 'obstacles', self._on_obstacle,
                                  qos.obstacles_qos())
         self.create_subscription(String, 'chase/status', self._on_status, qos.STATUS_QOS)
@@ -111,7 +128,7 @@ class TargetEmulatorNode(Node):
 
     def _map_defaults(self, values: Dict[str, Any]) -> Dict[str, Any]:
         """Load ``map_file``; its scenario (else its extent) gives the default start and bounds."""
-        self._map = load_map_param(values['map_file'])
+        self._map = load_map_param(values['map_file'], values['map_crs'], datum_of(values))
         scenario = self._map.scenario
         x, y = override(self, 'start_x'), override(self, 'start_y')
         start = (x, y) if x is not None and y is not None else None
@@ -122,7 +139,8 @@ class TargetEmulatorNode(Node):
     def _check_params(self, old: EmulatorParams, new: EmulatorParams) -> Optional[str]:
         if new.map_file != old.map_file:
             try:
-                self._pending_map = (new.map_file, load_map_param(new.map_file))
+                self._pending_map = (new.map_file, load_map_param(new.map_file, new.map_crs,
+                                                                  self._frame))
             except ParamError as exc:
                 return str(exc)
         return None
@@ -131,7 +149,7 @@ class TargetEmulatorNode(Node):
         if new.map_file != old.map_file:
             pending, self._pending_map = self._pending_map, None
             data = (pending[1] if pending is not None and pending[0] == new.map_file
-                    else load_map_param(new.map_file))
+                    else load_map_param(new.map_file, new.map_crs, self._frame))
             self._store.set_map(data.polygons())
         if hasattr(self._motion, 'max_step'):
             self._motion.max_step = new.max_step
@@ -170,9 +188,22 @@ class TargetEmulatorNode(Node):
                                         throttle_duration_sec=1.0)
         after = self._motion.position
         self._yaw = conv.heading((before, after), self._yaw)
-        self._pub.publish(conv.fill_pose_stamped(self._msg, after, self._yaw,
-                                                 self.params.frame_id,
-                                                 self.get_clock().now().to_msg()))
+        stamp = self.get_clock().now().to_msg()
+        if self._pub is not None:
+            self._pub.publish(conv.fill_pose_stamped(self._msg, after, self._yaw,
+                                                     self.params.frame_id, stamp))
+        if self._fix_pub is not None:
+            sigma = self.params.gps_noise
+            noisy = after if sigma == 0.0 else tuple(np.asarray(after)
+                                                     + self._noise.normal(0.0, sigma, 2))
+            self._fix_pub.publish(gps.fill_fix(self._fix, self._frame, noisy, stamp,
+                                               self.params.frame_id, self.params.gps_status,
+                                               sigma * sigma))
+
+    @property
+    def frame(self):
+        """Return the map frame on the Earth (a LocalFrame), or None without a datum."""
+        return self._frame
 
 
 def main(args: Optional[List[str]] = None) -> int:
