@@ -204,7 +204,7 @@ def georef(obj: Any, map_crs: str, frame: Optional[LocalFrame], source: str) -> 
                 & (np.abs(ll[:, 1]) <= 90.0)) & np.isfinite(a).all(axis=1)
         if bad.any():
             k = int(np.argmax(bad))
-            raise MapError(f'{source}: feature {i}: vertex {shown(list(a[k]))} is not a '
+            raise MapError(f'{source}: feature {i}: vertex {shown([float(v) for v in a[k]])} is not a '
                            f'position of {name} (longitude in [-180, 180], latitude in '
                            '[-90, 90] once converted)')
     every = [ll[np.isfinite(ll).all(axis=1)] for ll in lonlat + extra]
