@@ -21,3 +21,9 @@
     start_y: 0.0                 # m
     map_file: ''                 # GeoJSON obstacle map ('' : obstacles topic only)
     grid_resolution: 0.25        # m, cell size of grid-based methods (dstar_lite)
+    # the Earth (docs/design.md section 11); .nan: unset (a geographic map's centre, else the
+    # first valid fix)
+    datum_latitude: .nan         # deg
+    datum_longitude: .nan        # deg
+    map_crs: ''                  # CRS of a map_file without a crs member ('': metres)
+    target_source: pose          # pose (target/pose) | fix (target/fix, NavSatFix)

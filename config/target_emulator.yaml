@@ -20,3 +20,10 @@
     waypoints: [0.0, 0.0]        # waypoints motion: x0, y0, x1, y1, ...
     map_file: ''                 # GeoJSON obstacle map the target avoids
     stop_on_capture: true        # stand still while chase/status is CAPTURED
+    # the Earth (docs/design.md section 11); .nan: unset (a geographic map's centre)
+    datum_latitude: .nan         # deg
+    datum_longitude: .nan        # deg
+    map_crs: ''                  # CRS of a map_file without a crs member ('': metres)
+    output: pose                 # pose | fix (target/fix, needs a datum) | both
+    gps_noise: 0.0               # m, 1-sigma per horizontal axis of target/fix
+    gps_status: 0                # status.status of target/fix (0: STATUS_FIX)

@@ -102,7 +102,7 @@ def test_the_real_map_is_geographic_and_names_its_source(harbor_doc):
 def test_metric_twin_gives_the_same_world_and_the_same_chase(harbor_doc, tmp_path, capsys):
     frame = LocalFrame(42.32, -70.98)
     aeqd = pyproj.Transformer.from_crs(
-        'EPSG:4326', f'+proj=aeqd +lat_0=42.32 +lon_0=-70.98 +datum=WGS84 +units=m',
+        'EPSG:4326', '+proj=aeqd +lat_0=42.32 +lon_0=-70.98 +datum=WGS84 +units=m',
         always_xy=True)
     lonlat = copy.deepcopy(harbor_doc)
     del lonlat['scenario']['bounds']

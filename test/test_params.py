@@ -14,6 +14,7 @@
 
 """Parameters: declared with descriptors, validated at start and at run time, params files."""
 
+import math
 from pathlib import Path
 import subprocess
 import sys
@@ -33,6 +34,12 @@ ROOT = Path(__file__).resolve().parent.parent
 CONFIG = ROOT / 'config'
 
 
+def same(a, b):
+    """Return a == b, NaN (an unset datum) counting as equal to NaN."""
+    nan = isinstance(a, float) and isinstance(b, float) and math.isnan(a) and math.isnan(b)
+    return nan or a == b
+
+
 @pytest.mark.parametrize('specs, cls', [(P.PLANNER_SPECS, P.PlannerParams),
                                         (P.EMULATOR_SPECS, P.EmulatorParams),
                                         (P.OBSTACLE_MAP_SPECS, P.ObstacleMapParams)])
@@ -42,7 +49,7 @@ def test_table_and_dataclass_agree(specs, cls):
     assert [s.name for s in specs] == list(defaults)
     for s in specs:
         d = s.default if not isinstance(s.default, list) else tuple(s.default)
-        assert defaults[s.name] == d, s.name
+        assert same(defaults[s.name], d), s.name
         assert s.description
 
 
@@ -216,7 +223,7 @@ def test_params_file_loads(name, cls, specs):
         node = cls(context=ctx)
         for key, value in values.items():
             got = node.get_parameter(key).value
-            assert (list(got) if isinstance(value, list) else got) == value, key
+            assert same(list(got) if isinstance(value, list) else got, value), key
         node.destroy_node()
     finally:
         rh.shutdown_context(ctx)
@@ -327,7 +334,7 @@ def test_design_tables_are_the_parameter_table(heading, specs):
         if isinstance(s.default, bool):
             assert default == str(s.default).lower(), s.name
         elif isinstance(s.default, (int, float)):
-            assert _number(default) == s.default, s.name
+            assert same(_number(default), s.default), s.name
         if s.lo is not None and rng.startswith('['):
             lo, hi = rng.strip('[]').split(',')[:2]
             assert (_number(lo), _number(hi)) == (s.lo, s.hi), s.name

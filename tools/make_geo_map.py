@@ -84,8 +84,8 @@ def main(argv=None) -> int:
     features = []
     for i, p in enumerate(polys):
         geom = mapping(p)
-        features.append({'type': 'Feature', 'properties': {'id': 'mainland' if i == 0
-                                                             else f'island_{i}'},
+        name = 'mainland' if i == 0 else f'island_{i}'
+        features.append({'type': 'Feature', 'properties': {'id': name},
                          'geometry': {'type': 'Polygon', 'coordinates': [
                              [[round(x, 6), round(y, 6)] for x, y in ring]
                              for ring in geom['coordinates']]}})

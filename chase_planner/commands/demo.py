@@ -46,6 +46,8 @@ TARGET_STEP = 0.25
 BASE_RATE = 10.0
 #: where the target starts on a map whose scenario names no target
 DEFAULT_TARGET = (10.0, 10.0)
+#: a geographic map's steps per tick are this many times larger (a boat in a harbour: h = 10 m)
+GEO_SCALE = 20.0
 
 
 def resolve_map(name: Optional[str]) -> Path:
@@ -168,13 +170,19 @@ def _start(g: _Graph, map_file: Path, method: str, seed: int, rate: float, outpu
     from chase_planner.ros.recorder_node import RecorderNode
     from chase_planner.ros.target_emulator_node import TargetEmulatorNode
 
-    scenario = load_map(map_file).scenario or Scenario()
+    md = load_map(map_file)
+    scenario = md.scenario or Scenario()
+    # a geographic map: every node on the map's datum, the target as GPS fixes, boat steps
+    geo: Dict[str, Any] = {} if md.geo is None else {
+        'datum_latitude': md.geo.frame.latitude, 'datum_longitude': md.geo.frame.longitude}
+    scale = 1.0 if md.geo is None else GEO_SCALE
     g.recorder = g.add(RecorderNode, output=str(output))
     planner = g.add(PlannerNode, method=method, reachability_guard=bool(reachability_guard),
-                    tick_rate=rate, chaser_speed=CHASER_STEP * rate,
+                    tick_rate=rate, chaser_speed=CHASER_STEP * scale * rate,
                     target_timeout=max(0.05, 10.0 / rate),
-                    **params.chaser_defaults(scenario.chaser))
-    pieces = len(g.add(ObstacleMapNode, map_file=str(map_file)).published)
+                    **params.chaser_defaults(scenario.chaser), **geo,
+                    **({'target_source': 'fix'} if geo else {}))
+    pieces = len(g.add(ObstacleMapNode, map_file=str(map_file), **geo).published)
     if not g.spin_until(lambda: g.recorder.counts['/obstacles'] >= pieces
                         and g.recorder.counts['/chase/params'] >= 1, 10.0):
         raise RuntimeError('the recorder did not receive the obstacles within 10 s')
@@ -183,8 +191,10 @@ def _start(g: _Graph, map_file: Path, method: str, seed: int, rate: float, outpu
     # there starts it at DEFAULT_TARGET
     start = {} if scenario.target else {'start_x': DEFAULT_TARGET[0],
                                         'start_y': DEFAULT_TARGET[1]}
+    # the fixes are exact (gps_noise 0) so that chase replay reproduces the bag from its poses
     emulator = g.add(TargetEmulatorNode, seed=int(seed), rate=rate,
-                     max_speed=TARGET_STEP * rate, map_file=str(map_file), **start)
+                     max_speed=TARGET_STEP * scale * rate, map_file=str(map_file), **start,
+                     **geo, **({'output': 'both'} if geo else {}))
     return planner, emulator
 
 

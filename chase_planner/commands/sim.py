@@ -124,7 +124,7 @@ def add_world_arguments(p: argparse.ArgumentParser) -> None:
         _spec_flag(p, spec)
     p.add_argument('--target-motion', choices=SIM_MOTIONS, default=SIM_MOTIONS[0],
                    help=f'target motion (default {SIM_MOTIONS[0]})')
-    for spec in params.GEO_SPECS:  # issue 10: --datum-latitude, --datum-longitude, --map-crs
+    for spec in params.GEO_SPECS:  # --datum-latitude, --datum-longitude, --map-crs
         _flag(p, spec)
 
 

@@ -37,7 +37,8 @@ from chase_planner.core.target import bounds_around, MOTIONS
 from chase_planner.errors import UsageError
 
 __all__ = [
-    'CONFIG_SPECS', 'EMULATOR_SPECS', 'GEO_SPECS', 'GpsOutput', 'Method', 'OBSTACLE_MAP_SPECS', 'ParamError',
+    'CONFIG_SPECS', 'EMULATOR_SPECS', 'GEO_SPECS', 'GpsOutput', 'Method', 'OBSTACLE_MAP_SPECS',
+    'ParamError',
     'PLANNER_SPECS', 'PlannerConfig', 'PlannerParams', 'EmulatorParams', 'ObstacleMapParams',
     'RECORDER_SPECS', 'RecorderParams', 'Spec', 'as_mapping', 'chaser_defaults', 'spec_of',
     'step_per_tick', 'target_defaults', 'TargetSource', 'unknown_names', 'values_class',
@@ -239,9 +240,9 @@ def values_class(name: str, specs: Sequence[Spec], doc: str,
             rule(self)
 
     def from_mapping(cls: Type[Any], values: Mapping[str, Any]) -> Any:
-        """Return the parameters of ``values`` (missing names get their defaults)."""
+        """Return the parameters of ``values`` (missing names and nulls get their defaults)."""
         known = {s.name for s in table}
-        return cls(**{k: v for k, v in values.items() if k in known})
+        return cls(**{k: v for k, v in values.items() if k in known and v is not None})
 
     ns: Dict[str, Any] = {'__post_init__': __post_init__, '__doc__': doc, 'SPECS': table,
                           'from_mapping': classmethod(from_mapping)}
@@ -307,7 +308,7 @@ def _start(axis: str, who: str) -> Spec:
                 'else 0)', 'm', -BIG, BIG, read_only=True)
 
 
-# --- the Earth: GPS fixes and geographic maps (issue 10, docs/design.md section 11) --------------
+# --- the Earth: GPS fixes and geographic maps (docs/design.md section 11) -----------------------
 
 
 class TargetSource(str, enum.Enum):
@@ -343,7 +344,7 @@ DATUM_LONGITUDE = Spec('datum_longitude', UNSET, 'longitude of the map frame ori
                        '(NaN: unset, see datum_latitude)', 'deg', read_only=True,
                        constraints='NaN (unset) or in [-180, 180], set together with '
                        'datum_latitude')
-MAP_CRS = Spec('map_crs', '', "CRS of a map_file that has no crs member (empty: the map frame, "
+MAP_CRS = Spec('map_crs', '', 'CRS of a map_file that has no crs member (empty: the map frame, '
                "metres; 'EPSG:4326' for RFC 7946 longitude/latitude)", read_only=True,
                constraints="empty or a CRS pyproj knows ('EPSG:4326', 'OGC:CRS84', "
                "'EPSG:2249', a PROJ string)")
@@ -401,7 +402,7 @@ PLANNER_SPECS: Tuple[Spec, ...] = (
     METHOD, CHASER_SPEED, TICK_RATE, CAPTURE_RADIUS, PENDULUM_THRESHOLD, ROBOT_RADIUS,
     TARGET_TIMEOUT, _frame('frame of every pose, path and obstacle'), REACHABILITY_GUARD,
     POSE_FEEDBACK, _start('x', 'chaser'), _start('y', 'chaser'), MAP_FILE, GRID_RESOLUTION,
-    # issue 10: the Earth
+    # the Earth: GPS and geographic maps (docs/design.md section 11)
     *GEO_SPECS, TARGET_SOURCE,
 )
 
@@ -459,7 +460,7 @@ EMULATOR_SPECS: Tuple[Spec, ...] = (
          'the obstacles topic are added; its scenario member gives the default start and '
          'bounds', constraints='a readable GeoJSON file'),
     Spec('stop_on_capture', True, 'stop moving while chase/status is CAPTURED'),
-    # issue 10: the Earth
+    # the Earth: GPS and geographic maps (docs/design.md section 11)
     *GEO_SPECS, GPS_OUTPUT, GPS_NOISE, GPS_STATUS,
 )
 
@@ -525,7 +526,7 @@ OBSTACLE_MAP_SPECS: Tuple[Spec, ...] = (
     Spec('map_file', '', 'GeoJSON obstacle map to publish (empty: none); a change replaces the '
          'published set', constraints='a readable GeoJSON file'),
     _frame('frame of the published polygons'),
-    # issue 10: the Earth
+    # the Earth: GPS and geographic maps (docs/design.md section 11)
     *GEO_SPECS,
 )
 

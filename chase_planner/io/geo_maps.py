@@ -18,7 +18,7 @@ Geographic GeoJSON maps: which CRS a map is in, and its projection into the map 
 A map's CRS is its ``crs`` member (the one QGIS and GDAL write: ``{"type": "name",
 "properties": {"name": "urn:ogc:def:crs:OGC:1.3:CRS84"}}``, or any EPSG / OGC name), else the
 ``map_crs`` parameter (``--map-crs``) for a file without one, else none: the map is already in
-the map frame, metres, as every map before issue 10 (RFC 7946 files without a ``crs`` member
+the map frame, metres, as every map before (RFC 7946 files without a ``crs`` member
 are lon/lat by that RFC, but so far such a file meant metres here: say ``map_crs: EPSG:4326``).
 A map with a CRS is projected about the datum (:class:`~chase_planner.core.geo.LocalFrame`):
 the given one, else the centre of the map's longitude/latitude box. Its scenario's positions
@@ -204,7 +204,8 @@ def georef(obj: Any, map_crs: str, frame: Optional[LocalFrame], source: str) -> 
                 & (np.abs(ll[:, 1]) <= 90.0)) & np.isfinite(a).all(axis=1)
         if bad.any():
             k = int(np.argmax(bad))
-            raise MapError(f'{source}: feature {i}: vertex {shown([float(v) for v in a[k]])} is not a '
+            vertex = [float(v) for v in a[k]]
+            raise MapError(f'{source}: feature {i}: vertex {shown(vertex)} is not a '
                            f'position of {name} (longitude in [-180, 180], latitude in '
                            '[-90, 90] once converted)')
     every = [ll[np.isfinite(ll).all(axis=1)] for ll in lonlat + extra]

@@ -34,7 +34,8 @@ from rclpy.exceptions import ParameterException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-__all__ = ['datum_of', 'declare', 'descriptor', 'load_map_param', 'override', 'ParamError', 'ParameterSet']
+__all__ = ['datum_of', 'declare', 'descriptor', 'load_map_param', 'override', 'ParamError',
+           'ParameterSet']
 
 T = TypeVar('T')
 

@@ -23,6 +23,7 @@ transient local (depth 1), once at start and again after every accepted change.
 
 import dataclasses
 import json
+import math
 from typing import Any, Callable, Dict
 
 from rclpy.node import Node
@@ -39,7 +40,9 @@ PARAMS_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
 
 def params_json(node: Node, params: Any) -> str:
     """
-    Return the JSON text of a parameter dataclass (tuples become lists).
+    Return the JSON text of a parameter dataclass (tuples become lists, NaN null).
+
+    NaN, an unset datum, has no JSON number: it is written null, which reads back as unset.
 
     :param node: the node whose parameters they are
     :param params: a dataclass instance
@@ -47,7 +50,8 @@ def params_json(node: Node, params: Any) -> str:
     values: Dict[str, Any] = {'node': node.get_fully_qualified_name()}
     for f in dataclasses.fields(params):
         v = getattr(params, f.name)
-        values[f.name] = list(v) if isinstance(v, tuple) else v
+        values[f.name] = (list(v) if isinstance(v, tuple)
+                          else None if isinstance(v, float) and math.isnan(v) else v)
     return json.dumps(values, sort_keys=True, allow_nan=False)
 
 

@@ -26,8 +26,6 @@ it).
 import sys
 from typing import Any, Dict, List, Optional
 
-import numpy as np
-
 from chase_planner.core.geometry import Point
 from chase_planner.core.obstacles import ObstacleStore
 from chase_planner.core.params import EMULATOR_SPECS, EmulatorParams, GpsOutput, target_defaults
@@ -41,6 +39,7 @@ from chase_planner.ros.params import (datum_of, load_map_param, override, ParamE
                                       ParameterSet)
 from chase_planner.ros.spin import spin_node
 from geometry_msgs.msg import PolygonInstanceStamped, PoseStamped
+import numpy as np
 from rclpy.node import Node
 from sensor_msgs.msg import NavSatFix
 from std_msgs.msg import String
