@@ -92,6 +92,7 @@ def bench_gps_chase(seconds: float, rate: float = 50.0) -> Dict:
     from chase_planner.ros.target_emulator_node import TargetEmulatorNode
 
     class Timed(PlannerNode):
+
         def __init__(self, **kw):
             super().__init__(**kw)
             self.timings: List[float] = []
@@ -146,12 +147,12 @@ def to_markdown(result: Dict) -> str:
         lines.append(f"| one NavSatFix in the planner's target callback ({what}) "
                      f'| {r["samples"]} | {r["p50_us"]:.1f} us | {r["p99_us"]:.1f} us |')
     lines += ['', f'Loading `{ld["map"]}` ({ld["polygons"]} polygons, {ld["vertices"]} '
-              f'vertices, projected about its centre): p50 {ld["p50_ms"]:.1f} ms, max {ld["max_ms"]:.1f} '
-              'ms.', '',
+              f'vertices, projected about its centre): p50 {ld["p50_ms"]:.1f} ms, max '
+              f'{ld["max_ms"]:.1f} ms.', '',
               f'GPS chase on it at {c["rate_hz"]:g} Hz (emulator publishing fixes with 1 m '
-              f'noise, planner on target/fix, iterative_recovery): {c["ticks"]} ticks, per-tick time '
-              f'p50 {c["p50_ms"]:.3f} ms, p99 {c["p99_ms"]:.3f} ms (goal <= {c["goal_ms"]:g} '
-              f'ms: {"met" if c["p99_ms"] <= c["goal_ms"] else "NOT met"}), max '
+              f'noise, planner on target/fix, iterative_recovery): {c["ticks"]} ticks, '
+              f'per-tick time p50 {c["p50_ms"]:.3f} ms, p99 {c["p99_ms"]:.3f} ms (goal <= '
+              f'{c["goal_ms"]:g} ms: {"met" if c["p99_ms"] <= c["goal_ms"] else "NOT met"}), max '
               f'{c["max_ms"]:.2f} ms, {c["tick_errors"]} tick errors, final status '
               f'{c["status"]}.', '']
     return '\n'.join(lines)
