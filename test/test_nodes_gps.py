@@ -171,3 +171,22 @@ def test_a_geographic_map_gives_every_node_the_same_frame(context, executor):
     assert (planner.datum.latitude, planner.datum.longitude) == pytest.approx((42.32, -70.98))
     assert planner.params.start == pytest.approx((0.0, 0.0), abs=1e-6)   # the scenario's
     assert emulator.position[0] > 2000.0
+
+
+def test_demo_chases_a_gps_boat_across_the_real_map(tmp_path, capsys):
+    """chase demo --map boston_harbor: target as fixes, capture, and the bag replays."""
+    from chase_planner import cli
+    from chase_planner.io.run import load_run
+    bag = tmp_path / 'harbor'
+    assert cli.main(['demo', '--map', 'boston_harbor', '--method', 'iterative_recovery',
+                     '--speed-up', '10', '--time-limit', '90', '--output', str(bag)]) == 0
+    lines = capsys.readouterr().out.strip().splitlines()
+    assert lines[0].startswith('demo: boston_harbor, iterative_recovery')
+    assert lines[-3].startswith('CAPTURED after ')
+    assert Path(f'{bag}.png').stat().st_size > 10_000
+    params = load_run(str(bag)).params
+    assert params['target_source'] == 'fix'
+    assert (params['datum_latitude'], params['datum_longitude']) == pytest.approx(
+        (42.32, -70.98))
+    assert cli.main(['replay', str(bag)]) == 0
+    assert '"reproduced": true' in capsys.readouterr().out

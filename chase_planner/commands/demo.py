@@ -48,6 +48,9 @@ BASE_RATE = 10.0
 DEFAULT_TARGET = (10.0, 10.0)
 #: a geographic map's steps per tick are this many times larger (a boat in a harbour: h = 10 m)
 GEO_SCALE = 20.0
+#: the default time limit, wall-clock seconds, and that of a geographic map
+TIME_LIMIT = 60.0
+GEO_TIME_LIMIT = 120.0
 
 
 def resolve_map(name: Optional[str]) -> Path:
@@ -75,8 +78,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help='random walk seed (default 0)')
     parser.add_argument('--speed-up', type=float, default=1.0,
                         help='multiply every rate by this (default 1: 10 ticks/s)')
-    parser.add_argument('--time-limit', type=float, default=60.0,
-                        help='stop after this many wall-clock seconds (default 60)')
+    parser.add_argument('--time-limit', type=float, default=None,
+                        help='stop after this many wall-clock seconds (default 60, 120 on a '
+                        'geographic map)')
     parser.add_argument('--output', default=None,
                         help='bag directory to create (default bags/demo-<map>-<method>-<UTC>)')
     parser.add_argument('--no-reachability-guard', action='store_true',
@@ -87,7 +91,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def _check(args: argparse.Namespace) -> None:
     if not (math.isfinite(args.speed_up) and 0.1 <= args.speed_up <= 100):
         raise UsageError(f'--speed-up {args.speed_up}: must be in [0.1, 100]')
-    if not (math.isfinite(args.time_limit) and 0 < args.time_limit <= 3600):
+    if args.time_limit is not None and not (math.isfinite(args.time_limit)
+                                            and 0 < args.time_limit <= 3600):
         raise UsageError(f'--time-limit {args.time_limit}: must be in (0, 3600] seconds')
 
 
@@ -249,8 +254,12 @@ def run_demo(map_file: Path, method: str = 'shortest_leap', seed: int = 0,
         g.spin_until(lambda: False, 0.3)  # the last messages reach the recorder
         ticks = g.recorder.counts.get('/chaser/cmd_pose', 0)
         distance = math.dist(planner.pursuer.position, emulator.position)
+        datum = planner.datum
     png = str(Path(output)) + '.png'
-    trace = plot_bag(str(output), png, title=f'{map_file.stem}: {method}, seed {seed}')
+    title = f'{map_file.stem}: {method}, seed {seed}'
+    if datum is not None:
+        title += f', datum {datum.latitude:.5f}, {datum.longitude:.5f}'
+    trace = plot_bag(str(output), png, title=title)
     return {'outcome': outcome.value, 'ticks': len(trace['ticks']) - 1,
             'recorded_ticks': ticks, 'bag': str(output), 'png': png, 'distance': distance,
             'seconds': time.monotonic() - t_start, 'method': method, 'map': str(map_file)}
@@ -267,7 +276,15 @@ def run(args: argparse.Namespace) -> int:
     map_file = resolve_map(args.map)
     if args.output and Path(args.output).exists():
         raise UsageError(f'--output {args.output}: exists already; refusing to overwrite it')
-    s = run_demo(map_file, args.method, args.seed, args.speed_up, args.time_limit,
+    limit = args.time_limit
+    if limit is None:       # a boat crossing a harbour takes longer than the sandbox maps
+        from chase_planner.io.maps import load_map
+        try:
+            geographic = load_map(map_file).geo is not None
+        except MapError as exc:
+            raise UsageError(f'--map {exc}') from None
+        limit = GEO_TIME_LIMIT if geographic else TIME_LIMIT
+    s = run_demo(map_file, args.method, args.seed, args.speed_up, limit,
                  args.output, None if args.quiet else print,
                  reachability_guard=not args.no_reachability_guard)
     print(f'{s["outcome"].upper()} after {s["ticks"]} ticks ({s["seconds"]:.1f} s), final '
