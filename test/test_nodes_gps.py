@@ -190,3 +190,22 @@ def test_demo_chases_a_gps_boat_across_the_real_map(tmp_path, capsys):
         (42.32, -70.98))
     assert cli.main(['replay', str(bag)]) == 0
     assert '"reproduced": true' in capsys.readouterr().out
+
+
+def test_fix_conversion_checks_and_covariance():
+    """sensed_from_fix: far fixes are out of range; the covariance's type is respected."""
+    from chase_planner.core.geo import LocalFrame
+    from chase_planner.ros.conversions import BadInput
+    from chase_planner.ros.gps import fill_fix, sensed_from_fix
+    frame = LocalFrame(45.0, 7.5)
+    with pytest.raises(BadInput) as exc:
+        sensed_from_fix(fix_msg(-45.0, -172.5), frame)      # the antipode: 2e7 m away
+    assert exc.value.kind == 'range'
+    unknown = sensed_from_fix(fix_msg(45.001, 7.5), frame)
+    assert unknown.covariance is None
+    assert unknown.position == pytest.approx(frame.point(7.5, 45.001), abs=1e-9)
+    # fill_fix and sensed_from_fix are inverse to a millimetre, variance kept
+    msg = fill_fix(NavSatFix(), frame, (1234.5, -678.25), None, 'gps', variance=2.25)
+    back = sensed_from_fix(msg, frame)
+    assert back.position == pytest.approx((1234.5, -678.25), abs=1e-3)
+    assert back.covariance == pytest.approx((2.25, 0.0, 0.0, 2.25), abs=1e-4)

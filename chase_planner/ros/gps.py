@@ -27,7 +27,7 @@ import math
 from typing import Any, Callable, Optional, Sequence
 
 from chase_planner.core.geo import covariance_in_map, LocalFrame, lonlat_ok, SensedTarget
-from chase_planner.core.geometry import Point
+from chase_planner.core.geometry import MAX_COORDINATE, Point
 from chase_planner.ros import qos
 from chase_planner.ros.conversions import BadInput
 from rclpy.node import Node
@@ -72,13 +72,19 @@ def sensed_from_fix(msg: NavSatFix, frame: LocalFrame, what: str = 'fix') -> Sen
     """
     Return the map-frame position of a checked fix, with its covariance in map-frame axes.
 
-    :raises BadInput: see :func:`check_fix`
+    :raises BadInput: see :func:`check_fix`; also kind ``range`` for a fix so far from the
+        datum that the map frame puts it outside the core's working range
     """
     check_fix(msg, what)
     lon, lat = float(msg.longitude), float(msg.latitude)
+    x, y = frame.point(lon, lat)
+    if not (math.isfinite(x) and math.isfinite(y)) or max(abs(x), abs(y)) > MAX_COORDINATE:
+        raise BadInput('range', f'{what} at latitude {lat!r}, longitude {lon!r} dropped: in '
+                       f'the map frame it is outside the working range |x|, |y| <= '
+                       f'{MAX_COORDINATE:g} m')
     en = _en_covariance(msg)
     cov = covariance_in_map(frame, lon, lat, en) if en is not None else None
-    return SensedTarget(frame.point(lon, lat), cov, (lon, lat))
+    return SensedTarget((x, y), cov, (lon, lat))
 
 
 def fill_fix(msg: NavSatFix, frame: LocalFrame, point: Sequence[float], stamp: Any,
