@@ -150,7 +150,7 @@ def test_a_map_in_us_survey_feet_loads_to_the_same_world(harbor_doc, tmp_path):
     same_world(again, ll)
 
 
-def test_rfc7946_file_without_crs_needs_map_crs(harbor_doc, tmp_path):
+def test_rfc7946_file_without_crs_needs_map_crs(harbor_doc, tmp_path, capsys):
     """No crs member means the map frame (metres), as every map before; map_crs says lon/lat."""
     doc = copy.deepcopy(harbor_doc)
     del doc['crs']
@@ -160,6 +160,15 @@ def test_rfc7946_file_without_crs_needs_map_crs(harbor_doc, tmp_path):
     assert metric.polygons()[0].bounds[0] == pytest.approx(-71.06)
     same_world(load_map(path, crs='EPSG:4326'), load_map(HARBOR))
     same_world(load_map(path, crs='OGC:CRS84'), load_map(HARBOR))
+    # chase sim --map-crs: the same chase as the file with its crs member
+    runs = []
+    for argv in (['--map', str(path), '--map-crs', 'EPSG:4326'], ['--map', str(HARBOR)]):
+        assert main(['sim', *argv, '--chaser-step', '10', '--target-step', '5',
+                     '--max-ticks', '50']) == 0
+        runs.append(json.loads(capsys.readouterr().out))
+    assert runs[0] == runs[1]
+    assert main(['sim', '--map', str(path), '--map-crs', 'EPSG:0']) == 2
+    assert 'map_crs' in capsys.readouterr().err
 
 
 def test_every_metric_map_loads_unchanged():

@@ -209,3 +209,19 @@ def test_fix_conversion_checks_and_covariance():
     back = sensed_from_fix(msg, frame)
     assert back.position == pytest.approx((1234.5, -678.25), abs=1e-3)
     assert back.covariance == pytest.approx((2.25, 0.0, 0.0, 2.25), abs=1e-4)
+
+
+def test_pose_feedback_from_chaser_fix(context, executor):
+    probe = add(executor, Node('probe', context=context))
+    pub = probe.create_publisher(NavSatFix, 'chaser/fix', qos.TARGET_PUB_QOS)
+    planner = add(executor, PlannerNode(context=context, parameter_overrides=overrides(
+        pose_feedback=True, tick_rate=50.0, **DATUM)))
+    assert wait_for_subscribers(executor, pub)
+    pub.publish(fix_msg(45.0, 7.5, status=NavSatStatus.STATUS_NO_FIX))
+    assert spin_until(executor, lambda: planner.counts['rejected_chaser_fix'] == 1)
+    spin_for(executor, 0.1)
+    assert planner.counts['ticks'] == 0          # still waiting for a position
+    where = planner.datum.point(7.5004, 45.0002)
+    pub.publish(fix_msg(45.0002, 7.5004))
+    assert spin_until(executor, lambda: planner.counts['ticks'] > 0)
+    assert planner.pursuer.position == pytest.approx(where, abs=1e-6)

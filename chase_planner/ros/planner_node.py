@@ -126,8 +126,11 @@ class PlannerNode(Node):
         if p.target_source == TargetSource.POSE:
             self.create_subscription(PoseStamped, 'target/pose', self._on_target,
                                      qos.TARGET_SUB_QOS)
-        self._datum = gps.Datum(self, datum_of(p) or (self._map.geo.frame if self._map.geo
-                                                      else None), p.frame_id)
+        self._datum = gps.Datum(self, None, p.frame_id)
+        if datum_of(p) is not None:
+            self._datum.adopt(datum_of(p), 'datum_latitude, datum_longitude')
+        elif self._map.geo is not None:
+            self._datum.adopt(self._map.geo.frame, f'the centre of {p.map_file}')
         self._gps = gps.PlannerGps(self, self._datum, self._on_target_fix, self._reject_target,
                                    self._on_chaser_point, self._reject_chaser_fix,
                                    p.target_source == TargetSource.FIX, p.pose_feedback)
