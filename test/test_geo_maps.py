@@ -228,3 +228,25 @@ def test_sim_takes_positions_in_the_maps_own_coordinates(tmp_path, capsys):
                  '-71.0', '--max-ticks', '1']) == 0
     assert json.loads(capsys.readouterr().out)['datum'] == [42.3, -71.0]
     assert main(['sim', '--map', str(HARBOR), '--datum-latitude', '42.3']) == 2
+
+
+@pytest.mark.parametrize('doc', [
+    [1, 2],
+    {'type': 'FeatureCollection', 'features': 7},
+    {'type': 'FeatureCollection', 'features': {'a': 1}},
+    {'type': 'FeatureCollection', 'features': [{'geometry': {'type': 'Polygon',
+                                                             'coordinates': 'x'}}]},
+    {'type': 'FeatureCollection', 'features': [{'geometry': {'type': 'Polygon',
+                                                             'coordinates': [[['a', 1]]]}}]},
+    {'type': 'FeatureCollection', 'features': [{'geometry': {'type': 'MultiPolygon',
+                                                             'coordinates': [3]}}]},
+    {'type': 'FeatureCollection', 'features': [{'geometry': {'type': 'Polygon', 'coordinates': [
+        [[0, 0], [1, 0], [float('nan'), 1], [0, 0]]]}}]},
+])
+def test_malformed_geographic_maps_are_map_errors(tmp_path, doc):
+    """Whatever the document holds, a lon/lat reading gives one MapError line, never a crash."""
+    path = tmp_path / 'm.geojson'
+    path.write_text(json.dumps(doc), encoding='utf-8')
+    with pytest.raises(MapError) as exc:
+        load_map(path, crs='EPSG:4326', frame=LocalFrame(10.0, 10.0))
+    assert '\n' not in str(exc.value)

@@ -174,7 +174,7 @@ def test_a_geographic_map_gives_every_node_the_same_frame(context, executor):
 
 
 def test_demo_chases_a_gps_boat_across_the_real_map(tmp_path, capsys):
-    """chase demo --map boston_harbor: target as fixes, capture, and the bag replays."""
+    """The demo on boston_harbor: target as fixes, capture, and the bag replays."""
     from chase_planner import cli
     from chase_planner.io.run import load_run
     bag = tmp_path / 'harbor'
@@ -193,7 +193,7 @@ def test_demo_chases_a_gps_boat_across_the_real_map(tmp_path, capsys):
 
 
 def test_fix_conversion_checks_and_covariance():
-    """sensed_from_fix: far fixes are out of range; the covariance's type is respected."""
+    """Fix conversion: far fixes are out of range; the covariance type is respected."""
     from chase_planner.core.geo import LocalFrame
     from chase_planner.ros.conversions import BadInput
     from chase_planner.ros.gps import fill_fix, sensed_from_fix

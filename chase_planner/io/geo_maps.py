@@ -136,10 +136,15 @@ def crs_member(obj: Any, source: str) -> Optional[str]:
     return name
 
 
+def _features(obj: Any) -> List[Any]:
+    feats = obj.get('features') if isinstance(obj, Mapping) else None
+    return feats if isinstance(feats, list) else []
+
+
 def _rings(obj: Any) -> List[Tuple[int, np.ndarray]]:
     """Return (feature index, ring as an n x 2 array) of every ring that is numeric."""
     out: List[Tuple[int, np.ndarray]] = []
-    for i, f in enumerate(obj.get('features') or ()):
+    for i, f in enumerate(_features(obj)):
         geom = f.get('geometry') if isinstance(f, Mapping) else None
         if not isinstance(geom, Mapping):
             continue
@@ -188,6 +193,8 @@ def georef(obj: Any, map_crs: str, frame: Optional[LocalFrame], source: str) -> 
     :param source: the file name, for messages
     :raises MapError: an unknown CRS, coordinates out of the CRS's range
     """
+    if not isinstance(obj, Mapping):
+        return None                   # parse_map says what it is not
     name = crs_member(obj, source)
     what = f'{source}: crs'
     if name is None:
@@ -265,7 +272,7 @@ def project_document(obj: Mapping[str, Any], ref: GeoRef) -> Dict[str, Any]:
     """
     out = dict(obj)
     feats = []
-    for f in obj.get('features') or ():
+    for f in _features(obj):
         geom = f.get('geometry') if isinstance(f, Mapping) else None
         if not isinstance(geom, Mapping):
             feats.append(f)

@@ -21,7 +21,9 @@ east, y north), holes allowed, with an optional ``properties.id`` and an optiona
 Every feature's rings go through ``chase_planner.core.obstacles`` (the same verdicts as the
 obstacles topic and the bags): a bad feature is rejected with a message naming it (index and
 id), self-intersections are repaired with ``make_valid`` and the repair is logged. A bad map
-never yields a silently emptier world.
+never yields a silently emptier world. A map with a ``crs`` member (or loaded with ``crs``) is
+in longitude/latitude or a projected CRS and is first projected into the map frame
+(:mod:`chase_planner.io.geo_maps`, docs/design.md section 11).
 """
 
 from dataclasses import dataclass, replace
