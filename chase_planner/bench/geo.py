@@ -27,6 +27,7 @@ from typing import Dict, List
 
 from chase_planner.bench.nodes import _close, _executor, _isolated, _overrides, _percentile
 from chase_planner.bench.nodes import _spin_for, quiet_node_logs
+from chase_planner.core.status import Status
 from chase_planner.io.maps import find_map, load_map
 
 _LOG = logging.getLogger(__name__)
@@ -98,9 +99,11 @@ def bench_gps_chase(seconds: float, rate: float = 50.0) -> Dict:
             self.timings: List[float] = []
 
         def _on_tick(self):
+            chasing = self.status != Status.CAPTURED
             t0 = time.perf_counter()
             super()._on_tick()
-            self.timings.append(time.perf_counter() - t0)
+            if chasing:               # the ticks of the chase, not those holding after it
+                self.timings.append(time.perf_counter() - t0)
 
     path = str(find_map(MAP))
     with _isolated() as ctx:
@@ -149,9 +152,9 @@ def to_markdown(result: Dict) -> str:
     lines += ['', f'Loading `{ld["map"]}` ({ld["polygons"]} polygons, {ld["vertices"]} '
               f'vertices, projected about its centre): p50 {ld["p50_ms"]:.1f} ms, max '
               f'{ld["max_ms"]:.1f} ms.', '',
-              f'GPS chase on it at {c["rate_hz"]:g} Hz (emulator publishing fixes with 1 m '
-              f'noise, planner on target/fix, iterative_recovery): {c["ticks"]} ticks, '
-              f'per-tick time p50 {c["p50_ms"]:.3f} ms, p99 {c["p99_ms"]:.3f} ms (goal <= '
+              f'GPS chase on it at {c["rate_hz"]:g} Hz until capture (emulator publishing '
+              f'fixes with 1 m noise, planner on target/fix, iterative_recovery): '
+              f'{c["ticks"]} ticks, per-tick time p50 {c["p50_ms"]:.3f} ms, p99 {c["p99_ms"]:.3f} ms (goal <= '
               f'{c["goal_ms"]:g} ms: {"met" if c["p99_ms"] <= c["goal_ms"] else "NOT met"}), max '
               f'{c["max_ms"]:.2f} ms, {c["tick_errors"]} tick errors, final status '
               f'{c["status"]}.', '']
