@@ -154,8 +154,9 @@ def to_markdown(result: Dict) -> str:
               f'{ld["max_ms"]:.1f} ms.', '',
               f'GPS chase on it at {c["rate_hz"]:g} Hz until capture (emulator publishing '
               f'fixes with 1 m noise, planner on target/fix, iterative_recovery): '
-              f'{c["ticks"]} ticks, per-tick time p50 {c["p50_ms"]:.3f} ms, p99 {c["p99_ms"]:.3f} ms (goal <= '
-              f'{c["goal_ms"]:g} ms: {"met" if c["p99_ms"] <= c["goal_ms"] else "NOT met"}), max '
+              f'{c["ticks"]} ticks, per-tick time p50 {c["p50_ms"]:.3f} ms, p99 '
+              f'{c["p99_ms"]:.3f} ms (goal <= {c["goal_ms"]:g} ms: '
+              f'{"met" if c["p99_ms"] <= c["goal_ms"] else "NOT met"}), max '
               f'{c["max_ms"]:.2f} ms, {c["tick_errors"]} tick errors, final status '
               f'{c["status"]}.', '']
     return '\n'.join(lines)
