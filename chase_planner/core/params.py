@@ -41,6 +41,7 @@ __all__ = [
     'PLANNER_SPECS', 'PlannerConfig', 'PlannerParams', 'EmulatorParams', 'ObstacleMapParams',
     'RECORDER_SPECS', 'RecorderParams', 'Spec', 'as_mapping', 'chaser_defaults', 'spec_of',
     'step_per_tick', 'target_defaults', 'unknown_names', 'values_class',
+    'GRID_SPECS', 'GridOptions',  # issue 11
 ]
 
 #: the largest coordinate a position parameter may have: the core's working range, m
@@ -292,7 +293,8 @@ POSE_FEEDBACK = Spec('pose_feedback', False, 'plan from chaser/pose instead of i
                      'commands', read_only=True)
 MAP_FILE = Spec('map_file', '', 'GeoJSON obstacle map loaded at start and on change (empty: '
                 'none); obstacles from the obstacles topic are added; its scenario member gives '
-                'the default start positions and bounds', constraints='a readable GeoJSON file')
+                'the default start positions and bounds',
+                constraints='a readable GeoJSON or map_server YAML file')
 TARGET_STEP = Spec('target_step', 0.25, 'a, largest target step per tick', 'm', 0.0, 1e3)
 SEED = Spec('seed', 0, 'seed of the random walk', lo=0, hi=2 ** 31 - 1, read_only=True)
 
@@ -386,7 +388,7 @@ EMULATOR_SPECS: Tuple[Spec, ...] = (
          -BIG, BIG, read_only=True, constraints='[x0, y0, x1, y1, ...]'),
     Spec('map_file', '', 'GeoJSON obstacle map the target avoids (empty: none); obstacles from '
          'the obstacles topic are added; its scenario member gives the default start and '
-         'bounds', constraints='a readable GeoJSON file'),
+         'bounds', constraints='a readable GeoJSON or map_server YAML file'),
     Spec('stop_on_capture', True, 'stop moving while chase/status is CAPTURED'),
 )
 
@@ -448,15 +450,45 @@ def _holds(box: Sequence[float], p: Point) -> bool:
 
 # --- obstacle map -------------------------------------------------------------------------------
 
+# issue 11 (occupancy grids): how grid cells become obstacles (map_server YAML maps and the
+# grid topic alike)
+GRID_SPECS: Tuple[Spec, ...] = (
+    Spec('grid_threshold', 65, 'a grid cell whose value (0..100) is at least this is an obstacle',
+         lo=1, hi=100),
+    Spec('grid_unknown_is_obstacle', True, 'unknown grid cells (-1) are obstacles (false: free)'),
+    Spec('grid_simplify_tolerance', 0.0, 'simplify the grid polygons by this Douglas-Peucker '
+         'tolerance (0: exactly the occupied cells); refused for a polygon that would uncover '
+         'an occupied cell centre', 'm', 0.0, 100.0),
+)
+
+GridOptions = values_class('GridOptions', GRID_SPECS, """
+    How occupancy grid cells become obstacle polygons (one field per spec of ``GRID_SPECS``).
+    """)
+
 OBSTACLE_MAP_SPECS: Tuple[Spec, ...] = (
     Spec('map_file', '', 'GeoJSON obstacle map to publish (empty: none); a change replaces the '
-         'published set', constraints='a readable GeoJSON file'),
+         'published set', constraints='a readable GeoJSON or map_server YAML file'),
     _frame('frame of the published polygons'),
-)
+    # issue 11: map_server YAML maps and live grids
+    Spec('grid_topic', '', 'nav_msgs/OccupancyGrid topic whose occupied cells are published as '
+         'the obstacles (empty: use map_file); each change of the grid replaces the set',
+         read_only=True, constraints='a topic name; not together with map_file'),
+) + GRID_SPECS
+
+
+def _check_grid_source(self: Any) -> None:
+    if self.grid_topic and self.map_file:
+        raise spec_of(self.SPECS, 'grid_topic').error(
+            self.grid_topic, f'and map_file {self.map_file!r} are both set: give one')
+
 
 ObstacleMapParams = values_class('ObstacleMapParams', OBSTACLE_MAP_SPECS, """
     Validated parameters of the obstacle map node.
-    """, checks=(_check_frame,))
+    """, checks=(_check_frame, _check_grid_source), namespace={
+    'grid': property(lambda self: GridOptions(**{s.name: getattr(self, s.name)
+                                                for s in GRID_SPECS}),
+                     doc='how grid cells become obstacles'),
+})
 
 
 # --- recorder -----------------------------------------------------------------------------------

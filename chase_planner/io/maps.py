@@ -172,13 +172,17 @@ def parse_map(obj: Any, source: str = '<map>') -> MapData:
     return MapData(tuple(out), scenario, source)
 
 
-def load_map(path: Union[str, Path]) -> MapData:
+def load_map(path: Union[str, Path], grid: Any = None) -> MapData:
     """
-    Load and validate a GeoJSON map file.
+    Load and validate a GeoJSON map file (or a map_server YAML map, see below).
 
+    :param grid: for a map_server YAML: the ``GridOptions`` its cells become obstacles by
     :raises MapError: when the file is missing, not JSON, or has a bad feature.
     """
     p = Path(path)
+    nav2 = _nav2_map(p, grid)
+    if nav2 is not None:
+        return nav2
     try:
         text = p.read_text(encoding='utf-8')
     except OSError as exc:
@@ -215,15 +219,41 @@ def find_map(name: Union[str, Path]) -> Path:
     """
     Return a map file: ``name`` itself if it is a file, else a map of :func:`maps_dir`.
 
-    :param name: a path, or a map name in ``config/maps`` (``.geojson`` optional).
+    :param name: a path, or a map name in ``config/maps`` (``.geojson``, ``.yaml`` optional).
     :raises MapError: naming the maps there when there is no such file.
     """
     p = Path(name)
     if p.is_file():
         return p
     here = maps_dir()
-    for cand in (here / p, here / f'{p}.geojson'):
+    for cand in (here / p, here / f'{p}.geojson') + _nav2_names(here, p):
         if cand.is_file():
             return cand
-    known = ', '.join(sorted(q.stem for q in here.glob('*.geojson')))
+    known = ', '.join(sorted({q.stem for q in here.glob('*.geojson')} | _nav2_known(here)))
     raise MapError(f'{name}: no such file, and not a scenario of config/maps ({known})')
+
+
+# --- map_server YAML maps (issue 11; chase_planner.io.nav2_map) ----------------------------------
+
+def scenario_of(obj: Any) -> Optional[Scenario]:
+    """Return the scenario of a parsed ``scenario`` member (None: none), as GeoJSON maps have."""
+    try:
+        return _scenario(obj)
+    except (KeyError, TypeError) as exc:
+        raise MapError(f'bad scenario member: {exc}') from None
+
+
+def _nav2_map(p: Path, grid: Any) -> Optional[MapData]:
+    """Return the map of a map_server YAML file (``.yaml`` / ``.yml``), None for other files."""
+    from chase_planner.io import nav2_map
+    if p.suffix.lower() not in nav2_map.SUFFIXES:
+        return None
+    return nav2_map.load_nav2_map(p, grid)
+
+
+def _nav2_names(here: Path, p: Path) -> Tuple[Path, ...]:
+    return (here / f'{p}.yaml', here / f'{p}.yml')
+
+
+def _nav2_known(here: Path) -> set:
+    return {q.stem for q in here.glob('*.yaml')} | {q.stem for q in here.glob('*.yml')}
