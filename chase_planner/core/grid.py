@@ -42,7 +42,6 @@ from typing import Any, List, Sequence, Tuple
 from affine import Affine
 from chase_planner.core.obstacles import ObstacleError, polygons_from_rings
 import numpy as np
-from rasterio import features
 import shapely
 from shapely.geometry import Polygon
 
@@ -185,6 +184,7 @@ def occupied_mask(grid: Grid, threshold: int = 65, unknown_is_obstacle: bool = T
 
 
 def _exact_polygons(mask: Any, transform: Affine, name: str) -> List[Polygon]:
+    from rasterio import features  # here: a node that only counts vertices need not load GDAL
     out: List[Polygon] = []
     source = mask.astype(np.uint8)
     for k, (geom, _value) in enumerate(features.shapes(source, mask=mask, connectivity=4,
@@ -203,8 +203,11 @@ def _exact_polygons(mask: Any, transform: Affine, name: str) -> List[Polygon]:
 def _simplify(polygons: List[Polygon], mask: Any, transform: Affine,
               tolerance: float) -> Tuple[List[Polygon], int]:
     rows, cols = np.nonzero(mask)
-    xs, ys = transform * (cols + 0.5, rows + 0.5)
+    a, b, c, d, e, f = transform[:6]
+    xs = a * (cols + 0.5) + b * (rows + 0.5) + c
+    ys = d * (cols + 0.5) + e * (rows + 0.5) + f
     xs, ys = np.asarray(xs, dtype=float), np.asarray(ys, dtype=float)
+    margin = 1e-6 * transform_scale(transform)
     out: List[Polygon] = []
     kept = 0
     for exact in polygons:
@@ -216,12 +219,22 @@ def _simplify(polygons: List[Polygon], mask: Any, transform: Affine,
         near = (xs >= minx) & (xs <= maxx) & (ys >= miny) & (ys <= maxy)
         cx, cy = xs[near], ys[near]
         mine = shapely.contains_xy(exact, cx, cy)
-        if bool(np.all(shapely.contains_xy(simple, cx[mine], cy[mine]))):
+        cx, cy = cx[mine], cy[mine]
+        edge = simple.boundary
+        shapely.prepare(edge)
+        # inside, and not on the edge (a diagonal through the centres is on it up to rounding)
+        if (bool(np.all(shapely.contains_xy(simple, cx, cy)))
+                and not bool(np.any(shapely.dwithin(edge, shapely.points(cx, cy), margin)))):
             out.append(simple)
             kept += 1
         else:           # it would uncover an occupied cell centre: refused
             out.append(exact)
     return out, kept
+
+
+def transform_scale(transform: Affine) -> float:
+    """Return the cell side of a cell transform, m."""
+    return math.hypot(transform.a, transform.d)
 
 
 def grid_polygons(grid: Grid, threshold: int = 65, unknown_is_obstacle: bool = True,

@@ -124,17 +124,18 @@ def override(node: Node, name: str) -> Any:
     return None if o is None else _plain(o.value)
 
 
-def load_map_param(path: str) -> MapData:
+def load_map_param(path: str, grid: Any = None) -> MapData:
     """
     Return the map of a ``map_file`` parameter ('' gives an empty map without a scenario).
 
-    :param path: the GeoJSON file
+    :param path: the GeoJSON file (or map_server YAML)
+    :param grid: for a map_server YAML, the ``GridOptions`` (default: the specs' defaults)
     :raises ParamError: the file cannot be read or is not a valid map (one line)
     """
     if not path:
         return MapData(())
     try:
-        return load_map(path)
+        return load_map(path, grid)
     except (OSError, ValueError) as exc:
         raise ParamError(f"parameter 'map_file' = {path!r}: {exc}") from None
 

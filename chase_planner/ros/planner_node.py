@@ -27,6 +27,7 @@ import time
 from typing import Any, Dict, List, Optional, Tuple
 
 from chase_planner.core.geometry import Point
+from chase_planner.core.grid import vertex_count
 from chase_planner.core.obstacles import ObstacleStore
 from chase_planner.core.params import chaser_defaults, PLANNER_SPECS, PlannerParams
 from chase_planner.core.pursuit import Pursuer, Status, TickResult
@@ -361,6 +362,7 @@ class PlannerNode(Node):
             'grid_no_path': 'grid_no_path' in flags,
             'no_path': 'no_path' in flags,
             'obstacles': len(self._world.obstacles),
+            'obstacle_vertices': vertex_count(self._world.obstacles),
             'chaser_step': self.params.chaser_step,
         }
         values.update(self._counts)

@@ -64,6 +64,10 @@ PATH_QOS = _profile(10)
 DIAGNOSTICS_QOS = _profile(10)
 MARKERS_QOS = _profile(10)
 
+#: an OccupancyGrid topic as map_server publishes it (issue 11): reliable, transient local,
+#: depth 1, so the grid published before the subscriber started arrives
+GRID_QOS = _profile(1, latched=True)
+
 #: offered profile of every topic, by relative name (for recorders and tools)
 TOPIC_QOS: Dict[str, QoSProfile] = {
     'target/pose': TARGET_PUB_QOS,
