@@ -17,6 +17,7 @@
 import math
 
 from chase_planner.core.grid import Grid, grid_polygons, GridError, occupied_mask
+from chase_planner.core.obstacles import ObstacleError, polygons_from_arrays, polygons_from_rings
 from hypothesis import given, HealthCheck, settings
 from hypothesis import strategies as st
 import numpy as np
@@ -24,17 +25,20 @@ import pytest
 import shapely
 from shapely.geometry import Polygon
 from shapely.ops import unary_union
+from test_obstacle_verdicts import CASES
+
+NAN = math.nan
 
 
 def corner(grid, c, r):
-    """Map a cell corner (column c, row r) to the map frame, written out here (the oracle)."""
+    """Return the map point of a cell corner, written out here (the oracle)."""
     x0, y0, yaw = grid.origin
     u, v = c * grid.resolution, r * grid.resolution
     return (x0 + u * math.cos(yaw) - v * math.sin(yaw), y0 + u * math.sin(yaw) + v * math.cos(yaw))
 
 
 def cells_union(grid, mask):
-    """The union of the occupied cell squares, one rectangle per run of a row."""
+    """Return the union of the occupied cell squares, one rectangle per run of a row."""
     rects = []
     for r in range(mask.shape[0]):
         row = np.concatenate(([False], mask[r], [False]))
@@ -181,13 +185,13 @@ def test_simplification_fills_a_notch_and_refuses_to_cut_a_bump():
 
 
 @pytest.mark.parametrize('kwargs, word', [
-    (dict(values=[0] * 5, width=2, height=3, resolution=1.0), '5 values'),
-    (dict(values=[0] * 6, width=2, height=3, resolution=-1.0), 'resolution'),
-    (dict(values=[0] * 6, width=2, height=3, resolution=0.0), 'resolution'),
-    (dict(values=[0] * 6, width=2, height=3, resolution=math.nan), 'resolution'),
-    (dict(values=[0] * 6, width=2, height=3, resolution=1.0, origin=(0.0, math.inf, 0.0)),
-     'origin'),
-    (dict(values=[], width=0, height=0, resolution=1.0), 'side'),
+    ({'values': [0] * 5, 'width': 2, 'height': 3, 'resolution': 1.0}, '5 values'),
+    ({'values': [0] * 6, 'width': 2, 'height': 3, 'resolution': -1.0}, 'resolution'),
+    ({'values': [0] * 6, 'width': 2, 'height': 3, 'resolution': 0.0}, 'resolution'),
+    ({'values': [0] * 6, 'width': 2, 'height': 3, 'resolution': math.nan}, 'resolution'),
+    ({'values': [0] * 6, 'width': 2, 'height': 3, 'resolution': 1.0,
+      'origin': (0.0, math.inf, 0.0)}, 'origin'),
+    ({'values': [], 'width': 0, 'height': 0, 'resolution': 1.0}, 'side'),
 ])
 def test_bad_grids_are_one_line(kwargs, word):
     with pytest.raises(GridError, match=word) as info:
@@ -200,3 +204,28 @@ def test_grid_of_flat_values_row_zero_first():
     assert g.data.tolist() == [[0, 100], [-1, 0]]
     assert g.same_as(Grid.of([0, 100, -1, 0], 2, 2, 1.0))
     assert not g.same_as(Grid.of([0, 100, -1, 0], 2, 2, 1.0, (0.0, 0.0, 0.1)))
+
+
+def _verdict(fn, rings):
+    try:
+        polys, repaired = fn(rings, 'obstacle 7')
+    except ObstacleError as exc:
+        return ('rejected', str(exc))
+    return ('ok', [p.wkt for p in polys], repaired)
+
+
+@pytest.mark.parametrize('rings', [
+    [c[0]] for c in CASES] + [
+    [[(0, 0), (9, 0), (9, 9), (0, 9)], [(2, 2), (3, 2), (3, 3)], [(5, 5), (6, 5), (NAN, 6)]],
+    [[(0, 0), (9, 0), (9, 9), (0, 9)], [(2, 2), (3, 2), (3, 3), (2, 2)]],
+    [[(0, 0), (9, 0), (9, 9), (0, 9)], [(2, 2), (2, 2)]],
+    [[(0, 0), (9, 0), (9, 0)], [(2, 2), (2, 3), (NAN, 2)]],
+    [[(0, 0), (9, 0), (9, 9), (0, 9)], [(1, 1), (2, 1), (2, 2e8), (1, 2)]],
+    [[(1e-120, 0), (9, 1e-101), (9, 9), (0, 9)]],
+    [[(0, 0), (0, 0), (0, 0), (0, 0), (0, 0), (0, 0), (0, 0), (0, 0), (0, 0), (1, 0), (0, 1)]],
+    [[(0, 0)] * 9 + [(1, 1)] * 3],
+], ids=lambda rings: f'{len(rings)} ring(s), {sum(len(r) for r in rings)} vertices')
+def test_array_pipeline_gives_the_same_verdicts(rings):
+    """polygons_from_arrays (the grid's way in) and polygons_from_rings agree, message and all."""
+    assert _verdict(polygons_from_arrays, [np.asarray(r, dtype=float) for r in rings]) == \
+        _verdict(polygons_from_rings, rings)

@@ -87,10 +87,10 @@ def test_chase_through_a_live_grid_of_the_house(context, executor):
     assert seen.symmetric_difference(occupied).area <= 1e-6 * grid.area   # float32 transport
 
     # the target starts in the toolbox's mudroom, round the walls from the living room; it
-    # takes the obstacles from the topic too
+    # avoids the house from its first step (map_file) and takes the topic's pieces too
     emulator = TargetEmulatorNode(context=context, parameter_overrides=overrides(
         rate=100.0, max_speed=25.0, start_x=MUDROOM[0], start_y=MUDROOM[1],
-        bounds=list(sc.bounds), seed=0))
+        bounds=list(sc.bounds), map_file=str(HOUSE), seed=0))
     executor.add_node(emulator)
     assert spin_until(executor, lambda: 'CAPTURED' in [m.data for m in status], timeout=60.0), (
         [m.data for m in status], planner.pursuer.position, emulator.position)
@@ -113,12 +113,13 @@ def test_chase_through_a_live_grid_of_the_house(context, executor):
     # the grid changes at run time: one new set, the world holds the new block
     sets, before = omap.counts['sets'], len(obstacles)
     changed = grid.data.copy()
-    changed[300:320, 400:420] = 100                 # a 1 m block in the open, east of the house
+    changed[300:320, 400:420] = 100                 # a 1 m block, in a room of the east wing
     grid_pub.publish(grid_msg(changed, grid.resolution))
     block = box(20.0, 15.0, 21.0, 16.0)
+    inside = block.buffer(-0.01)
     assert spin_until(executor, lambda: omap.counts['sets'] == sets + 1
                       and planner.obstacles_settled
-                      and unary_union(planner.world.obstacles).contains(block.buffer(-0.01)),
+                      and any(o.contains(inside) for o in planner.world.obstacles),
                       timeout=30.0), (omap.counts, sets, planner.obstacles_settled,
                                       unary_union(planner.world.obstacles).intersection(
                                           block).area)
@@ -138,7 +139,7 @@ def test_chase_through_a_live_grid_of_the_house(context, executor):
     spin_for(executor, 0.3)
     assert omap.counts == {'sets': sets + 1, 'grids': 5, 'bad_grids': 2}
     assert len(obstacles) == after
-    assert unary_union(list(omap.published.values())).contains(block.buffer(-0.01))
+    assert unary_union(list(omap.published.values())).contains(inside)
 
 
 def test_obstacle_map_is_idle_while_the_grid_is_still(context, executor):

@@ -35,8 +35,8 @@ MAPS = Path(__file__).resolve().parent.parent / 'config' / 'maps'
 def write(tmp_path, pixels, kind, name='m.png', **keys):
     """Write an image of Pillow mode ``kind`` and its YAML; return the YAML path."""
     Image.fromarray(np.asarray(pixels, dtype=np.uint8), mode=kind).save(tmp_path / name)
-    doc = dict(image=name, resolution=0.5, origin='[0.0, 0.0, 0.0]', negate=0,
-               occupied_thresh=0.65, free_thresh=0.25)
+    doc = {'image': name, 'resolution': 0.5, 'origin': '[0.0, 0.0, 0.0]', 'negate': 0,
+           'occupied_thresh': 0.65, 'free_thresh': 0.25}
     doc.update(keys)
     text = ''.join(f'{k}: {v}\n' for k, v in doc.items())
     (tmp_path / 'm.yaml').write_text(text)
@@ -145,19 +145,19 @@ def test_grid_options_apply(tmp_path):
 
 
 @pytest.mark.parametrize('change, word', [
-    (dict(resolution=None), "'resolution'"),
-    (dict(image=None), "'image'"),
-    (dict(negate=None), "'negate'"),
-    (dict(free_thresh=None), "'free_thresh'"),
-    (dict(resolution=-0.05), 'resolution'),
-    (dict(resolution=0), 'resolution'),
-    (dict(origin='[0.0, 0.0]'), 'origin'),
-    (dict(origin='[0.0, .nan, 0.0]'), 'origin'),
-    (dict(mode='ternary'), 'mode'),
-    (dict(occupied_thresh=1.5), 'occupied_thresh'),
-    (dict(image='missing.pgm'), 'does not exist'),
-    (dict(image='junk.pgm'), 'does not decode'),
-    (dict(scenario='{chaser: [1.0]}'), 'scenario'),
+    ({'resolution': None}, "'resolution'"),
+    ({'image': None}, "'image'"),
+    ({'negate': None}, "'negate'"),
+    ({'free_thresh': None}, "'free_thresh'"),
+    ({'resolution': -0.05}, 'resolution'),
+    ({'resolution': 0}, 'resolution'),
+    ({'origin': '[0.0, 0.0]'}, 'origin'),
+    ({'origin': '[0.0, .nan, 0.0]'}, 'origin'),
+    ({'mode': 'ternary'}, 'mode'),
+    ({'occupied_thresh': 1.5}, 'occupied_thresh'),
+    ({'image': 'missing.pgm'}, 'does not exist'),
+    ({'image': 'junk.pgm'}, 'does not decode'),
+    ({'scenario': '{chaser: [1.0]}'}, 'scenario'),
 ])
 def test_bad_map_is_one_line(tmp_path, change, word):
     (tmp_path / 'junk.pgm').write_bytes(b'P5\n this is not an image')

@@ -43,6 +43,7 @@ PARTS = {
     'nodes': ('chase_planner.bench.nodes', 'run_node_bench', 'to_markdown'),
     'recorder': ('chase_planner.bench.recorder', 'run_recorder_bench', 'to_markdown'),
     'methods': ('chase_planner.bench.methods', 'run_methods_bench', 'to_markdown'),
+    'grids': ('chase_planner.bench.grids', 'run_grid_bench', 'to_markdown'),  # issue 11
 }
 #: the report when neither --out nor --update-docs is given (ignored by git)
 DEFAULT_OUT = 'chase-bench.md'
@@ -53,9 +54,9 @@ DOCS_FIGURES = 'bench_methods_'
 
 MARK = '<!-- chase bench: {} -->'
 HEADER = ('# Benchmarks\n\nWritten by `{command}`{make}; `--core`, `--nodes`, `--recorder`, '
-          '`--methods` re-run one part and keep the others, `--quick` is a short run, and the '
-          'line under each part names the command that measured it. Compare ratios measured '
-          'in one run: absolute times drift on these shared 2-core machines.\n')
+          '`--methods`, `--grids` re-run one part and keep the others, `--quick` is a short '
+          'run, and the line under each part names the command that measured it. Compare '
+          'ratios measured in one run: absolute times drift on these shared 2-core machines.\n')
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:

@@ -26,7 +26,7 @@ the union of the occupied cell squares: the raster-to-vector step is GDAL's poly
 (``rasterio.features.shapes``, 4-connected regions, so every ring runs along cell edges and
 two regions touching only at a corner are two polygons), in cell-corner coordinates mapped by
 the origin's affine transform. Every ring then goes through
-:func:`chase_planner.core.obstacles.polygons_from_rings`, the one obstacle pipeline.
+:func:`chase_planner.core.obstacles.polygons_from_arrays`, the one obstacle pipeline.
 
 Simplification (``tolerance`` > 0, metres) is Douglas-Peucker with topology kept, checked and
 refused per polygon: a simplified polygon that no longer covers the centre of every occupied
@@ -40,7 +40,7 @@ import math
 from typing import Any, List, Sequence, Tuple
 
 from affine import Affine
-from chase_planner.core.obstacles import ObstacleError, polygons_from_rings
+from chase_planner.core.obstacles import ObstacleError, polygons_from_arrays
 import numpy as np
 import shapely
 from shapely.geometry import Polygon
@@ -175,11 +175,12 @@ def occupied_mask(grid: Grid, threshold: int = 65, unknown_is_obstacle: bool = T
     :param threshold: a known cell is an obstacle when its value is >= this (1..100)
     :param unknown_is_obstacle: an unknown cell (value < 0) is an obstacle
     """
+    if not 1 <= threshold <= 100:
+        raise GridError(f'grid threshold {threshold!r} must be in [1, 100]')
     data = grid.data
-    known = data >= 0
-    mask = known & (data >= threshold)
+    mask = data >= threshold          # threshold >= 1: unknown (-1) is never above it
     if unknown_is_obstacle:
-        mask |= ~known
+        mask |= data < 0
     return mask
 
 
@@ -190,7 +191,7 @@ def _exact_polygons(mask: Any, transform: Affine, name: str) -> List[Polygon]:
     for k, (geom, _value) in enumerate(features.shapes(source, mask=mask, connectivity=4,
                                                        transform=transform)):
         try:
-            polys, repaired = polygons_from_rings(geom['coordinates'], f'{name} region {k}')
+            polys, repaired = polygons_from_arrays(geom['coordinates'], f'{name} region {k}')
         except ObstacleError as exc:  # a region always has area: never seen
             raise GridError(str(exc)) from None
         if repaired:

@@ -15,8 +15,9 @@
 """
 Obstacle polygons from any source: validation, repair, hole splitting, the obstacle store.
 
-Every obstacle the package takes in goes through :func:`polygons_from_rings`: a feature of a
-GeoJSON map (``chase_planner.io.maps``), a message on the ``obstacles`` topic
+Every obstacle the package takes in goes through :func:`polygons_from_rings` (or its numpy
+twin :func:`polygons_from_arrays`, same verdicts, for an occupancy grid's polygons): a feature
+of a GeoJSON map (``chase_planner.io.maps``), a message on the ``obstacles`` topic
 (``chase_planner.ros.conversions``), an obstacle recorded in a bag (``chase_planner.io.run``,
 replay). So one polygon gets one verdict wherever it comes from:
 
@@ -44,13 +45,15 @@ from numbers import Real
 from typing import Any, Dict, Iterable, List, Optional, Sequence, Tuple
 
 from chase_planner.core.geometry import MAX_COORDINATE, shown, TINY
+import numpy as np
 import shapely
 from shapely.geometry import LineString, Polygon
 from shapely.geometry.base import BaseGeometry
 from shapely.ops import split, unary_union
 
 __all__ = ['MAX_PIECES', 'MAX_VERTICES', 'ObstacleError', 'ObstacleStore', 'obstacle_pieces',
-           'polygons_from_rings', 'polygons_of', 'split_holes', 'union_matches']
+           'polygons_from_arrays', 'polygons_from_rings', 'polygons_of', 'split_holes',
+           'union_matches']
 
 _LOG = logging.getLogger(__name__)
 
@@ -128,6 +131,79 @@ def polygons_from_rings(rings: Sequence[Ring], name: str) -> Tuple[Tuple[Polygon
         raise ObstacleError(f'{name} rejected: {count} vertices, more than the {MAX_VERTICES} '
                             'an obstacle may have (simplify it)')
     checked = [_ring(r, f'{name} ring {j}' if j else name) for j, r in enumerate(rings)]
+    return _valid_polygons(checked, name)
+
+
+def polygons_from_arrays(rings: Sequence[Any], name: str) -> Tuple[Tuple[Polygon, ...], bool]:
+    """
+    Return what :func:`polygons_from_rings` returns, for rings given as ``(n, 2)`` arrays.
+
+    The same verdicts and messages, with the vertex checks done by numpy (an occupancy grid's
+    hundreds of thousands of vertices, ``chase_planner.core.grid``).
+
+    :param rings: the exterior ring, then the holes; each an array-like of shape ``(n, >= 2)``
+    :param name: how messages name the obstacle
+    :raises ObstacleError: as :func:`polygons_from_rings`
+    """
+    if len(rings) == 0:
+        raise ObstacleError(f'{name} rejected: a polygon needs at least an exterior ring')
+    arrays = [np.asarray(r, dtype=float) for r in rings]
+    for j, a in enumerate(arrays):
+        if a.ndim != 2 or a.shape[1] < 2:
+            raise ObstacleError(f'{name if not j else f"{name} ring {j}"} rejected: a ring must '
+                                'be a list of [x, y] vertices')
+    count = sum(len(a) for a in arrays)
+    if count > MAX_VERTICES:
+        raise ObstacleError(f'{name} rejected: {count} vertices, more than the {MAX_VERTICES} '
+                            'an obstacle may have (simplify it)')
+    # the vertex checks in one pass over every ring, the ring's message on a failure
+    xy = np.concatenate([a[:, :2] for a in arrays])
+    ends = np.cumsum([len(a) for a in arrays])
+    bad = ~np.isfinite(xy).all(axis=1)
+    far = (np.abs(np.where(bad[:, None], 0.0, xy)) > MAX_COORDINATE).any(axis=1)
+    if bad.any() or far.any():
+        i = int(np.argmax(bad | far))
+        j = int(np.searchsorted(ends, i, side='right'))
+        k = i - (int(ends[j - 1]) if j else 0)
+        for jj, r in enumerate(arrays[:j]):     # rings are judged in order, as one by one
+            r = r[:, :2]
+            _ring_array(np.where(np.abs(r) < TINY, 0.0, r), f'{name} ring {jj}' if jj else name)
+        ring = f'{name} ring {j}' if j else name
+        x, y = float(xy[i, 0]), float(xy[i, 1])
+        if bad[i]:
+            raise ObstacleError(f'{ring} rejected: vertex {k} has a non-finite coordinate '
+                                f'({x!r}, {y!r})')
+        raise ObstacleError(f'{ring} rejected: vertex {k} ({x!r}, {y!r}) is '
+                            f'outside the working range |x|, |y| <= {MAX_COORDINATE:g} m')
+    xy[np.abs(xy) < TINY] = 0.0
+    checked = [_ring_array(r, f'{name} ring {j}' if j else name)
+               for j, r in enumerate(np.split(xy, ends[:-1]))]
+    return _valid_polygons(checked, name)
+
+
+def _ring_array(xy: Any, name: str) -> Any:
+    if len(xy) > 1 and xy[0, 0] == xy[-1, 0] and xy[0, 1] == xy[-1, 1]:
+        xy = xy[:-1]
+    distinct = _distinct_upto_3(xy)
+    if distinct < 3:
+        raise ObstacleError(f'{name} rejected: fewer than three distinct vertices '
+                            f'(got {distinct})')
+    return xy
+
+
+def _distinct_upto_3(xy: Any) -> int:
+    """Return the number of distinct rows of ``xy``, or 3 when there are at least three."""
+    head = set(map(tuple, xy[:8].tolist()))
+    if len(head) >= 3 or len(xy) <= 8:
+        return min(len(head), 3)
+    off0 = (xy != xy[0]).any(axis=1)
+    if not off0.any():
+        return 1
+    off1 = off0 & (xy != xy[int(np.argmax(off0))]).any(axis=1)
+    return 3 if off1.any() else 2
+
+
+def _valid_polygons(checked: List[Any], name: str) -> Tuple[Tuple[Polygon, ...], bool]:
     poly = Polygon(checked[0], checked[1:])
     # shapely.is_valid releases the GIL (the .is_valid property does not), so a long check of
     # a big polygon on the planner's World builder thread leaves the ticks alone

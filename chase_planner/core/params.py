@@ -486,7 +486,7 @@ ObstacleMapParams = values_class('ObstacleMapParams', OBSTACLE_MAP_SPECS, """
     Validated parameters of the obstacle map node.
     """, checks=(_check_frame, _check_grid_source), namespace={
     'grid': property(lambda self: GridOptions(**{s.name: getattr(self, s.name)
-                                                for s in GRID_SPECS}),
+                                                 for s in GRID_SPECS}),
                      doc='how grid cells become obstacles'),
 })
 

@@ -248,7 +248,13 @@ def _nav2_map(p: Path, grid: Any) -> Optional[MapData]:
     from chase_planner.io import nav2_map
     if p.suffix.lower() not in nav2_map.SUFFIXES:
         return None
-    return nav2_map.load_nav2_map(p, grid)
+    meta, result = nav2_map.load_nav2_map(p, grid)
+    feats = tuple(Feature(i, f'cells {i}', (poly,)) for i, poly in enumerate(result.polygons))
+    try:
+        scenario = scenario_of(meta.scenario)
+    except MapError as exc:
+        raise MapError(f'{p}: {exc}') from None
+    return MapData(feats, scenario, str(p))
 
 
 def _nav2_names(here: Path, p: Path) -> Tuple[Path, ...]:

@@ -34,8 +34,8 @@ Each pixel becomes a cell value as map_io's ``loadMapFromFile`` computes it:
 - raw: ``round(shade * 255)`` when it is in 0..100, else -1 (``negate`` is not used);
 - image row 0 is the top of the map, so it becomes the last grid row (grid row 0 = bottom).
 
-The grid then becomes polygons by :func:`chase_planner.core.grid.grid_polygons` and a
-:class:`~chase_planner.io.maps.MapData` with one feature per polygon.
+The grid then becomes polygons by :func:`chase_planner.core.grid.grid_polygons`;
+``chase_planner.io.maps.load_map`` makes a ``MapData`` of them, one feature per polygon.
 """
 
 from dataclasses import dataclass
@@ -116,7 +116,7 @@ def read_map_yaml(path: Union[str, Path]) -> Nav2Map:
         raise MapError(f'{p}: a map_server YAML must be a mapping of keys')
     image = doc.get('image')
     if not isinstance(image, str) or not image:
-        raise MapError(f'{p}: missing key \'image\' (or it is empty): the image file name')
+        raise MapError(f"{p}: missing key 'image' (or it is empty): the image file name")
     resolution = _number(doc, 'resolution', str(p))
     if resolution <= 0.0:
         raise MapError(f'{p}: resolution {resolution:g} must be > 0 m per cell')
@@ -128,7 +128,7 @@ def read_map_yaml(path: Union[str, Path]) -> Nav2Map:
                        and math.isfinite(v) for v in origin)):
         raise MapError(f'{p}: origin must be [x, y, yaw], three finite numbers, got {origin!r}')
     if 'negate' not in doc:
-        raise MapError(f'{p}: missing key \'negate\' (0 or 1)')
+        raise MapError(f"{p}: missing key 'negate' (0 or 1)")
     negate = doc['negate']
     if not isinstance(negate, (bool, int)):
         raise MapError(f'{p}: negate must be 0, 1, true or false, got {negate!r}')
@@ -210,24 +210,19 @@ def grid_of_image(meta: Nav2Map) -> Grid:
     return Grid(np.ascontiguousarray(out[::-1]), meta.resolution, meta.origin)
 
 
-def load_nav2_map(path: Union[str, Path], options: Optional[GridOptions] = None) -> Any:
+def load_nav2_map(path: Union[str, Path],
+                  options: Optional[GridOptions] = None) -> Tuple[Nav2Map, GridPolygons]:
     """
-    Load a map_server map as obstacle polygons: a :class:`~chase_planner.io.maps.MapData`.
+    Load a map_server map: its checked keys and its obstacle polygons.
+
+    ``chase_planner.io.maps.load_map`` makes the ``MapData`` of them (one feature per polygon).
 
     :param path: the YAML file
     :param options: how cells become obstacles (default: the specs' defaults)
     :raises MapError: a bad YAML key, a missing or undecodable image, a rejected polygon
     """
-    from chase_planner.io.maps import Feature, MapData, scenario_of
     meta = read_map_yaml(path)
-    grid = grid_of_image(meta)
-    result = convert(grid, options, str(path))
-    feats = tuple(Feature(i, f'cells {i}', (poly,)) for i, poly in enumerate(result.polygons))
-    try:
-        scenario = scenario_of(meta.scenario)
-    except MapError as exc:
-        raise MapError(f'{path}: {exc}') from None
-    return MapData(feats, scenario, str(path))
+    return meta, convert(grid_of_image(meta), options, str(path))
 
 
 def convert(grid: Grid, options: Optional[GridOptions], name: str) -> GridPolygons:
@@ -242,4 +237,3 @@ def convert(grid: Grid, options: Optional[GridOptions], name: str) -> GridPolygo
                              o.grid_simplify_tolerance, name)
     except GridError as exc:
         raise MapError(f'{name}: {exc}') from None
-
