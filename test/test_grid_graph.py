@@ -30,6 +30,7 @@ from nav_msgs.msg import OccupancyGrid, Path
 import numpy as np
 import pytest
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 from ros_helpers import Collector, overrides, spin_for, spin_until
 from shapely.geometry import box, LineString, Point
 from shapely.ops import unary_union
@@ -161,6 +162,13 @@ def test_obstacle_map_is_idle_while_the_grid_is_still(context, executor):
     assert spin_until(executor, lambda: len(obstacles) == 1)
     assert omap.published[0].equals(box(0.0, 0.0, 1.0, 1.0))
     assert list(omap.timers) == []
+    # a lower threshold at run time re-converts the last grid: the 40 block joins
+    result = omap.set_parameters([Parameter('grid_threshold', value=30)])[0]
+    assert result.successful, result.reason
+    assert spin_until(executor, lambda: len(omap.published) == 2)
+    assert omap.counts['sets'] == 2
+    assert unary_union(list(omap.published.values())).equals(
+        unary_union([box(0.0, 0.0, 1.0, 1.0), box(2.0, 2.0, 3.0, 3.0)]))
 
 
 def _run(*args):

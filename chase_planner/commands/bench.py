@@ -43,7 +43,7 @@ PARTS = {
     'nodes': ('chase_planner.bench.nodes', 'run_node_bench', 'to_markdown'),
     'recorder': ('chase_planner.bench.recorder', 'run_recorder_bench', 'to_markdown'),
     'methods': ('chase_planner.bench.methods', 'run_methods_bench', 'to_markdown'),
-    'grids': ('chase_planner.bench.grids', 'run_grid_bench', 'to_markdown'),  # issue 11
+    'grids': ('chase_planner.bench.grids', 'run_grid_bench', 'to_markdown'),  # occupancy grids
 }
 #: the report when neither --out nor --update-docs is given (ignored by git)
 DEFAULT_OUT = 'chase-bench.md'

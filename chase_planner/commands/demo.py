@@ -64,7 +64,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     :param parser: the subcommand's parser
     """
     parser.add_argument('--map', default=None,
-                        help=f'scenario: a GeoJSON file or a name in config/maps '
+                        help=f'scenario: a GeoJSON file, a Nav2 map_server YAML or a name in '
+                        'config/maps '
                         f'(default {Path(DEFAULT_MAP).stem})')
     parser.add_argument('--method', default=params.METHOD.default, choices=params.METHOD.choices,
                         metavar='METHOD', help=f'{params.METHOD.description}: '

@@ -114,7 +114,8 @@ def add_world_arguments(p: argparse.ArgumentParser) -> None:
     Every planning parameter (``CONFIG_SPECS``) gets its flag from its spec, so a new one
     needs no edit here; then the target's step and the seed.
     """
-    p.add_argument('--map', metavar='FILE', help='GeoJSON obstacle map (default: open field)')
+    p.add_argument('--map', metavar='FILE', help='GeoJSON obstacle map or Nav2 map_server YAML '
+                   '(default: open field)')
     p.add_argument('--chaser', type=point_arg, metavar='X,Y',
                    help="chaser start (default: the map's scenario, else 0,0)")
     p.add_argument('--target', type=point_arg, metavar='X,Y',

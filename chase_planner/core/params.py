@@ -41,7 +41,7 @@ __all__ = [
     'PLANNER_SPECS', 'PlannerConfig', 'PlannerParams', 'EmulatorParams', 'ObstacleMapParams',
     'RECORDER_SPECS', 'RecorderParams', 'Spec', 'as_mapping', 'chaser_defaults', 'spec_of',
     'step_per_tick', 'target_defaults', 'unknown_names', 'values_class',
-    'GRID_SPECS', 'GridOptions',  # issue 11
+    'GRID_SPECS', 'GridOptions',  # occupancy grids
 ]
 
 #: the largest coordinate a position parameter may have: the core's working range, m
@@ -450,7 +450,7 @@ def _holds(box: Sequence[float], p: Point) -> bool:
 
 # --- obstacle map -------------------------------------------------------------------------------
 
-# issue 11 (occupancy grids): how grid cells become obstacles (map_server YAML maps and the
+# occupancy grids: how grid cells become obstacles (map_server YAML maps and the
 # grid topic alike)
 GRID_SPECS: Tuple[Spec, ...] = (
     Spec('grid_threshold', 65, 'a grid cell whose value (0..100) is at least this is an obstacle',
@@ -469,7 +469,7 @@ OBSTACLE_MAP_SPECS: Tuple[Spec, ...] = (
     Spec('map_file', '', 'GeoJSON obstacle map to publish (empty: none); a change replaces the '
          'published set', constraints='a readable GeoJSON or map_server YAML file'),
     _frame('frame of the published polygons'),
-    # issue 11: map_server YAML maps and live grids
+    # occupancy grids: map_server YAML maps and live grids
     Spec('grid_topic', '', 'nav_msgs/OccupancyGrid topic whose occupied cells are published as '
          'the obstacles (empty: use map_file); each change of the grid replaces the set',
          read_only=True, constraints='a topic name; not together with map_file'),

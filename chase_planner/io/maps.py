@@ -233,7 +233,7 @@ def find_map(name: Union[str, Path]) -> Path:
     raise MapError(f'{name}: no such file, and not a scenario of config/maps ({known})')
 
 
-# --- map_server YAML maps (issue 11; chase_planner.io.nav2_map) ----------------------------------
+# --- map_server YAML maps (chase_planner.io.nav2_map) --------------------------------------------
 
 def scenario_of(obj: Any) -> Optional[Scenario]:
     """Return the scenario of a parsed ``scenario`` member (None: none), as GeoJSON maps have."""

@@ -64,7 +64,7 @@ PATH_QOS = _profile(10)
 DIAGNOSTICS_QOS = _profile(10)
 MARKERS_QOS = _profile(10)
 
-#: an OccupancyGrid topic as map_server publishes it (issue 11): reliable, transient local,
+#: an OccupancyGrid topic as map_server publishes it: reliable, transient local,
 #: depth 1, so the grid published before the subscriber started arrives
 GRID_QOS = _profile(1, latched=True)
 
