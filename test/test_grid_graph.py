@@ -19,12 +19,14 @@ from pathlib import Path as FsPath
 import subprocess
 import sys
 
+from chase_planner.core.grid import vertex_count
 from chase_planner.io.maps import load_map
 from chase_planner.io.nav2_map import grid_of_image, read_map_yaml
 from chase_planner.ros import qos
 from chase_planner.ros.obstacle_map_node import ObstacleMapNode
 from chase_planner.ros.planner_node import PlannerNode
 from chase_planner.ros.target_emulator_node import TargetEmulatorNode
+from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PolygonInstanceStamped, PoseStamped
 from nav_msgs.msg import OccupancyGrid, Path
 import numpy as np
@@ -70,6 +72,7 @@ def test_chase_through_a_live_grid_of_the_house(context, executor):
     status = Collector(probe, String, 'chase/status', qos.STATUS_QOS)
     cmd = Collector(probe, PoseStamped, 'chaser/cmd_pose', qos.CMD_QOS)
     paths = Collector(probe, Path, 'chaser/path', qos.PATH_QOS)
+    diagnostics = Collector(probe, DiagnosticArray, 'diagnostics', qos.DIAGNOSTICS_QOS)
     obstacles = Collector(probe, PolygonInstanceStamped, 'obstacles', qos.obstacles_qos())
     # published before obstacle_map starts: transient local brings it
     grid_pub.publish(grid_msg(grid.data, grid.resolution))
@@ -83,6 +86,17 @@ def test_chase_through_a_live_grid_of_the_house(context, executor):
     assert spin_until(executor, lambda: len(obstacles) >= pieces and planner.obstacles_settled
                       and len(planner.world.obstacles) > 0, timeout=20.0)
     assert 'polygon(s) with' in omap.summary and 'vertices' in omap.summary
+    # the planner's diagnostics say how many obstacles and vertices it plans with
+    expect = {'obstacles': str(len(planner.world.obstacles)),
+              'obstacle_vertices': str(vertex_count(planner.world.obstacles))}
+
+    def reported():
+        for m in diagnostics:
+            values = {kv.key: kv.value for st in m.status for kv in st.values}
+            if {k: values.get(k) for k in expect} == expect:
+                return True
+        return False
+    assert spin_until(executor, reported, timeout=5.0)
     occupied = cells_union(grid, grid.data != 0)
     seen = unary_union(planner.world.obstacles)
     assert seen.symmetric_difference(occupied).area <= 1e-6 * grid.area   # float32 transport
