@@ -83,8 +83,9 @@ def test_chase_through_a_live_grid_of_the_house(context, executor):
     executor.add_node(planner)
     assert spin_until(executor, lambda: omap.counts['sets'] == 1, timeout=20.0)
     pieces = len(omap.published)
-    assert spin_until(executor, lambda: len(obstacles) >= pieces and planner.obstacles_settled
-                      and len(planner.world.obstacles) > 0, timeout=20.0)
+    assert spin_until(executor, lambda: len(obstacles) >= pieces
+                      and set(omap.published) <= set(planner.obstacle_ids)
+                      and planner.obstacles_settled, timeout=30.0)
     assert 'polygon(s) with' in omap.summary and 'vertices' in omap.summary
     # the planner's diagnostics say how many obstacles and vertices it plans with
     expect = {'obstacles': str(len(planner.world.obstacles)),
@@ -195,7 +196,7 @@ def _run(*args):
 
 @pytest.mark.parametrize('args, word', [
     (['-p', 'map_file:=config/maps/nonexistent.yaml'], 'nonexistent.yaml'),
-    (['-p', 'map_file:=test/no-such-dir/../../config/maps/house.pgm'], 'map_file'),
+    (['-p', 'map_file:=config/maps/house.pgm'], 'not UTF-8'),
     (['-p', 'map_file:=config/maps/house.yaml', '-p', 'grid_topic:=map'], 'grid_topic'),
     (['-p', 'grid_threshold:=0'], 'grid_threshold'),
 ])

@@ -175,10 +175,16 @@ def _start(g: _Graph, map_file: Path, method: str, seed: int, rate: float, outpu
                     tick_rate=rate, chaser_speed=CHASER_STEP * rate,
                     target_timeout=max(0.05, 10.0 / rate),
                     **params.chaser_defaults(scenario.chaser))
-    pieces = len(g.add(ObstacleMapNode, map_file=str(map_file)).published)
+    published = set(g.add(ObstacleMapNode, map_file=str(map_file)).published)
+    pieces = len(published)
     if not g.spin_until(lambda: g.recorder.counts['/obstacles'] >= pieces
                         and g.recorder.counts['/chase/params'] >= 1, 10.0):
         raise RuntimeError('the recorder did not receive the obstacles within 10 s')
+    # a big map (an occupancy grid's hundreds of pieces) takes the planner a while: a chase
+    # begun before its World holds every piece would plan through walls not built yet
+    if not g.spin_until(lambda: published <= set(planner.obstacle_ids)
+                        and planner.obstacles_settled, 30.0):
+        raise RuntimeError('the planner did not build its World of the map within 30 s')
     g.spin_until(lambda: False, 0.2)
     # the emulator takes start and bounds from the map's scenario; a map without a target
     # there starts it at DEFAULT_TARGET
