@@ -187,7 +187,7 @@ def occupied_mask(grid: Grid, threshold: int = 65, unknown_is_obstacle: bool = T
 def _exact_polygons(mask: Any, transform: Affine, name: str) -> List[Polygon]:
     from rasterio import features  # here: a node that only counts vertices need not load GDAL
     out: List[Polygon] = []
-    source = mask.astype(np.uint8)
+    source = mask.view(np.uint8)      # bool and uint8 share the layout: no copy
     for k, (geom, _value) in enumerate(features.shapes(source, mask=mask, connectivity=4,
                                                        transform=transform)):
         try:
