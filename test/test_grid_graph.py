@@ -215,3 +215,23 @@ def test_bad_yaml_image_at_start_exits_2(tmp_path):
     proc = _run('-p', f'map_file:={tmp_path / "m.yaml"}')
     out = (proc.stdout + proc.stderr).strip().splitlines()
     assert proc.returncode == 2 and len(out) == 1 and 'does not exist' in out[0], out
+
+
+def test_bad_yaml_at_run_time_is_refused_and_the_set_kept(context, executor, tmp_path):
+    """A map_file change to a broken map_server YAML: refused with its reason, nothing sent."""
+    probe = Node('probe', context=context)
+    executor.add_node(probe)
+    obstacles = Collector(probe, PolygonInstanceStamped, 'obstacles', qos.obstacles_qos())
+    omap = ObstacleMapNode(context=context, parameter_overrides=overrides(map_file=str(HOUSE)))
+    executor.add_node(omap)
+    before = dict(omap.published)
+    assert spin_until(executor, lambda: len(obstacles) == len(before))
+    bad = tmp_path / 'bad.yaml'
+    bad.write_text(HOUSE.read_text().replace('resolution: 0.05', 'resolution: -0.05'))
+    result = omap.set_parameters([Parameter('map_file', value=str(bad))])[0]
+    assert not result.successful and 'resolution' in result.reason
+    assert '\n' not in result.reason
+    spin_for(executor, 0.3)
+    assert omap.get_parameter('map_file').value == str(HOUSE)
+    assert omap.published.keys() == before.keys() and omap.counts['sets'] == 1
+    assert len(obstacles) == len(before)
