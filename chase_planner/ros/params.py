@@ -139,19 +139,21 @@ def datum_of(values: Any) -> Optional[LocalFrame]:
         return None
 
 
-def load_map_param(path: str, crs: str = '', frame: Optional[LocalFrame] = None) -> MapData:
+def load_map_param(path: str, crs: str = '', frame: Optional[LocalFrame] = None,
+                   grid: Any = None) -> MapData:
     """
     Return the map of a ``map_file`` parameter ('' gives an empty map without a scenario).
 
-    :param path: the GeoJSON file
+    :param path: the GeoJSON file (or map_server YAML)
     :param crs: the ``map_crs`` parameter (the CRS of a file without a crs member)
     :param frame: the map frame a geographic map is projected into (None: about its centre)
+    :param grid: for a map_server YAML, the ``GridOptions`` (default: the specs' defaults)
     :raises ParamError: the file cannot be read or is not a valid map (one line)
     """
     if not path:
         return MapData(())
     try:
-        return load_map(path, crs, frame)
+        return load_map(path, crs, frame, grid)
     except (OSError, ValueError) as exc:
         raise ParamError(f"parameter 'map_file' = {path!r}: {exc}") from None
 
