@@ -15,8 +15,9 @@
     start_x: 10.0                # m
     start_y: 5.0                 # m
     frame_id: map
-    motion: random_walk          # random_walk | static | waypoints
+    motion: random_walk          # random_walk | static | waypoints | constant_velocity |
+                                 # correlated_walk | patrol | evader (flees chaser/cmd_pose)
     bounds: [-50.0, -50.0, 50.0, 50.0]   # xmin, ymin, xmax, ymax, m
-    waypoints: [0.0, 0.0]        # waypoints motion: x0, y0, x1, y1, ...
+    waypoints: [0.0, 0.0]        # waypoints and patrol motions: x0, y0, x1, y1, ...
     map_file: ''                 # GeoJSON obstacle map the target avoids
     stop_on_capture: true        # stand still while chase/status is CAPTURED

@@ -22,17 +22,17 @@ from typing import List, Optional, Tuple
 
 from chase_planner.core import params
 from chase_planner.core.geometry import checked_point
+from chase_planner.core.motions import make_motion, MOTIONS, square_circuit
 from chase_planner.core.params import PlannerConfig, Spec
 from chase_planner.core.sim import run_sim, SimResult
-from chase_planner.core.target import make_motion
 from chase_planner.core.world import World
 from chase_planner.errors import UsageError
 from chase_planner.io.maps import load_map, MapData
 from chase_planner.io.trace import write_trace
 
 HELP = 'run one chase headless; print a JSON summary line'
-#: the target motions ``--target-motion`` offers
-SIM_MOTIONS = ('random_walk', 'static')
+#: the target motions ``--target-motion`` offers (every one, issue 12)
+SIM_MOTIONS = MOTIONS
 
 
 def point_arg(text: str) -> Tuple[float, float]:
@@ -123,6 +123,25 @@ def add_world_arguments(p: argparse.ArgumentParser) -> None:
         _spec_flag(p, spec)
     p.add_argument('--target-motion', choices=SIM_MOTIONS, default=SIM_MOTIONS[0],
                    help=f'target motion (default {SIM_MOTIONS[0]})')
+    # issue 12: a mover's speed relative to the chaser's, and the waypoints of a patrol
+    _spec_flag(p, params.TARGET_SPEED_RATIO)
+    p.add_argument('--waypoints', type=_waypoints, metavar='X0,Y0,X1,Y1,...',
+                   help='waypoints and patrol motions: the points visited in turn (default: '
+                   'a 12 m square from the target start, turned by the seed)')
+
+
+def _waypoints(text: str) -> Tuple[Tuple[float, float], ...]:
+    """Parse ``X0,Y0,X1,Y1,...`` into points of the working range."""
+    words = text.split(',')
+    if len(words) < 2 or len(words) % 2:
+        raise argparse.ArgumentTypeError(f'expected X0,Y0,X1,Y1,..., got {text!r}')
+    return tuple(point_arg(f'{words[i]},{words[i + 1]}') for i in range(0, len(words), 2))
+
+
+def target_step_of(args: argparse.Namespace) -> float:
+    """Return the target's step: ``--target-speed-ratio`` times h when given, else a."""
+    ratio = getattr(args, 'target_speed_ratio', 0.0)
+    return ratio * args.chaser_step if ratio > 0.0 else args.target_step
 
 
 def config_of(args: argparse.Namespace) -> PlannerConfig:
@@ -144,8 +163,11 @@ def build(args: argparse.Namespace) -> Tuple[World, PlannerConfig, Tuple[float, 
         world = World(polys, robot_radius=args.robot_radius)
         raw = world if args.robot_radius == 0.0 else World(polys)
         config = config_of(args)
-        motion = make_motion(args.target_motion, target, args.target_step, raw, bounds,
-                             args.seed)
+        waypoints = getattr(args, 'waypoints', None) or (
+            square_circuit(target, bounds, args.seed)
+            if args.target_motion in ('waypoints', 'patrol') else ())
+        motion = make_motion(args.target_motion, target, target_step_of(args), raw, bounds,
+                             args.seed, waypoints)
         i = world.obstacle_at(chaser)
         if i is not None:
             raise ValueError(f'chaser start {chaser} is inside obstacle {i}'

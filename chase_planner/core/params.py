@@ -37,7 +37,8 @@ from chase_planner.core.target import bounds_around, MOTIONS
 from chase_planner.errors import UsageError
 
 __all__ = [
-    'CONFIG_SPECS', 'EMULATOR_SPECS', 'Method', 'OBSTACLE_MAP_SPECS', 'ParamError',
+    'CONFIG_SPECS', 'EMULATOR_SPECS', 'Intercept', 'INTERCEPT_SPECS', 'Method',
+    'OBSTACLE_MAP_SPECS', 'ParamError',
     'PLANNER_SPECS', 'PlannerConfig', 'PlannerParams', 'EmulatorParams', 'ObstacleMapParams',
     'RECORDER_SPECS', 'RecorderParams', 'Spec', 'as_mapping', 'chaser_defaults', 'spec_of',
     'step_per_tick', 'target_defaults', 'unknown_names', 'values_class',
@@ -61,6 +62,16 @@ class Method(str, enum.Enum):
     BUG2 = 'bug2'
     VISIBILITY = 'visibility'
     DSTAR_LITE = 'dstar_lite'
+
+    def __str__(self) -> str:
+        return self.value
+
+
+class Intercept(str, enum.Enum):
+    """Where the chaser aims (the values of the ``intercept`` parameter, issue 12)."""
+
+    NONE = 'none'
+    LEAD = 'lead'
 
     def __str__(self) -> str:
         return self.value
@@ -296,6 +307,26 @@ MAP_FILE = Spec('map_file', '', 'GeoJSON obstacle map loaded at start and on cha
 TARGET_STEP = Spec('target_step', 0.25, 'a, largest target step per tick', 'm', 0.0, 1e3)
 SEED = Spec('seed', 0, 'seed of the random walk', lo=0, hi=2 ** 31 - 1, read_only=True)
 
+# issue 12: interception and target estimation (docs/design.md section 13)
+INTERCEPT = Spec('intercept', Intercept.NONE.value, 'where to aim: none, the sensed target (the '
+                 'paper); lead, the earliest predicted target position the chaser can reach',
+                 choices=tuple(i.value for i in Intercept))
+INTERCEPT_HORIZON = Spec('intercept_horizon', 10.0, 'intercept lead: the furthest time ahead '
+                         'the target is predicted', 's', 0.0, 3600.0)
+MEASUREMENT_NOISE = Spec('measurement_noise', 0.1, 'target filter: standard deviation of a '
+                         'sensed target position without its own covariance', 'm', 0.0, 1e3,
+                         lo_open=True)
+PROCESS_NOISE = Spec('process_noise', 1.0, "target filter: standard deviation of the target's "
+                     'white acceleration, per square root of a second', 'm/s^2', 0.0, 1e3,
+                     lo_open=True)
+GATE = Spec('gate', 13.8, 'target filter: largest squared Mahalanobis distance of a measurement '
+            'accepted (chi-square, 2 dof; 13.8 keeps 99.9 %)', '', 0.0, 1e6, lo_open=True)
+TARGET_SPEED_RATIO = Spec('target_speed_ratio', 0.0, "chase sim: the moving target's speed as "
+                          "a fraction of the chaser's (0: use target_step)", '', 0.0, 100.0)
+#: the planning parameters of issue 12 (the end of CONFIG_SPECS and of PLANNER_SPECS)
+INTERCEPT_SPECS: Tuple[Spec, ...] = (INTERCEPT, INTERCEPT_HORIZON, MEASUREMENT_NOISE,
+                                     PROCESS_NOISE, GATE)
+
 
 def _frame(what: str) -> Spec:
     return Spec('frame_id', 'map', what, read_only=True,
@@ -311,7 +342,9 @@ def _start(axis: str, who: str) -> Spec:
 
 #: the parameters one chase's planning depends on (the fields of PlannerConfig)
 CONFIG_SPECS: Tuple[Spec, ...] = (METHOD, CHASER_STEP, CAPTURE_RADIUS, PENDULUM_THRESHOLD,
-                                  REACHABILITY_GUARD, GRID_RESOLUTION)
+                                  REACHABILITY_GUARD, GRID_RESOLUTION,
+                                  # issue 12: the time between ticks, interception, the filter
+                                  TICK_RATE) + INTERCEPT_SPECS
 
 PlannerConfig = values_class('PlannerConfig', CONFIG_SPECS, """
     Everything one chase's planning depends on (one field per spec of ``CONFIG_SPECS``).
@@ -323,7 +356,17 @@ PlannerConfig = values_class('PlannerConfig', CONFIG_SPECS, """
     :param reachability_guard: report UNREACHABLE at once when C and T are in different
         free-space regions (ours; False gives the paper's behaviour).
     :param grid_resolution: cell size of grid-based methods, metres (> 0).
-    """)
+    :param tick_rate: ticks per second: the chaser speed is chaser_step * tick_rate and the
+        filter's and the horizon's times are seconds (issue 12).
+    :param intercept: a value of :class:`Intercept`.
+    :param intercept_horizon: how far ahead lead predicts, s.
+    :param measurement_noise: the filter's position standard deviation, m.
+    :param process_noise: the filter's white acceleration standard deviation, m/s^2.
+    :param gate: the filter's chi-square gate (2 dof).
+    """, namespace={
+    'chaser_speed': property(lambda self: self.chaser_step * self.tick_rate,
+                             doc='the chaser speed, h * tick_rate, m/s'),
+})
 
 
 # --- planner node ---------------------------------------------------------------------------
@@ -332,7 +375,7 @@ PLANNER_SPECS: Tuple[Spec, ...] = (
     METHOD, CHASER_SPEED, TICK_RATE, CAPTURE_RADIUS, PENDULUM_THRESHOLD, ROBOT_RADIUS,
     TARGET_TIMEOUT, _frame('frame of every pose, path and obstacle'), REACHABILITY_GUARD,
     POSE_FEEDBACK, _start('x', 'chaser'), _start('y', 'chaser'), MAP_FILE, GRID_RESOLUTION,
-)
+) + INTERCEPT_SPECS  # issue 12
 
 
 def _planner_config(self: Any) -> Any:

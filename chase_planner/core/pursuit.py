@@ -20,8 +20,10 @@ from typing import Optional, Tuple
 
 from chase_planner.core.avoidance import METHODS
 from chase_planner.core.avoidance.base import Step
+from chase_planner.core.estimate import Estimate
 from chase_planner.core.geometry import checked_point, dist, Point, truncate_polyline
-from chase_planner.core.params import PlannerConfig
+from chase_planner.core.intercept import lead_aim
+from chase_planner.core.params import Intercept, PlannerConfig
 from chase_planner.core.status import Status
 from chase_planner.core.world import World
 
@@ -48,6 +50,8 @@ class TickResult:
         where set: ``target_in_obstacle``, ``pendulum_locked``, ``chaser_in_obstacle``,
         ``grid_no_path`` (dstar_lite's grid has no path) and ``no_path`` (the method found no
         way though the reachability guard finds the aim reachable; the chaser holds).
+    :param aim_kind: which aim the tick used (``chase_planner.core.intercept.AIM_KINDS``):
+        ``target`` (the sensed target, as the paper), ``lead``, ``horizon`` or ``closest``.
     """
 
     status: Status
@@ -59,6 +63,7 @@ class TickResult:
     target_in_obstacle: bool = False
     pendulum_locked: bool = False
     flags: Tuple[str, ...] = field(default=())
+    aim_kind: str = 'target'
 
 
 class Pursuer:
@@ -155,13 +160,15 @@ class Pursuer:
         return TickResult(Status.AVOIDING, self._position, moved, (c, exit_point), target,
                           exit_point, flags=('chaser_in_obstacle',))
 
-    def tick(self, target: Optional[Point]) -> TickResult:
+    def tick(self, target: Optional[Point], estimate: Optional[Estimate] = None) -> TickResult:
         """
         Run one planning tick on the sensed target (None: no valid, fresh target).
 
         docs/design.md rules 1-7: 1 sense, 2 capture, 7 reachability guard, 3-6 the method's step
         (direct step eqs. 5-6, inside correction eq. 7, INSC_POINT eq. 8, avoidance). When T is
         inside an obstacle the aim is the boundary point nearest T (``target_in_obstacle``).
+        With ``intercept: lead`` and an estimate (the target filter's, at this tick's time) the
+        aim is the intercept point instead (docs/design.md section 13); the rules are the same.
         """
         self.ticks += 1
         if target is None:
@@ -179,6 +186,13 @@ class Pursuer:
         inside = self._world.obstacle_at(t)
         if inside is not None:
             aim, in_obstacle = self._world.nearest_boundary_point_from(inside, t, c), True
+        kind = 'target'
+        if estimate is not None and self._config.intercept == Intercept.LEAD.value:
+            lead = lead_aim(self._world, c, self._config.chaser_speed, estimate.position,
+                            estimate.velocity, self._config.intercept_horizon,
+                            self._avoider.path_length)
+            if lead.kind != 'target':
+                aim, kind = lead.point, lead.kind
         guard = self._config.reachability_guard
         if guard and not self._world.same_region(c, aim):
             self._avoider.reset()
@@ -201,4 +215,4 @@ class Pursuer:
         flags = tuple(n for n, on in (('target_in_obstacle', in_obstacle),
                                       ('pendulum_locked', step.pendulum_locked)) if on) + extra
         return TickResult(status, self._position, step.moved, path, t, aim, in_obstacle,
-                          step.pendulum_locked, flags)
+                          step.pendulum_locked, flags, kind)

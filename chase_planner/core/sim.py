@@ -18,7 +18,9 @@ from dataclasses import dataclass
 import time
 from typing import Any, Callable, Dict, List, Optional
 
+from chase_planner.core.estimate import Tracker
 from chase_planner.core.geometry import Point, polyline_length
+from chase_planner.core.params import Intercept
 from chase_planner.core.pursuit import PlannerConfig, Pursuer
 from chase_planner.core.status import Outcome, Status, VERDICTS
 from chase_planner.core.target import Motion
@@ -65,7 +67,10 @@ def run_sim(world: World, config: PlannerConfig, chaser: Point, motion: Motion,
     Run a chase until capture, an unreachable verdict or ``max_ticks``.
 
     Each tick the chaser senses the target where it stands, plans and moves; then the target
-    takes its step (eqs. 1-2). Tick 0 records the start.
+    takes its step (eqs. 1-2). Tick 0 records the start. Tick k is at time k / tick_rate s:
+    the target filter sees each sensed position then, and with ``intercept: lead`` the tick
+    aims at the intercept point of its estimate (docs/design.md section 13). The target is
+    told where the chaser is before it steps (an evader flees from it).
 
     :param world: the obstacles the chaser sees (already inflated by ``robot_radius``).
     :param config: planning parameters.
@@ -79,18 +84,28 @@ def run_sim(world: World, config: PlannerConfig, chaser: Point, motion: Motion,
     clock = clock or time.perf_counter
     pursuer = Pursuer(world, config, chaser)
     ticks = [trace_tick(0, motion.position, pursuer.position, Status.IDLE,
-                        [pursuer.position])]
+                        [pursuer.position], motion.position, 'target')]
     seconds: List[float] = []
     outcome = Outcome.TIMEOUT
+    lead = config.intercept == Intercept.LEAD.value
+    tracker = Tracker(config.measurement_noise, config.process_noise, config.gate)
     for k in range(1, max_ticks + 1):
         sensed = motion.position
+        now = k / config.tick_rate
         t0 = clock()
-        result = pursuer.tick(sensed)
+        estimate = None
+        if lead:
+            tracker.observe(sensed, now)
+            estimate = tracker.at(now)
+        result = pursuer.tick(sensed, estimate)
         seconds.append(clock() - t0)
-        ticks.append(trace_tick(k, sensed, result.position, result.status, result.moved))
+        ticks.append(trace_tick(k, sensed, result.position, result.status, result.moved,
+                                result.aim if result.aim is not None else sensed,
+                                result.aim_kind))
         if result.status in VERDICTS:
             outcome = Outcome.of(result.status)
             break
+        motion.set_chaser(result.position)
         motion.step()
     trace = make_trace(config.method, config.chaser_step, getattr(motion, 'max_step', 0.0),
                        config.capture_radius, robot_radius, outcome.value, ticks)

@@ -12,7 +12,13 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Target motion models: the paper's random walk (eqs. 1-2), a static target, waypoints."""
+"""
+Target motion models: the paper's random walk (eqs. 1-2), a static target, waypoints.
+
+The motions of issue 12 (constant velocity, correlated walk, patrol, evader) are in
+``chase_planner.core.motions``, whose ``make_motion`` builds every motion by name (this
+module's builds the first three).
+"""
 
 from abc import ABC, abstractmethod
 import logging
@@ -109,6 +115,9 @@ class Motion(ABC):
         """Replace the obstacles the target avoids."""
         self.world = world
 
+    def set_chaser(self, chaser: Optional[Point]) -> None:
+        """Tell the target where the chaser is (only an evader uses it)."""
+
     @abstractmethod
     def step(self) -> Point:
         """Move one tick and return the new position."""
@@ -194,7 +203,9 @@ class Waypoints(Motion):
         return pos
 
 
-MOTIONS = ('random_walk', 'static', 'waypoints')
+MOTIONS = ('random_walk', 'static', 'waypoints',
+           # issue 12: targets that move with purpose (core/motions.py)
+           'constant_velocity', 'correlated_walk', 'patrol', 'evader')
 
 
 def make_motion(kind: str, start: Point, max_step: float = 0.0, world: Optional[World] = None,
@@ -207,4 +218,7 @@ def make_motion(kind: str, start: Point, max_step: float = 0.0, world: Optional[
         return Static(start, world, bounds)
     if kind == 'waypoints':
         return Waypoints(start, max_step, waypoints, world, bounds)
+    if kind in MOTIONS:
+        raise ValueError(f'target motion {kind!r} is built by '
+                         'chase_planner.core.motions.make_motion')
     raise ValueError(f'unknown target motion {kind!r}; choose one of {", ".join(MOTIONS)}')

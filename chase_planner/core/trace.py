@@ -23,7 +23,7 @@ places that build one (``chase sim``, a bag's run, the benchmarks), and ``TRACE_
 
 from typing import Any, Iterable, List, Optional, Sequence, TypedDict
 
-__all__ = ['make_trace', 'TICK_KEYS', 'Trace', 'trace_tick', 'TRACE_KEYS', 'TraceTick']
+__all__ = ['AimTick', 'make_trace', 'TICK_KEYS', 'Trace', 'trace_tick', 'TRACE_KEYS', 'TraceTick']
 
 
 class TraceTick(TypedDict):
@@ -40,6 +40,18 @@ class TraceTick(TypedDict):
     chaser: List[float]
     state: str
     moved: List[List[float]]
+
+
+class AimTick(TraceTick, total=False):
+    """
+    A tick of a ``chase sim`` trace: also ``aim``, the point planned towards, and ``aim_kind``.
+
+    ``aim_kind`` is ``target``, ``lead``, ``horizon`` or ``closest`` (docs/design.md section
+    13); both keys are optional in a trace (issue 12: a bag's run has none).
+    """
+
+    aim: List[float]
+    aim_kind: str
 
 
 class Trace(TypedDict):
@@ -63,10 +75,14 @@ def _pt(p: Sequence[Any]) -> List[float]:
 
 
 def trace_tick(tick: int, target: Sequence[float], chaser: Sequence[float], state: str,
-               moved: Iterable[Sequence[float]]) -> TraceTick:
-    """Return one tick of a trace (positions as lists of two floats)."""
-    return TraceTick(tick=int(tick), target=_pt(target), chaser=_pt(chaser), state=str(state),
-                     moved=[_pt(p) for p in moved])
+               moved: Iterable[Sequence[float]], aim: Optional[Sequence[float]] = None,
+               aim_kind: Optional[str] = None) -> TraceTick:
+    """Return one tick of a trace (positions as lists of two floats); ``aim`` when given."""
+    out = TraceTick(tick=int(tick), target=_pt(target), chaser=_pt(chaser), state=str(state),
+                    moved=[_pt(p) for p in moved])
+    if aim is not None:
+        out = AimTick(**out, aim=_pt(aim), aim_kind=str(aim_kind or 'target'))
+    return out
 
 
 def make_trace(method: str, chaser_step: Optional[float], target_step: Optional[float],

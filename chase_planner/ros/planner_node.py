@@ -26,6 +26,7 @@ import sys
 import time
 from typing import Any, Dict, List, Optional, Tuple
 
+from chase_planner.core.estimate import Tracker
 from chase_planner.core.geometry import Point
 from chase_planner.core.obstacles import ObstacleStore
 from chase_planner.core.params import chaser_defaults, PLANNER_SPECS, PlannerParams
@@ -33,6 +34,7 @@ from chase_planner.core.pursuit import Pursuer, Status, TickResult
 from chase_planner.core.world import World
 from chase_planner.io.maps import MapData
 from chase_planner.ros import conversions as conv
+from chase_planner.ros import estimate_msgs
 from chase_planner.ros import qos
 from chase_planner.ros.params import load_map_param, ParamError, ParameterSet
 from chase_planner.ros.params_topic import make_params_publisher
@@ -40,7 +42,7 @@ from chase_planner.ros.spin import spin_node
 from chase_planner.ros.world_builder import WorldBuilder
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import PolygonInstanceStamped, PoseStamped
-from nav_msgs.msg import Path
+from nav_msgs.msg import Odometry, Path
 from rclpy.node import Node
 from rclpy.time import Time
 from std_msgs.msg import String
@@ -108,6 +110,11 @@ class PlannerNode(Node):
         self._world_shown = -1
         self._chaser_trail: deque = deque([self._pursuer.position], maxlen=TRAIL_LENGTH)
         self._target_trail: deque = deque(maxlen=TRAIL_LENGTH)
+        # issue 12: the target filter; its estimate is published, and aimed at with lead
+        self._tracker = Tracker(p.measurement_noise, p.process_noise, p.gate, p.target_timeout)
+        self._estimate_pub = self.create_publisher(Odometry, 'target/estimate',
+                                                   qos.ESTIMATE_QOS)
+        self._predicted_pub = self.create_publisher(Path, 'target/predicted', qos.PREDICTED_QOS)
 
         self._cmd_msg = PoseStamped()
         self._path_writer = conv.PathWriter()
@@ -192,6 +199,8 @@ class PlannerNode(Node):
             self._builder.set_radius(new.robot_radius)
         if new.config != self._pursuer.config:
             self._pursuer.set_config(new.config)
+        self._tracker.configure(new.measurement_noise, new.process_noise, new.gate,
+                                new.target_timeout)
         if new.tick_rate != old.tick_rate:
             self.destroy_timer(self._tick_timer)
             self._tick_timer = self.create_timer(1.0 / new.tick_rate, self._on_tick)
@@ -213,6 +222,7 @@ class PlannerNode(Node):
             return
         self._target = point
         self._target_time = self.get_clock().now()
+        self._tracker.observe(point, self._target_time.nanoseconds * 1e-9)
 
     def _on_chaser_pose(self, msg: PoseStamped) -> None:
         try:
@@ -285,7 +295,10 @@ class PlannerNode(Node):
             if self._feedback is not None:
                 feedback, self._feedback = self._feedback, None
                 self._pursuer.set_position(feedback)
-            self._publish(self._pursuer.tick(self._fresh_target(now)), stamp)
+            target = self._fresh_target(now)
+            estimate = self._tracker.at(now.nanoseconds * 1e-9) if target is not None else None
+            self._publish(self._pursuer.tick(target, estimate), stamp)
+            self._publish_estimate(estimate, stamp)
         except Exception as exc:  # noqa: B902  (a failing tick must not stop the node)
             self._counts['tick_errors'] += 1
             self.get_logger().error(f'tick failed, holding position: {exc!r}',
@@ -319,6 +332,16 @@ class PlannerNode(Node):
                                      or self._target_trail[-1] != r.target):
             self._target_trail.append(r.target)
         self._publish_markers(r, stamp)
+
+    def _publish_estimate(self, estimate, stamp) -> None:
+        """Publish the target filter's estimate and predicted track (issue 12)."""
+        if estimate is None:
+            return
+        frame = self.params.frame_id
+        self._estimate_pub.publish(estimate_msgs.odometry_msg(estimate, frame, stamp))
+        if self._predicted_pub.get_subscription_count() > 0:
+            self._predicted_pub.publish(estimate_msgs.predicted_path_msg(
+                estimate, self.params.intercept_horizon, frame, stamp))
 
     def _set_status(self, word: str) -> None:
         if word != self._status:
@@ -362,6 +385,12 @@ class PlannerNode(Node):
             'no_path': 'no_path' in flags,
             'obstacles': len(self._world.obstacles),
             'chaser_step': self.params.chaser_step,
+            # issue 12: which aim the last tick used, and the target filter's refusals
+            'intercept': self.params.intercept,
+            'aim_kind': r.aim_kind if r is not None else 'target',
+            'aim': (f'{r.aim[0]:.3f},{r.aim[1]:.3f}' if r is not None and r.aim is not None
+                    else ''),
+            'target_gated': self._tracker.gated,
         }
         values.update(self._counts)
         if times:

@@ -63,6 +63,9 @@ CMD_QOS = _profile(10)
 PATH_QOS = _profile(10)
 DIAGNOSTICS_QOS = _profile(10)
 MARKERS_QOS = _profile(10)
+#: issue 12: ``target/estimate`` and ``target/predicted`` (the planner publishes them)
+ESTIMATE_QOS = _profile(10)
+PREDICTED_QOS = _profile(10)
 
 #: offered profile of every topic, by relative name (for recorders and tools)
 TOPIC_QOS: Dict[str, QoSProfile] = {
@@ -74,4 +77,6 @@ TOPIC_QOS: Dict[str, QoSProfile] = {
     'chase/status': STATUS_QOS,
     'diagnostics': DIAGNOSTICS_QOS,
     'chase/markers': MARKERS_QOS,
+    'target/estimate': ESTIMATE_QOS,
+    'target/predicted': PREDICTED_QOS,
 }

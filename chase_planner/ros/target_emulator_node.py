@@ -20,17 +20,19 @@ default start and bounds (explicit parameters win); a map without one bounds the
 extent plus a margin. The target avoids the obstacles of ``map_file`` and
 of the ``obstacles`` topic, stays inside ``bounds`` and, with ``stop_on_capture``, stands still
 while ``chase/status`` says CAPTURED (it keeps publishing its pose so the planner does not lose
-it).
+it). With ``motion: evader`` it subscribes to ``chaser/cmd_pose`` (the planner's command, where
+the chaser will be) and flees from the latest one (docs/design.md section 13).
 """
 
 import sys
 from typing import Any, Dict, List, Optional
 
 from chase_planner.core.geometry import Point
+from chase_planner.core.motions import make_motion, square_circuit
 from chase_planner.core.obstacles import ObstacleStore
-from chase_planner.core.params import EMULATOR_SPECS, EmulatorParams, target_defaults
+from chase_planner.core.params import EMULATOR_SPECS, EmulatorParams, spec_of, target_defaults
 from chase_planner.core.status import Status
-from chase_planner.core.target import make_motion, Motion
+from chase_planner.core.target import Motion
 from chase_planner.core.world import World
 from chase_planner.io.maps import MapData
 from chase_planner.ros import conversions as conv
@@ -66,7 +68,7 @@ class TargetEmulatorNode(Node):
                 self._motion: Motion = make_motion(
                     p.motion, start=p.start, max_step=p.max_step,
                     world=World(self._store.polygons()), bounds=p.bounds, seed=p.seed,
-                    waypoints=p.waypoint_list)
+                    waypoints=self._waypoints(p))
             except ValueError as exc:
                 raise ParamError(f'target motion {p.motion!r} from {p.start}: {exc}') from None
         except BaseException:
@@ -83,6 +85,10 @@ class TargetEmulatorNode(Node):
         self.create_subscription(PolygonInstanceStamped, 'obstacles', self._on_obstacle,
                                  qos.obstacles_qos())
         self.create_subscription(String, 'chase/status', self._on_status, qos.STATUS_QOS)
+        self.rejected_chaser_poses = 0
+        if p.motion == 'evader':      # issue 12: the evader flees from the chaser's command
+            self.create_subscription(PoseStamped, 'chaser/cmd_pose', self._on_chaser,
+                                     qos.CMD_QOS)
         self._timer = self.create_timer(1.0 / p.rate, self._on_tick)
         self.get_logger().info(
             f'moving the target ({p.motion}) from {p.start} at {p.rate:g} Hz, step <= '
@@ -148,6 +154,21 @@ class TargetEmulatorNode(Node):
             return
         if note:
             self.get_logger().warning(note)
+
+    @staticmethod
+    def _waypoints(p: EmulatorParams) -> List[Point]:
+        """Return the waypoints; a patrol with the default ones takes the square circuit."""
+        if p.motion == 'patrol' and p.waypoints == spec_of(EMULATOR_SPECS, 'waypoints').default:
+            return list(square_circuit(p.start, p.bounds, p.seed))
+        return p.waypoint_list
+
+    def _on_chaser(self, msg: PoseStamped) -> None:
+        try:
+            self._motion.set_chaser(conv.point_from_pose(msg, self.params.frame_id,
+                                                         'chaser command'))
+        except conv.BadInput as exc:
+            self.rejected_chaser_poses += 1
+            self.get_logger().warning(str(exc), throttle_duration_sec=1.0)
 
     def _on_status(self, msg: String) -> None:
         self._captured = msg.data == Status.CAPTURED

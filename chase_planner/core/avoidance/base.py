@@ -73,6 +73,14 @@ class Avoider(ABC):
     def reset(self) -> None:
         """Forget the method's state (obstacles changed, or the chaser was moved)."""
 
+    def path_length(self, a: Point, b: Point) -> Optional[float]:
+        """
+        Return the method's estimate of the free path length from ``a`` to ``b`` (issue 12).
+
+        None: the method has none (intercept lead then uses the straight line).
+        """
+        return None
+
 
 def hold(position: Point, status: Status) -> Step:
     """Return a step that stays where it is."""

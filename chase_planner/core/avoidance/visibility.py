@@ -393,5 +393,10 @@ class Visibility(Avoider):
         _LOG.warning('visibility: no verified step from %s', position)
         return hold(position, UNREACHABLE)
 
+    def path_length(self, a: Point, b: Point) -> Optional[float]:
+        """Return the geodesic distance on the visibility graph (intercept lead, issue 12)."""
+        path = shortest_path(self.world, a, b, verify=0)
+        return None if path is None else polyline_length(path)
+
 
 __all__ = ['DEEP', 'shortest_length', 'shortest_path', 'Visibility', 'VisibilityGraph']

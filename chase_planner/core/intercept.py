@@ -1,0 +1,169 @@
+# Copyright 2026 chase_planner developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Interception: where to aim so as to meet a target that keeps its velocity (design.md sec. 13).
+
+:func:`lead_time` is the closed form in free space: the earliest t in [0, horizon] with
+|T + V t - C| <= s t, a quadratic in t. Around obstacles :func:`lead_aim` iterates it with the
+path length the method can estimate (visibility's geodesic distance; the straight line for the
+others): t <- L(C, T + V t) / s, starting from the free-space time, which is a lower bound.
+A time beyond the horizon is clamped to it; no solution (a faster target running away) aims at
+the predicted point of closest approach to the chaser. The aim is never inside an obstacle: a
+predicted point inside one is replaced by the nearest boundary point facing the chaser (the
+world's rule 4b helper), and one the chaser cannot reach at all (another free region) by the
+target itself. Pure functions; the caller passes the estimate and the chaser speed.
+"""
+
+from dataclasses import dataclass
+import math
+from typing import Callable, Optional, Tuple
+
+from chase_planner.core.geometry import Point
+from chase_planner.core.world import World
+
+__all__ = ['Aim', 'AIM_KINDS', 'closest_approach_time', 'lead_aim', 'lead_time']
+
+#: the words of ``aim_kind``: the sensed target (intercept none, or no estimate yet), the
+#: intercept point, the horizon-clamped prediction, the closest approach (no intercept)
+AIM_KINDS = ('target', 'lead', 'horizon', 'closest')
+#: fixed-point iterations of the path-length refinement
+ITERATIONS = 6
+#: the refinement stops when the time changes by less than this, s
+TIME_TOL = 1e-3
+
+PathLength = Callable[[Point, Point], Optional[float]]
+
+
+def lead_time(chaser: Tuple[float, float], speed: float, target: Tuple[float, float],
+              velocity: Tuple[float, float], horizon: float) -> Optional[float]:
+    """
+    Return the earliest t in [0, horizon] with |target + velocity t - chaser| <= speed t.
+
+    With d = target - chaser, f(t) = |d + v t|^2 - s^2 t^2 = a t^2 + b t + c where
+    a = |v|^2 - s^2, b = 2 d.v, c = |d|^2; the answer is the smallest t >= 0 with f(t) <= 0.
+
+    :param chaser: the chaser position, m.
+    :param speed: the chaser speed, m/s (>= 0).
+    :param target: the target position now, m.
+    :param velocity: the target velocity, m/s.
+    :param horizon: the latest time considered, s.
+    :return: the time, s, or None when the chaser cannot meet the target within the horizon.
+    """
+    dx, dy = target[0] - chaser[0], target[1] - chaser[1]
+    vx, vy = velocity
+    c = dx * dx + dy * dy
+    if c == 0.0:
+        return 0.0
+    a = vx * vx + vy * vy - speed * speed
+    b = 2.0 * (dx * vx + dy * vy)
+    t: Optional[float] = None
+    scale = max(vx * vx + vy * vy, speed * speed, 1e-300)
+    if abs(a) <= 1e-12 * scale:           # equal speeds: f is linear
+        if b < 0.0:
+            t = -c / b
+    else:
+        disc = b * b - 4.0 * a * c
+        if disc >= 0.0:
+            root = math.sqrt(disc)
+            q = -0.5 * (b + math.copysign(root, b))   # the stable pair of roots
+            roots = sorted(r for r in ((q / a) if a else math.inf, (c / q) if q else math.inf)
+                           if math.isfinite(r))
+            if a < 0.0:                   # slower target: f <= 0 beyond the positive root
+                t = next((r for r in roots if r >= 0.0), None)
+            else:                         # faster target: f <= 0 between the roots
+                t = roots[0] if roots and roots[0] >= 0.0 else None
+    if t is None or not t <= horizon:
+        return None
+    return max(t, 0.0)
+
+
+def closest_approach_time(chaser: Tuple[float, float], target: Tuple[float, float],
+                          velocity: Tuple[float, float], horizon: float) -> float:
+    """Return the t in [0, horizon] at which target + velocity t comes nearest the chaser."""
+    dx, dy = target[0] - chaser[0], target[1] - chaser[1]
+    vv = velocity[0] ** 2 + velocity[1] ** 2
+    if vv == 0.0:
+        return 0.0
+    return min(max(-(dx * velocity[0] + dy * velocity[1]) / vv, 0.0), horizon)
+
+
+@dataclass(frozen=True)
+class Aim:
+    """
+    Where a tick plans towards.
+
+    :param point: the aim, outside every obstacle interior.
+    :param kind: one of :data:`AIM_KINDS`.
+    :param time: the time ahead the aim is predicted for, s (0 for the target itself).
+    """
+
+    point: Point
+    kind: str
+    time: float = 0.0
+
+
+def _at(target: Point, velocity: Point, t: float) -> Point:
+    return (target[0] + velocity[0] * t, target[1] + velocity[1] * t)
+
+
+def lead_aim(world: World, chaser: Point, speed: float, target: Point, velocity: Point,
+             horizon: float, path_length: Optional[PathLength] = None) -> Aim:
+    """
+    Return the aim of intercept ``lead``: the earliest reachable predicted target position.
+
+    :param world: the obstacles (inflated, as the chaser sees them).
+    :param chaser: the chaser position (free).
+    :param speed: the chaser speed, m/s (> 0).
+    :param target: the estimated target position now.
+    :param velocity: its estimated velocity, m/s.
+    :param horizon: the furthest time ahead, s.
+    :param path_length: the method's estimate of the free path length between two free
+        points (None, or a function returning None: the straight line).
+    """
+    t = lead_time(chaser, speed, target, velocity, horizon)
+    if t is None:
+        unclamped = lead_time(chaser, speed, target, velocity, math.inf)
+        if unclamped is None:
+            t, kind = closest_approach_time(chaser, target, velocity, horizon), 'closest'
+        else:
+            t, kind = horizon, 'horizon'
+    else:
+        kind = 'lead'
+    if kind == 'lead' and path_length is not None and not world.empty and speed > 0.0:
+        for _ in range(ITERATIONS):
+            p = _free(world, chaser, _at(target, velocity, t))
+            length = path_length(chaser, p)
+            if length is None or not math.isfinite(length):
+                break
+            nxt = length / speed
+            if nxt > horizon:
+                t, kind = horizon, 'horizon'
+                break
+            if abs(nxt - t) < TIME_TOL:
+                t = max(t, nxt)
+                break
+            t = max(t, nxt)
+    p = _free(world, chaser, _at(target, velocity, t))
+    if not world.empty and not world.same_region(chaser, p):
+        return Aim(_free(world, chaser, target), 'target', 0.0)
+    return Aim(p, kind, t)
+
+
+def _free(world: World, chaser: Point, p: Point) -> Point:
+    """Return ``p``, or the boundary point nearest it facing the chaser when it is inside."""
+    if world.empty:
+        return p
+    i = world.obstacle_at(p)
+    return p if i is None else world.nearest_boundary_point_from(i, p, chaser)

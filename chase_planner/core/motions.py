@@ -1,0 +1,267 @@
+# Copyright 2026 chase_planner developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Targets that move with purpose (docs/design.md section 13): each seeded, bounded, in free space.
+
+* :class:`ConstantVelocity`: straight at ``max_step`` per tick, turning to a new random heading
+  now and then (probability :data:`TURN_PROBABILITY` per tick) and whenever the step is blocked.
+* :class:`CorrelatedWalk`: the heading drifts by a normal angle (:data:`HEADING_SIGMA`) each
+  tick, at ``max_step``; a blocked step draws a new heading.
+* :class:`Patrol`: a closed circuit of waypoints, each leg the shortest free path between its
+  ends (the visibility graph of the target's world), walked at ``max_step`` per tick, cycling.
+  Without waypoints the circuit is a square of side :data:`PATROL_SIDE` with one corner at the
+  start, turned by a seeded angle and kept inside the bounds.
+* :class:`Evader`: each tick the step of length up to ``max_step`` (of :data:`EVADER_HEADINGS`
+  headings, seeded offset, or standing still) that is farthest from the chaser, measured
+  along the free path (the straight line where the chaser sees the point, else the visibility
+  graph's geodesic distance): the man of the lion-and-man game, who keeps a pillar between
+  himself and the lion. The chaser's position is passed in (:meth:`Evader.set_chaser`).
+
+A step is taken only when it ends inside the bounds, outside every obstacle interior, and its
+segment is free (:meth:`~chase_planner.core.target.Motion.allowed`, ``World.segment_free``);
+otherwise the target draws again, at most ``max_tries`` times, then stays.
+"""
+
+import logging
+import math
+from typing import List, Optional, Sequence, Tuple
+
+from chase_planner.core import target
+from chase_planner.core.avoidance.visibility import shortest_path
+from chase_planner.core.geometry import checked_point, dist, Point, step_towards
+from chase_planner.core.target import Motion, MOTIONS
+from chase_planner.core.world import World
+import numpy as np
+
+__all__ = ['ConstantVelocity', 'CorrelatedWalk', 'Evader', 'make_motion', 'MOTIONS', 'Patrol',
+           'square_circuit']
+
+_LOG = logging.getLogger(__name__)
+
+#: constant_velocity: the chance per tick of turning to a new random heading
+TURN_PROBABILITY = 0.02
+#: correlated_walk: standard deviation of the heading's change per tick, rad
+HEADING_SIGMA = 0.3
+#: patrol without waypoints: the side of the square circuit, m
+PATROL_SIDE = 12.0
+#: evader: the headings tried each tick
+EVADER_HEADINGS = 16
+
+
+def _check_step(max_step: float) -> float:
+    if not (math.isfinite(max_step) and max_step >= 0):
+        raise ValueError(f'max_step must be finite and >= 0, got {max_step!r}')
+    return float(max_step)
+
+
+class _Heading(Motion):
+    """A target that goes at ``max_step`` along a heading it changes by its own rule."""
+
+    def __init__(self, start: Point, max_step: float, world: Optional[World] = None,
+                 bounds: Optional[Sequence[float]] = None, seed: int = 0,
+                 max_tries: int = 100) -> None:
+        super().__init__(start, world, bounds)
+        self.max_step = _check_step(max_step)
+        self.max_tries = int(max_tries)
+        self.rng = np.random.default_rng(seed)
+        self.heading = float(self.rng.uniform(0.0, 2.0 * math.pi))
+
+    def _turn(self) -> None:
+        """Change the heading before the step (the subclass's rule)."""
+
+    def _try(self, heading: float) -> Optional[Point]:
+        x, y = self._position
+        nxt = (x + self.max_step * math.cos(heading), y + self.max_step * math.sin(heading))
+        if self.allowed(nxt) and self.world.segment_free(self._position, nxt):
+            return nxt
+        return None
+
+    def step(self) -> Point:
+        """Turn by the rule, step; a blocked step draws new headings."""
+        self._turn()
+        nxt = self._try(self.heading)
+        tries = 0
+        while nxt is None and tries < self.max_tries:
+            tries += 1
+            self.heading = float(self.rng.uniform(0.0, 2.0 * math.pi))
+            nxt = self._try(self.heading)
+        if nxt is None:
+            _LOG.debug('%s: no allowed step, target stays', type(self).__name__)
+            return self._position
+        self._position = nxt
+        return nxt
+
+
+class ConstantVelocity(_Heading):
+    """Straight at ``max_step`` per tick; a new random heading now and then, or when blocked."""
+
+    def _turn(self) -> None:
+        if self.rng.uniform() < TURN_PROBABILITY:
+            self.heading = float(self.rng.uniform(0.0, 2.0 * math.pi))
+
+
+class CorrelatedWalk(_Heading):
+    """At ``max_step`` per tick, the heading drifting by N(0, HEADING_SIGMA) each tick."""
+
+    def _turn(self) -> None:
+        self.heading = float(self.heading + self.rng.normal(0.0, HEADING_SIGMA))
+
+
+def square_circuit(start: Point, bounds: Optional[Sequence[float]] = None,
+                   seed: int = 0) -> Tuple[Point, ...]:
+    """
+    Return the default patrol: a square of side PATROL_SIDE, one corner at ``start``.
+
+    The square is turned by a seeded angle and its corners are clamped into the bounds.
+    """
+    x, y = start
+    turn = float(np.random.default_rng(seed).uniform(0.0, 2.0 * math.pi))
+    co, si = math.cos(turn), math.sin(turn)
+    out: List[Point] = []
+    for u, v in ((0.0, 0.0), (PATROL_SIDE, 0.0), (PATROL_SIDE, PATROL_SIDE),
+                 (0.0, PATROL_SIDE)):
+        px, py = x + co * u - si * v, y + si * u + co * v
+        if bounds is not None:
+            px, py = min(max(px, bounds[0]), bounds[2]), min(max(py, bounds[1]), bounds[3])
+        out.append((px, py))
+    return tuple(out)
+
+
+class Patrol(Motion):
+    """
+    A closed circuit of waypoints, each leg the shortest free path, at ``max_step`` per tick.
+
+    A waypoint inside an obstacle is moved to the nearest boundary point; one the target cannot
+    reach (another free region) is left out.
+    """
+
+    def __init__(self, start: Point, max_step: float, waypoints: Sequence[Point] = (),
+                 world: Optional[World] = None, bounds: Optional[Sequence[float]] = None,
+                 seed: int = 0) -> None:
+        super().__init__(start, world, bounds)
+        self.max_step = _check_step(max_step)
+        self.seed = int(seed)
+        pts = [checked_point(p, f'waypoint {k}') for k, p in enumerate(waypoints)]
+        self.waypoints = tuple(pts) if pts else square_circuit(self._position, self.bounds, seed)
+        self._route = self._circuit()
+        self._leg = 0                   # the route's segment the target is on
+        self._along = 0.0               # metres along it
+
+    def _free_point(self, p: Point) -> Point:
+        i = self.world.obstacle_at(p)
+        return p if i is None else self.world.nearest_boundary_point(i, p)
+
+    def _circuit(self) -> Tuple[Point, ...]:
+        here = self._free_point(self._position)
+        stops = [self._free_point(p) for p in self.waypoints] + [here]
+        route: List[Point] = [here]
+        for goal in stops:
+            if dist(route[-1], goal) == 0.0:
+                continue
+            leg = shortest_path(self.world, route[-1], goal, verify=-1)
+            if leg is None:
+                _LOG.warning('patrol: waypoint %s cannot be reached, left out', goal)
+                continue
+            route.extend(leg[1:])
+        return tuple(route)
+
+    def step(self) -> Point:
+        """Move ``max_step`` along the circuit."""
+        route = self._route
+        if len(route) < 2:
+            return self._position
+        left = self.max_step
+        pos = self._position
+        for _ in range(4 * len(route)):
+            a, b = route[self._leg], route[self._leg + 1]
+            rest = dist(a, b) - self._along
+            if rest > left:
+                self._along += left
+                pos = step_towards(a, b, self._along)
+                break
+            pos, left = b, left - rest
+            self._leg, self._along = (self._leg + 1) % (len(route) - 1), 0.0
+            if left <= 0.0:
+                break
+        self._position = pos
+        return pos
+
+
+class Evader(Motion):
+    """
+    Flee from the chaser at up to ``max_step`` per tick, through free space.
+
+    Of the steps along :data:`EVADER_HEADINGS` headings (offset by a seeded angle each tick)
+    and standing still, the one whose end is farthest from the chaser along the free path.
+    Without a chaser position it stands still.
+    """
+
+    def __init__(self, start: Point, max_step: float, world: Optional[World] = None,
+                 bounds: Optional[Sequence[float]] = None, seed: int = 0) -> None:
+        super().__init__(start, world, bounds)
+        self.max_step = _check_step(max_step)
+        self.rng = np.random.default_rng(seed)
+        self.chaser: Optional[Point] = None
+
+    def set_chaser(self, chaser: Optional[Point]) -> None:
+        """Tell the evader where the chaser is."""
+        self.chaser = None if chaser is None else checked_point(chaser, 'chaser position')
+
+    def _distance(self, p: Point) -> float:
+        c = self.chaser
+        assert c is not None
+        if self.world.empty or self.world.segment_free(c, p):
+            return dist(c, p)
+        if self.world.obstacle_at(c) is not None:
+            return dist(c, p)
+        path = shortest_path(self.world, c, p, verify=0)
+        return math.inf if path is None else sum(dist(a, b) for a, b in zip(path, path[1:]))
+
+    def step(self) -> Point:
+        """Take the allowed step that ends farthest from the chaser (or stay)."""
+        offset = float(self.rng.uniform(0.0, 2.0 * math.pi))
+        if self.chaser is None or self.max_step == 0.0:
+            return self._position
+        best, best_d = self._position, self._distance(self._position)
+        x, y = self._position
+        for k in range(EVADER_HEADINGS):
+            a = offset + 2.0 * math.pi * k / EVADER_HEADINGS
+            nxt = (x + self.max_step * math.cos(a), y + self.max_step * math.sin(a))
+            if not (self.allowed(nxt) and self.world.segment_free(self._position, nxt)):
+                continue
+            d = self._distance(nxt)
+            if d > best_d:
+                best, best_d = nxt, d
+        self._position = best
+        return best
+
+
+def make_motion(kind: str, start: Point, max_step: float = 0.0, world: Optional[World] = None,
+                bounds: Optional[Sequence[float]] = None, seed: int = 0,
+                waypoints: Sequence[Point] = ()) -> Motion:
+    """
+    Build any motion model by name (one of ``MOTIONS``).
+
+    ``waypoints`` is for ``waypoints`` and ``patrol`` (empty: patrol's square circuit).
+    """
+    if kind == 'constant_velocity':
+        return ConstantVelocity(start, max_step, world, bounds, seed)
+    if kind == 'correlated_walk':
+        return CorrelatedWalk(start, max_step, world, bounds, seed)
+    if kind == 'patrol':
+        return Patrol(start, max_step, waypoints, world, bounds, seed)
+    if kind == 'evader':
+        return Evader(start, max_step, world, bounds, seed)
+    return target.make_motion(kind, start, max_step, world, bounds, seed, waypoints)
