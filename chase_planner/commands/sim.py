@@ -22,7 +22,7 @@ from typing import List, Optional, Tuple
 
 from chase_planner.core import params
 from chase_planner.core.geometry import checked_point
-from chase_planner.core.motions import make_motion, MOTIONS, square_circuit
+from chase_planner.core.motions import make_motion, MOTIONS
 from chase_planner.core.params import PlannerConfig, Spec
 from chase_planner.core.sim import run_sim, SimResult
 from chase_planner.core.world import World
@@ -163,9 +163,7 @@ def build(args: argparse.Namespace) -> Tuple[World, PlannerConfig, Tuple[float, 
         world = World(polys, robot_radius=args.robot_radius)
         raw = world if args.robot_radius == 0.0 else World(polys)
         config = config_of(args)
-        waypoints = getattr(args, 'waypoints', None) or (
-            square_circuit(target, bounds, args.seed)
-            if args.target_motion in ('waypoints', 'patrol') else ())
+        waypoints = getattr(args, 'waypoints', None) or ()
         motion = make_motion(args.target_motion, target, target_step_of(args), raw, bounds,
                              args.seed, waypoints)
         i = world.obstacle_at(chaser)

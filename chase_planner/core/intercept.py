@@ -23,21 +23,28 @@ A time beyond the horizon is clamped to it; no solution (a faster target running
 the predicted point of closest approach to the chaser. The aim is never inside an obstacle: a
 predicted point inside one is replaced by the nearest boundary point facing the chaser (the
 world's rule 4b helper), and one the chaser cannot reach at all (another free region) by the
-target itself. Pure functions; the caller passes the estimate and the chaser speed.
+target itself. Lead aims ahead only at a target whose estimated velocity is significantly
+non-zero (:func:`is_moving`); otherwise at the target itself. Pure functions; the caller passes
+the estimate and the chaser speed.
 """
 
 from dataclasses import dataclass
 import math
-from typing import Callable, Optional, Tuple
+from typing import Callable, Optional, Sequence, Tuple
 
 from chase_planner.core.geometry import Point
 from chase_planner.core.world import World
 
-__all__ = ['Aim', 'AIM_KINDS', 'closest_approach_time', 'lead_aim', 'lead_time']
+__all__ = ['Aim', 'AIM_KINDS', 'closest_approach_time', 'is_moving', 'lead_aim', 'lead_time',
+           'MOVING_CHI2']
 
 #: the words of ``aim_kind``: the sensed target (intercept none, or no estimate yet), the
 #: intercept point, the horizon-clamped prediction, the closest approach (no intercept)
 AIM_KINDS = ('target', 'lead', 'horizon', 'closest')
+#: lead aims ahead only when the estimated velocity differs from zero by more than this
+#: squared Mahalanobis distance (chi-square, 2 dof, 99.9 %): a target that does not
+#: significantly move (the paper's drift-free random walk) is aimed at where it is
+MOVING_CHI2 = 13.8
 #: fixed-point iterations of the path-length refinement
 ITERATIONS = 6
 #: the refinement stops when the time changes by less than this, s
@@ -87,6 +94,21 @@ def lead_time(chaser: Tuple[float, float], speed: float, target: Tuple[float, fl
     if t is None or not t <= horizon:
         return None
     return max(t, 0.0)
+
+
+def is_moving(velocity: Tuple[float, float], cov: Sequence[Sequence[float]],
+              threshold: float = MOVING_CHI2) -> bool:
+    """
+    Return True when ``velocity`` differs significantly from zero given its 2x2 covariance.
+
+    The test is v' P^-1 v > ``threshold`` (a singular covariance: any non-zero velocity moves).
+    """
+    (a, b), (c, d) = cov[0][:2], cov[1][:2]
+    vx, vy = velocity
+    det = a * d - b * c
+    if not det > 0.0:
+        return vx != 0.0 or vy != 0.0
+    return (d * vx * vx - (b + c) * vx * vy + a * vy * vy) / det > threshold
 
 
 def closest_approach_time(chaser: Tuple[float, float], target: Tuple[float, float],

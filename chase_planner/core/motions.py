@@ -20,14 +20,16 @@ Targets that move with purpose (docs/design.md section 13): each seeded, bounded
 * :class:`CorrelatedWalk`: the heading drifts by a normal angle (:data:`HEADING_SIGMA`) each
   tick, at ``max_step``; a blocked step draws a new heading.
 * :class:`Patrol`: a closed circuit of waypoints, each leg the shortest free path between its
-  ends (the visibility graph of the target's world), walked at ``max_step`` per tick, cycling.
+  ends (the visibility graph of the target's world), walked at ``max_step`` per tick (a step
+  ends at a corner of the route), cycling.
   Without waypoints the circuit is a square of side :data:`PATROL_SIDE` with one corner at the
   start, turned by a seeded angle and kept inside the bounds.
 * :class:`Evader`: each tick the step of length up to ``max_step`` (of :data:`EVADER_HEADINGS`
-  headings, seeded offset, or standing still) that is farthest from the chaser, measured
+  headings, seeded offset, or standing still) that ends farthest from the chaser, measured
   along the free path (the straight line where the chaser sees the point, else the visibility
-  graph's geodesic distance): the man of the lion-and-man game, who keeps a pillar between
-  himself and the lion. The chaser's position is passed in (:meth:`Evader.set_chaser`).
+  graph's geodesic distance), less :data:`HUG` times its distance from the nearest obstacle:
+  the man of the lion-and-man game, who keeps a pillar between himself and the lion. The
+  chaser's position is passed in (:meth:`Evader.set_chaser`).
 
 A step is taken only when it ends inside the bounds, outside every obstacle interior, and its
 segment is free (:meth:`~chase_planner.core.target.Motion.allowed`, ``World.segment_free``);
@@ -44,6 +46,7 @@ from chase_planner.core.geometry import checked_point, dist, Point, step_towards
 from chase_planner.core.target import Motion, MOTIONS
 from chase_planner.core.world import World
 import numpy as np
+import shapely
 
 __all__ = ['ConstantVelocity', 'CorrelatedWalk', 'Evader', 'make_motion', 'MOTIONS', 'Patrol',
            'square_circuit']
@@ -57,7 +60,11 @@ HEADING_SIGMA = 0.3
 #: patrol without waypoints: the side of the square circuit, m
 PATROL_SIDE = 12.0
 #: evader: the headings tried each tick
-EVADER_HEADINGS = 16
+EVADER_HEADINGS = 24
+#: evader: the weight of its distance from the nearest obstacle (> 1: it hugs obstacles)
+HUG = 1.25
+#: evader: distances from obstacles beyond this count as this, m
+HUG_RANGE = 5.0
 
 
 def _check_step(max_step: float) -> float:
@@ -178,34 +185,43 @@ class Patrol(Motion):
         return tuple(route)
 
     def step(self) -> Point:
-        """Move ``max_step`` along the circuit."""
+        """
+        Move ``max_step`` along the circuit, stopping at a corner of the route.
+
+        Stopping there keeps every step a straight segment of the (free) route.
+        """
         route = self._route
-        if len(route) < 2:
+        if len(route) < 2 or self.max_step == 0.0:
             return self._position
-        left = self.max_step
-        pos = self._position
-        for _ in range(4 * len(route)):
+        for _ in range(len(route)):
             a, b = route[self._leg], route[self._leg + 1]
             rest = dist(a, b) - self._along
-            if rest > left:
-                self._along += left
+            if rest > self.max_step:
+                self._along += self.max_step
                 pos = step_towards(a, b, self._along)
                 break
-            pos, left = b, left - rest
             self._leg, self._along = (self._leg + 1) % (len(route) - 1), 0.0
-            if left <= 0.0:
+            if rest > 0.0:
+                pos = b
                 break
+        else:
+            pos = self._position
         self._position = pos
         return pos
 
 
 class Evader(Motion):
     """
-    Flee from the chaser at up to ``max_step`` per tick, through free space.
+    Flee from the chaser at up to ``max_step`` per tick, through free space, hugging obstacles.
 
     Of the steps along :data:`EVADER_HEADINGS` headings (offset by a seeded angle each tick)
-    and standing still, the one whose end is farthest from the chaser along the free path.
-    Without a chaser position it stands still.
+    and standing still, the one whose end scores best: its distance from the chaser along the
+    free path, less :data:`HUG` times its distance from the nearest obstacle (at most
+    :data:`HUG_RANGE`). With HUG > 1 a step away from an obstacle never pays (the free-path
+    distance grows by at most the step), so the evader keeps an obstacle between itself and
+    the chaser and circles a pillar instead of running into a corner: the man of the
+    lion-and-man game. Without obstacles it runs straight away. Without a chaser position it
+    stands still.
     """
 
     def __init__(self, start: Point, max_step: float, world: Optional[World] = None,
@@ -214,6 +230,8 @@ class Evader(Motion):
         self.max_step = _check_step(max_step)
         self.rng = np.random.default_rng(seed)
         self.chaser: Optional[Point] = None
+        self._edges = None
+        self._edges_of: Optional[World] = None
 
     def set_chaser(self, chaser: Optional[Point]) -> None:
         """Tell the evader where the chaser is."""
@@ -229,24 +247,34 @@ class Evader(Motion):
         path = shortest_path(self.world, c, p, verify=0)
         return math.inf if path is None else sum(dist(a, b) for a, b in zip(path, path[1:]))
 
+    def _clearance(self, p: Point) -> float:
+        if self.world.empty:
+            return 0.0
+        if self._edges_of is not self.world:
+            self._edges = shapely.union_all([g.boundary for g in self.world.obstacles])
+            self._edges_of = self.world
+        return min(float(shapely.distance(self._edges, shapely.Point(p))), HUG_RANGE)
+
+    def _score(self, p: Point) -> float:
+        return self._distance(p) - HUG * self._clearance(p)
+
     def step(self) -> Point:
-        """Take the allowed step that ends farthest from the chaser (or stay)."""
+        """Take the allowed step that scores best (or stay)."""
         offset = float(self.rng.uniform(0.0, 2.0 * math.pi))
         if self.chaser is None or self.max_step == 0.0:
             return self._position
-        best, best_d = self._position, self._distance(self._position)
+        best, best_s = self._position, self._score(self._position)
         x, y = self._position
         for k in range(EVADER_HEADINGS):
             a = offset + 2.0 * math.pi * k / EVADER_HEADINGS
             nxt = (x + self.max_step * math.cos(a), y + self.max_step * math.sin(a))
             if not (self.allowed(nxt) and self.world.segment_free(self._position, nxt)):
                 continue
-            d = self._distance(nxt)
-            if d > best_d:
-                best, best_d = nxt, d
+            score = self._score(nxt)
+            if score > best_s:
+                best, best_s = nxt, score
         self._position = best
         return best
-
 
 def make_motion(kind: str, start: Point, max_step: float = 0.0, world: Optional[World] = None,
                 bounds: Optional[Sequence[float]] = None, seed: int = 0,
@@ -254,7 +282,7 @@ def make_motion(kind: str, start: Point, max_step: float = 0.0, world: Optional[
     """
     Build any motion model by name (one of ``MOTIONS``).
 
-    ``waypoints`` is for ``waypoints`` and ``patrol`` (empty: patrol's square circuit).
+    ``waypoints`` is for ``waypoints`` and ``patrol`` (empty: :func:`square_circuit`).
     """
     if kind == 'constant_velocity':
         return ConstantVelocity(start, max_step, world, bounds, seed)
@@ -264,4 +292,6 @@ def make_motion(kind: str, start: Point, max_step: float = 0.0, world: Optional[
         return Patrol(start, max_step, waypoints, world, bounds, seed)
     if kind == 'evader':
         return Evader(start, max_step, world, bounds, seed)
+    if kind == 'waypoints' and not waypoints:
+        waypoints = square_circuit(start, bounds, seed)
     return target.make_motion(kind, start, max_step, world, bounds, seed, waypoints)

@@ -22,7 +22,7 @@ from chase_planner.core.avoidance import METHODS
 from chase_planner.core.avoidance.base import Step
 from chase_planner.core.estimate import Estimate
 from chase_planner.core.geometry import checked_point, dist, Point, truncate_polyline
-from chase_planner.core.intercept import lead_aim
+from chase_planner.core.intercept import is_moving, lead_aim
 from chase_planner.core.params import Intercept, PlannerConfig
 from chase_planner.core.status import Status
 from chase_planner.core.world import World
@@ -187,7 +187,8 @@ class Pursuer:
         if inside is not None:
             aim, in_obstacle = self._world.nearest_boundary_point_from(inside, t, c), True
         kind = 'target'
-        if estimate is not None and self._config.intercept == Intercept.LEAD.value:
+        if (estimate is not None and self._config.intercept == Intercept.LEAD.value
+                and is_moving(estimate.velocity, estimate.velocity_cov)):
             lead = lead_aim(self._world, c, self._config.chaser_speed, estimate.position,
                             estimate.velocity, self._config.intercept_horizon,
                             self._avoider.path_length)

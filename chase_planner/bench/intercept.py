@@ -1,0 +1,309 @@
+# Copyright 2026 chase_planner developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Interception benchmark (issue 12): ticks to capture and capture rate, intercept none vs lead.
+
+Every method against every target motion on four kinds of world, the same seeds for both
+intercepts: an open field, the paper's Table 1 maps (seed s plays ``table1_{s % 8 + 1}``), random
+worlds of :data:`RANDOM_COUNT` convex obstacles (:func:`~chase_planner.bench.worlds.
+random_scenario`) and a single-pillar world (a 4 m square pillar in a 10 m box, the chaser
+starting on the far side: the lion-and-man set-up). The paper's random walk moves with a = h/2
+(eqs. 1-2), the other motions at :data:`MOVER_RATIO` of the chaser's speed, the evader at
+:data:`EVADER_RATIO`. A run ends at capture, an unreachable verdict or :data:`MAX_TICKS`; a
+run that did not capture counts with the cap in the medians (so the medians never flatter a
+method that loses its target). One job per world and seed runs every combination in it, so a
+world is built once; jobs run on every CPU. The cost per tick is the mean time of
+``Pursuer.tick`` (with lead: the target filter and the aim too) over all runs of a method.
+"""
+
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+import logging
+import math
+import os
+import platform
+import time
+from typing import Any, Dict, List, Optional, Sequence, Tuple
+
+from chase_planner.bench.worlds import random_scenario
+from chase_planner.core.motions import make_motion, MOTIONS
+from chase_planner.core.params import Intercept, Method, PlannerConfig
+from chase_planner.core.sim import run_sim
+from chase_planner.core.target import bounds_around
+from chase_planner.core.world import World
+from chase_planner.io.maps import find_map, load_map
+import numpy as np
+from shapely.geometry import box
+
+__all__ = ['EVADER_RATIO', 'MAX_TICKS', 'MOVER_RATIO', 'run_intercept_bench', 'to_markdown',
+           'WORLDS']
+
+_LOG = logging.getLogger(__name__)
+
+#: the kinds of world, in report order
+WORLDS = ('open', 'table1', 'random', 'pillar')
+WORLD_TITLES = {'open': 'Open field', 'table1': 'Table 1 maps (1-8 obstacles)',
+                'random': 'Random worlds', 'pillar': 'Single pillar'}
+METHODS = tuple(m.value for m in Method)
+INTERCEPTS = tuple(i.value for i in Intercept)
+#: h, m per tick (10 Hz: 5 m/s)
+H = 0.5
+#: speed of constant_velocity, correlated_walk, patrol, waypoints and static, fraction of h
+MOVER_RATIO = 0.5
+#: speed of the evader, fraction of h (the issue's goal)
+EVADER_RATIO = 0.9
+#: obstacles of a random world
+RANDOM_COUNT = 20
+SEEDS_FULL = 30
+SEEDS_QUICK = 2
+MAX_TICKS = 400
+MAX_TICKS_QUICK = 150
+QUICK_METHODS = ('shortest_leap', 'visibility')
+
+
+@dataclass(frozen=True)
+class Job:
+    """One world and seed, run with every method, motion and intercept."""
+
+    world: str
+    seed: int
+    methods: Tuple[str, ...]
+    motions: Tuple[str, ...]
+    max_ticks: int
+
+
+def _scene(kind: str, seed: int):
+    """Return (polygons, chaser, target, bounds) of one world and seed."""
+    rng = np.random.default_rng([12, WORLDS.index(kind), seed])
+    if kind == 'open':
+        a, d = rng.uniform(0.0, 2.0 * math.pi), rng.uniform(10.0, 20.0)
+        return [], (0.0, 0.0), (d * math.cos(a), d * math.sin(a)), (-40.0, -40.0, 40.0, 40.0)
+    if kind == 'table1':
+        md = load_map(find_map(f'table1_{seed % 8 + 1}'))
+        s = md.scenario
+        polys = md.polygons()
+        bounds = s.bounds or bounds_around(polys, [s.chaser, s.target])
+        return polys, s.chaser, s.target, bounds
+    if kind == 'random':
+        sc = random_scenario(RANDOM_COUNT, 'convex', seed)
+        return list(sc.polygons), sc.chaser, sc.target, sc.bounds
+    a = math.pi + rng.uniform(-0.5, 0.5)
+    return [box(-2.0, -2.0, 2.0, 2.0)], (4.0 * math.cos(a), 4.0 * math.sin(a)), (4.0, 0.0), \
+        (-5.0, -5.0, 5.0, 5.0)
+
+
+def _step(motion: str) -> float:
+    if motion == 'random_walk':
+        return 0.5 * H
+    return (EVADER_RATIO if motion == 'evader' else MOVER_RATIO) * H
+
+
+def run_job(job: Job) -> List[Dict[str, Any]]:
+    """Run one world and seed with every method, motion and intercept."""
+    polys, chaser, target, bounds = _scene(job.world, job.seed)
+    world = World(polys)
+    rows = []
+    for method in job.methods:
+        for motion in job.motions:
+            for intercept in INTERCEPTS:
+                m = make_motion(motion, target, _step(motion), world, bounds, job.seed)
+                config = PlannerConfig(method=method, chaser_step=H, intercept=intercept)
+                r = run_sim(world, config, chaser, m, job.max_ticks)
+                rows.append({'world': job.world, 'seed': job.seed, 'method': method,
+                             'motion': motion, 'intercept': intercept, 'outcome': r.outcome,
+                             'ticks': r.ticks, 'tick_s': float(sum(r.tick_seconds)),
+                             'n_ticks': len(r.tick_seconds)})
+    return rows
+
+
+def _median(rows: List[Dict[str, Any]], cap: int) -> float:
+    """Return the median ticks to capture, a run that did not capture counting as ``cap``."""
+    if not rows:
+        return math.nan
+    return float(np.median([r['ticks'] if r['outcome'] == 'captured' else cap for r in rows]))
+
+
+def _rate(rows: List[Dict[str, Any]]) -> float:
+    return sum(r['outcome'] == 'captured' for r in rows) / len(rows) if rows else math.nan
+
+
+def aggregate(rows: List[Dict[str, Any]], cap: int) -> Dict[str, Any]:
+    """Return the medians, capture rates, goals and per-tick costs of the rows."""
+    def pick(**kw):
+        return [r for r in rows if all(r[k] == v for k, v in kw.items())]
+
+    cells: Dict[str, Any] = {}
+    for w in WORLDS:
+        for method in METHODS:
+            for motion in MOTIONS:
+                got = {i: pick(world=w, method=method, motion=motion, intercept=i)
+                       for i in INTERCEPTS}
+                if got['none']:
+                    cells[f'{w}/{method}/{motion}'] = {
+                        i: {'median': _median(got[i], cap), 'rate': _rate(got[i]),
+                            'runs': len(got[i])} for i in INTERCEPTS}
+    pooled: Dict[str, Any] = {}
+    for w in WORLDS:
+        for motion in MOTIONS:
+            got = {i: pick(world=w, motion=motion, intercept=i) for i in INTERCEPTS}
+            if got['none']:
+                pooled[f'{w}/{motion}'] = {i: {'median': _median(got[i], cap),
+                                               'rate': _rate(got[i])} for i in INTERCEPTS}
+    overall = {}
+    for motion in MOTIONS:
+        got = {i: pick(motion=motion, intercept=i) for i in INTERCEPTS}
+        if got['none']:
+            overall[motion] = {i: {'median': _median(got[i], cap), 'rate': _rate(got[i])}
+                               for i in INTERCEPTS}
+    cost = {}
+    for method in METHODS:
+        c = {}
+        for i in INTERCEPTS:
+            got = pick(method=method, intercept=i)
+            n = sum(r['n_ticks'] for r in got)
+            c[i] = 1e6 * sum(r['tick_s'] for r in got) / n if n else math.nan
+        if not math.isnan(c['none']):
+            cost[method] = c
+    return {'cells': cells, 'pooled': pooled, 'overall': overall, 'cost': cost,
+            'goals': _goals(overall, pooled)}
+
+
+def _ratio(d: Optional[Dict[str, Any]]) -> float:
+    if not d or not d['none']['median']:
+        return math.nan
+    return d['lead']['median'] / d['none']['median']
+
+
+def _goals(overall: Dict[str, Any], pooled: Dict[str, Any]) -> List[Dict[str, Any]]:
+    """Return the issue's goals, each with its measured ratio and whether it is met."""
+    out = []
+    for motion in ('constant_velocity', 'patrol'):
+        r = _ratio(overall.get(motion))
+        out.append({'goal': f'{motion}: lead median ticks <= 0.8x none', 'ratio': r,
+                    'met': r <= 0.8})
+    r = _ratio(overall.get('random_walk'))
+    out.append({'goal': 'random_walk: lead median ticks within 5 % of none', 'ratio': r,
+                'met': abs(r - 1.0) <= 0.05})
+    r = _ratio(pooled.get('pillar/evader'))
+    out.append({'goal': f'evader at {EVADER_RATIO:g}x, single pillar: lead <= 0.8x none',
+                'ratio': r, 'met': r <= 0.8})
+    return out
+
+
+#: the motions benchmarked: every one but ``waypoints``, whose legs may cross obstacles (the
+#: waypoints are the user's); ``patrol`` is its free-space form
+BENCH_MOTIONS = tuple(m for m in MOTIONS if m != 'waypoints')
+
+
+def suite(quick: bool, seeds: Optional[int] = None, methods: Optional[Sequence[str]] = None,
+          motions: Optional[Sequence[str]] = None, max_ticks: Optional[int] = None
+          ) -> List[Job]:
+    """Return the jobs: every world x seed (the sizes of ``quick`` unless given)."""
+    n = seeds or (SEEDS_QUICK if quick else SEEDS_FULL)
+    ms = tuple(methods or (QUICK_METHODS if quick else METHODS))
+    mo = tuple(motions or BENCH_MOTIONS)
+    cap = max_ticks or (MAX_TICKS_QUICK if quick else MAX_TICKS)
+    return [Job(w, s, ms, mo, cap) for w in WORLDS for s in range(n)]
+
+
+def _workers() -> int:
+    if hasattr(os, 'sched_getaffinity'):
+        return max(1, len(os.sched_getaffinity(0)))
+    return os.cpu_count() or 1
+
+
+def run_intercept_bench(quick: bool = False, workers: Optional[int] = None,
+                        seeds: Optional[int] = None, methods: Optional[Sequence[str]] = None,
+                        motions: Optional[Sequence[str]] = None,
+                        max_ticks: Optional[int] = None) -> Dict[str, Any]:
+    """
+    Run the interception benchmark.
+
+    :param quick: 2 seeds, two methods (shortest_leap, visibility), 150 ticks at most.
+    :param workers: worker processes (default: the CPUs this process may use).
+    :param seeds: seeds per world (overrides the size of ``quick``), as the other sizes below.
+    :returns: ``{'cells', 'pooled', 'overall', 'cost', 'goals', 'seeds', 'max_ticks', ...}``.
+    """
+    t0 = time.perf_counter()
+    jobs = suite(quick, seeds, methods, motions, max_ticks)
+    n = workers or _workers()
+    rows: List[Dict[str, Any]] = []
+    if n > 1 and len(jobs) > 1:
+        with ProcessPoolExecutor(max_workers=n) as pool:
+            for job, got in zip(jobs, pool.map(run_job, jobs, chunksize=1)):
+                rows.extend(got)
+                if job.seed == 0:
+                    _LOG.info('intercept: %s world started', job.world)
+    else:
+        for job in jobs:
+            rows.extend(run_job(job))
+    cap = jobs[0].max_ticks
+    out = aggregate(rows, cap)
+    out.update(seeds=len({j.seed for j in jobs}), max_ticks=cap, runs=len(rows),
+               methods=list(jobs[0].methods), motions=list(jobs[0].motions),
+               seconds=time.perf_counter() - t0,
+               machine=f'{platform.machine()} {n} worker(s), Python '
+                       f'{platform.python_version()}')
+    return out
+
+
+def _f(v: float, fmt: str = '.0f') -> str:
+    return '-' if v is None or (isinstance(v, float) and math.isnan(v)) else format(v, fmt)
+
+
+def to_markdown(result: Dict[str, Any]) -> str:
+    """Return the report section: goals, the pooled table, one table per world, the cost."""
+    cap = result['max_ticks']
+    lines = ['## Interception: intercept none vs lead', '',
+             f'{result["seeds"]} seeds per world, the same for both intercepts; '
+             f'{result["runs"]} runs of at most {cap} ticks (h = {H} m, 10 Hz); medians of '
+             f'ticks to capture count a run that did not capture as {cap}. The random walk '
+             f'moves with a = h/2, the other motions at {MOVER_RATIO:g}x the chaser\'s speed, '
+             f'the evader at {EVADER_RATIO:g}x. Worlds: an open field, the Table 1 maps, '
+             f'random worlds of {RANDOM_COUNT} convex obstacles and a single pillar. '
+             f'{result["machine"]}, {result["seconds"]:.0f} s.', '',
+             '| goal | lead / none (median ticks) | met |', '|---|---|---|']
+    for g in result['goals']:
+        lines.append(f'| {g["goal"]} | {_f(g["ratio"], ".2f")} | '
+                     f'{"yes" if g["met"] else "**no**"} |')
+    lines += ['', 'Every world and method pooled, per motion: median ticks to capture and '
+              'capture rate.', '', '| motion | none: ticks | lead: ticks | lead / none | '
+              'none: captured | lead: captured |', '|---|---|---|---|---|---|']
+    for motion, d in result['overall'].items():
+        lines.append(f'| {motion} | {_f(d["none"]["median"])} | {_f(d["lead"]["median"])} | '
+                     f'{_f(_ratio(d), ".2f")} | {_f(100 * d["none"]["rate"])} % | '
+                     f'{_f(100 * d["lead"]["rate"])} % |')
+    motions = result['motions']
+    for w in WORLDS:
+        if not any(k.startswith(w + '/') for k in result['cells']):
+            continue
+        lines += ['', f'**{WORLD_TITLES[w]}**: median ticks none / lead (capture % none / '
+                  'lead)', '', '| method | ' + ' | '.join(motions) + ' |',
+                  '|---|' + '---|' * len(motions)]
+        for method in result['methods']:
+            cells = []
+            for motion in motions:
+                d = result['cells'].get(f'{w}/{method}/{motion}')
+                cells.append('-' if d is None else
+                             f'{_f(d["none"]["median"])} / {_f(d["lead"]["median"])} '
+                             f'({_f(100 * d["none"]["rate"])} / {_f(100 * d["lead"]["rate"])})')
+            lines.append(f'| {method} | ' + ' | '.join(cells) + ' |')
+    lines += ['', 'Cost per tick (mean of `Pursuer.tick`, with lead also the target filter and '
+              'the aim), every world and motion pooled:', '',
+              '| method | none, us | lead, us | lead / none |', '|---|---|---|---|']
+    for method, c in result['cost'].items():
+        lines.append(f'| {method} | {_f(c["none"])} | {_f(c["lead"])} | '
+                     f'{_f(c["lead"] / c["none"] if c["none"] else math.nan, ".2f")} |')
+    return '\n'.join(lines) + '\n'
