@@ -21,7 +21,7 @@
     start_y: 0.0                 # m
     map_file: ''                 # GeoJSON obstacle map ('' : obstacles topic only)
     grid_resolution: 0.25        # m, cell size of grid-based methods (dstar_lite)
-    # issue 12: interception and the target filter (docs/design.md section 13)
+    # interception and the target filter (docs/design.md section 13)
     intercept: none              # none: aim at the sensed target (the paper) | lead: intercept
     intercept_horizon: 10.0      # s, the furthest time ahead lead predicts
     measurement_noise: 0.1       # m, standard deviation of a target pose

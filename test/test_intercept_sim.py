@@ -73,7 +73,7 @@ def test_lead_identical_seeds_give_identical_traces(method, sc, seed):
 
 
 def _crossing(intercept, k, r0=10.0, h=0.5, rate=10.0, eps=0.3):
-    """A target r0 from the chaser crossing its line of sight at k times its speed."""
+    """Run a chase of a target r0 away crossing the line of sight at k times h."""
     target = Waypoints((r0, 0.0), k * h, [(r0, 1e5)])
     config = PlannerConfig(chaser_step=h, tick_rate=rate, capture_radius=eps,
                            intercept=intercept)
@@ -139,3 +139,46 @@ def test_intercept_none_is_todays_tick_bit_for_bit():
         return [(x['target'], x['chaser'], x['state'], x['moved']) for x in t['ticks']]
 
     assert once() == once(intercept='none', intercept_horizon=1.0, gate=1.0)
+
+
+@pytest.mark.parametrize('motion', ['random_walk', 'static', 'waypoints', 'constant_velocity',
+                                    'correlated_walk', 'patrol', 'evader'])
+def test_chase_sim_takes_the_fixed_flags_and_traces_the_aim(capsys, tmp_path, motion):
+    from chase_planner.cli import main
+    from chase_planner.io.trace import read_trace
+    trace = tmp_path / 't.json'
+    code = main(['sim', '--intercept', 'lead', '--intercept-horizon', '5', '--target-motion',
+                 motion, '--target-speed-ratio', '0.8', '--max-ticks', '300', '--trace',
+                 str(trace)])
+    out = capsys.readouterr().out
+    assert code == 0 and json.loads(out)['outcome'] in ('captured', 'timeout')
+    ticks = read_trace(trace)['ticks']
+    assert all(t['aim_kind'] in ('target', 'lead', 'horizon', 'closest') for t in ticks)
+    steps = [math.dist(a['target'], b['target']) for a, b in zip(ticks, ticks[1:])]
+    assert max(steps) <= 0.8 * 0.5 + 1e-9                 # the ratio of h = 0.5
+    if motion in ('constant_velocity', 'patrol', 'waypoints'):
+        assert max(steps) == pytest.approx(0.4)
+        assert any(t['aim_kind'] == 'lead' for t in ticks)
+
+
+@pytest.mark.parametrize('argv', [['--intercept', 'ahead'], ['--intercept-horizon', '-1'],
+                                  ['--target-motion', 'zigzag'],
+                                  ['--target-speed-ratio', '1e9'], ['--waypoints', '1,2,3']])
+def test_chase_sim_refuses_bad_intercept_flags(capsys, argv):
+    from chase_planner.cli import main
+    assert main(['sim', *argv]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1
+
+
+def test_replay_refuses_a_run_recorded_with_lead(tmp_path):
+    """The filter's inputs (arrival times of target/pose) are not in a bag: refused, one line."""
+    from types import SimpleNamespace
+
+    from chase_planner.commands.replay import _recorded_params
+    from chase_planner.errors import UsageError
+    run = SimpleNamespace(params={'intercept': 'lead'}, notes=[], param_changes=[{}])
+    with pytest.raises(UsageError, match='intercept lead; replay supports intercept none'):
+        _recorded_params(run, tmp_path / 'bag')
+    run = SimpleNamespace(params={'intercept': 'none'}, notes=[], param_changes=[{}])
+    assert _recorded_params(run, tmp_path / 'bag')[0].intercept == 'none'

@@ -77,8 +77,8 @@ def test_correlated_walk_turns_a_little_every_tick():
     m = make_motion('correlated_walk', (0.0, 0.0), 0.25, None, (-1e3, -1e3, 1e3, 1e3), 5)
     path = _walk(m, 100)
     headings = [math.atan2(b[1] - a[1], b[0] - a[0]) for a, b in zip(path, path[1:])]
-    changes = [abs(math.remainder(h1 - h0, 2 * math.pi)) for h0, h1 in zip(headings,
-                                                                          headings[1:])]
+    pairs = zip(headings, headings[1:])
+    changes = [abs(math.remainder(h1 - h0, 2 * math.pi)) for h0, h1 in pairs]
     assert all(c > 0 for c in changes) and sum(changes) / len(changes) < 0.5
 
 

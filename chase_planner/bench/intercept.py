@@ -13,7 +13,9 @@
 # limitations under the License.
 
 """
-Interception benchmark (issue 12): ticks to capture and capture rate, intercept none vs lead.
+Interception benchmark: ticks to capture and capture rate, intercept none vs lead.
+
+docs/design.md section 13 describes what is compared.
 
 Every method against every target motion on four kinds of world, the same seeds for both
 intercepts: an open field, the paper's Table 1 maps (seed s plays ``table1_{s % 8 + 1}``), random
@@ -26,6 +28,7 @@ run that did not capture counts with the cap in the medians (so the medians neve
 method that loses its target). One job per world and seed runs every combination in it, so a
 world is built once; jobs run on every CPU. The cost per tick is the mean time of
 ``Pursuer.tick`` (with lead: the target filter and the aim too) over all runs of a method.
+``dstar_lite`` runs with cells of :data:`GRID_RESOLUTION`.
 """
 
 from concurrent.futures import ProcessPoolExecutor
@@ -68,7 +71,10 @@ EVADER_RATIO = 0.9
 RANDOM_COUNT = 20
 SEEDS_FULL = 30
 SEEDS_QUICK = 2
-MAX_TICKS = 400
+MAX_TICKS = 300
+#: dstar_lite's cell size here, m (twice the default: with lead its goal runs far ahead and its
+#: grid grows with it; at 0.25 m its runs alone would take most of the bench)
+GRID_RESOLUTION = 0.5
 MAX_TICKS_QUICK = 150
 QUICK_METHODS = ('shortest_leap', 'visibility')
 
@@ -119,7 +125,8 @@ def run_job(job: Job) -> List[Dict[str, Any]]:
         for motion in job.motions:
             for intercept in INTERCEPTS:
                 m = make_motion(motion, target, _step(motion), world, bounds, job.seed)
-                config = PlannerConfig(method=method, chaser_step=H, intercept=intercept)
+                config = PlannerConfig(method=method, chaser_step=H, intercept=intercept,
+                                       grid_resolution=GRID_RESOLUTION)
                 r = run_sim(world, config, chaser, m, job.max_ticks)
                 rows.append({'world': job.world, 'seed': job.seed, 'method': method,
                              'motion': motion, 'intercept': intercept, 'outcome': r.outcome,
@@ -270,7 +277,7 @@ def to_markdown(result: Dict[str, Any]) -> str:
              f'{result["seeds"]} seeds per world, the same for both intercepts; '
              f'{result["runs"]} runs of at most {cap} ticks (h = {H} m, 10 Hz); medians of '
              f'ticks to capture count a run that did not capture as {cap}. The random walk '
-             f'moves with a = h/2, the other motions at {MOVER_RATIO:g}x the chaser\'s speed, '
+             f"moves with a = h/2, the other motions at {MOVER_RATIO:g}x the chaser's speed, "
              f'the evader at {EVADER_RATIO:g}x. Worlds: an open field, the Table 1 maps, '
              f'random worlds of {RANDOM_COUNT} convex obstacles and a single pillar. '
              f'{result["machine"]}, {result["seconds"]:.0f} s.', '',

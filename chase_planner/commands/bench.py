@@ -43,6 +43,8 @@ PARTS = {
     'nodes': ('chase_planner.bench.nodes', 'run_node_bench', 'to_markdown'),
     'recorder': ('chase_planner.bench.recorder', 'run_recorder_bench', 'to_markdown'),
     'methods': ('chase_planner.bench.methods', 'run_methods_bench', 'to_markdown'),
+    # intercept none vs lead (docs/design.md section 13)
+    'intercept': ('chase_planner.bench.intercept', 'run_intercept_bench', 'to_markdown'),
 }
 #: the report when neither --out nor --update-docs is given (ignored by git)
 DEFAULT_OUT = 'chase-bench.md'

@@ -141,6 +141,11 @@ def _recorded_params(run: Any, path: str) -> Tuple[Any, List[str]]:
     if params.pose_feedback:
         raise UsageError(f'{path}: recorded with pose_feedback; replay supports integrated '
                          'commands only')
+    if params.intercept != 'none':
+        # the aim depends on the target filter fed at the arrival times of target/pose, which
+        # the bag does not hold exactly (docs/design.md section 13)
+        raise UsageError(f'{path}: recorded with intercept {params.intercept}; replay supports '
+                         'intercept none only')
     notes: List[str] = []
     missing = [s.name for s in PLANNER_SPECS if s.name not in run.params]
     if missing:

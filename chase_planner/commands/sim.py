@@ -31,7 +31,7 @@ from chase_planner.io.maps import load_map, MapData
 from chase_planner.io.trace import write_trace
 
 HELP = 'run one chase headless; print a JSON summary line'
-#: the target motions ``--target-motion`` offers (every one, issue 12)
+#: the target motions ``--target-motion`` offers (every one)
 SIM_MOTIONS = MOTIONS
 
 
@@ -123,7 +123,7 @@ def add_world_arguments(p: argparse.ArgumentParser) -> None:
         _spec_flag(p, spec)
     p.add_argument('--target-motion', choices=SIM_MOTIONS, default=SIM_MOTIONS[0],
                    help=f'target motion (default {SIM_MOTIONS[0]})')
-    # issue 12: a mover's speed relative to the chaser's, and the waypoints of a patrol
+    # a mover's speed relative to the chaser's, and the waypoints of a patrol
     _spec_flag(p, params.TARGET_SPEED_RATIO)
     p.add_argument('--waypoints', type=_waypoints, metavar='X0,Y0,X1,Y1,...',
                    help='waypoints and patrol motions: the points visited in turn (default: '

@@ -53,7 +53,7 @@ _H = np.array([[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0]])
 
 
 def _tup(m: np.ndarray) -> Matrix:
-    return tuple(tuple(float(v) for v in row) for row in np.atleast_2d(m))
+    return tuple(map(tuple, np.atleast_2d(m).tolist()))
 
 
 @dataclass(frozen=True)
@@ -145,13 +145,13 @@ def predict(est: Estimate, time: float, process_noise: float) -> Estimate:
         return est
     f = np.eye(4)
     f[0, 2] = f[1, 3] = dt
-    q1 = process_noise ** 2 * np.array([[dt ** 3 / 3.0, dt ** 2 / 2.0], [dt ** 2 / 2.0, dt]])
-    q = np.zeros((4, 4))
-    q[np.ix_((0, 2), (0, 2))] = q1
-    q[np.ix_((1, 3), (1, 3))] = q1
-    x = f @ np.asarray(est.mean)
-    p = f @ np.asarray(est.cov) @ f.T + q
-    return replace(est, time=float(time), mean=tuple(float(v) for v in x), cov=_tup(p))
+    q = process_noise ** 2
+    a, b, c = q * dt ** 3 / 3.0, q * dt ** 2 / 2.0, q * dt
+    qm = np.array([[a, 0.0, b, 0.0], [0.0, a, 0.0, b], [b, 0.0, c, 0.0], [0.0, b, 0.0, c]])
+    x0, y0, vx, vy = est.mean
+    p = f @ np.array(est.cov) @ f.T + qm
+    return replace(est, time=float(time), mean=(x0 + vx * dt, y0 + vy * dt, vx, vy),
+                   cov=_tup(p))
 
 
 def innovation(est: Estimate, z: Point, r: np.ndarray) -> Tuple[np.ndarray, np.ndarray, float]:
@@ -188,7 +188,7 @@ def update(est: Estimate, z: Point, time: float, measurement_noise: float, proce
     x = np.asarray(est.mean) + k @ y
     a = np.eye(4) - k @ _H
     p = a @ p @ a.T + k @ r @ k.T                     # Joseph form: stays symmetric, PSD
-    return replace(est, mean=tuple(float(v) for v in x), cov=_tup(0.5 * (p + p.T)),
+    return replace(est, mean=tuple(x.tolist()), cov=_tup(0.5 * (p + p.T)),
                    last_update=float(time), updates=est.updates + 1, refused_in_row=0), True
 
 

@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """
-Interception: where to aim so as to meet a target that keeps its velocity (design.md sec. 13).
+Interception: where to aim to meet a target that keeps its velocity (docs/design.md sec. 13).
 
 :func:`lead_time` is the closed form in free space: the earliest t in [0, horizon] with
 |T + V t - C| <= s t, a quadratic in t. Around obstacles :func:`lead_aim` iterates it with the
@@ -22,10 +22,10 @@ others): t <- L(C, T + V t) / s, starting from the free-space time, which is a l
 A time beyond the horizon is clamped to it; no solution (a faster target running away) aims at
 the predicted point of closest approach to the chaser. The aim is never inside an obstacle: a
 predicted point inside one is replaced by the nearest boundary point facing the chaser (the
-world's rule 4b helper), and one the chaser cannot reach at all (another free region) by the
-target itself. Lead aims ahead only at a target whose estimated velocity is significantly
-non-zero (:func:`is_moving`); otherwise at the target itself. Pure functions; the caller passes
-the estimate and the chaser speed.
+World's helper of docs/design.md rule 4b), and one the chaser cannot reach at all (another
+free region) by the target itself. Lead aims ahead only at a target whose estimated velocity
+is significantly non-zero (:func:`is_moving`); otherwise at the target itself. Pure
+functions; the caller passes the estimate and the chaser speed.
 """
 
 from dataclasses import dataclass

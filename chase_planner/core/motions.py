@@ -36,12 +36,13 @@ segment is free (:meth:`~chase_planner.core.target.Motion.allowed`, ``World.segm
 otherwise the target draws again, at most ``max_tries`` times, then stays.
 """
 
+import heapq
 import logging
 import math
-from typing import List, Optional, Sequence, Tuple
+from typing import Dict, List, Optional, Sequence, Tuple
 
 from chase_planner.core import target
-from chase_planner.core.avoidance.visibility import shortest_path
+from chase_planner.core.avoidance.visibility import _tangent, shortest_path, VisibilityGraph
 from chase_planner.core.geometry import checked_point, dist, Point, step_towards
 from chase_planner.core.target import Motion, MOTIONS
 from chase_planner.core.world import World
@@ -237,44 +238,78 @@ class Evader(Motion):
         """Tell the evader where the chaser is."""
         self.chaser = None if chaser is None else checked_point(chaser, 'chaser position')
 
-    def _distance(self, p: Point) -> float:
+    def _vertex_distances(self) -> Dict[int, float]:
+        """Return the chaser's geodesic distance to every visibility-graph vertex (Dijkstra)."""
+        graph = VisibilityGraph.of(self.world)
+        best: Dict[int, float] = {}
+        idx, cost = graph.connect(self.chaser, set())
+        heap = list(zip(cost.tolist(), idx.tolist()))
+        heapq.heapify(heap)
+        while heap:
+            d, u = heapq.heappop(heap)
+            if u in best:
+                continue
+            best[u] = d
+            nb, nc = graph.neighbours(u)
+            for v, c in zip(nb.tolist(), nc.tolist()):
+                if v not in best:
+                    heapq.heappush(heap, (d + c, v))
+        return best
+
+    def _distances(self, pts: np.ndarray) -> np.ndarray:
+        """Return the lengths of the shortest free paths from the chaser to ``pts`` (k x 2)."""
         c = self.chaser
         assert c is not None
-        if self.world.empty or self.world.segment_free(c, p):
-            return dist(c, p)
-        if self.world.obstacle_at(c) is not None:
-            return dist(c, p)
-        path = shortest_path(self.world, c, p, verify=0)
-        return math.inf if path is None else sum(dist(a, b) for a, b in zip(path, path[1:]))
+        out = np.hypot(pts[:, 0] - c[0], pts[:, 1] - c[1])
+        if self.world.empty or self.world.obstacle_at(c) is not None or not len(pts):
+            return out
+        graph = VisibilityGraph.of(self.world)
+        hidden = np.nonzero(~graph.free(np.broadcast_to(np.asarray(c, float), pts.shape),
+                                        pts))[0]
+        if not len(hidden) or graph.n == 0:
+            out[hidden] = math.inf
+            return out
+        field = self._vertex_distances()
+        known = np.array([field.get(v, math.inf) for v in range(graph.n)])
+        q = pts[hidden]
+        d = graph.xy[None, :, :] - q[:, None, :]                       # (k, n, 2)
+        tangent = _tangent(d[..., 0], d[..., 1], graph.prev - graph.xy, graph.next - graph.xy)
+        tangent &= np.isfinite(known)[None, :]
+        ki, vi = np.nonzero(tangent)
+        ok = graph.free(q[ki], graph.xy[vi])
+        ki, vi = ki[ok], vi[ok]
+        total = known[vi] + np.hypot(*(graph.xy[vi] - q[ki]).T)
+        best = np.full(len(hidden), math.inf)
+        np.minimum.at(best, ki, total)
+        out[hidden] = best
+        return out
 
-    def _clearance(self, p: Point) -> float:
+    def _clearances(self, pts: np.ndarray) -> np.ndarray:
         if self.world.empty:
-            return 0.0
+            return np.zeros(len(pts))
         if self._edges_of is not self.world:
             self._edges = shapely.union_all([g.boundary for g in self.world.obstacles])
             self._edges_of = self.world
-        return min(float(shapely.distance(self._edges, shapely.Point(p))), HUG_RANGE)
-
-    def _score(self, p: Point) -> float:
-        return self._distance(p) - HUG * self._clearance(p)
+        return np.minimum(shapely.distance(self._edges, shapely.points(pts)), HUG_RANGE)
 
     def step(self) -> Point:
         """Take the allowed step that scores best (or stay)."""
         offset = float(self.rng.uniform(0.0, 2.0 * math.pi))
         if self.chaser is None or self.max_step == 0.0:
             return self._position
-        best, best_s = self._position, self._score(self._position)
         x, y = self._position
+        cands: List[Point] = [self._position]
         for k in range(EVADER_HEADINGS):
             a = offset + 2.0 * math.pi * k / EVADER_HEADINGS
             nxt = (x + self.max_step * math.cos(a), y + self.max_step * math.sin(a))
-            if not (self.allowed(nxt) and self.world.segment_free(self._position, nxt)):
-                continue
-            score = self._score(nxt)
-            if score > best_s:
-                best, best_s = nxt, score
-        self._position = best
-        return best
+            if self.allowed(nxt) and self.world.segment_free(self._position, nxt):
+                cands.append(nxt)
+        pts = np.array(cands, dtype=float)
+        score = self._distances(pts) - HUG * self._clearances(pts)
+        best = int(np.argmax(score))             # the first of the best: standing still wins ties
+        self._position = cands[best]
+        return self._position
+
 
 def make_motion(kind: str, start: Point, max_step: float = 0.0, world: Optional[World] = None,
                 bounds: Optional[Sequence[float]] = None, seed: int = 0,

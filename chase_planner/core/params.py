@@ -68,7 +68,7 @@ class Method(str, enum.Enum):
 
 
 class Intercept(str, enum.Enum):
-    """Where the chaser aims (the values of the ``intercept`` parameter, issue 12)."""
+    """Where the chaser aims (the values of the ``intercept`` parameter)."""
 
     NONE = 'none'
     LEAD = 'lead'
@@ -307,7 +307,7 @@ MAP_FILE = Spec('map_file', '', 'GeoJSON obstacle map loaded at start and on cha
 TARGET_STEP = Spec('target_step', 0.25, 'a, largest target step per tick', 'm', 0.0, 1e3)
 SEED = Spec('seed', 0, 'seed of the random walk', lo=0, hi=2 ** 31 - 1, read_only=True)
 
-# issue 12: interception and target estimation (docs/design.md section 13)
+# interception and target estimation (docs/design.md section 13)
 INTERCEPT = Spec('intercept', Intercept.NONE.value, 'where to aim: none, the sensed target (the '
                  'paper); lead, the earliest predicted target position the chaser can reach',
                  choices=tuple(i.value for i in Intercept))
@@ -323,7 +323,7 @@ GATE = Spec('gate', 13.8, 'target filter: largest squared Mahalanobis distance o
             'accepted (chi-square, 2 dof; 13.8 keeps 99.9 %)', '', 0.0, 1e6, lo_open=True)
 TARGET_SPEED_RATIO = Spec('target_speed_ratio', 0.0, "chase sim: the moving target's speed as "
                           "a fraction of the chaser's (0: use target_step)", '', 0.0, 100.0)
-#: the planning parameters of issue 12 (the end of CONFIG_SPECS and of PLANNER_SPECS)
+#: the planning parameters of interception (the end of CONFIG_SPECS and of PLANNER_SPECS)
 INTERCEPT_SPECS: Tuple[Spec, ...] = (INTERCEPT, INTERCEPT_HORIZON, MEASUREMENT_NOISE,
                                      PROCESS_NOISE, GATE)
 
@@ -343,7 +343,7 @@ def _start(axis: str, who: str) -> Spec:
 #: the parameters one chase's planning depends on (the fields of PlannerConfig)
 CONFIG_SPECS: Tuple[Spec, ...] = (METHOD, CHASER_STEP, CAPTURE_RADIUS, PENDULUM_THRESHOLD,
                                   REACHABILITY_GUARD, GRID_RESOLUTION,
-                                  # issue 12: the time between ticks, interception, the filter
+                                  # the time between ticks, interception, the filter
                                   TICK_RATE) + INTERCEPT_SPECS
 
 PlannerConfig = values_class('PlannerConfig', CONFIG_SPECS, """
@@ -357,7 +357,7 @@ PlannerConfig = values_class('PlannerConfig', CONFIG_SPECS, """
         free-space regions (ours; False gives the paper's behaviour).
     :param grid_resolution: cell size of grid-based methods, metres (> 0).
     :param tick_rate: ticks per second: the chaser speed is chaser_step * tick_rate and the
-        filter's and the horizon's times are seconds (issue 12).
+        filter's and the horizon's times are seconds (docs/design.md section 13).
     :param intercept: a value of :class:`Intercept`.
     :param intercept_horizon: how far ahead lead predicts, s.
     :param measurement_noise: the filter's position standard deviation, m.
@@ -375,7 +375,7 @@ PLANNER_SPECS: Tuple[Spec, ...] = (
     METHOD, CHASER_SPEED, TICK_RATE, CAPTURE_RADIUS, PENDULUM_THRESHOLD, ROBOT_RADIUS,
     TARGET_TIMEOUT, _frame('frame of every pose, path and obstacle'), REACHABILITY_GUARD,
     POSE_FEEDBACK, _start('x', 'chaser'), _start('y', 'chaser'), MAP_FILE, GRID_RESOLUTION,
-) + INTERCEPT_SPECS  # issue 12
+) + INTERCEPT_SPECS  # interception (docs/design.md section 13)
 
 
 def _planner_config(self: Any) -> Any:

@@ -15,7 +15,7 @@
 """
 Target motion models: the paper's random walk (eqs. 1-2), a static target, waypoints.
 
-The motions of issue 12 (constant velocity, correlated walk, patrol, evader) are in
+The purposeful motions (constant velocity, correlated walk, patrol, evader) are in
 ``chase_planner.core.motions``, whose ``make_motion`` builds every motion by name (this
 module's builds the first three).
 """
@@ -204,7 +204,7 @@ class Waypoints(Motion):
 
 
 MOTIONS = ('random_walk', 'static', 'waypoints',
-           # issue 12: targets that move with purpose (core/motions.py)
+           # targets that move with purpose (core/motions.py)
            'constant_velocity', 'correlated_walk', 'patrol', 'evader')
 
 

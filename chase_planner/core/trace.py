@@ -47,7 +47,7 @@ class AimTick(TraceTick, total=False):
     A tick of a ``chase sim`` trace: also ``aim``, the point planned towards, and ``aim_kind``.
 
     ``aim_kind`` is ``target``, ``lead``, ``horizon`` or ``closest`` (docs/design.md section
-    13); both keys are optional in a trace (issue 12: a bag's run has none).
+    13); both keys are optional in a trace (a bag's run has none).
     """
 
     aim: List[float]

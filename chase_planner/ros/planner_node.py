@@ -110,7 +110,7 @@ class PlannerNode(Node):
         self._world_shown = -1
         self._chaser_trail: deque = deque([self._pursuer.position], maxlen=TRAIL_LENGTH)
         self._target_trail: deque = deque(maxlen=TRAIL_LENGTH)
-        # issue 12: the target filter; its estimate is published, and aimed at with lead
+        # the target filter; its estimate is published, and aimed at with lead
         self._tracker = Tracker(p.measurement_noise, p.process_noise, p.gate, p.target_timeout)
         self._estimate_pub = self.create_publisher(Odometry, 'target/estimate',
                                                    qos.ESTIMATE_QOS)
@@ -334,7 +334,7 @@ class PlannerNode(Node):
         self._publish_markers(r, stamp)
 
     def _publish_estimate(self, estimate, stamp) -> None:
-        """Publish the target filter's estimate and predicted track (issue 12)."""
+        """Publish the target filter's estimate and predicted track (docs/design.md section 13)."""
         if estimate is None:
             return
         frame = self.params.frame_id
@@ -385,7 +385,7 @@ class PlannerNode(Node):
             'no_path': 'no_path' in flags,
             'obstacles': len(self._world.obstacles),
             'chaser_step': self.params.chaser_step,
-            # issue 12: which aim the last tick used, and the target filter's refusals
+            # interception: which aim the last tick used, and the target filter's refusals
             'intercept': self.params.intercept,
             'aim_kind': r.aim_kind if r is not None else 'target',
             'aim': (f'{r.aim[0]:.3f},{r.aim[1]:.3f}' if r is not None and r.aim is not None

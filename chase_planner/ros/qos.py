@@ -63,7 +63,7 @@ CMD_QOS = _profile(10)
 PATH_QOS = _profile(10)
 DIAGNOSTICS_QOS = _profile(10)
 MARKERS_QOS = _profile(10)
-#: issue 12: ``target/estimate`` and ``target/predicted`` (the planner publishes them)
+#: interception: ``target/estimate`` and ``target/predicted`` (the planner publishes them)
 ESTIMATE_QOS = _profile(10)
 PREDICTED_QOS = _profile(10)
 

@@ -86,7 +86,7 @@ class TargetEmulatorNode(Node):
                                  qos.obstacles_qos())
         self.create_subscription(String, 'chase/status', self._on_status, qos.STATUS_QOS)
         self.rejected_chaser_poses = 0
-        if p.motion == 'evader':      # issue 12: the evader flees from the chaser's command
+        if p.motion == 'evader':      # the evader flees from the chaser's command
             self.create_subscription(PoseStamped, 'chaser/cmd_pose', self._on_chaser,
                                      qos.CMD_QOS)
         self._timer = self.create_timer(1.0 / p.rate, self._on_tick)

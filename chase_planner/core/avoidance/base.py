@@ -75,7 +75,7 @@ class Avoider(ABC):
 
     def path_length(self, a: Point, b: Point) -> Optional[float]:
         """
-        Return the method's estimate of the free path length from ``a`` to ``b`` (issue 12).
+        Return the method's estimate of the free path length from ``a`` to ``b`` (intercept lead).
 
         None: the method has none (intercept lead then uses the straight line).
         """

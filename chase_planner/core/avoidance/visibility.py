@@ -394,7 +394,7 @@ class Visibility(Avoider):
         return hold(position, UNREACHABLE)
 
     def path_length(self, a: Point, b: Point) -> Optional[float]:
-        """Return the geodesic distance on the visibility graph (intercept lead, issue 12)."""
+        """Return the geodesic distance on the visibility graph (intercept lead)."""
         path = shortest_path(self.world, a, b, verify=0)
         return None if path is None else polyline_length(path)
 
