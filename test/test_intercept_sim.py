@@ -182,3 +182,14 @@ def test_replay_refuses_a_run_recorded_with_lead(tmp_path):
         _recorded_params(run, tmp_path / 'bag')
     run = SimpleNamespace(params={'intercept': 'none'}, notes=[], param_changes=[{}])
     assert _recorded_params(run, tmp_path / 'bag')[0].intercept == 'none'
+
+
+def test_chase_sim_help_names_the_intercept_flags(capsys):
+    from chase_planner.cli import main
+    with pytest.raises(SystemExit) as exc:
+        main(['sim', '--help'])
+    out = capsys.readouterr().out
+    assert exc.value.code == 0
+    for flag in ('--intercept', '--intercept-horizon', '--target-motion', '--target-speed-ratio',
+                 '--tick-rate', '--measurement-noise', '--process-noise', '--gate'):
+        assert flag in out

@@ -320,7 +320,7 @@ PROCESS_NOISE = Spec('process_noise', 1.0, "target filter: standard deviation of
                      'white acceleration, per square root of a second', 'm/s^2', 0.0, 1e3,
                      lo_open=True)
 GATE = Spec('gate', 13.8, 'target filter: largest squared Mahalanobis distance of a measurement '
-            'accepted (chi-square, 2 dof; 13.8 keeps 99.9 %)', '', 0.0, 1e6, lo_open=True)
+            'accepted (chi-square, 2 dof; 13.8 keeps 99.9 percent)', '', 0.0, 1e6, lo_open=True)
 TARGET_SPEED_RATIO = Spec('target_speed_ratio', 0.0, "chase sim: the moving target's speed as "
                           "a fraction of the chaser's (0: use target_step)", '', 0.0, 100.0)
 #: the planning parameters of interception (the end of CONFIG_SPECS and of PLANNER_SPECS)
