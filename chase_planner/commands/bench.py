@@ -55,9 +55,10 @@ DOCS_FIGURES = 'bench_methods_'
 
 MARK = '<!-- chase bench: {} -->'
 HEADER = ('# Benchmarks\n\nWritten by `{command}`{make}; `--core`, `--nodes`, `--recorder`, '
-          '`--methods` re-run one part and keep the others, `--quick` is a short run, and the '
-          'line under each part names the command that measured it. Compare ratios measured '
-          'in one run: absolute times drift on these shared 2-core machines.\n')
+          '`--methods`, `--intercept` re-run one part and keep the others, `--quick` is a '
+          'short run, and the line under each part names the command that measured it. '
+          'Compare ratios measured in one run: absolute times drift on these shared 2-core '
+          'machines.\n')
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
