@@ -193,3 +193,20 @@ def test_chase_sim_help_names_the_intercept_flags(capsys):
     for flag in ('--intercept', '--intercept-horizon', '--target-motion', '--target-speed-ratio',
                  '--tick-rate', '--measurement-noise', '--process-noise', '--gate'):
         assert flag in out
+
+
+def test_the_pursuer_ignores_an_estimate_with_none_and_leads_with_lead():
+    from chase_planner.core.estimate import Estimate
+    from chase_planner.core.pursuit import Pursuer
+    est = Estimate(0.0, (10.0, 0.0, 0.0, 3.0), ((1e-4, 0, 0, 0), (0, 1e-4, 0, 0),
+                                               (0, 0, 1e-4, 0), (0, 0, 0, 1e-4)), 0.0)
+    world = World()
+    none = Pursuer(world, PlannerConfig(), (0.0, 0.0))
+    plain = Pursuer(world, PlannerConfig(), (0.0, 0.0))
+    a, b = none.tick((10.0, 0.0), est), plain.tick((10.0, 0.0))
+    assert a == b and a.aim == (10.0, 0.0) and a.aim_kind == 'target'
+    lead = Pursuer(world, PlannerConfig(intercept='lead'), (0.0, 0.0))
+    r = lead.tick((10.0, 0.0), est)
+    assert r.aim_kind == 'lead' and r.aim == pytest.approx((10.0, 7.5))   # s = 5 m/s: 2.5 s
+    assert r.position == pytest.approx((0.5 * 10 / 12.5, 0.5 * 7.5 / 12.5))
+    assert r.target == (10.0, 0.0)
