@@ -198,8 +198,8 @@ def test_chase_sim_help_names_the_intercept_flags(capsys):
 def test_the_pursuer_ignores_an_estimate_with_none_and_leads_with_lead():
     from chase_planner.core.estimate import Estimate
     from chase_planner.core.pursuit import Pursuer
-    est = Estimate(0.0, (10.0, 0.0, 0.0, 3.0), ((1e-4, 0, 0, 0), (0, 1e-4, 0, 0),
-                                               (0, 0, 1e-4, 0), (0, 0, 0, 1e-4)), 0.0)
+    cov = ((1e-4, 0, 0, 0), (0, 1e-4, 0, 0), (0, 0, 1e-4, 0), (0, 0, 0, 1e-4))
+    est = Estimate(0.0, (10.0, 0.0, 0.0, 3.0), cov, 0.0)
     world = World()
     none = Pursuer(world, PlannerConfig(), (0.0, 0.0))
     plain = Pursuer(world, PlannerConfig(), (0.0, 0.0))
