@@ -27,3 +27,9 @@
     datum_longitude: .nan        # deg
     map_crs: ''                  # CRS of a map_file without a crs member ('': metres)
     target_source: pose          # pose (target/pose) | fix (target/fix, NavSatFix)
+    # interception and the target filter (docs/design.md section 13)
+    intercept: none              # none: aim at the sensed target (the paper) | lead: intercept
+    intercept_horizon: 10.0      # s, the furthest time ahead lead predicts
+    measurement_noise: 0.1       # m, standard deviation of a target pose
+    process_noise: 1.0           # m/s^2, the target's white acceleration
+    gate: 13.8                   # chi-square (2 dof) gate of the target filter

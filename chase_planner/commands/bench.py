@@ -45,6 +45,8 @@ PARTS = {
     'methods': ('chase_planner.bench.methods', 'run_methods_bench', 'to_markdown'),
     'geo': ('chase_planner.bench.geo', 'run_geo_bench', 'to_markdown'),
     'grids': ('chase_planner.bench.grids', 'run_grid_bench', 'to_markdown'),  # occupancy grids
+    # intercept none vs lead (docs/design.md section 13)
+    'intercept': ('chase_planner.bench.intercept', 'run_intercept_bench', 'to_markdown'),
 }
 #: the report when neither --out nor --update-docs is given (ignored by git)
 DEFAULT_OUT = 'chase-bench.md'
@@ -55,9 +57,10 @@ DOCS_FIGURES = 'bench_methods_'
 
 MARK = '<!-- chase bench: {} -->'
 HEADER = ('# Benchmarks\n\nWritten by `{command}`{make}; `--core`, `--nodes`, `--recorder`, '
-          '`--methods`, `--grids` re-run one part and keep the others, `--quick` is a short '
-          'run, and the line under each part names the command that measured it. Compare '
-          'ratios measured in one run: absolute times drift on these shared 2-core machines.\n')
+          '`--methods`, `--geo`, `--grids`, `--intercept` re-run one part and keep the others, '
+          '`--quick` is a short run, and the line under each part names the command that '
+          'measured it. Compare ratios measured in one run: absolute times drift on these '
+          'shared 2-core machines.\n')
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:

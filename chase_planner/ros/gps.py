@@ -63,7 +63,11 @@ def _en_covariance(msg: NavSatFix) -> Optional[Sequence[float]]:
         return None
     c = msg.position_covariance          # ENU, row-major 3x3
     en = (c[0], c[1], c[3], c[4])
-    if not all(math.isfinite(v) for v in en) or en[0] < 0.0 or en[3] < 0.0:
+    # a covariance the target filter can weigh: finite and positive definite; anything else
+    # (zeros from a receiver that claims to know, a negative variance) counts as unknown, so
+    # the filter falls back on measurement_noise
+    if (not all(math.isfinite(v) for v in en) or en[0] <= 0.0 or en[3] <= 0.0
+            or en[0] * en[3] - 0.25 * (en[1] + en[2]) ** 2 <= 0.0):
         return None
     return en
 

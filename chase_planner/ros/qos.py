@@ -71,6 +71,9 @@ DISTANCE_QOS = _profile(10)
 #: an OccupancyGrid topic as map_server publishes it: reliable, transient local,
 #: depth 1, so the grid published before the subscriber started arrives
 GRID_QOS = _profile(1, latched=True)
+#: interception: ``target/estimate`` and ``target/predicted`` (the planner publishes them)
+ESTIMATE_QOS = _profile(10)
+PREDICTED_QOS = _profile(10)
 
 #: offered profile of every topic, by relative name (for recorders and tools)
 TOPIC_QOS: Dict[str, QoSProfile] = {
@@ -85,4 +88,6 @@ TOPIC_QOS: Dict[str, QoSProfile] = {
     # the viewers' topics (docs/design.md section 15)
     'chase/obstacle_markers': OBSTACLE_MARKERS_QOS,
     'chase/distance': DISTANCE_QOS,
+    'target/estimate': ESTIMATE_QOS,
+    'target/predicted': PREDICTED_QOS,
 }
