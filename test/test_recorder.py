@@ -22,7 +22,9 @@ os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'OFF')
 
 from chase_planner.errors import UsageError  # noqa: E402
 from chase_planner.io.bag import bag_topics, BagError, read_messages  # noqa: E402
+from chase_planner.ros.qos import TOPIC_QOS  # noqa: E402
 from chase_planner.ros.recorder_node import KNOWN_TOPICS, RecorderNode  # noqa: E402
+from chase_planner.ros.recorder_node import subscription_qos  # noqa: E402
 from geometry_msgs.msg import Point32, PolygonInstanceStamped, PoseStamped  # noqa: E402
 from mcap.reader import make_reader  # noqa: E402
 import pytest  # noqa: E402
@@ -138,7 +140,19 @@ def test_default_topics_are_the_fixed_topics():
     assert set(KNOWN_TOPICS) == {
         'target/pose', 'obstacles', 'chaser/pose', 'chaser/cmd_pose', 'chaser/path',
         'chase/status', 'diagnostics', 'chase/markers', 'chase/params',
-        'chase/obstacle_markers', 'chase/distance'}
+        'chase/obstacle_markers', 'chase/distance',
+        'target/fix', 'chaser/fix', 'chaser/cmd_fix', 'map/datum'}
+    assert {t for t in KNOWN_TOPICS if KNOWN_TOPICS[t] == 'sensor_msgs/msg/NavSatFix'} == {
+        'target/fix', 'chaser/fix', 'chaser/cmd_fix', 'map/datum'}
+    # map/datum is latched like chase/params: a recorder started late still gets the datum
+    for latched in ('chase/params', 'map/datum'):
+        q = subscription_qos(latched)
+        assert q.durability == DurabilityPolicy.TRANSIENT_LOCAL
+        assert q.reliability == ReliabilityPolicy.RELIABLE
+    assert TOPIC_QOS['map/datum'].durability == DurabilityPolicy.TRANSIENT_LOCAL
+    # a GPS receiver on the robot may publish best effort
+    assert subscription_qos('chaser/fix').reliability == ReliabilityPolicy.BEST_EFFORT
+    assert {'target/fix', 'chaser/fix', 'chaser/cmd_fix'} <= set(TOPIC_QOS)
 
 
 def test_existing_output_is_refused(context, tmp_path):

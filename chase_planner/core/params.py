@@ -551,6 +551,11 @@ CHASE_TOPICS: Dict[str, str] = {
     # the viewers' topics (docs/design.md section 15)
     'chase/obstacle_markers': 'visualization_msgs/msg/MarkerArray',
     'chase/distance': 'std_msgs/msg/Float64',
+    # the Earth: GPS fixes and the datum (docs/design.md section 11)
+    'target/fix': 'sensor_msgs/msg/NavSatFix',
+    'chaser/fix': 'sensor_msgs/msg/NavSatFix',
+    'chaser/cmd_fix': 'sensor_msgs/msg/NavSatFix',
+    'map/datum': 'sensor_msgs/msg/NavSatFix',
 }
 
 

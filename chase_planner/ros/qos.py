@@ -81,4 +81,9 @@ TOPIC_QOS: Dict[str, QoSProfile] = {
     # the viewers' topics (docs/design.md section 15)
     'chase/obstacle_markers': OBSTACLE_MARKERS_QOS,
     'chase/distance': DISTANCE_QOS,
+    # the Earth: GPS fixes and the datum (docs/design.md section 11)
+    'target/fix': TARGET_PUB_QOS,
+    'chaser/fix': TARGET_PUB_QOS,
+    'chaser/cmd_fix': CMD_QOS,
+    'map/datum': STATUS_QOS,
 }
