@@ -18,7 +18,9 @@
 Offline and deterministic, no ROS graph: the core is driven tick by tick with the recorded
 parameters (``chase/params``), the recorded obstacles and the recorded target poses, and each
 tick's position is compared with the recorded ``chaser/cmd_pose`` (tick ``k`` is the ``k``-th
-``cmd_pose`` of the bag).
+``cmd_pose`` of the bag). A planner on ``target_source: fix`` is fed the recorded
+``target/fix`` messages instead, checked and converted into the map frame as the planner does
+(``core.geo.fix_position``) about the run's datum (docs/design.md section 11).
 
 What the planner had at a tick is not in the bag, only what the recorder received and when.
 So each tick tries the inputs the planner can have had, and the first that reproduces the
@@ -168,11 +170,18 @@ class _Obstacles:
         self._frame = params.frame_id
         self._radius = params.robot_radius
         self._store = ObstacleStore()
+        #: a geographic map_file's own datum (the centre of its box), else None
+        self.map_frame: Any = None
         map_file = params.map_file
         if map_file:
+            from chase_planner.core.geo import frame_from_values
             from chase_planner.io.maps import load_map
             if Path(map_file).is_file():
-                self._store.set_map(load_map(map_file).polygons())
+                # projected as the planner did: its map_crs, its datum (else the map's centre)
+                md = load_map(map_file, params.map_crs,
+                              frame_from_values(params.datum_latitude, params.datum_longitude))
+                self.map_frame = md.geo.frame if md.geo is not None else None
+                self._store.set_map(md.polygons())
             else:
                 notes.append(f'map_file {map_file!r} not found; only the obstacles topic is '
                              'used')
@@ -229,26 +238,40 @@ class _Obstacles:
 
 class _Targets:
     """
-    The recorded target poses the planner accepts, and the candidates for one tick.
+    The recorded targets the planner accepts, and the candidates for one tick.
+
+    The recorded target poses, or with ``target_source: fix`` the recorded target fixes, each
+    converted into the map frame of the run and checked as the planner does.
 
     :param run: the decoded bag
     :param params: the recorded planner parameters
+    :param geo_frame: the map frame of a GPS run (None: no datum is known)
     """
 
-    def __init__(self, run: Any, params: Any) -> None:
+    def __init__(self, run: Any, params: Any, geo_frame: Any = None) -> None:
+        from chase_planner.core.params import TargetSource
+        from chase_planner.io.run import fix_targets
         from chase_planner.ros import conversions as conv
 
         frame = params.frame_id
         self.stamps: List[int] = []
         self.points: List[Tuple[float, float]] = []
         self.first_log_ns: Optional[int] = None
-        for t in run.targets:
-            try:
-                point = conv.point_from_pose(t.msg, frame)
-            except conv.BadInput:
-                continue  # the planner drops it too
+        self.topic = 'target/pose'
+        if params.target_source == TargetSource.FIX:
+            self.topic = 'target/fix'
+            accepted = fix_targets(run, geo_frame) if geo_frame is not None else []
+        else:
+            accepted = []
+            for t in run.targets:
+                try:
+                    accepted.append(dataclasses.replace(t, value=conv.point_from_pose(t.msg,
+                                                                                      frame)))
+                except conv.BadInput:
+                    continue  # the planner drops it too
+        for t in accepted:
             self.stamps.append(t.stamp_ns)
-            self.points.append(point)
+            self.points.append(t.value)
             if self.first_log_ns is None:
                 self.first_log_ns = t.log_ns
         self.timeout_ns = int(params.target_timeout * 1e9)
@@ -444,11 +467,12 @@ class _Replay:
                          'counts as an infinite deviation: a damaged bag, or a planner fault')
         if self.unrecorded_target:
             first = self.targets.first_log_ns
-            when = ('the bag has no target/pose' if first is None else
-                    f'target/pose is recorded from {(first - cmds[0].log_ns) * 1e-9:.2f} s '
+            topic = self.targets.topic
+            when = (f'the bag has no {topic}' if first is None else
+                    f'{topic} is recorded from {(first - cmds[0].log_ns) * 1e-9:.2f} s '
                     "after the first cmd_pose: the recorder's subscription matched late")
             notes.append(f'tick(s) {_ranges(self.unrecorded_target)} moved the chaser before '
-                         f'any target/pose in the bag ({when}); the target the planner had '
+                         f'any {topic} in the bag ({when}); the target the planner had '
                          'then is not in the bag')
         if self.resynced:
             compared = (f'; ticks {_ranges(self.compared_ticks)} compared'
@@ -480,6 +504,35 @@ class _Replay:
                             tuple(self.resynced))
 
 
+def _geo_frame(run: Any, params: Any, obstacles: _Obstacles, notes: List[str]) -> Any:
+    """
+    Return the map frame a GPS run used (docs/design.md section 11), or None.
+
+    ``datum_latitude`` / ``datum_longitude``, else the recorded ``map/datum``, else the
+    geographic map's own datum; with none of them, a planner on ``target_source: fix`` took
+    its first valid fix, so replay does too (and says so).
+    """
+    from chase_planner.core.geo import check_fix, FixError, LocalFrame
+    from chase_planner.core.params import TargetSource
+    from chase_planner.io.run import run_frame
+
+    frame = run_frame(run, obstacles.map_frame)
+    if frame is not None or params.target_source != TargetSource.FIX:
+        return frame
+    for f in run.fixes:
+        try:
+            check_fix(f.msg.status.status, f.msg.latitude, f.msg.longitude)
+        except FixError:
+            continue
+        notes.append('no datum in chase/params, no map/datum and no geographic map: the first '
+                     'valid target/fix in the bag is taken as the datum, as the planner did '
+                     '(unless it had an earlier one)')
+        return LocalFrame(f.msg.latitude, f.msg.longitude)
+    notes.append('target_source is fix, but the bag has no datum and no valid target/fix: '
+                 'no target can be replayed')
+    return None
+
+
 def replay_bag(path: str, tolerance: float = TOLERANCE) -> ReplayResult:
     """
     Re-run the core on a bag and measure how far it is from the recorded commands.
@@ -504,7 +557,8 @@ def replay_bag(path: str, tolerance: float = TOLERANCE) -> ReplayResult:
         pursuer = Pursuer(obstacles.world(), cfg, start=start)
     except ValueError as exc:
         raise UsageError(f'{path}: cannot replay from {start}: {exc}') from None
-    replay = _Replay(pursuer, obstacles, _Targets(run, params), tolerance, warm_up=mid_run)
+    targets = _Targets(run, params, _geo_frame(run, params, obstacles, notes))
+    replay = _Replay(pursuer, obstacles, targets, tolerance, warm_up=mid_run)
     for k in range(first, len(cmds)):
         replay.tick(k + 1, cmds[k])
     replay.explain(cmds, notes)

@@ -34,19 +34,23 @@ import math
 import threading
 from typing import Any, Dict, Optional, Sequence, Tuple
 
-from chase_planner.core.geometry import Point
+from chase_planner.core.geometry import MAX_COORDINATE, Point
 import numpy as np
 import pyproj
 
 _LOG = logging.getLogger(__name__)
 
-__all__ = ['covariance_in_map', 'DISTANCE_ERROR_WARN', 'frame_from_values', 'LocalFrame',
-           'lonlat_ok', 'SensedTarget', 'WGS84_LONLAT']
+__all__ = ['check_fix', 'covariance_in_map', 'DISTANCE_ERROR_WARN', 'fix_position', 'FixError',
+           'frame_from_values', 'LocalFrame', 'lonlat_ok', 'SensedTarget', 'STATUS_FIX',
+           'WGS84_LONLAT']
 
 #: the CRS of GPS fixes and of RFC 7946 GeoJSON: WGS84 longitude, latitude (degrees)
 WGS84_LONLAT = 'OGC:CRS84'
 #: a map whose map-frame distances may be off by more than this is warned about, m
 DISTANCE_ERROR_WARN = 0.1
+
+#: sensor_msgs/NavSatStatus STATUS_FIX: a fix of a lower status is no position
+STATUS_FIX = 0
 
 _GEOD = pyproj.Geod(ellps='WGS84')
 _LOCAL = threading.local()
@@ -231,3 +235,58 @@ def frame_from_values(latitude: float, longitude: float) -> Optional[LocalFrame]
     if math.isnan(latitude) or math.isnan(longitude):
         return None
     return LocalFrame(latitude, longitude)
+
+
+class FixError(ValueError):
+    """
+    A GPS fix that is no usable position; ``kind`` names the planner's counter.
+
+    :param kind: ``no_fix`` (status below STATUS_FIX), ``nonfinite`` or ``range``
+    :param message: one line for the log
+    """
+
+    def __init__(self, kind: str, message: str) -> None:
+        super().__init__(message)
+        self.kind = kind
+
+
+def check_fix(status: int, latitude: float, longitude: float, what: str = 'fix') -> None:
+    """
+    Raise :class:`FixError` unless a fix (its status, latitude, longitude) is a usable position.
+
+    The one home of the rules the planner and ``chase replay`` drop fixes by.
+
+    :param status: ``status.status`` of the fix
+    :param latitude: degrees
+    :param longitude: degrees
+    :param what: what the fix is, for the message
+    :raises FixError: kind ``no_fix`` (status below STATUS_FIX), ``nonfinite`` or ``range``
+        (latitude beyond +-90 or longitude beyond +-180 degrees)
+    """
+    if status < STATUS_FIX:
+        raise FixError('no_fix', f'{what} with status {status} (no fix) dropped')
+    if not (math.isfinite(latitude) and math.isfinite(longitude)):
+        raise FixError('nonfinite', f'{what} with a non-finite position dropped: latitude '
+                       f'{latitude}, longitude {longitude}')
+    if not lonlat_ok(longitude, latitude):
+        raise FixError('range', f'{what} out of range dropped: latitude {latitude!r} '
+                       f'(|lat| <= 90), longitude {longitude!r} (|lon| <= 180)')
+
+
+def fix_position(frame: LocalFrame, status: int, latitude: float, longitude: float,
+                 what: str = 'fix') -> Point:
+    """
+    Return the map-frame point of a checked fix (:func:`check_fix`).
+
+    :param frame: the map frame
+    :raises FixError: see :func:`check_fix`; also kind ``range`` for a fix so far from the
+        datum that the map frame puts it outside the core's working range
+    """
+    check_fix(status, latitude, longitude, what)
+    lat, lon = float(latitude), float(longitude)
+    x, y = frame.point(lon, lat)
+    if not (math.isfinite(x) and math.isfinite(y)) or max(abs(x), abs(y)) > MAX_COORDINATE:
+        raise FixError('range', f'{what} at latitude {lat!r}, longitude {lon!r} dropped: in '
+                       f'the map frame it is outside the working range |x|, |y| <= '
+                       f'{MAX_COORDINATE:g} m')
+    return (x, y)

@@ -17,7 +17,9 @@ A recorded chase: the chase topics of a bag, decoded.
 
 :func:`load_run` finds the planner's topics (in whatever namespace they were recorded) and
 decodes them into a :class:`Run`; :func:`trace_from_run` turns a run into a trace for plotting,
-:func:`obstacle_polygons` gives its final obstacle set. The container itself (reading, writing,
+:func:`obstacle_polygons` gives its final obstacle set. A GPS chase (docs/design.md section 11):
+:func:`run_frame` is the map frame the planner used, :func:`fix_targets` the recorded target
+fixes as the planner took them. The container itself (reading, writing,
 repairing the MCAP file) is :mod:`chase_planner.io.bag`.
 
 A damaged bag: a chase topic of another type than the planner publishes is left out (a
@@ -32,21 +34,24 @@ import math
 import os
 from typing import Any, Dict, Iterable, List, Optional, Tuple
 
+from chase_planner.core.geo import fix_position, FixError, frame_from_values, LocalFrame
 from chase_planner.core.obstacles import ObstacleError, ObstacleStore
 from chase_planner.core.params import step_per_tick
 from chase_planner.core.status import Outcome, Status, VERDICTS
 from chase_planner.core.trace import make_trace, Trace, trace_tick, TraceTick
 from chase_planner.io.bag import bag_topics, BagError, read_messages
 
-__all__ = ['RUN_TOPICS', 'Run', 'Stamped', 'find_topic', 'find_topics', 'load_run',
-           'obstacle_polygons', 'trace_from_run']
+__all__ = ['RUN_TOPICS', 'Run', 'Stamped', 'find_topic', 'find_topics', 'fix_targets',
+           'load_run', 'obstacle_polygons', 'run_frame', 'trace_from_run']
 
 logger = logging.getLogger(__name__)
 
 
 #: the chase topics a run is read from, relative to the planner's namespace
 RUN_TOPICS = ('chaser/cmd_pose', 'target/pose', 'chase/status', 'obstacles', 'chaser/path',
-              'chase/params', 'diagnostics')
+              'chase/params', 'diagnostics',
+              # the Earth (docs/design.md section 11)
+              'target/fix', 'map/datum')
 #: the type of each chase topic, as the planner publishes it
 RUN_TYPES = {
     'chaser/cmd_pose': 'geometry_msgs/msg/PoseStamped',
@@ -56,6 +61,8 @@ RUN_TYPES = {
     'chaser/path': 'nav_msgs/msg/Path',
     'chase/params': 'std_msgs/msg/String',
     'diagnostics': 'diagnostic_msgs/msg/DiagnosticArray',
+    'target/fix': 'sensor_msgs/msg/NavSatFix',
+    'map/datum': 'sensor_msgs/msg/NavSatFix',
 }
 
 
@@ -129,6 +136,8 @@ class Run:
     :param notes: what was left out of a damaged bag (topics of another type, messages that do
         not decode), one line each
     :param skipped: messages left out because they do not decode
+    :param fixes: ``target/fix``, value (longitude, latitude) as recorded (unchecked)
+    :param datum: the first ``map/datum``, (latitude, longitude), or None
     """
 
     params: Optional[Dict[str, Any]]
@@ -141,6 +150,8 @@ class Run:
     param_changes: List[Stamped] = dataclasses.field(default_factory=list)
     notes: List[str] = dataclasses.field(default_factory=list)
     skipped: int = 0
+    fixes: List[Stamped] = dataclasses.field(default_factory=list)
+    datum: Optional[Tuple[float, float]] = None
 
     def status_at(self, log_ns: int) -> Optional[str]:
         """Return the last status word logged at or before ``log_ns``."""
@@ -198,6 +209,11 @@ def _add(run: Run, rel: str, log_ns: int, msg: Any) -> None:
         run.param_changes.append(Stamped(log_ns, 0, values))
         if run.params is None:
             run.params = values
+    elif rel == 'target/fix':
+        run.fixes.append(Stamped(log_ns, _stamp_ns(msg.header),
+                                 (float(msg.longitude), float(msg.latitude)), msg))
+    elif rel == 'map/datum' and run.datum is None:
+        run.datum = (float(msg.latitude), float(msg.longitude))
     elif rel == 'diagnostics' and run.method is None:
         for status in msg.status:
             for kv in status.values:
@@ -260,6 +276,54 @@ def obstacle_polygons(run: Run) -> List[Any]:
     return store.polygons()
 
 
+def run_frame(run: Run, map_frame: Optional[LocalFrame] = None) -> Optional[LocalFrame]:
+    """
+    Return the map frame the run's planner used (docs/design.md section 11), or None.
+
+    The recorded ``datum_latitude`` / ``datum_longitude`` when set, else the datum the planner
+    published on ``map/datum``, else ``map_frame`` (a geographic map's own datum, the centre of
+    its box, as the planner takes it).
+
+    :param run: the decoded bag
+    :param map_frame: the frame of the run's geographic ``map_file``, if known
+    """
+    params = run.params or {}
+    lat, lon = _real(params, 'datum_latitude'), _real(params, 'datum_longitude')
+    candidates = [(lat, lon)] if lat is not None and lon is not None else []
+    if run.datum is not None:
+        candidates.append(run.datum)
+    for la, lo in candidates:
+        try:
+            frame = frame_from_values(la, lo)
+        except ValueError:
+            continue       # a damaged value: the next source
+        if frame is not None:
+            return frame
+    return map_frame
+
+
+def fix_targets(run: Run, frame: LocalFrame) -> List[Stamped]:
+    """
+    Return the recorded target fixes the planner accepts, value the map-frame point.
+
+    Each fix is checked and converted as the planner does (:func:`core.geo.fix_position`: a
+    fix without a fix status, not finite or out of range is dropped).
+
+    :param run: the decoded bag
+    :param frame: the map frame of the run (:func:`run_frame`)
+    """
+    out: List[Stamped] = []
+    for f in run.fixes:
+        try:
+            point = fix_position(frame, f.msg.status.status, f.msg.latitude, f.msg.longitude,
+                                 'target fix')
+        except FixError as exc:
+            logger.info('%s', exc)
+            continue
+        out.append(Stamped(f.log_ns, f.stamp_ns, point, f.msg))
+    return out
+
+
 def _moved(prev: Tuple[float, float], cur: Tuple[float, float],
            path: Optional[List[Tuple[float, float]]]) -> List[List[float]]:
     """Return the polyline travelled in one tick: the tick's path up to the command pose."""
@@ -273,17 +337,19 @@ def _moved(prev: Tuple[float, float], cur: Tuple[float, float],
     return [list(prev), list(cur)]
 
 
-def _recorded_ticks(run: Run, start: Tuple[float, float]) -> List[TraceTick]:
+def _recorded_ticks(run: Run, start: Tuple[float, float],
+                    targets: Optional[List[Stamped]] = None) -> List[TraceTick]:
     """Return one trace tick per ``chaser/cmd_pose``, tick 0 the start."""
     paths = {p.stamp_ns: p.value for p in run.paths}
-    first_target = run.targets[0].value if run.targets else start
+    targets = run.targets if targets is None else targets
+    first_target = targets[0].value if targets else start
     ticks = [trace_tick(0, first_target, start, Status.IDLE, [start])]
     ti = 0
     target = None
     prev = start
     for k, c in enumerate(run.cmd, 1):
-        while ti < len(run.targets) and run.targets[ti].log_ns <= c.log_ns:
-            target = run.targets[ti].value
+        while ti < len(targets) and targets[ti].log_ns <= c.log_ns:
+            target = targets[ti].value
             ti += 1
         # the planner publishes the status word after the command pose of the same tick
         until = run.cmd[k].log_ns - 1 if k < len(run.cmd) else 2 ** 63 - 1
@@ -313,7 +379,9 @@ def trace_from_run(run: Run) -> Trace:
     Tick ``k`` is the ``k``-th ``chaser/cmd_pose``; its target is the last target logged
     before it, its state the last status word logged before the next tick. Ticks before the
     first target (IDLE) and after CAPTURED or UNREACHABLE (holds) are left out, so the tick
-    count is that of the chase.
+    count is that of the chase. A run with a datum (docs/design.md section 11) gains the key
+    ``datum`` ([latitude, longitude]); its targets are the accepted ``target/fix`` messages
+    when the planner took them from there (``target_source: fix``).
     """
     params = run.params or {}
     sx, sy = _real(params, 'start_x'), _real(params, 'start_y')
@@ -324,14 +392,20 @@ def trace_from_run(run: Run) -> Trace:
     else:
         raise BagError('the bag has no chaser/cmd_pose message and chase/params no start_x, '
                        'start_y: nothing to draw')
-    ticks = _chase_ticks(_recorded_ticks(run, start))
+    frame = run_frame(run)
+    targets = (fix_targets(run, frame) if frame is not None
+               and params.get('target_source') == 'fix' else None)
+    ticks = _chase_ticks(_recorded_ticks(run, start, targets))
     step = None
     speed, rate = _real(params, 'chaser_speed'), _real(params, 'tick_rate')
     if speed is not None and rate:
         step = step_per_tick(speed, rate)
-    return make_trace(run.method or 'unknown', step, None, _real(params, 'capture_radius'),
-                      _real(params, 'robot_radius'), Outcome.of(ticks[-1]['state']).value,
-                      ticks)
+    trace = make_trace(run.method or 'unknown', step, None, _real(params, 'capture_radius'),
+                       _real(params, 'robot_radius'), Outcome.of(ticks[-1]['state']).value,
+                       ticks)
+    if frame is not None:
+        trace['datum'] = [frame.latitude, frame.longitude]  # type: ignore[typeddict-unknown-key]
+    return trace
 
 
 def _real(params: Dict[str, Any], key: str) -> Optional[float]:

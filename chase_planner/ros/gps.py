@@ -26,8 +26,9 @@ planner node itself changes little.
 import math
 from typing import Any, Callable, Optional, Sequence
 
-from chase_planner.core.geo import covariance_in_map, LocalFrame, lonlat_ok, SensedTarget
-from chase_planner.core.geometry import MAX_COORDINATE, Point
+from chase_planner.core import geo
+from chase_planner.core.geo import covariance_in_map, LocalFrame, SensedTarget
+from chase_planner.core.geometry import Point
 from chase_planner.ros import qos
 from chase_planner.ros.conversions import BadInput
 from rclpy.node import Node
@@ -41,20 +42,15 @@ DATUM_TOPIC = 'map/datum'
 
 def check_fix(msg: NavSatFix, what: str) -> None:
     """
-    Raise :class:`BadInput` unless the fix is a usable position.
+    Raise :class:`BadInput` unless the fix is a usable position (:func:`core.geo.check_fix`).
 
     :raises BadInput: kind ``no_fix`` (status below STATUS_FIX), ``nonfinite`` or ``range``
         (latitude beyond +-90 or longitude beyond +-180 degrees)
     """
-    if msg.status.status < NavSatStatus.STATUS_FIX:
-        raise BadInput('no_fix', f'{what} with status {msg.status.status} (no fix) dropped')
-    lat, lon = msg.latitude, msg.longitude
-    if not (math.isfinite(lat) and math.isfinite(lon)):
-        raise BadInput('nonfinite', f'{what} with a non-finite position dropped: latitude '
-                       f'{lat}, longitude {lon}')
-    if not lonlat_ok(lon, lat):
-        raise BadInput('range', f'{what} out of range dropped: latitude {lat!r} (|lat| <= 90), '
-                       f'longitude {lon!r} (|lon| <= 180)')
+    try:
+        geo.check_fix(msg.status.status, msg.latitude, msg.longitude, what)
+    except geo.FixError as exc:
+        raise BadInput(exc.kind, str(exc)) from None
 
 
 def _en_covariance(msg: NavSatFix) -> Optional[Sequence[float]]:
@@ -75,13 +71,11 @@ def sensed_from_fix(msg: NavSatFix, frame: LocalFrame, what: str = 'fix') -> Sen
     :raises BadInput: see :func:`check_fix`; also kind ``range`` for a fix so far from the
         datum that the map frame puts it outside the core's working range
     """
-    check_fix(msg, what)
+    try:
+        x, y = geo.fix_position(frame, msg.status.status, msg.latitude, msg.longitude, what)
+    except geo.FixError as exc:
+        raise BadInput(exc.kind, str(exc)) from None
     lon, lat = float(msg.longitude), float(msg.latitude)
-    x, y = frame.point(lon, lat)
-    if not (math.isfinite(x) and math.isfinite(y)) or max(abs(x), abs(y)) > MAX_COORDINATE:
-        raise BadInput('range', f'{what} at latitude {lat!r}, longitude {lon!r} dropped: in '
-                       f'the map frame it is outside the working range |x|, |y| <= '
-                       f'{MAX_COORDINATE:g} m')
     en = _en_covariance(msg)
     cov = covariance_in_map(frame, lon, lat, en) if en is not None else None
     return SensedTarget((x, y), cov, (lon, lat))
