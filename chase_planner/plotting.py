@@ -17,10 +17,13 @@ Figures of a chase in the style of the paper's Figs. 6-8 (matplotlib, Agg, no di
 
 Obstacles filled grey, the target's trail yellow, the chaser's trail sea-green, the ticks spent
 avoiding an obstacle (detours) highlighted, the capture or unreachable point marked, and a
-legend naming the method and the tick count.
+legend naming the method and the tick count. A geographic chase (a trace with a ``datum``,
+docs/design.md section 11) is drawn in metres east and north of the datum, with the datum's
+latitude and longitude in the title and a scale bar of a round length.
 """
 
 import logging
+import math
 from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 from chase_planner.core.status import Outcome, Status
@@ -28,9 +31,10 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.patches import PathPatch
 from matplotlib.path import Path as MplPath
+from mpl_toolkits.axes_grid1.anchored_artists import AnchoredSizeBar
 import numpy as np
 
-__all__ = ['plot_bag', 'plot_trace']
+__all__ = ['datum_text', 'plot_bag', 'plot_trace', 'scale_length']
 
 logger = logging.getLogger(__name__)
 
@@ -97,11 +101,53 @@ def _chaser_polyline(ticks: Sequence[Dict[str, Any]]) -> np.ndarray:
     return np.asarray(pts, dtype=float)
 
 
+def scale_length(span: float) -> float:
+    """
+    Return the round length (1, 2 or 5 times a power of ten, metres) of a scale bar.
+
+    The largest such length not above a quarter of ``span``, the width of the view.
+
+    :param span: the width of the view, metres (> 0)
+    """
+    if not (math.isfinite(span) and span > 0.0):
+        return 1.0
+    quarter = span / 4.0
+    power = 10.0 ** math.floor(math.log10(quarter))
+    return max(m * power for m in (1.0, 2.0, 5.0) if m * power <= quarter * (1.0 + 1e-9))
+
+
+def _length_text(length: float) -> str:
+    return f'{length / 1000.0:g} km' if length >= 1000.0 else f'{length:g} m'
+
+
+def datum_text(latitude: float, longitude: float) -> str:
+    """Return e.g. ``datum 42.3200000 N, 70.9800000 W`` (degrees, 7 decimals: ~1 cm)."""
+    return (f'datum {abs(latitude):.7f}\N{DEGREE SIGN} {"S" if latitude < 0 else "N"}, '
+            f'{abs(longitude):.7f}\N{DEGREE SIGN} {"W" if longitude < 0 else "E"}')
+
+
+def _geographic(ax: Any) -> None:
+    """Label the axes in metres about the datum and add a scale bar."""
+    ax.set_xlabel('x east of the datum (m)')
+    ax.set_ylabel('y north of the datum (m)')
+    ax.apply_aspect()                 # the limits as drawn (equal aspect)
+    x0, x1 = ax.get_xlim()
+    length = scale_length(x1 - x0)
+    bar = AnchoredSizeBar(ax.transData, length, _length_text(length), 'lower right',
+                          pad=0.5, borderpad=0.5, sep=4, frameon=True, size_vertical=0.0,
+                          fontproperties={'size': 'small'})
+    bar.patch.set_alpha(0.8)
+    ax.add_artist(bar)
+
+
 def plot_trace(trace: Dict[str, Any], obstacles: List[Any], path: str,
                title: Optional[str] = None,
-               size: Tuple[int, int] = DEFAULT_SIZE) -> None:
+               size: Tuple[int, int] = DEFAULT_SIZE) -> Figure:
     """
-    Draw a chase and write it as a PNG.
+    Draw a chase, write it as a PNG and return the figure.
+
+    A trace with a ``datum`` ([latitude, longitude]) is geographic: its title ends with the
+    datum, the axes are metres east and north of it and a scale bar shows a round length.
 
     :param trace: a trace with the fixed keys of docs/design.md section 5.6
     :param obstacles: shapely Polygons to draw (holes allowed)
@@ -148,15 +194,22 @@ def plot_trace(trace: Dict[str, Any], obstacles: List[Any], path: str,
     method = trace.get('method') or 'unknown'
     ax.legend(title=f'{method}: {n} ticks, {outcome}', loc='best', fontsize='small',
               framealpha=0.85)
-    ax.set_title(title if title is not None else f'{method} ({outcome})')
+    text = title if title is not None else f'{method} ({outcome})'
+    datum = trace.get('datum')
+    if datum is not None:
+        text = f'{text}\n{datum_text(float(datum[0]), float(datum[1]))}'
+    ax.set_title(text)
     ax.set_aspect('equal', adjustable='datalim')
     ax.autoscale_view()
     ax.set_xlabel('x (m)')
     ax.set_ylabel('y (m)')
     ax.grid(True, linewidth=0.3, alpha=0.5)
     fig.tight_layout()
+    if datum is not None:
+        _geographic(ax)
     fig.savefig(path, format='png', dpi=DPI)
     logger.info('wrote %s', path)
+    return fig
 
 
 def plot_bag(bag: str, path: str, title: Optional[str] = None,

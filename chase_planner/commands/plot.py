@@ -17,7 +17,7 @@
 import argparse
 from pathlib import Path
 import sys
-from typing import Tuple
+from typing import Any, Tuple
 
 from chase_planner.errors import UsageError
 
@@ -32,6 +32,22 @@ def _size(text: str) -> Tuple[int, int]:
     if not (100 <= w <= 8000 and 100 <= h <= 8000):
         raise argparse.ArgumentTypeError(f'{text!r}: each side must be 100..8000 pixels')
     return w, h
+
+
+def _datum(trace: Any, src: Path) -> Any:
+    """Return the map frame of a trace's ``datum`` (None without one), checked."""
+    from chase_planner.core.geo import LocalFrame
+
+    datum = trace.get('datum')
+    if datum is None:
+        return None
+    try:
+        if not isinstance(datum, list) or len(datum) != 2 or any(
+                isinstance(v, bool) for v in datum):
+            raise ValueError('must be [latitude, longitude]')
+        return LocalFrame(*datum)
+    except (TypeError, ValueError) as exc:
+        raise UsageError(f'{src}: datum {datum!r}: {exc}') from None
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -77,9 +93,11 @@ def run(args: argparse.Namespace) -> int:
         from chase_planner.io.trace import read_trace
         trace = read_trace(src)
         polygons = []
+        frame = _datum(trace, src)
         if args.map:
             from chase_planner.io.maps import load_map
-            polygons = load_map(args.map).polygons()
+            # a geographic map is projected about the trace's datum, as the chase was
+            polygons = load_map(args.map, frame=frame).polygons()
         plot_trace(trace, polygons, str(out), args.title, args.size)
     else:
         raise UsageError(f'{src}: no such bag directory or trace file')

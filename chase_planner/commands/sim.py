@@ -174,8 +174,13 @@ def build(args: argparse.Namespace) -> Tuple[World, PlannerConfig, Tuple[float, 
 
 
 def add_lonlat(trace: dict, frame) -> None:
-    """Add ``chaser_lonlat`` and ``target_lonlat`` ([lon, lat], degrees) to every tick."""
+    """
+    Add ``chaser_lonlat`` and ``target_lonlat`` ([lon, lat], degrees) to every tick.
+
+    The trace also gets ``datum`` ([latitude, longitude]), which ``chase plot`` draws by.
+    """
     import numpy as np
+    trace['datum'] = [frame.latitude, frame.longitude]
     ticks = trace['ticks']
     for key in ('chaser', 'target'):
         xy = np.array([t[key] for t in ticks], dtype=float).reshape(-1, 2)
