@@ -19,7 +19,8 @@ A map's CRS is its ``crs`` member (the one QGIS and GDAL write: ``{"type": "name
 "properties": {"name": "urn:ogc:def:crs:OGC:1.3:CRS84"}}``, or any EPSG / OGC name), else the
 ``map_crs`` parameter (``--map-crs``) for a file without one, else none: the map is already in
 the map frame, metres, as every map before (RFC 7946 files without a ``crs`` member
-are lon/lat by that RFC, but so far such a file meant metres here: say ``map_crs: EPSG:4326``).
+are lon/lat by that RFC, but so far such a file meant metres here: say ``map_crs: EPSG:4326``;
+such a file that looks like longitude/latitude, :func:`lonlat_hint`, is warned about).
 A map with a CRS is projected about the datum (:class:`~chase_planner.core.geo.LocalFrame`):
 the given one, else the centre of the map's longitude/latitude box. Its scenario's positions
 are in the map's own coordinates (lon, lat for a lon/lat map); its bounds become the box around
@@ -40,11 +41,14 @@ import pyproj
 
 _LOG = logging.getLogger(__name__)
 
-__all__ = ['crs_member', 'GeoRef', 'georef', 'project_document']
+__all__ = ['crs_member', 'GeoRef', 'georef', 'LONLAT_HINT_EXTENT', 'lonlat_hint',
+           'project_document']
 
 _LOCAL = threading.local()
 #: points per edge when a box is projected
 _EDGE_POINTS = 16
+#: a crs-less map smaller than this across in x and in y (everything in it) may be lon/lat
+LONLAT_HINT_EXTENT = 1.0
 
 
 def _to_lonlat(crs_name: str) -> Optional[Any]:
@@ -183,6 +187,46 @@ def _scenario_points(obj: Any) -> List[np.ndarray]:
     return out
 
 
+def lonlat_hint(obj: Any, source: str) -> Optional[str]:
+    """
+    Return a one-line warning if a map without a CRS looks like longitude/latitude, else None.
+
+    Such a map is in metres (the rule stays), but an RFC 7946 file from an open-data portal has
+    no ``crs`` member and is in longitude/latitude. It looks so when every position in it (the
+    obstacles' vertices, the scenario's chaser, target and bounds corners) is finite with x in
+    [-180, 180] and y in [-90, 90], and all of them fit in a box less than
+    :data:`LONLAT_HINT_EXTENT` (1) across in x and in y: a metric map of under a metre, scenario
+    included, leaves no room for chaser steps, while a harbour or a town is a fraction of a
+    degree across.
+
+    :param obj: the parsed GeoJSON (without ``crs``)
+    :param source: the file name, for the message
+    """
+    if not isinstance(obj, Mapping):
+        return None
+    parts = [a for _, a in _rings(obj)] + _scenario_points(obj)
+    s = obj.get('scenario')
+    b = s.get('bounds') if isinstance(s, Mapping) else None
+    if isinstance(b, list) and len(b) == 4:
+        corners = _numeric([b[:2], b[2:]])
+        if corners is not None:
+            parts.append(corners)
+    if not parts:
+        return None
+    every = np.concatenate(parts)
+    if not np.isfinite(every).all():
+        return None
+    lo, hi = every.min(axis=0), every.max(axis=0)
+    size = hi - lo
+    if not (lo[0] >= -180.0 and hi[0] <= 180.0 and lo[1] >= -90.0 and hi[1] <= 90.0
+            and size[0] < LONLAT_HINT_EXTENT and size[1] < LONLAT_HINT_EXTENT):
+        return None
+    return (f'{source}: no crs member and no map_crs, so its coordinates are metres, but the '
+            f'whole map is {size[0]:.3g} x {size[1]:.3g} units across within longitude/latitude '
+            'range: if it is longitude/latitude (an RFC 7946 file, e.g. from an open-data '
+            'portal), set map_crs: EPSG:4326 (chase sim --map-crs EPSG:4326)')
+
+
 def georef(obj: Any, map_crs: str, frame: Optional[LocalFrame], source: str) -> Optional[GeoRef]:
     """
     Return the CRS and the map frame of a parsed map document, or None for a metric map.
@@ -200,6 +244,9 @@ def georef(obj: Any, map_crs: str, frame: Optional[LocalFrame], source: str) -> 
     if name is None:
         name, what = map_crs, 'map_crs'
     if not name:
+        hint = lonlat_hint(obj, source)
+        if hint is not None:
+            _LOG.warning('%s', hint)
         return None
     crs = check_crs(name, what)
     ref = GeoRef(name, frame or LocalFrame(0.0, 0.0), bool(crs.is_geographic))
