@@ -198,7 +198,7 @@ def _start(g: _Graph, map_file: Path, method: str, seed: int, rate: float, outpu
     # there starts it at DEFAULT_TARGET
     start = {} if scenario.target else {'start_x': DEFAULT_TARGET[0],
                                         'start_y': DEFAULT_TARGET[1]}
-    # the fixes are exact (gps_noise 0) so that chase replay reproduces the bag from its poses
+    # the fixes are exact (gps_noise 0): the picture's target trail and target/pose agree
     emulator = g.add(TargetEmulatorNode, seed=int(seed), rate=rate,
                      max_speed=TARGET_STEP * scale * rate, map_file=str(map_file), **start,
                      **geo, **({'output': 'both'} if geo else {}))
