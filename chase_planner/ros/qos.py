@@ -90,4 +90,9 @@ TOPIC_QOS: Dict[str, QoSProfile] = {
     'chase/distance': DISTANCE_QOS,
     'target/estimate': ESTIMATE_QOS,
     'target/predicted': PREDICTED_QOS,
+    # the Earth: GPS fixes and the datum (docs/design.md section 11)
+    'target/fix': TARGET_PUB_QOS,
+    'chaser/fix': TARGET_PUB_QOS,
+    'chaser/cmd_fix': CMD_QOS,
+    'map/datum': STATUS_QOS,
 }
