@@ -40,10 +40,12 @@ CONFIG = Path(__file__).resolve().parent.parent / 'config'
 MAP = CONFIG / 'maps' / 'enclosure.geojson'
 
 #: the nodes whose publishers the views may name: (class, parameters)
+#: on a datum, with the target as fixes too, so that the GPS topics are published
+DATUM = {'datum_latitude': 42.32, 'datum_longitude': -70.98}
 NODES = (
-    (PlannerNode, {'map_file': str(MAP)}),
-    (TargetEmulatorNode, {'map_file': str(MAP)}),
-    (ObstacleMapNode, {'map_file': str(MAP)}),
+    (PlannerNode, {'map_file': str(MAP), **DATUM}),
+    (TargetEmulatorNode, {'map_file': str(MAP), 'output': 'both', **DATUM}),
+    (ObstacleMapNode, {'map_file': str(MAP), **DATUM}),
 )
 
 #: RViz2 display class -> the message type its topic carries (rviz_default_plugins)
