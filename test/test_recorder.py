@@ -141,7 +141,8 @@ def test_default_topics_are_the_fixed_topics():
         'target/pose', 'obstacles', 'chaser/pose', 'chaser/cmd_pose', 'chaser/path',
         'chase/status', 'diagnostics', 'chase/markers', 'chase/params',
         'chase/obstacle_markers', 'chase/distance',
-        'target/fix', 'chaser/fix', 'chaser/cmd_fix', 'map/datum'}
+        'target/fix', 'chaser/fix', 'chaser/cmd_fix', 'map/datum',
+        'target/estimate', 'target/predicted'}
     assert {t for t in KNOWN_TOPICS if KNOWN_TOPICS[t] == 'sensor_msgs/msg/NavSatFix'} == {
         'target/fix', 'chaser/fix', 'chaser/cmd_fix', 'map/datum'}
     # map/datum is latched like chase/params: a recorder started late still gets the datum

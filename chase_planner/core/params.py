@@ -630,6 +630,9 @@ CHASE_TOPICS: Dict[str, str] = {
     'chaser/fix': 'sensor_msgs/msg/NavSatFix',
     'chaser/cmd_fix': 'sensor_msgs/msg/NavSatFix',
     'map/datum': 'sensor_msgs/msg/NavSatFix',
+    # the target filter (docs/design.md section 13)
+    'target/estimate': 'nav_msgs/msg/Odometry',
+    'target/predicted': 'nav_msgs/msg/Path',
 }
 
 
