@@ -495,3 +495,96 @@ RECORDER_SPECS: Tuple[Spec, ...] = (
 RecorderParams = values_class('RecorderParams', RECORDER_SPECS, """
     Validated parameters of the recorder node.
     """, checks=(_check_topics,))
+
+
+# --- fleets (docs/design.md section 14) --------------------------------------------------------
+
+class Spare(str, enum.Enum):
+    """What a chaser without a target of its own does (more chasers than targets)."""
+
+    JOIN = 'join'
+    HOLD = 'hold'
+
+    def __str__(self) -> str:
+        return self.value
+
+
+CHASERS = Spec('chasers', 1, 'number of chasers (K)', lo=1, hi=1000, read_only=True)
+TARGETS = Spec('targets', 1, 'number of targets (M)', lo=1, hi=1000, read_only=True)
+SPARE = Spec('spare', Spare.JOIN.value, 'a chaser without a target of its own joins the '
+             'nearest chase (join) or holds (hold)', choices=tuple(s.value for s in Spare))
+ASSIGN_MARGIN = Spec('assign_margin', 0.1, 'assignment hysteresis: the previous assignment is '
+                     'kept while its total cost is at most (1 + margin) times the optimum',
+                     lo=0.0, hi=100.0)
+ASSIGN_EVERY = Spec('assign_every', 5, 'ticks between assignments (also at once when a target '
+                    'is captured, lost or appears)', 'ticks', lo=1, hi=1000000)
+#: the parameters of a fleet's assignment, in ``chase sim`` (and the fleet node)
+FLEET_SIM_SPECS: Tuple[Spec, ...] = (CHASERS, TARGETS, SPARE, ASSIGN_MARGIN, ASSIGN_EVERY)
+
+
+def _check_fleet(self: Any) -> None:
+    _check_frame(self)
+    for name in ('chaser_starts', 'target_starts'):
+        v = getattr(self, name)
+        if len(v) % 2:
+            s = spec_of(self.SPECS, name)
+            raise s.error(v, s.constraints)
+    b = self.bounds
+    if len(b) != 4 or not (b[0] < b[2] and b[1] < b[3]):
+        s = spec_of(self.SPECS, 'bounds')
+        raise s.error(b, s.constraints)
+    if self.role == 'assigner' and self.fleet_chasers and (
+            self.fleet_chasers < self.first_chaser + self.chasers):
+        s = spec_of(self.SPECS, 'fleet_chasers')
+        raise s.error(self.fleet_chasers, 'must be 0 or at least first_chaser + chasers')
+
+
+#: the fleet node's parameters: the planner's planning ones, the fleet's, the emulated targets'
+FLEET_SPECS: Tuple[Spec, ...] = (
+    METHOD, CHASER_SPEED, TICK_RATE, CAPTURE_RADIUS, PENDULUM_THRESHOLD, ROBOT_RADIUS,
+    TARGET_TIMEOUT, _frame('frame of every pose, path and obstacle'), REACHABILITY_GUARD,
+    MAP_FILE, GRID_RESOLUTION,
+    Spec('chasers', 2, 'chasers this process hosts (namespaces chaser_<first_chaser + i>)',
+         lo=1, hi=1000, read_only=True),
+    Spec('first_chaser', 0, 'index of this process\'s first chaser in the fleet', lo=0,
+         hi=1000000, read_only=True),
+    Spec('targets', 1, 'targets of the fleet (namespaces target_0 .. target_<targets - 1>)',
+         lo=1, hi=1000, read_only=True),
+    Spec('emulate_targets', True, 'this process moves the targets and publishes their '
+         'target/pose (false: it subscribes to them)', read_only=True),
+    Spec('role', 'assigner', 'assigner: this process assigns the whole fleet and publishes '
+         'fleet/assignment; member: it follows fleet/assignment', read_only=True,
+         choices=('assigner', 'member')),
+    Spec('fleet_chasers', 0, 'assigner: chasers of the whole fleet, those of other processes '
+         'heard on chaser_<k>/chaser/cmd_pose (0: only this process\'s)', lo=0, hi=1000000,
+         read_only=True),
+    SPARE, ASSIGN_MARGIN, ASSIGN_EVERY,
+    Spec('chaser_starts', (0.0, 0.0), 'starts of the first chasers [x0, y0, x1, y1, ...]; '
+         'the others start at seeded random free points within bounds', 'm', -BIG, BIG,
+         read_only=True, constraints='[x0, y0, x1, y1, ...]'),
+    Spec('target_starts', (10.0, 5.0), 'starts of the first emulated targets [x0, y0, ...]; '
+         'the others start at seeded random free points within bounds', 'm', -BIG, BIG,
+         read_only=True, constraints='[x0, y0, x1, y1, ...]'),
+    Spec('max_speed', 0.5, 'emulated targets: maximum speed; a = max_speed / tick_rate', 'm/s',
+         0.0, 1e3),
+    Spec('motion', 'random_walk', 'emulated targets: motion model', read_only=True,
+         choices=('random_walk', 'static')),
+    Spec('bounds', DEFAULT_BOUNDS, 'area the emulated targets stay in and random starts are '
+         'drawn from', 'm', -BIG, BIG, read_only=True,
+         constraints='[xmin, ymin, xmax, ymax] with xmin < xmax, ymin < ymax'),
+    SEED,
+)
+
+
+FleetParams = values_class('FleetParams', FLEET_SPECS, """
+    Validated parameters of the fleet node (one field per spec of ``FLEET_SPECS``).
+
+    ``config`` is the core's :class:`PlannerConfig` every chaser uses, ``chaser_step`` h and
+    ``max_step`` a.
+    """, checks=(_check_fleet,), namespace={
+    'config': property(_planner_config),
+    'chaser_step': property(lambda self: step_per_tick(self.chaser_speed, self.tick_rate),
+                            doc='h, the chaser step per tick (chaser_speed / tick_rate), m'),
+    'max_step': property(lambda self: step_per_tick(self.max_speed, self.tick_rate),
+                         doc='a, the targets\' largest step per tick, m'),
+})

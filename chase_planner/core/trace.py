@@ -23,10 +23,11 @@ places that build one (``chase sim``, a bag's run, the benchmarks), and ``TRACE_
 
 from typing import Any, Iterable, List, Optional, Sequence, TypedDict
 
-__all__ = ['make_trace', 'TICK_KEYS', 'Trace', 'trace_tick', 'TRACE_KEYS', 'TraceTick']
+__all__ = ['AGENT_KEYS', 'make_trace', 'TICK_KEYS', 'Trace', 'trace_tick', 'TRACE_KEYS',
+           'TraceTick']
 
 
-class TraceTick(TypedDict):
+class _TraceTickKeys(TypedDict):
     """
     One tick of a trace.
 
@@ -42,6 +43,20 @@ class TraceTick(TypedDict):
     moved: List[List[float]]
 
 
+class TraceTick(_TraceTickKeys, total=False):
+    """
+    One tick of a trace, with every agent (docs/design.md section 14).
+
+    ``chasers`` and ``targets`` are every chaser's and target's position, ``assignment`` the
+    target index each chaser chased (None: it held). A single chase writes them too (one of
+    each, assignment ``[0]``); a trace of an older version may lack them.
+    """
+
+    chasers: List[List[float]]
+    targets: List[List[float]]
+    assignment: List[Optional[int]]
+
+
 class Trace(TypedDict):
     """A whole chase: the parameters it ran with, its outcome and its ticks."""
 
@@ -55,7 +70,9 @@ class Trace(TypedDict):
 
 
 TRACE_KEYS = tuple(Trace.__annotations__)
-TICK_KEYS = tuple(TraceTick.__annotations__)
+TICK_KEYS = tuple(_TraceTickKeys.__annotations__)
+#: the keys every tick gains with fleets (written by every trace builder; not required on read)
+AGENT_KEYS = ('chasers', 'targets', 'assignment')
 
 
 def _pt(p: Sequence[Any]) -> List[float]:
@@ -63,10 +80,22 @@ def _pt(p: Sequence[Any]) -> List[float]:
 
 
 def trace_tick(tick: int, target: Sequence[float], chaser: Sequence[float], state: str,
-               moved: Iterable[Sequence[float]]) -> TraceTick:
-    """Return one tick of a trace (positions as lists of two floats)."""
+               moved: Iterable[Sequence[float]],
+               chasers: Optional[Sequence[Sequence[float]]] = None,
+               targets: Optional[Sequence[Sequence[float]]] = None,
+               assignment: Optional[Sequence[Optional[int]]] = None) -> TraceTick:
+    """
+    Return one tick of a trace (positions as lists of two floats).
+
+    Without ``chasers``, ``targets`` and ``assignment`` the tick is one chaser's after one
+    target: ``[chaser]``, ``[target]`` and ``[0]``.
+    """
     return TraceTick(tick=int(tick), target=_pt(target), chaser=_pt(chaser), state=str(state),
-                     moved=[_pt(p) for p in moved])
+                     moved=[_pt(p) for p in moved],
+                     chasers=[_pt(p) for p in (chasers if chasers is not None else [chaser])],
+                     targets=[_pt(p) for p in (targets if targets is not None else [target])],
+                     assignment=([None if j is None else int(j) for j in assignment]
+                                 if assignment is not None else [0]))
 
 
 def make_trace(method: str, chaser_step: Optional[float], target_step: Optional[float],

@@ -302,6 +302,7 @@ def _chase_ticks(ticks: List[TraceTick]) -> List[TraceTick]:
     for i, t in enumerate(ticks):
         t['tick'] = i
     ticks[0]['target'] = ticks[1]['target'] if len(ticks) > 1 else ticks[0]['target']
+    ticks[0]['targets'] = [ticks[0]['target']]
     end = next((i for i, t in enumerate(ticks) if t['state'] in VERDICTS), None)
     return ticks if end is None else ticks[:end + 1]
 

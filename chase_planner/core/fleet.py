@@ -1,0 +1,434 @@
+# Copyright 2026 chase_planner developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Fleets: many chasers, many targets, one clock (docs/design.md section 14).
+
+Every chaser is a :class:`~chase_planner.core.pursuit.Pursuer` running its method unchanged;
+:class:`Fleet` assigns them (:mod:`chase_planner.core.assign`) and keeps them apart: after a
+chaser's own tick, the part of its step that would bring it closer than ``2 * robot_radius``
+to another chaser is cut off (:func:`separate`), so the step only ever gets shorter and stays on
+the method's polyline (never into an obstacle, never longer than h). A step cut to nothing
+sidesteps instead, when a free sidestep exists (:func:`sidestep`), so that two chasers meeting
+head-on do not wait for each other for ever. Chasers move one after the other in index order,
+each seeing the others where they stand. :func:`run_fleet_sim` is the headless loop of
+``chase sim --chasers K --targets M``.
+"""
+
+from dataclasses import dataclass
+import logging
+import math
+import time
+from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
+
+from chase_planner.core.assign import Assigner, Assignment, Choice, cost_matrix, CostFn
+from chase_planner.core.geometry import checked_point, dist, Point, polyline_length
+from chase_planner.core.params import PlannerConfig, Spare
+from chase_planner.core.pursuit import Pursuer, TickResult
+from chase_planner.core.status import Outcome, Status
+from chase_planner.core.target import Motion
+from chase_planner.core.trace import make_trace, Trace, trace_tick
+from chase_planner.core.world import World
+import numpy as np
+
+__all__ = ['Fleet', 'FleetSimResult', 'FleetTick', 'run_fleet_sim', 'separate', 'sidestep',
+           'SEPARATION_FLAG']
+
+_LOG = logging.getLogger(__name__)
+
+#: the flag of a tick whose step the separation shortened or turned aside
+SEPARATION_FLAG = 'separation'
+#: directions of a sidestep, degrees from the planned direction, in the order tried
+SIDESTEP_ANGLES = (90.0, -90.0, 135.0, -135.0, 45.0, -45.0, 180.0)
+#: relative safety of a cut: the kept part ends this much short of the contact
+_CUT_SLACK = 1e-9
+
+
+def _first_contact(a: Point, b: Point, q: Point, radius: float) -> Optional[float]:
+    """Return the first u in [0, 1] where a + u (b - a) comes closer than ``radius`` to q."""
+    dx, dy = b[0] - a[0], b[1] - a[1]
+    fx, fy = a[0] - q[0], a[1] - q[1]
+    aa = dx * dx + dy * dy
+    bb = 2.0 * (fx * dx + fy * dy)
+    if aa == 0.0 or bb >= 0.0:       # standing still, or moving away: never closer
+        return None
+    cc = fx * fx + fy * fy - radius * radius
+    disc = bb * bb - 4.0 * aa * cc
+    if disc <= 0.0:
+        return None
+    u = (-bb - math.sqrt(disc)) / (2.0 * aa)
+    if u > 1.0:
+        return None
+    return max(0.0, u * (1.0 - _CUT_SLACK) - _CUT_SLACK)
+
+
+def separate(moved: Sequence[Point], others: Sequence[Point], gap: float) -> Tuple[Point, ...]:
+    """
+    Return the longest start of ``moved`` that keeps every other chaser at least ``gap`` away.
+
+    A chaser that already stands closer than ``gap`` to another (a start, or a pose report)
+    may not come any closer to it, and may move away.
+
+    :param moved: the polyline the method planned (starts at the chaser)
+    :param others: the other chasers' positions
+    :param gap: the least distance between two chasers, ``2 * robot_radius``
+    """
+    if gap <= 0.0 or len(moved) < 2 or not others:
+        return tuple(moved)
+    start = moved[0]
+    near = [(q, min(gap, dist(start, q))) for q in others
+            if dist(start, q) < gap + polyline_length(moved)]
+    if not near:
+        return tuple(moved)
+    out = [moved[0]]
+    for a, b in zip(moved, moved[1:]):
+        cut = None
+        for q, radius in near:
+            u = _first_contact(a, b, q, radius)
+            if u is not None and (cut is None or u < cut):
+                cut = u
+        if cut is None:
+            out.append(b)
+            continue
+        if cut > 0.0:
+            out.append((a[0] + cut * (b[0] - a[0]), a[1] + cut * (b[1] - a[1])))
+        break
+    return tuple(out)
+
+
+def sidestep(world: World, position: Point, direction: Point, length: float,
+             others: Sequence[Point], gap: float) -> Optional[Tuple[Point, Point]]:
+    """
+    Return a free straight step of ``length`` that turns aside from ``direction``, or None.
+
+    The directions of :data:`SIDESTEP_ANGLES` are tried in order; the first whose segment
+    enters no obstacle (the world's own test, as the methods use) and keeps every other
+    chaser ``gap`` away is taken.
+    """
+    norm = math.hypot(*direction)
+    if length <= 0.0 or norm == 0.0:
+        return None
+    ux, uy = direction[0] / norm, direction[1] / norm
+    for deg in SIDESTEP_ANGLES:
+        c, s = math.cos(math.radians(deg)), math.sin(math.radians(deg))
+        end = (position[0] + length * (c * ux - s * uy), position[1] + length * (s * ux + c * uy))
+        try:
+            end = checked_point(end, 'sidestep')
+        except ValueError:
+            continue
+        seg = (position, end)
+        if world.segment_free(position, end) and len(separate(seg, others, gap)) == 2 \
+                and separate(seg, others, gap)[1] == end:
+            return seg
+    return None
+
+
+@dataclass(frozen=True)
+class FleetTick:
+    """
+    What one fleet tick did.
+
+    :param results: per chaser its tick (after the separation)
+    :param assignment: per chaser the target it chased this tick, or None
+    :param owners: per chaser the target it owns one-to-one, or None
+    :param captured: per target, captured (on this tick or before)
+    :param assigned: the assignment was computed on this tick
+    :param reassigned: the owners changed on this tick
+    """
+
+    results: Tuple[TickResult, ...]
+    assignment: Tuple[Choice, ...]
+    owners: Tuple[Choice, ...]
+    captured: Tuple[bool, ...]
+    assigned: bool
+    reassigned: bool
+
+
+class Fleet:
+    """
+    K chasers on one world, assigned to M targets and kept ``2 * robot_radius`` apart.
+
+    :param world: the obstacles (already inflated by ``robot_radius``)
+    :param config: the planning parameters every chaser uses
+    :param starts: the chasers' start positions (outside every obstacle, ``2 * robot_radius``
+        apart)
+    :param robot_radius: the chasers' radius, m
+    :param margin: the assignment's hysteresis margin (:class:`~chase_planner.core.assign.
+        Assigner`)
+    :param spare: what a chaser without a target of its own does
+    :param assign_every: solve the assignment every this many ticks (and whenever a target is
+        captured, lost or appears)
+    :param cost: the pair cost (default :func:`chase_planner.core.assign.path_time`)
+    """
+
+    def __init__(self, world: World, config: PlannerConfig, starts: Sequence[Point],
+                 robot_radius: float = 0.0, margin: float = 0.1, spare: Spare = Spare.JOIN,
+                 assign_every: int = 1, cost: Optional[CostFn] = None) -> None:
+        if not starts:
+            raise ValueError('a fleet needs at least one chaser')
+        if assign_every < 1:
+            raise ValueError(f'assign_every must be >= 1, got {assign_every}')
+        self.pursuers = [Pursuer(world, config, s) for s in starts]
+        self.gap = 2.0 * float(robot_radius)
+        for i, p in enumerate(self.pursuers):
+            for k in range(i):
+                d = dist(p.position, self.pursuers[k].position)
+                if d < self.gap:
+                    raise ValueError(f'chasers {k} and {i} start {d:.3g} m apart, closer than '
+                                     f'2 * robot_radius = {self.gap:g} m')
+        self.assigner = Assigner(margin, spare)
+        self.assign_every = int(assign_every)
+        self.cost_fn = cost
+        self.captured: List[bool] = []
+        self.last_cost: Optional[np.ndarray] = None
+        self._assignment: Tuple[Choice, ...] = (None,) * len(starts)
+        self._owners: Tuple[Choice, ...] = (None,) * len(starts)
+        self._since = 0
+        self._live: Optional[Tuple[bool, ...]] = None
+        self._prev_targets: List[Optional[Point]] = []
+        self._ended: List[bool] = [False] * len(starts)
+        self._chasing: List[Choice] = [None] * len(starts)
+        self.ticks = 0
+
+    @property
+    def positions(self) -> List[Point]:
+        """Return the chasers' positions."""
+        return [p.position for p in self.pursuers]
+
+    @property
+    def assignment(self) -> Tuple[Choice, ...]:
+        """Return the current assignment (target per chaser, or None)."""
+        return self._assignment
+
+    def set_world(self, world: World) -> None:
+        """Replace the obstacles of every chaser (their methods start afresh)."""
+        for p in self.pursuers:
+            p.set_world(world)
+
+    def _velocities(self, targets: Sequence[Optional[Point]]) -> List[Point]:
+        out = []
+        for j, t in enumerate(targets):
+            prev = self._prev_targets[j] if j < len(self._prev_targets) else None
+            out.append((0.0, 0.0) if t is None or prev is None
+                       else (t[0] - prev[0], t[1] - prev[1]))
+        return out
+
+    def solve(self, targets: Sequence[Optional[Point]], others: Sequence[Point] = ()) -> Assignment:
+        """
+        Solve the assignment of this fleet's chasers (and ``others``, listed after them).
+
+        :param targets: the targets still to chase (None: captured, lost or removed)
+        :param others: positions of further chasers that share the assignment (another
+            process's); their rows come after this fleet's
+        """
+        world = self.pursuers[0].world
+        h = self.pursuers[0].config.chaser_step
+        cost = cost_matrix(world, self.positions + list(others), h, targets,
+                           self._velocities(targets), self.cost_fn)
+        self.last_cost = cost
+        return self.assigner.update(cost)
+
+    def tick(self, targets: Sequence[Optional[Point]],
+             assignment: Optional[Sequence[Choice]] = None,
+             others: Sequence[Point] = ()) -> FleetTick:
+        """
+        Run one tick of every chaser, in index order.
+
+        :param targets: every target's position this tick (None: lost or removed)
+        :param assignment: the assignment to follow (another process assigns); None: solve it
+            here, every ``assign_every`` ticks and when the targets still to chase change
+        :param others: positions of chasers of other processes (kept apart like the own)
+        """
+        self.ticks += 1
+        m = len(targets)
+        if len(self.captured) < m:
+            self.captured += [False] * (m - len(self.captured))
+        live_mask = tuple(t is not None and not self.captured[j] for j, t in enumerate(targets))
+        live = [t if on else None for t, on in zip(targets, live_mask)]
+        assigned = reassigned = False
+        if assignment is not None:
+            if len(assignment) != len(self.pursuers):
+                raise ValueError(f'an assignment of {len(assignment)} chasers for a fleet of '
+                                 f'{len(self.pursuers)}')
+            new = tuple(None if j is None or j >= m else int(j) for j in assignment)
+            reassigned = new != self._owners
+            self._assignment = self._owners = new
+        elif (self._live != live_mask or self._since + 1 >= self.assign_every
+              or self.ticks == 1):
+            a = self.solve(live, others)
+            k = len(self.pursuers)
+            self._assignment, self._owners = a.targets[:k], a.owners[:k]
+            assigned, reassigned, self._since = True, a.changed, 0
+        else:
+            self._since += 1
+        self._live = live_mask
+        self._prev_targets = list(targets)
+        results = []
+        for i, p in enumerate(self.pursuers):
+            results.append(self._tick_one(i, p, live, others))
+        return FleetTick(tuple(results), self._assignment, self._owners,
+                         tuple(self.captured[:m]), assigned, reassigned)
+
+    def _tick_one(self, i: int, p: Pursuer, live: Sequence[Optional[Point]],
+                  others: Sequence[Point]) -> TickResult:
+        j = self._assignment[i]
+        target = live[j] if j is not None and j < len(live) else None
+        if self._chasing[i] != j:
+            p.avoider.reset()       # a new target: what the method planned no longer applies
+            self._chasing[i] = j
+        c = p.position
+        if target is None:
+            status = Status.CAPTURED if self._ended[i] else Status.IDLE
+            return TickResult(status, c, (c,), (c,))
+        r = p.tick(target)
+        self._ended[i] = r.status is Status.CAPTURED
+        near = [q.position for k, q in enumerate(self.pursuers) if k != i] + list(others)
+        kept = separate(r.moved, near, self.gap)
+        if kept != tuple(r.moved):
+            r = self._cut(p, r, kept, near, target)
+        self._ended[i] = r.status is Status.CAPTURED
+        if self._ended[i]:
+            self.captured[j] = True
+        return r
+
+    def _cut(self, p: Pursuer, r: TickResult, kept: Tuple[Point, ...],
+             near: Sequence[Point], target: Point) -> TickResult:
+        planned = polyline_length(r.moved)
+        if polyline_length(kept) <= 1e-9 * max(1.0, planned):
+            first = next((q for q in r.moved[1:] if q != r.moved[0]), None)
+            if first is not None:
+                c = r.moved[0]
+                side = sidestep(p.world, c, (first[0] - c[0], first[1] - c[1]), planned,
+                                near, self.gap)
+                if side is not None:
+                    kept = side
+        end = kept[-1]
+        p.set_position(end)
+        status = r.status
+        if status is Status.CAPTURED and dist(end, target) > p.config.capture_radius:
+            status = Status.CHASING
+        return TickResult(status, end, kept, kept, r.target, r.aim, r.target_in_obstacle,
+                          r.pendulum_locked, r.flags + (SEPARATION_FLAG,))
+
+
+def _pt(p: Sequence[float]) -> List[float]:
+    return [float(p[0]), float(p[1])]
+
+
+@dataclass(frozen=True)
+class FleetSimResult:
+    """A finished fleet run: the trace (fixed keys plus every agent) and per-tick times (s)."""
+
+    trace: Trace
+    tick_seconds: List[float]
+
+    @property
+    def outcome(self) -> str:
+        """Return captured (every target), unreachable (what is left) or timeout."""
+        return self.trace['outcome']
+
+    @property
+    def ticks(self) -> int:
+        """Return the number of ticks run."""
+        return len(self.trace['ticks']) - 1
+
+    def summary(self) -> Dict[str, Any]:
+        """Return the one-line summary of ``chase sim --chasers K --targets M``."""
+        ticks = self.trace['ticks']
+        moved = sum(polyline_length(m) for t in ticks[1:] for m in t['moves'])
+        target_path = sum(polyline_length((p, q)) for a, b in zip(ticks, ticks[1:])
+                          for p, q in zip(a['targets'], b['targets']))
+        last = ticks[-1]
+        gap = max(min(dist(c, t) for c in last['chasers']) for t in last['targets'])
+        return {'outcome': self.outcome, 'ticks': self.ticks, 'chaser_distance': moved,
+                'target_distance': target_path, 'final_gap': gap,
+                'method': self.trace['method'], 'final_state': last['state'],
+                'captured': int(sum(self.trace['captured'])), 'targets': len(last['targets'])}
+
+
+def run_fleet_sim(world: World, config: PlannerConfig, starts: Sequence[Point],
+                  motions: Sequence[Motion], max_ticks: int, robot_radius: float = 0.0,
+                  margin: float = 0.1, spare: Spare = Spare.JOIN, assign_every: int = 1,
+                  cost: Optional[CostFn] = None,
+                  clock: Optional[Callable[[], float]] = None,
+                  on_tick: Optional[Callable[[FleetTick], None]] = None) -> FleetSimResult:
+    """
+    Run K chasers after M targets until every target is captured, the rest are unreachable, or
+    ``max_ticks``.
+
+    Each tick every target is sensed where it stands, the fleet ticks (assignment, each
+    chaser's method, separation), then every target not yet captured takes its step; a captured
+    target stands still. The run is unreachable when an assignment finds no finite pair left.
+
+    :param world: the obstacles the chasers see (inflated by ``robot_radius``)
+    :param config: planning parameters of every chaser
+    :param starts: the chasers' starts
+    :param motions: the targets' motion models
+    :param max_ticks: the most ticks to run
+    :param robot_radius: the chasers' radius (separation ``2 * robot_radius``), recorded
+    :param margin: hysteresis margin of the assignment
+    :param spare: spare chasers join the nearest chase or hold
+    :param assign_every: ticks between assignments
+    :param cost: pair cost (default path length over speed)
+    :param clock: timer of the per-tick times (``time.perf_counter``)
+    :param on_tick: called with every :class:`FleetTick` (tests, benchmarks)
+    """
+    clock = clock or time.perf_counter
+    fleet = Fleet(world, config, starts, robot_radius, margin, spare, assign_every, cost)
+    if not motions:
+        raise ValueError('a fleet run needs at least one target')
+    m = len(motions)
+    first = [mo.position for mo in motions]
+    ticks = [_fleet_tick(0, first, fleet.positions, [Status.IDLE] * len(starts),
+                         [[p] for p in fleet.positions], [None] * len(starts))]
+    seconds: List[float] = []
+    outcome = Outcome.TIMEOUT
+    captured: Tuple[bool, ...] = (False,) * m
+    for k in range(1, max_ticks + 1):
+        sensed = [mo.position for mo in motions]
+        t0 = clock()
+        ft = fleet.tick(sensed)
+        seconds.append(clock() - t0)
+        if on_tick is not None:
+            on_tick(ft)
+        captured = ft.captured
+        ticks.append(_fleet_tick(k, sensed, [r.position for r in ft.results],
+                                 [r.status for r in ft.results],
+                                 [r.moved for r in ft.results], ft.assignment))
+        if all(captured):
+            outcome = Outcome.CAPTURED
+            break
+        if ft.assigned and all(j is None for j in ft.owners):
+            outcome = Outcome.UNREACHABLE
+            break
+        for j, mo in enumerate(motions):
+            if not captured[j]:
+                mo.step()
+    trace = make_trace(config.method, config.chaser_step,
+                       max((getattr(mo, 'max_step', 0.0) for mo in motions), default=0.0),
+                       config.capture_radius, robot_radius, outcome.value, ticks)
+    trace['captured'] = [bool(c) for c in captured]      # type: ignore[typeddict-unknown-key]
+    return FleetSimResult(trace, seconds)
+
+
+def _fleet_tick(k: int, targets: Sequence[Point], chasers: Sequence[Point],
+                states: Sequence[str], moves: Sequence[Sequence[Point]],
+                assignment: Sequence[Choice]) -> Dict[str, Any]:
+    """One trace tick: the fixed keys are chaser 0's (and its target's, else target 0's)."""
+    j0 = assignment[0] if assignment[0] is not None else 0
+    out = trace_tick(k, targets[j0], chasers[0], states[0], moves[0], chasers=chasers,
+                     targets=targets, assignment=assignment)
+    out['states'] = [str(s) for s in states]                 # type: ignore[typeddict-item]
+    out['moves'] = [[_pt(p) for p in m] for m in moves]      # type: ignore[typeddict-item]
+    return out
