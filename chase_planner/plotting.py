@@ -30,7 +30,7 @@ from matplotlib.patches import PathPatch
 from matplotlib.path import Path as MplPath
 import numpy as np
 
-__all__ = ['plot_bag', 'plot_trace']
+__all__ = ['is_fleet', 'plot_bag', 'plot_fleet', 'plot_trace']
 
 logger = logging.getLogger(__name__)
 
@@ -112,6 +112,9 @@ def plot_trace(trace: Dict[str, Any], obstacles: List[Any], path: str,
     ticks = trace['ticks']
     if not ticks:
         raise ValueError('the trace has no ticks')
+    if is_fleet(trace):
+        plot_fleet(trace, obstacles, path, title, size)
+        return
     fig = Figure(figsize=(size[0] / DPI, size[1] / DPI), dpi=DPI)
     FigureCanvasAgg(fig)
     ax = fig.add_subplot(1, 1, 1)
@@ -149,6 +152,89 @@ def plot_trace(trace: Dict[str, Any], obstacles: List[Any], path: str,
     ax.legend(title=f'{method}: {n} ticks, {outcome}', loc='best', fontsize='small',
               framealpha=0.85)
     ax.set_title(title if title is not None else f'{method} ({outcome})')
+    ax.set_aspect('equal', adjustable='datalim')
+    ax.autoscale_view()
+    ax.set_xlabel('x (m)')
+    ax.set_ylabel('y (m)')
+    ax.grid(True, linewidth=0.3, alpha=0.5)
+    fig.tight_layout()
+    fig.savefig(path, format='png', dpi=DPI)
+    logger.info('wrote %s', path)
+
+
+def is_fleet(trace: Dict[str, Any]) -> bool:
+    """Return True for a trace of more than one chaser or target (docs/design.md sec. 14)."""
+    first = trace['ticks'][0] if trace.get('ticks') else {}
+    return len(first.get('chasers') or ()) > 1 or len(first.get('targets') or ()) > 1
+
+
+#: the colours of targets 0, 1, ... (cycled); a chaser is drawn in its target's colour
+FLEET_COLORS = ('tab:blue', 'tab:orange', 'tab:green', 'tab:red', 'tab:purple', 'tab:brown',
+                'tab:pink', 'tab:olive', 'tab:cyan')
+#: the colour of a chaser while it holds without a target
+HOLD_COLOR = '0.45'
+
+
+def _fleet_color(j: Optional[int]) -> str:
+    return HOLD_COLOR if j is None else FLEET_COLORS[j % len(FLEET_COLORS)]
+
+
+def plot_fleet(trace: Dict[str, Any], obstacles: List[Any], path: str,
+               title: Optional[str] = None, size: Tuple[int, int] = DEFAULT_SIZE) -> None:
+    """
+    Draw a fleet chase: each target in its own colour, each chaser's trail in its target's.
+
+    A target's trail is a thick line with a circle at its start and a star where it was
+    captured; a chaser's trail is thinner, each tick coloured by the target it chased on that
+    tick (grey while it held), with a square at its start and its index at its end.
+
+    :param trace: a trace with ``chasers``, ``targets`` and ``assignment`` in every tick
+    :param obstacles: shapely Polygons to draw
+    :param path: the PNG file to write
+    :param title: figure title (default: method and outcome)
+    :param size: width and height in pixels
+    """
+    from matplotlib.collections import LineCollection
+
+    ticks = trace['ticks']
+    fig = Figure(figsize=(size[0] / DPI, size[1] / DPI), dpi=DPI)
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot(1, 1, 1)
+    for poly in _merged(obstacles):
+        ax.add_patch(_polygon_patch(poly))
+    k, m = len(ticks[0]['chasers']), len(ticks[0]['targets'])
+    for j in range(m):
+        pts = np.asarray([t['targets'][j] for t in ticks], dtype=float)
+        color = _fleet_color(j)
+        ax.plot(pts[:, 0], pts[:, 1], '-', color=color, linewidth=3.0, alpha=0.55, zorder=3,
+                label=f'target {j}')
+        ax.plot(*pts[0], 'o', color=color, markeredgecolor='k', zorder=6)
+    captured = trace.get('captured') or []
+    for j, done in enumerate(captured):
+        if done:
+            ax.plot(*ticks[-1]['targets'][j], '*', color=_fleet_color(j), markersize=15,
+                    markeredgecolor='k', zorder=7)
+    for i in range(k):
+        segs, colors = [], []
+        for a, b in zip(ticks, ticks[1:]):
+            moves = b.get('moves')
+            line = moves[i] if moves else [a['chasers'][i], b['chasers'][i]]
+            if len(line) > 1:
+                segs.append(np.asarray(line, dtype=float))
+                colors.append(_fleet_color(b['assignment'][i]))
+        if segs:
+            ax.add_collection(LineCollection(segs, colors=colors, linewidths=1.6, zorder=4))
+        start, end = ticks[0]['chasers'][i], ticks[-1]['chasers'][i]
+        ax.plot(*start, 's', color=_fleet_color(ticks[-1]['assignment'][i]),
+                markeredgecolor='k', markersize=6, zorder=6)
+        ax.annotate(str(i), end, fontsize=7, zorder=8)
+    ax.plot([], [], 's', color='w', markeredgecolor='k', label='chaser start')
+    outcome = trace.get('outcome', Outcome.TIMEOUT)
+    method = trace.get('method') or 'unknown'
+    n = len(ticks) - 1
+    ax.legend(title=f'{method}: {k} chasers, {m} targets, {n} ticks, {outcome}', loc='best',
+              fontsize='small', framealpha=0.85)
+    ax.set_title(title if title is not None else f'{method} fleet ({outcome})')
     ax.set_aspect('equal', adjustable='datalim')
     ax.autoscale_view()
     ax.set_xlabel('x (m)')

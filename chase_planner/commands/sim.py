@@ -86,6 +86,14 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help='the most ticks to run (default 2000)')
     p.add_argument('--trace', metavar='FILE.json', help='write the trace here')
     p.add_argument('--plot', metavar='FILE.png', help='draw the run here')
+    add_fleet_arguments(p)
+
+
+def add_fleet_arguments(p: argparse.ArgumentParser) -> None:
+    """Add the fleet's flags (docs/design.md section 14); --chasers or --targets runs a fleet."""
+    for spec in params.FLEET_SIM_SPECS:
+        _flag(p, spec, {'chasers': 'K', 'targets': 'M'}.get(spec.name))
+    p.set_defaults(chasers=None, targets=None)
 
 
 #: the metavar of each flag that has one (the paper's letters)
@@ -161,6 +169,9 @@ def build(args: argparse.Namespace) -> Tuple[World, PlannerConfig, Tuple[float, 
 
 def run(args: argparse.Namespace) -> int:
     """Run the chase and print its summary."""
+    if getattr(args, 'chasers', None) is not None or getattr(args, 'targets', None) is not None:
+        from chase_planner.commands.sim_fleet import run_fleet
+        return run_fleet(args)
     world, config, chaser, motion, md = build(args)
     result: SimResult = run_sim(world, config, chaser, motion, args.max_ticks,
                                 robot_radius=args.robot_radius)
@@ -175,5 +186,7 @@ def run(args: argparse.Namespace) -> int:
         plot_trace(result.trace, obstacles, args.plot)
     summary = result.summary()
     summary['seed'] = args.seed
+    summary['captured'] = int(result.outcome == 'captured')
+    summary['targets'] = 1
     print(json.dumps(summary))
     return 0

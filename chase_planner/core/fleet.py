@@ -43,7 +43,7 @@ from chase_planner.core.world import World
 import numpy as np
 
 __all__ = ['Fleet', 'FleetSimResult', 'FleetTick', 'run_fleet_sim', 'separate', 'sidestep',
-           'SEPARATION_FLAG']
+           'SEPARATION_FLAG', 'spread_starts']
 
 _LOG = logging.getLogger(__name__)
 
@@ -322,16 +322,51 @@ class Fleet:
                           r.pendulum_locked, r.flags + (SEPARATION_FLAG,))
 
 
+def spread_starts(world: World, given: Sequence[Point], count: int,
+                  bounds: Sequence[float], seed: int, gap: float = 0.0) -> List[Point]:
+    """
+    Return ``count`` start positions: ``given`` first, then seeded random free points.
+
+    A random point lies within ``bounds``, outside every obstacle and more than ``gap`` from
+    the points before it (up to 10,000 draws each; then :class:`ValueError`).
+
+    :param world: the obstacles the points must be outside of
+    :param given: the first positions (at most ``count`` are used)
+    :param count: how many positions
+    :param bounds: ``(xmin, ymin, xmax, ymax)`` of the random points
+    :param seed: seed of the draws
+    :param gap: the least distance between two points (``2 * robot_radius`` for chasers)
+    """
+    out = [checked_point(p, 'start') for p in list(given)[:count]]
+    rng = np.random.default_rng(seed)
+    while len(out) < count:
+        for _ in range(10000):
+            p = (float(rng.uniform(bounds[0], bounds[2])), float(rng.uniform(bounds[1], bounds[3])))
+            if world.is_free(p) and all(dist(p, q) > gap for q in out):
+                out.append(p)
+                break
+        else:
+            raise ValueError(f'cannot place {count} starts {gap:g} m apart in the free part of '
+                             f'{list(bounds)}')
+    return out
+
+
 def _pt(p: Sequence[float]) -> List[float]:
     return [float(p[0]), float(p[1])]
 
 
 @dataclass(frozen=True)
 class FleetSimResult:
-    """A finished fleet run: the trace (fixed keys plus every agent) and per-tick times (s)."""
+    """
+    A finished fleet run: the trace (fixed keys plus every agent) and per-tick times (s).
+
+    ``gaps`` holds per target the distance to its nearest chaser when it was captured (at the
+    end for one that was not); the summary's ``final_gap`` is the largest.
+    """
 
     trace: Trace
     tick_seconds: List[float]
+    gaps: Tuple[float, ...] = ()
 
     @property
     def outcome(self) -> str:
@@ -350,7 +385,7 @@ class FleetSimResult:
         target_path = sum(polyline_length((p, q)) for a, b in zip(ticks, ticks[1:])
                           for p, q in zip(a['targets'], b['targets']))
         last = ticks[-1]
-        gap = max(min(dist(c, t) for c in last['chasers']) for t in last['targets'])
+        gap = max(self.gaps) if self.gaps else math.nan
         return {'outcome': self.outcome, 'ticks': self.ticks, 'chaser_distance': moved,
                 'target_distance': target_path, 'final_gap': gap,
                 'method': self.trace['method'], 'final_state': last['state'],
@@ -395,6 +430,7 @@ def run_fleet_sim(world: World, config: PlannerConfig, starts: Sequence[Point],
     seconds: List[float] = []
     outcome = Outcome.TIMEOUT
     captured: Tuple[bool, ...] = (False,) * m
+    gaps = [math.inf] * m
     for k in range(1, max_ticks + 1):
         sensed = [mo.position for mo in motions]
         t0 = clock()
@@ -402,6 +438,9 @@ def run_fleet_sim(world: World, config: PlannerConfig, starts: Sequence[Point],
         seconds.append(clock() - t0)
         if on_tick is not None:
             on_tick(ft)
+        for j, t in enumerate(sensed):
+            if not captured[j]:
+                gaps[j] = min(dist(r.position, t) for r in ft.results)
         captured = ft.captured
         ticks.append(_fleet_tick(k, sensed, [r.position for r in ft.results],
                                  [r.status for r in ft.results],
@@ -419,7 +458,7 @@ def run_fleet_sim(world: World, config: PlannerConfig, starts: Sequence[Point],
                        max((getattr(mo, 'max_step', 0.0) for mo in motions), default=0.0),
                        config.capture_radius, robot_radius, outcome.value, ticks)
     trace['captured'] = [bool(c) for c in captured]      # type: ignore[typeddict-unknown-key]
-    return FleetSimResult(trace, seconds)
+    return FleetSimResult(trace, seconds, tuple(gaps))
 
 
 def _fleet_tick(k: int, targets: Sequence[Point], chasers: Sequence[Point],
