@@ -59,6 +59,7 @@ setup(
             'target_emulator = chase_planner.ros.target_emulator_node:main',
             'obstacle_map = chase_planner.ros.obstacle_map_node:main',
             'recorder = chase_planner.ros.recorder_node:main',
+            'fleet = chase_planner.ros.fleet_node:main',
             'chase = chase_planner.cli:main',
         ],
     },

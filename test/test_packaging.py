@@ -34,7 +34,7 @@ import pytest
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 PACKAGE = 'chase_planner'
 #: what docs/design.md section 5.1 fixes; the install checks below parse setup.py instead
-FIXED_EXECUTABLES = {'planner', 'target_emulator', 'obstacle_map', 'recorder', 'chase'}
+FIXED_EXECUTABLES = {'planner', 'target_emulator', 'obstacle_map', 'recorder', 'chase', 'fleet'}
 #: colcon's default output directories and what setuptools might leave in a source tree
 REPO_LITTER = ('build', 'install', 'log', PACKAGE + '.egg-info')
 TIMEOUT = 600

@@ -43,7 +43,7 @@ from chase_planner.core.world import World
 import numpy as np
 
 __all__ = ['Fleet', 'FleetSimResult', 'FleetTick', 'run_fleet_sim', 'separate', 'sidestep',
-           'SEPARATION_FLAG', 'spread_starts']
+           'SEPARATION_FLAG', 'spread_starts', 'FleetAssigner']
 
 _LOG = logging.getLogger(__name__)
 
@@ -349,6 +349,64 @@ def spread_starts(world: World, given: Sequence[Point], count: int,
             raise ValueError(f'cannot place {count} starts {gap:g} m apart in the free part of '
                              f'{list(bounds)}')
     return out
+
+
+class FleetAssigner:
+    """
+    The single assigner of a fleet spread over processes: positions in, assignment out.
+
+    It keeps which targets are captured (reported by :meth:`captured`), solves the assignment
+    every ``assign_every`` updates and whenever the targets still to chase or the chasers heard
+    from change, with the hysteresis of :class:`~chase_planner.core.assign.Assigner`. A chaser
+    not heard from yet (position None) gets no target.
+
+    :param margin: hysteresis margin
+    :param spare: spare chasers join the nearest chase or hold
+    :param assign_every: updates between two solutions
+    :param cost: pair cost (default path length over speed)
+    """
+
+    def __init__(self, margin: float = 0.1, spare: Spare = Spare.JOIN, assign_every: int = 1,
+                 cost: Optional[CostFn] = None) -> None:
+        self.assigner = Assigner(margin, spare)
+        self.assign_every = int(assign_every)
+        self.cost_fn = cost
+        self.done: List[bool] = []
+        self.current: Optional[Assignment] = None
+        self._since = 0
+        self._key: Optional[Tuple[Tuple[bool, ...], Tuple[bool, ...]]] = None
+
+    def captured(self, target: int) -> None:
+        """Record that ``target`` was captured; it is never assigned again."""
+        if target >= len(self.done):
+            self.done += [False] * (target + 1 - len(self.done))
+        self.done[target] = True
+
+    def update(self, world: World, positions: Sequence[Optional[Point]], speed: float,
+               targets: Sequence[Optional[Point]]) -> Optional[Assignment]:
+        """
+        Return a new assignment when one is due, else None (the current one stands).
+
+        :param world: the obstacles
+        :param positions: every chaser of the fleet, in fleet order (None: not heard from)
+        :param speed: the chasers' step per tick h
+        :param targets: every target (None: lost or removed)
+        """
+        if len(self.done) < len(targets):
+            self.done += [False] * (len(targets) - len(self.done))
+        live = [t if t is not None and not self.done[j] else None for j, t in enumerate(targets)]
+        key = (tuple(t is not None for t in live), tuple(p is not None for p in positions))
+        self._since += 1
+        if self.current is not None and key == self._key and self._since < self.assign_every:
+            return None
+        self._key, self._since = key, 0
+        rows = [p for p in positions if p is not None]
+        cost = np.full((len(positions), len(targets)), math.inf)
+        if rows:
+            cost[[i for i, p in enumerate(positions) if p is not None]] = cost_matrix(
+                world, rows, speed, live, None, self.cost_fn)
+        self.current = self.assigner.update(cost)
+        return self.current
 
 
 def _pt(p: Sequence[float]) -> List[float]:

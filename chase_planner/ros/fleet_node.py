@@ -1,0 +1,373 @@
+# Copyright 2026 chase_planner developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The fleet node: N chasers (and optionally the M targets) in one process, ticked by one timer.
+
+A thin node around :class:`chase_planner.core.fleet.Fleet` (docs/design.md section 14): every
+robot has its own namespace, ``chaser_<k>/`` with the planner's ``chaser/cmd_pose``,
+``chaser/path`` and ``chase/status``, ``target_<j>/`` with the emulator's ``target/pose``;
+``fleet/assignment`` (std_msgs/Int32MultiArray, latched) carries who chases whom. One timer
+ticks every chaser (and moves every emulated target), so a chaser costs what the core's tick
+costs, not a timer and callbacks of its own. Across processes one fleet node has the role
+``assigner`` and assigns every chaser of the fleet (the others heard on their cmd_pose); the
+``member`` nodes follow its assignment, so a target never has two owners.
+"""
+
+import math
+import sys
+import time
+from typing import Dict, List, Optional, Sequence
+
+from chase_planner.core.fleet import Fleet, FleetAssigner, spread_starts
+from chase_planner.core.geometry import Point
+from chase_planner.core.params import FLEET_SPECS, FleetParams, Spare
+from chase_planner.core.pursuit import TickResult
+from chase_planner.core.status import Status
+from chase_planner.core.target import make_motion, Motion
+from chase_planner.core.world import World
+from chase_planner.ros import conversions as conv
+from chase_planner.ros import qos
+from chase_planner.ros.params import load_map_param, ParamError, ParameterSet
+from chase_planner.ros.spin import spin_node
+from geometry_msgs.msg import PoseStamped
+from nav_msgs.msg import Path
+from rclpy.node import Node
+from rclpy.time import Time
+from std_msgs.msg import Int32MultiArray, MultiArrayDimension, String
+
+__all__ = ['assignment_msg', 'assignment_of', 'FleetNode', 'main']
+
+#: the assignment topic (relative: a namespace moves the whole fleet)
+ASSIGNMENT_TOPIC = 'fleet/assignment'
+#: latched like chase/status, so a late member gets the current assignment
+ASSIGNMENT_QOS = qos.STATUS_QOS
+#: a tick that comes later than this many periods after the previous one counts as late
+LATE_FACTOR = 1.5
+
+
+def assignment_msg(chased: Sequence[Optional[int]],
+                   owned: Sequence[Optional[int]]) -> Int32MultiArray:
+    """
+    Return the assignment as a 2 x K Int32MultiArray: row 0 chased, row 1 owned (-1: none).
+
+    Chaser k is the fleet's k-th (namespace ``chaser_<k>``). Row 1 is one-to-one; row 0 may
+    name a target twice when a spare chaser joins a chase (``spare`` = join).
+    """
+    k = len(chased)
+    msg = Int32MultiArray()
+    msg.layout.dim = [MultiArrayDimension(label='row', size=2, stride=2 * k),
+                      MultiArrayDimension(label='chaser', size=k, stride=k)]
+    msg.data = [-1 if j is None else int(j) for j in list(chased) + list(owned)]
+    return msg
+
+
+def assignment_of(msg: Int32MultiArray):
+    """Return (chased, owned) of an assignment message; raises ValueError when malformed."""
+    data = list(msg.data)
+    if len(data) % 2:
+        raise ValueError(f'an assignment of {len(data)} values is not two rows')
+    k = len(data) // 2
+    rows = [tuple(None if v < 0 else int(v) for v in data[r * k:(r + 1) * k]) for r in (0, 1)]
+    return rows[0], rows[1]
+
+
+class FleetNode(Node):
+    """
+    Host ``chasers`` chasers and, with ``emulate_targets``, the fleet's ``targets`` targets.
+
+    :param node_name: node name
+    :param kwargs: passed to :class:`rclpy.node.Node`
+    :raises ParamError: a parameter value (or the map file) cannot be used
+    """
+
+    def __init__(self, node_name: str = 'fleet', **kwargs) -> None:
+        super().__init__(node_name, **kwargs)
+        try:
+            self._params = ParameterSet(self, FLEET_SPECS, FleetParams,
+                                        check=self._check_params, on_change=self._on_params)
+            p = self._params.value
+            polys = load_map_param(p.map_file).polygons()
+            self._world = World(polys, p.robot_radius)
+            raw = World(polys)
+            try:
+                given = [(p.chaser_starts[i], p.chaser_starts[i + 1])
+                         for i in range(0, len(p.chaser_starts), 2)]
+                starts = spread_starts(self._world, given, p.chasers, p.bounds,
+                                       p.seed + p.first_chaser, 2.0 * p.robot_radius)
+                self._fleet = Fleet(self._world, p.config, starts, p.robot_radius,
+                                    p.assign_margin, Spare(p.spare), p.assign_every)
+                self._motions: List[Motion] = []
+                if p.emulate_targets:
+                    tgiven = [(p.target_starts[i], p.target_starts[i + 1])
+                              for i in range(0, len(p.target_starts), 2)]
+                    where = spread_starts(raw, tgiven, p.targets, p.bounds, p.seed + 1000000)
+                    self._motions = [make_motion(p.motion, q, p.max_step, raw, p.bounds,
+                                                 p.seed + j) for j, q in enumerate(where)]
+            except ValueError as exc:
+                raise ParamError(f"parameters 'chaser_starts', 'target_starts', 'bounds': "
+                                 f'{exc}') from None
+        except BaseException:
+            self.destroy_node()
+            raise
+        self._size = max(p.fleet_chasers, p.first_chaser + p.chasers)
+        self._own = list(range(p.first_chaser, p.first_chaser + p.chasers))
+        self._assigner = (FleetAssigner(p.assign_margin, Spare(p.spare), p.assign_every)
+                          if p.role == 'assigner' else None)
+        self._chased: List[Optional[int]] = [None] * self._size
+        self._owned: List[Optional[int]] = [None] * self._size
+        self._given: Optional[List[Optional[int]]] = None       # a member's rows
+        self._remote: Dict[int, Point] = {}
+        self._remote_status: Dict[int, str] = {}
+        self._targets: List[Optional[Point]] = [None] * p.targets
+        self._target_time: List[Optional[Time]] = [None] * p.targets
+        self._captured = [False] * p.targets
+        self._status: List[Optional[str]] = [None] * p.chasers
+        self._yaw = [0.0] * p.chasers
+        self._target_yaw = [0.0] * p.targets
+        self._last: List[Optional[TickResult]] = [None] * p.chasers
+        self.counts = {'ticks': 0, 'late_ticks': 0, 'tick_errors': 0, 'reassignments': 0,
+                       'rejected_targets': 0, 'rejected_assignments': 0}
+        self.tick_times: List[float] = []
+        self._last_tick_wall: Optional[float] = None
+        self._path_writer = conv.PathWriter()
+        self._cmd_msg = PoseStamped()
+        self._cmd_pub, self._path_pub, self._status_pub = [], [], []
+        for k in self._own:
+            ns = f'chaser_{k}/'
+            self._cmd_pub.append(self.create_publisher(PoseStamped, ns + 'chaser/cmd_pose',
+                                                       qos.CMD_QOS))
+            self._path_pub.append(self.create_publisher(Path, ns + 'chaser/path',
+                                                        qos.PATH_QOS))
+            self._status_pub.append(self.create_publisher(String, ns + 'chase/status',
+                                                          qos.STATUS_QOS))
+        for k in range(self._size):
+            if k not in self._own:
+                self.create_subscription(PoseStamped, f'chaser_{k}/chaser/cmd_pose',
+                                         lambda m, k=k: self._on_remote(k, m), qos.CMD_QOS)
+                self.create_subscription(String, f'chaser_{k}/chase/status',
+                                         lambda m, k=k: self._on_remote_status(k, m),
+                                         qos.STATUS_QOS)
+        self._target_pub = []
+        for j in range(p.targets):
+            topic = f'target_{j}/target/pose'
+            if p.emulate_targets:
+                self._target_pub.append(self.create_publisher(PoseStamped, topic,
+                                                              qos.TARGET_PUB_QOS))
+            else:
+                self.create_subscription(PoseStamped, topic,
+                                         lambda m, j=j: self._on_target(j, m),
+                                         qos.TARGET_SUB_QOS)
+        if self._assigner is not None:
+            self._assign_pub = self.create_publisher(Int32MultiArray, ASSIGNMENT_TOPIC,
+                                                     ASSIGNMENT_QOS)
+            self._assign_pub.publish(assignment_msg(self._chased, self._owned))
+        else:
+            self.create_subscription(Int32MultiArray, ASSIGNMENT_TOPIC, self._on_assignment,
+                                     ASSIGNMENT_QOS)
+        for i in range(p.chasers):
+            self._set_status(i, Status.IDLE.value)
+        self._timer = self.create_timer(1.0 / p.tick_rate, self._on_tick)
+        self.get_logger().info(
+            f'fleet {p.role}: chasers {self._own[0]}..{self._own[-1]} of {self._size}, '
+            f'{p.targets} target(s) ({"emulated" if p.emulate_targets else "subscribed"}), '
+            f'{p.method} at {p.tick_rate:g} Hz, step {p.chaser_step:g} m')
+
+    # --- state the tests and tools read ---------------------------------------------------
+
+    @property
+    def params(self) -> FleetParams:
+        """Return the current parameters."""
+        return self._params.value
+
+    @property
+    def fleet(self) -> Fleet:
+        """Return the core fleet this node drives."""
+        return self._fleet
+
+    @property
+    def statuses(self) -> List[Optional[str]]:
+        """Return the last status word of each own chaser."""
+        return list(self._status)
+
+    @property
+    def assignment(self) -> List[Optional[int]]:
+        """Return the target each chaser of the fleet chases (this node's view)."""
+        return list(self._chased)
+
+    @property
+    def captured(self) -> List[bool]:
+        """Return per target whether this node knows it captured."""
+        return list(self._captured)
+
+    @property
+    def target_positions(self) -> List[Optional[Point]]:
+        """Return the targets as this node last sensed them."""
+        return list(self._targets)
+
+    def remove_target(self, j: int) -> None:
+        """Take emulated target ``j`` away (it is lost: no longer published or chased)."""
+        if self._motions and j < len(self._motions):
+            self._motions[j] = None          # type: ignore[call-overload]
+
+    # --- parameters -------------------------------------------------------------------------
+
+    def _check_params(self, old: FleetParams, new: FleetParams) -> Optional[str]:
+        if new.map_file != old.map_file or new.robot_radius != old.robot_radius:
+            return 'map_file and robot_radius are fixed at start in the fleet node'
+        return None
+
+    def _on_params(self, old: FleetParams, new: FleetParams) -> None:
+        if new.config != old.config:
+            for pursuer in self._fleet.pursuers:
+                pursuer.set_config(new.config)
+        if new.tick_rate != old.tick_rate:
+            self.destroy_timer(self._timer)
+            self._timer = self.create_timer(1.0 / new.tick_rate, self._on_tick)
+            self._last_tick_wall = None
+        for m in self._motions:
+            if m is not None and hasattr(m, 'max_step'):
+                m.max_step = new.max_step
+
+    # --- inputs ---------------------------------------------------------------------------
+
+    def _on_remote(self, k: int, msg: PoseStamped) -> None:
+        try:
+            self._remote[k] = conv.point_from_pose(msg, self.params.frame_id, 'chaser pose')
+        except conv.BadInput:
+            pass
+
+    def _on_remote_status(self, k: int, msg: String) -> None:
+        self._remote_status[k] = msg.data
+        if msg.data == Status.CAPTURED and self._assigner is not None:
+            j = self._chased[k]
+            if j is not None:
+                self._assigner.captured(j)
+                self._captured[j] = True
+
+    def _on_target(self, j: int, msg: PoseStamped) -> None:
+        try:
+            self._targets[j] = conv.point_from_pose(msg, self.params.frame_id, 'target pose')
+        except conv.BadInput as exc:
+            self.counts['rejected_targets'] += 1
+            self.get_logger().warning(f'{exc}; keeping the last good target',
+                                      throttle_duration_sec=1.0)
+            return
+        self._target_time[j] = self.get_clock().now()
+
+    def _on_assignment(self, msg: Int32MultiArray) -> None:
+        try:
+            chased, owned = assignment_of(msg)
+        except ValueError as exc:
+            self.counts['rejected_assignments'] += 1
+            self.get_logger().warning(f'{exc}; keeping the last assignment')
+            return
+        if len(chased) < self._size:
+            chased = tuple(chased) + (None,) * (self._size - len(chased))
+            owned = tuple(owned) + (None,) * (self._size - len(owned))
+        self._chased, self._owned = list(chased), list(owned)
+        self._given = [chased[k] for k in self._own]
+
+    # --- the tick -------------------------------------------------------------------------
+
+    def _sensed(self, now: Time) -> List[Optional[Point]]:
+        if self.params.emulate_targets:
+            return [None if m is None else m.position for m in self._motions]
+        out = []
+        for t, at in zip(self._targets, self._target_time):
+            fresh = at is not None and (now - at).nanoseconds * 1e-9 <= self.params.target_timeout
+            out.append(t if fresh else None)
+        return out
+
+    def _on_tick(self) -> None:
+        start = time.perf_counter()
+        if self._last_tick_wall is not None and (
+                start - self._last_tick_wall > LATE_FACTOR / self.params.tick_rate):
+            self.counts['late_ticks'] += 1
+        self._last_tick_wall = start
+        self.counts['ticks'] += 1
+        now = self.get_clock().now()
+        stamp = now.to_msg()
+        try:
+            self._tick(now, stamp)
+        except Exception as exc:  # noqa: B902  (a failing tick must not stop the node)
+            self.counts['tick_errors'] += 1
+            self.get_logger().error(f'fleet tick failed, holding: {exc!r}',
+                                    throttle_duration_sec=1.0)
+        self.tick_times.append(time.perf_counter() - start)
+        if len(self.tick_times) > 100000:
+            del self.tick_times[:50000]
+
+    def _tick(self, now: Time, stamp) -> None:
+        p = self.params
+        sensed = self._sensed(now)
+        self._targets = list(sensed) if p.emulate_targets else self._targets
+        chase = [None if self._captured[j] else t for j, t in enumerate(sensed)]
+        own = self._fleet.positions
+        if self._assigner is not None:
+            positions = [own[k - p.first_chaser] if k in self._own else self._remote.get(k)
+                         for k in range(self._size)]
+            new = self._assigner.update(self._world, positions, p.chaser_step, chase)
+            if new is not None:
+                if list(new.owners) != self._owned:
+                    self.counts['reassignments'] += 1
+                if list(new.targets) != self._chased or list(new.owners) != self._owned:
+                    self._chased, self._owned = list(new.targets), list(new.owners)
+                    self._assign_pub.publish(assignment_msg(self._chased, self._owned))
+            given = [self._chased[k] for k in self._own]
+        else:
+            given = self._given or [None] * p.chasers
+        others = [q for k, q in self._remote.items()]
+        ft = self._fleet.tick(chase, assignment=given, others=others)
+        for i, r in enumerate(ft.results):
+            self._publish(i, r, stamp)
+        for j, done in enumerate(ft.captured):
+            if done and not self._captured[j]:
+                self._captured[j] = True
+                if self._assigner is not None:
+                    self._assigner.captured(j)
+        for j, m in enumerate(self._motions):
+            if m is None:
+                continue
+            before = m.position
+            if not self._captured[j]:
+                m.step()
+            self._target_yaw[j] = conv.heading((before, m.position), self._target_yaw[j])
+            self._target_pub[j].publish(conv.fill_pose_stamped(
+                PoseStamped(), m.position, self._target_yaw[j], p.frame_id, stamp))
+
+    def _publish(self, i: int, r: TickResult, stamp) -> None:
+        frame = self.params.frame_id
+        self._last[i] = r
+        self._yaw[i] = conv.heading(r.moved, self._yaw[i])
+        self._cmd_pub[i].publish(conv.fill_pose_stamped(self._cmd_msg, r.position,
+                                                        self._yaw[i], frame, stamp))
+        if self._path_pub[i].get_subscription_count() > 0:
+            self._path_pub[i].publish(self._path_writer.write(r.path, frame, stamp,
+                                                              self._yaw[i]))
+        self._set_status(i, str(r.status))
+
+    def _set_status(self, i: int, word: str) -> None:
+        if word != self._status[i]:
+            self._status[i] = word
+            self._status_pub[i].publish(conv.status_msg(word))
+
+
+def main(args: Optional[List[str]] = None) -> int:
+    """Run the fleet node until shut down; exit code 2 for a bad parameter."""
+    return spin_node(FleetNode, 'fleet', args)
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,95 @@
+# Copyright 2026 chase_planner developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""The fleet node in-process: 4 chasers capture 3 emulated targets; the assignment topic."""
+
+from chase_planner.core.geometry import dist
+from chase_planner.ros import qos
+from chase_planner.ros.fleet_node import ASSIGNMENT_QOS, assignment_of, FleetNode
+from geometry_msgs.msg import PoseStamped
+import pytest
+from rclpy.node import Node
+from ros_helpers import Collector, overrides, spin_until
+from std_msgs.msg import Int32MultiArray, String
+
+
+def _fleet(context, **values):
+    base = dict(chasers=4, targets=3, tick_rate=50.0, chaser_speed=10.0, max_speed=1.0,
+                robot_radius=0.2, capture_radius=0.3, spare='hold', assign_every=5,
+                chaser_starts=[0.0, 0.0, 0.0, 2.0, 0.0, 4.0, 0.0, 6.0],
+                target_starts=[8.0, 0.0, 8.0, 4.0, 8.0, 8.0],
+                bounds=[-10.0, -10.0, 20.0, 20.0], map_file='config/maps/single_obstacle.geojson')
+    base.update(values)
+    return FleetNode(context=context, parameter_overrides=overrides(**base))
+
+
+def test_four_chasers_capture_three_targets_and_the_assignment_matches_the_statuses(
+        context, executor):
+    fleet = _fleet(context)
+    probe = Node('probe', context=context)
+    assignments = Collector(probe, Int32MultiArray, 'fleet/assignment', ASSIGNMENT_QOS)
+    statuses = {k: Collector(probe, String, f'chaser_{k}/chase/status', qos.STATUS_QOS)
+                for k in range(4)}
+    poses = Collector(probe, PoseStamped, 'target_1/target/pose', qos.TARGET_SUB_QOS)
+    cmds = Collector(probe, PoseStamped, 'chaser_3/chaser/cmd_pose', qos.CMD_QOS)
+    executor.add_node(fleet)
+    executor.add_node(probe)
+    checked = []
+
+    def consistent():
+        # every tick: a chaser that chases has a target in the assignment, one that holds none
+        chased = fleet.assignment
+        for k, word in enumerate(fleet.statuses):
+            if word in ('CHASING', 'AVOIDING'):
+                assert chased[k] is not None, (k, word, chased)
+            if chased[k] is None:
+                assert word in ('IDLE', 'CAPTURED'), (k, word)
+        owned = [j for j in chased if j is not None]
+        assert len(owned) == len(set(owned))       # spare=hold: one chaser per target
+        checked.append(1)
+        return all(fleet.captured)
+
+    assert spin_until(executor, consistent, timeout=30.0), fleet.captured
+    assert len(checked) > 10
+    assert spin_until(executor, lambda: assignments.msgs and len(poses) and len(cmds))
+    chased, owned = assignment_of(assignments.last)
+    assert len(chased) == len(owned) == 4
+    assert any(w.data == 'CAPTURED' for c in statuses.values() for w in c.msgs)
+    p = fleet.fleet.positions
+    assert all(dist(p[a], p[b]) >= 0.4 - 1e-7 for a in range(4) for b in range(a))
+
+
+def test_a_target_removed_mid_run_causes_a_reassignment(context, executor):
+    fleet = _fleet(context, chasers=2, targets=2, chaser_starts=[0.0, 0.0, 0.0, 8.0],
+                   target_starts=[-8.0, -8.0, -8.0, 16.0], chaser_speed=2.0, motion='static',
+                   spare='join')
+    probe = Node('probe', context=context)
+    assignments = Collector(probe, Int32MultiArray, 'fleet/assignment', ASSIGNMENT_QOS)
+    executor.add_node(fleet)
+    executor.add_node(probe)
+    assert spin_until(executor, lambda: fleet.assignment == [0, 1])
+    before = fleet.counts['reassignments']
+    fleet.remove_target(1)
+    assert spin_until(executor, lambda: fleet.assignment == [0, 0])
+    assert fleet.counts['reassignments'] > before
+    assert spin_until(executor, lambda: assignment_of(assignments.last)[0] == (0, 0))
+    assert assignment_of(assignments.last)[1] == (0, None)    # chaser 1 joins, 0 owns
+
+
+def test_bad_fleet_parameters_stop_the_node_with_one_line(context):
+    from chase_planner.core.params import ParamError
+    with pytest.raises(ParamError, match='chaser_starts'):
+        _fleet(context, chaser_starts=[0.0, 0.0, 0.1])
+    with pytest.raises(ParamError, match='apart'):
+        _fleet(context, chaser_starts=[0.0, 0.0, 0.0, 0.1])
