@@ -53,6 +53,9 @@ __all__ = ['assignment_msg', 'assignment_of', 'FleetNode', 'main']
 ASSIGNMENT_TOPIC = 'fleet/assignment'
 #: latched like chase/status, so a late member gets the current assignment
 ASSIGNMENT_QOS = qos.STATUS_QOS
+#: every fleet process's captures: the target indices its chasers captured (latched, each
+#: publisher's newest list reaches a late subscriber)
+CAPTURED_TOPIC = 'fleet/captured'
 #: a tick that comes later than this many periods after the previous one counts as late
 LATE_FACTOR = 1.5
 
@@ -129,7 +132,6 @@ class FleetNode(Node):
         self._owned: List[Optional[int]] = [None] * self._size
         self._given: Optional[List[Optional[int]]] = None       # a member's rows
         self._remote: Dict[int, Point] = {}
-        self._remote_status: Dict[int, str] = {}
         self._targets: List[Optional[Point]] = [None] * p.targets
         self._target_time: List[Optional[Time]] = [None] * p.targets
         self._captured = [False] * p.targets
@@ -156,9 +158,6 @@ class FleetNode(Node):
             if k not in self._own:
                 self.create_subscription(PoseStamped, f'chaser_{k}/chaser/cmd_pose',
                                          lambda m, k=k: self._on_remote(k, m), qos.CMD_QOS)
-                self.create_subscription(String, f'chaser_{k}/chase/status',
-                                         lambda m, k=k: self._on_remote_status(k, m),
-                                         qos.STATUS_QOS)
         self._target_pub = []
         for j in range(p.targets):
             topic = f'target_{j}/target/pose'
@@ -169,6 +168,11 @@ class FleetNode(Node):
                 self.create_subscription(PoseStamped, topic,
                                          lambda m, j=j: self._on_target(j, m),
                                          qos.TARGET_SUB_QOS)
+        self._captured_pub = self.create_publisher(Int32MultiArray, CAPTURED_TOPIC,
+                                                   ASSIGNMENT_QOS)
+        self._mine: List[int] = []
+        self.create_subscription(Int32MultiArray, CAPTURED_TOPIC, self._on_captured,
+                                 ASSIGNMENT_QOS)
         if self._assigner is not None:
             self._assign_pub = self.create_publisher(Int32MultiArray, ASSIGNMENT_TOPIC,
                                                      ASSIGNMENT_QOS)
@@ -248,13 +252,15 @@ class FleetNode(Node):
         except conv.BadInput:
             pass
 
-    def _on_remote_status(self, k: int, msg: String) -> None:
-        self._remote_status[k] = msg.data
-        if msg.data == Status.CAPTURED and self._assigner is not None:
-            j = self._chased[k]
-            if j is not None:
-                self._assigner.captured(j)
-                self._captured[j] = True
+    def _on_captured(self, msg: Int32MultiArray) -> None:
+        for j in msg.data:
+            if 0 <= j < len(self._captured) and not self._captured[j]:
+                self._mark_captured(int(j))
+
+    def _mark_captured(self, j: int) -> None:
+        self._captured[j] = True
+        if self._assigner is not None:
+            self._assigner.captured(j)
 
     def _on_target(self, j: int, msg: PoseStamped) -> None:
         try:
@@ -332,11 +338,12 @@ class FleetNode(Node):
         ft = self._fleet.tick(chase, assignment=given, others=others)
         for i, r in enumerate(ft.results):
             self._publish(i, r, stamp)
-        for j, done in enumerate(ft.captured):
-            if done and not self._captured[j]:
-                self._captured[j] = True
-                if self._assigner is not None:
-                    self._assigner.captured(j)
+        news = [j for j, done in enumerate(ft.captured) if done and not self._captured[j]]
+        for j in news:
+            self._mark_captured(j)
+        if news:
+            self._mine += news
+            self._captured_pub.publish(Int32MultiArray(data=sorted(self._mine)))
         for j, m in enumerate(self._motions):
             if m is None:
                 continue

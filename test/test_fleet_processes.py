@@ -1,0 +1,129 @@
+# Copyright 2026 chase_planner developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Two fleet processes on one DDS domain chase one shared set of targets.
+
+Process A (role assigner) hosts chasers 0-1 and emulates the three targets; process B (role
+member) hosts chasers 2-3 and follows A's ``fleet/assignment``. The test listens on the same
+domain (its own random id, discovery on this host): every target is captured, and no assignment
+message ever gives one target to two chasers.
+"""
+
+import os
+import random
+import signal
+import subprocess
+import sys
+import time
+from typing import Iterator, List
+
+from chase_planner.ros import qos
+from chase_planner.ros.fleet_node import ASSIGNMENT_QOS, assignment_of
+import pytest
+import rclpy
+from rclpy.context import Context
+from rclpy.executors import SingleThreadedExecutor
+from ros_helpers import spin_until
+from std_msgs.msg import Int32MultiArray, String
+
+#: the whole test's bound, seconds
+TIME_LIMIT = 60.0
+
+
+@pytest.fixture
+def domain(monkeypatch) -> int:
+    """Give this test and its subprocesses a random domain id, discovery on this host."""
+    domain_id = random.Random(os.getpid() ^ time.time_ns()).randint(1, 200)
+    monkeypatch.setenv('ROS_DOMAIN_ID', str(domain_id))
+    monkeypatch.setenv('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    return domain_id
+
+
+@pytest.fixture
+def context(domain) -> Iterator[Context]:
+    ctx = Context()
+    rclpy.init(context=ctx, domain_id=domain)
+    yield ctx
+    rclpy.try_shutdown(context=ctx)
+
+
+COMMON = ['targets:=3', 'fleet_chasers:=4', 'chasers:=2', 'tick_rate:=20.0',
+          'chaser_speed:=4.0', 'robot_radius:=0.2', 'spare:=hold', 'assign_every:=4',
+          'map_file:=config/maps/single_obstacle.geojson']
+
+
+def _start(role: str, first: int, starts: str, emulate: bool) -> subprocess.Popen:
+    words = COMMON + [f'role:={role}', f'first_chaser:={first}', f'chaser_starts:={starts}',
+                      f'emulate_targets:={str(emulate).lower()}',
+                      'target_starts:=[8.0, 0.0, 8.0, 4.0, 8.0, 8.0]', 'max_speed:=0.5',
+                      'bounds:=[-10.0, -10.0, 20.0, 20.0]']
+    cmd = [sys.executable, '-m', 'chase_planner.ros.fleet_node', '--ros-args']
+    for w in words:
+        cmd += ['-p', w]
+    return subprocess.Popen(cmd, env=dict(os.environ), stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True)
+
+
+def _stop(proc: subprocess.Popen) -> str:
+    if proc.poll() is None:
+        proc.send_signal(signal.SIGINT)
+        try:
+            return proc.communicate(timeout=10)[0]
+        except subprocess.TimeoutExpired:
+            proc.kill()
+    return proc.communicate(timeout=10)[0]
+
+
+def test_two_fleet_processes_capture_every_target_without_two_owners(context):
+    node = rclpy.create_node('probe', context=context)
+    ex = SingleThreadedExecutor(context=context)
+    ex.add_node(node)
+    seen: List = []
+    captured = set()
+    chased_now = [None] * 4
+
+    def on_assignment(msg):
+        chased, owned = assignment_of(msg)
+        seen.append((chased, owned))
+        chased_now[:] = list(chased)
+
+    def on_status(k, msg):
+        if msg.data == 'CAPTURED' and chased_now[k] is not None:
+            captured.add(chased_now[k])
+
+    node.create_subscription(Int32MultiArray, 'fleet/assignment', on_assignment,
+                             ASSIGNMENT_QOS)
+    for k in range(4):
+        node.create_subscription(String, f'chaser_{k}/chase/status',
+                                 lambda m, k=k: on_status(k, m), qos.STATUS_QOS)
+    member = _start('member', 2, '[0.0, 4.0, 0.0, 6.0]', False)
+    assigner = _start('assigner', 0, '[0.0, 0.0, 0.0, 2.0]', True)
+    out = ''
+    try:
+        done = spin_until(ex, lambda: captured == {0, 1, 2}, timeout=TIME_LIMIT)
+    finally:
+        out = _stop(assigner) + _stop(member)
+        ex.remove_node(node)
+        node.destroy_node()
+        ex.shutdown()
+    assert done, (captured, seen[-3:], out[-2000:])
+    assert seen, out[-2000:]
+    for chased, owned in seen:
+        mine = [j for j in chased if j is not None]
+        assert len(mine) == len(set(mine)), chased          # spare=hold: one chaser each
+        own = [j for j in owned if j is not None]
+        assert len(own) == len(set(own)), owned
+    # the member's chasers took part: some assignment gave chaser 2 or 3 a target
+    assert any(c[2] is not None or c[3] is not None for c, _ in seen)
