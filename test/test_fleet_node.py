@@ -16,7 +16,7 @@
 
 from chase_planner.core.geometry import dist
 from chase_planner.ros import qos
-from chase_planner.ros.fleet_node import ASSIGNMENT_QOS, assignment_of, FleetNode
+from chase_planner.ros.fleet_node import assignment_of, ASSIGNMENT_QOS, FleetNode
 from geometry_msgs.msg import PoseStamped
 import pytest
 from rclpy.node import Node
@@ -25,11 +25,12 @@ from std_msgs.msg import Int32MultiArray, String
 
 
 def _fleet(context, **values):
-    base = dict(chasers=4, targets=3, tick_rate=50.0, chaser_speed=10.0, max_speed=1.0,
-                robot_radius=0.2, capture_radius=0.3, spare='hold', assign_every=5,
-                chaser_starts=[0.0, 0.0, 0.0, 2.0, 0.0, 4.0, 0.0, 6.0],
-                target_starts=[8.0, 0.0, 8.0, 4.0, 8.0, 8.0],
-                bounds=[-10.0, -10.0, 20.0, 20.0], map_file='config/maps/single_obstacle.geojson')
+    base = {'chasers': 4, 'targets': 3, 'tick_rate': 50.0, 'chaser_speed': 10.0,
+            'max_speed': 1.0, 'robot_radius': 0.2, 'capture_radius': 0.3, 'spare': 'hold',
+            'assign_every': 5, 'chaser_starts': [0.0, 0.0, 0.0, 2.0, 0.0, 4.0, 0.0, 6.0],
+            'target_starts': [8.0, 0.0, 8.0, 4.0, 8.0, 8.0],
+            'bounds': [-10.0, -10.0, 20.0, 20.0],
+            'map_file': 'config/maps/single_obstacle.geojson'}
     base.update(values)
     return FleetNode(context=context, parameter_overrides=overrides(**base))
 

@@ -30,7 +30,7 @@ import time
 from typing import Iterator, List
 
 from chase_planner.ros import qos
-from chase_planner.ros.fleet_node import ASSIGNMENT_QOS, assignment_of
+from chase_planner.ros.fleet_node import assignment_of, ASSIGNMENT_QOS
 import pytest
 import rclpy
 from rclpy.context import Context

@@ -43,6 +43,7 @@ PARTS = {
     'nodes': ('chase_planner.bench.nodes', 'run_node_bench', 'to_markdown'),
     'recorder': ('chase_planner.bench.recorder', 'run_recorder_bench', 'to_markdown'),
     'methods': ('chase_planner.bench.methods', 'run_methods_bench', 'to_markdown'),
+    'fleet': ('chase_planner.bench.fleet', 'run_fleet_bench', 'to_markdown'),
 }
 #: the report when neither --out nor --update-docs is given (ignored by git)
 DEFAULT_OUT = 'chase-bench.md'
@@ -129,7 +130,7 @@ def _part_kwargs(part: str, args: argparse.Namespace, out: Optional[Path],
         elif out is not None:
             kwargs.update(out_dir=str(out.parent), figures=f'{out.stem}-methods-')
         kwargs['command'] = command
-    if part == 'nodes' and getattr(args, 'verbose', False):
+    if part in ('nodes', 'fleet') and getattr(args, 'verbose', False):
         kwargs['node_logs'] = True
     return kwargs
 

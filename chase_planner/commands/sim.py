@@ -169,10 +169,10 @@ def build(args: argparse.Namespace) -> Tuple[World, PlannerConfig, Tuple[float, 
 
 def run(args: argparse.Namespace) -> int:
     """Run the chase and print its summary."""
-    if getattr(args, 'chasers', None) is not None or getattr(args, 'targets', None) is not None:
-        from chase_planner.commands.sim_fleet import run_fleet
-        return run_fleet(args)
     world, config, chaser, motion, md = build(args)
+    if args.chasers is not None or args.targets is not None:
+        from chase_planner.commands.sim_fleet import run_fleet
+        return run_fleet(args, world, config, chaser, motion, md)
     result: SimResult = run_sim(world, config, chaser, motion, args.max_ticks,
                                 robot_radius=args.robot_radius)
     if args.trace:

@@ -23,20 +23,27 @@ targets within the scenario's bounds, else that box. Target j walks with seed ``
 
 import argparse
 import json
-from typing import List
+from typing import List, Optional
 
-from chase_planner.commands.sim import build
 from chase_planner.core.fleet import run_fleet_sim, spread_starts
-from chase_planner.core.params import Spare
-from chase_planner.core.target import bounds_around, make_motion
+from chase_planner.core.geometry import Point
+from chase_planner.core.params import PlannerConfig, Spare
+from chase_planner.core.target import bounds_around, make_motion, Motion
 from chase_planner.core.world import World
 from chase_planner.errors import UsageError
+from chase_planner.io.maps import MapData
 from chase_planner.io.trace import write_trace
 
 
-def run_fleet(args: argparse.Namespace) -> int:
-    """Run the fleet and print its summary line (the single run's keys and the fleet's)."""
-    world, config, chaser, motion0, md = build(args)
+def run_fleet(args: argparse.Namespace, world: World, config: PlannerConfig, chaser: Point,
+              motion0: Motion, md: Optional[MapData]) -> int:
+    """
+    Run the fleet and print its summary line (the single run's keys and the fleet's).
+
+    :param args: the parsed flags of ``chase sim``
+    :param world: the chasers' obstacles, ``config`` their planning parameters
+    :param chaser: chaser 0's start, ``motion0`` target 0's motion, ``md`` the map (or None)
+    """
     k = args.chasers if args.chasers is not None else 1
     m = args.targets if args.targets is not None else 1
     polys = md.polygons() if md else []

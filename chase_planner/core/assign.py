@@ -58,8 +58,9 @@ def path_time(world: World, chaser: Point, speed: float, target: Point,
 
     The path is the straight segment when it is free, else the shortest path of the visibility
     graph (docs/design.md section 8); a target inside an obstacle is reached at its proxy
-    (rule 4b). math.inf when the reachability verdict (rule 7) puts the two in different
-    free regions. ``velocity`` is not used (the interception estimate replaces this function).
+    (docs/design.md rule 4b). math.inf when the reachability verdict (docs/design.md rule 7)
+    puts the two in different free regions. ``velocity`` is not used (an interception
+    estimate replaces this function).
 
     :param world: the obstacles (inflated)
     :param chaser: the chaser's position

@@ -199,6 +199,7 @@ class Fleet:
         self._prev_targets: List[Optional[Point]] = []
         self._ended: List[bool] = [False] * len(starts)
         self._chasing: List[Choice] = [None] * len(starts)
+        self._pos = np.asarray(self.positions, dtype=float).reshape(len(starts), 2)
         self.ticks = 0
 
     @property
@@ -208,7 +209,7 @@ class Fleet:
 
     @property
     def assignment(self) -> Tuple[Choice, ...]:
-        """Return the current assignment (target per chaser, or None)."""
+        """Return the target each chaser chases (or None)."""
         return self._assignment
 
     def set_world(self, world: World) -> None:
@@ -224,7 +225,8 @@ class Fleet:
                        else (t[0] - prev[0], t[1] - prev[1]))
         return out
 
-    def solve(self, targets: Sequence[Optional[Point]], others: Sequence[Point] = ()) -> Assignment:
+    def solve(self, targets: Sequence[Optional[Point]],
+              others: Sequence[Point] = ()) -> Assignment:
         """
         Solve the assignment of this fleet's chasers (and ``others``, listed after them).
 
@@ -293,10 +295,18 @@ class Fleet:
             return TickResult(status, c, (c,), (c,))
         r = p.tick(target)
         self._ended[i] = r.status is Status.CAPTURED
-        near = [q.position for k, q in enumerate(self.pursuers) if k != i] + list(others)
-        kept = separate(r.moved, near, self.gap)
-        if kept != tuple(r.moved):
-            r = self._cut(p, r, kept, near, target)
+        if self.gap > 0.0 and len(r.moved) > 1:
+            # only the chasers within reach of this step can be met (numpy, not a loop)
+            reach = self.gap + 2.0 * p.config.chaser_step
+            pos = self._pos
+            d = np.hypot(pos[:, 0] - c[0], pos[:, 1] - c[1])
+            d[i] = math.inf
+            near = [(float(pos[k, 0]), float(pos[k, 1])) for k in np.nonzero(d < reach)[0]]
+            near += [q for q in others if dist(c, q) < reach]
+            kept = separate(r.moved, near, self.gap)
+            if kept != tuple(r.moved):
+                r = self._cut(p, r, kept, near, target)
+        self._pos[i] = r.position
         self._ended[i] = r.status is Status.CAPTURED
         if self._ended[i]:
             self.captured[j] = True
@@ -341,7 +351,8 @@ def spread_starts(world: World, given: Sequence[Point], count: int,
     rng = np.random.default_rng(seed)
     while len(out) < count:
         for _ in range(10000):
-            p = (float(rng.uniform(bounds[0], bounds[2])), float(rng.uniform(bounds[1], bounds[3])))
+            p = (float(rng.uniform(bounds[0], bounds[2])),
+                 float(rng.uniform(bounds[1], bounds[3])))
             if world.is_free(p) and all(dist(p, q) > gap for q in out):
                 out.append(p)
                 break
@@ -457,8 +468,7 @@ def run_fleet_sim(world: World, config: PlannerConfig, starts: Sequence[Point],
                   clock: Optional[Callable[[], float]] = None,
                   on_tick: Optional[Callable[[FleetTick], None]] = None) -> FleetSimResult:
     """
-    Run K chasers after M targets until every target is captured, the rest are unreachable, or
-    ``max_ticks``.
+    Run K chasers after M targets until all are captured, the rest unreachable, or the limit.
 
     Each tick every target is sensed where it stands, the fleet ticks (assignment, each
     chaser's method, separation), then every target not yet captured takes its step; a captured

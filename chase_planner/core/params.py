@@ -41,6 +41,7 @@ __all__ = [
     'PLANNER_SPECS', 'PlannerConfig', 'PlannerParams', 'EmulatorParams', 'ObstacleMapParams',
     'RECORDER_SPECS', 'RecorderParams', 'Spec', 'as_mapping', 'chaser_defaults', 'spec_of',
     'step_per_tick', 'target_defaults', 'unknown_names', 'values_class',
+    'FLEET_SIM_SPECS', 'FLEET_SPECS', 'FleetParams', 'Spare',
 ]
 
 #: the largest coordinate a position parameter may have: the core's working range, m
@@ -546,7 +547,7 @@ FLEET_SPECS: Tuple[Spec, ...] = (
     MAP_FILE, GRID_RESOLUTION,
     Spec('chasers', 2, 'chasers this process hosts (namespaces chaser_<first_chaser + i>)',
          lo=1, hi=1000, read_only=True),
-    Spec('first_chaser', 0, 'index of this process\'s first chaser in the fleet', lo=0,
+    Spec('first_chaser', 0, "index of this process's first chaser in the fleet", lo=0,
          hi=1000000, read_only=True),
     Spec('targets', 1, 'targets of the fleet (namespaces target_0 .. target_<targets - 1>)',
          lo=1, hi=1000, read_only=True),
@@ -556,7 +557,7 @@ FLEET_SPECS: Tuple[Spec, ...] = (
          'fleet/assignment; member: it follows fleet/assignment', read_only=True,
          choices=('assigner', 'member')),
     Spec('fleet_chasers', 0, 'assigner: chasers of the whole fleet, those of other processes '
-         'heard on chaser_<k>/chaser/cmd_pose (0: only this process\'s)', lo=0, hi=1000000,
+         "heard on chaser_<k>/chaser/cmd_pose (0: only this process's)", lo=0, hi=1000000,
          read_only=True),
     SPARE, ASSIGN_MARGIN, ASSIGN_EVERY,
     Spec('chaser_starts', (0.0, 0.0), 'starts of the first chasers [x0, y0, x1, y1, ...]; '
@@ -586,5 +587,5 @@ FleetParams = values_class('FleetParams', FLEET_SPECS, """
     'chaser_step': property(lambda self: step_per_tick(self.chaser_speed, self.tick_rate),
                             doc='h, the chaser step per tick (chaser_speed / tick_rate), m'),
     'max_step': property(lambda self: step_per_tick(self.max_speed, self.tick_rate),
-                         doc='a, the targets\' largest step per tick, m'),
+                         doc="a, the targets' largest step per tick, m"),
 })

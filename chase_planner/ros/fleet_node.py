@@ -25,7 +25,6 @@ costs, not a timer and callbacks of its own. Across processes one fleet node has
 ``member`` nodes follow its assignment, so a target never has two owners.
 """
 
-import math
 import sys
 import time
 from typing import Dict, List, Optional, Sequence
