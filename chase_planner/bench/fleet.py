@@ -51,12 +51,14 @@ class FleetPlan:
     sizes: Tuple[int, ...]
     repeats: int
     rule_ticks: int
+    main_rates: Tuple[float, ...] = (500.0, 1000.0, 1500.0)
+    main_s: float = 5.0
 
 
 PLAN_FULL = FleetPlan(chasers=(50, 100, 150, 200, 250, 300, 400, 500), seconds=3.0,
                       warm_up=1.0, sizes=(10, 100, 1000), repeats=5, rule_ticks=200)
 PLAN_QUICK = FleetPlan(chasers=(20, 50), seconds=0.75, warm_up=0.5, sizes=(10, 100, 1000),
-                       repeats=1, rule_ticks=30)
+                       repeats=1, rule_ticks=30, main_rates=(1000.0,), main_s=2.0)
 
 
 def bench_chasers(counts: List[int], rate: float = 50.0, seconds: float = 3.0,
@@ -159,6 +161,103 @@ def bench_rules(ticks: int = 200, chasers: int = 20, seed: int = 0) -> Dict:
     return out
 
 
+#: the planner main() run by :func:`bench_planner_main`, with either executor
+_MAIN = ('import sys; from chase_planner.ros.planner_node import PlannerNode; '
+         'from chase_planner.ros.spin import spin_node; '
+         'sys.exit(spin_node(PlannerNode, "planner", sys.argv, '
+         'events=sys.argv.pop(1) == "events"))')
+
+
+def bench_planner_main(map_file: str, rates: List[float], seconds: float = 5.0,
+                       events: bool = True, warm_up: float = 2.0) -> Dict:
+    """
+    Run the planner's main loop as its own process (as ``ros2 run`` does) at each rate.
+
+    The process spins the way ``planner_node.main`` does (``events``: the EventsExecutor, else
+    ``rclpy.spin``); its ticks and late ticks are read from its ``diagnostics`` (every second)
+    by a listener in this process on a domain of its own. With 100 obstacles and a target.
+
+    :return: per rate the expected and counted ticks and the late ticks; the highest rate
+        without missed ticks
+    """
+    import random
+    import signal
+    import subprocess
+
+    import rclpy
+    from rclpy.context import Context
+    from rclpy.executors import SingleThreadedExecutor
+    from diagnostic_msgs.msg import DiagnosticArray
+    from geometry_msgs.msg import PoseStamped
+
+    from chase_planner.bench.nodes import _target_pose
+    from chase_planner.ros import qos
+
+    domain = random.Random(os.getpid() ^ time.time_ns()).randint(101, 200)
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    saved = {k: os.environ.get(k) for k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE')}
+    os.environ.update(ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    trials = []
+    ctx = Context()
+    rclpy.init(context=ctx, domain_id=domain)
+    try:
+        for rate in rates:
+            _LOG.info('fleet: planner main() at %g Hz, %s', rate,
+                      'EventsExecutor' if events else 'rclpy.spin')
+            proc = subprocess.Popen(
+                [sys.executable, '-c', _MAIN, 'events' if events else 'spin', '--ros-args',
+                 '--log-level', 'warn', '-p', f'tick_rate:={rate}', '-p', 'chaser_speed:=1.0',
+                 '-p', f'map_file:={map_file}', '-p', 'start_x:=-2.0', '-p', 'start_y:=0.5'],
+                env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+            node = rclpy.create_node('probe', context=ctx)
+            ex = SingleThreadedExecutor(context=ctx)
+            ex.add_node(node)
+            seen: List[Tuple[float, int, int]] = []
+
+            def on_diag(msg, seen=seen):
+                v = {kv.key: kv.value for s in msg.status for kv in s.values}
+                if 'ticks' in v:
+                    seen.append((time.monotonic(), int(v['ticks']), int(v['late_ticks'])))
+
+            node.create_subscription(DiagnosticArray, 'diagnostics', on_diag, 10)
+            pub = node.create_publisher(PoseStamped, 'target/pose', qos.TARGET_PUB_QOS)
+            target = _target_pose(40.0, 0.5)
+            node.create_timer(0.05, lambda: pub.publish(target))
+            _spin_for(ex, warm_up)
+            first = len(seen)
+            _spin_for(ex, seconds + 1.1)
+            proc.send_signal(signal.SIGINT)
+            try:
+                proc.wait(10)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.wait(10)
+            ex.remove_node(node)
+            node.destroy_node()
+            ex.shutdown()
+            window = seen[max(first, 1) - 1:] if seen else []
+            if len(window) < 2:
+                trials.append({'rate_hz': rate, 'expected': 0, 'ticks': 0, 'late_ticks': 0,
+                               'ok': False})
+                continue
+            (_, n0, l0), (_, n1, l1) = window[0], window[-1]
+            # diagnostics come every second of the node's clock: n1 - n0 ticks in that many s
+            periods = len(window) - 1
+            expected = rate * periods
+            trials.append({'rate_hz': rate, 'expected': round(expected), 'ticks': n1 - n0,
+                           'late_ticks': l1 - l0, 'ok': _enough(n1 - n0, expected)})
+    finally:
+        rclpy.try_shutdown(context=ctx)
+        for k, v in saved.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+    good = [t['rate_hz'] for t in trials if t['ok']]
+    return {'executor': 'events' if events else 'single_threaded', 'trials': trials,
+            'max_rate_hz': max(good) if good else 0.0}
+
+
 def run_fleet_bench(quick: bool = False, node_logs: bool = False) -> Dict:
     """Run the fleet benchmarks and return their numbers."""
     plan = PLAN_QUICK if quick else PLAN_FULL
@@ -167,12 +266,21 @@ def run_fleet_bench(quick: bool = False, node_logs: bool = False) -> Dict:
         if not node_logs:
             set_logger_level('fleet', LoggingSeverity.WARN)
         chasers = bench_chasers(list(plan.chasers), 50.0, plan.seconds, plan.warm_up)
+    import tempfile
+    from pathlib import Path
+
+    from chase_planner.bench.worlds import grid_map
+    with tempfile.TemporaryDirectory() as tmp:
+        map_file = str(grid_map(Path(tmp) / 'grid100.geojson', 100))
+        mains = [bench_planner_main(map_file, list(plan.main_rates), plan.main_s, events)
+                 for events in (False, True)]
     _LOG.info('fleet: assignment times %s', plan.sizes)
     assignment = bench_assignment(list(plan.sizes), plan.repeats)
     _LOG.info('fleet: per-tick cost of the fleet rules')
     rules = bench_rules(plan.rule_ticks)
     load = os.getloadavg() if hasattr(os, 'getloadavg') else (float('nan'),) * 3
-    return {'chasers': chasers, 'assignment': assignment, 'rules': rules, 'quick': quick,
+    return {'chasers': chasers, 'assignment': assignment, 'rules': rules, 'main': mains,
+            'quick': quick,
             'cpus': os.cpu_count(), 'load_average': list(load)}
 
 
@@ -199,6 +307,16 @@ def to_markdown(result: Dict) -> str:
               "chaser's share of a fleet tick {fleet_every_25_us_per_chaser:.0f} us assigning "
               'every 25 ticks, {fleet_every_1_us_per_chaser:.0f} us assigning every tick.'
               .format(**r)]
+    for m in result.get('main', []):
+        lines += ['', 'The planner run as its own process through its main loop (as `ros2 run '
+                  'planner` does), 100 obstacles, spinning with {}: highest tick rate without '
+                  'missed ticks **{:g} Hz** (ticks counted from its diagnostics)'.format(
+                      'the EventsExecutor (what main() does)' if m['executor'] == 'events'
+                      else '`rclpy.spin`', m['max_rate_hz']), '',
+                  '| tick rate Hz | expected ticks | ticks | late ticks | ok |',
+                  '|---|---|---|---|---|']
+        lines += ['| {rate_hz:g} | {expected} | {ticks} | {late_ticks} | {ok} |'.format(**t)
+                  for t in m['trials']]
     load = result.get('load_average')
     if load:
         lines += ['', 'Machine: {} CPUs, load average at the end {:.2f} / {:.2f} / {:.2f} '

@@ -21,10 +21,11 @@ import sys
 from typing import List, Optional, Tuple
 
 from chase_planner.core import params
-from chase_planner.core.geometry import checked_point
-from chase_planner.core.params import PlannerConfig, Spec
+from chase_planner.core.fleet import run_fleet_sim, spread_starts
+from chase_planner.core.geometry import checked_point, Point
+from chase_planner.core.params import PlannerConfig, Spare, Spec
 from chase_planner.core.sim import run_sim, SimResult
-from chase_planner.core.target import make_motion
+from chase_planner.core.target import bounds_around, make_motion, Motion
 from chase_planner.core.world import World
 from chase_planner.errors import UsageError
 from chase_planner.io.maps import load_map, MapData
@@ -171,7 +172,6 @@ def run(args: argparse.Namespace) -> int:
     """Run the chase and print its summary."""
     world, config, chaser, motion, md = build(args)
     if args.chasers is not None or args.targets is not None:
-        from chase_planner.commands.sim_fleet import run_fleet
         return run_fleet(args, world, config, chaser, motion, md)
     result: SimResult = run_sim(world, config, chaser, motion, args.max_ticks,
                                 robot_radius=args.robot_radius)
@@ -188,5 +188,55 @@ def run(args: argparse.Namespace) -> int:
     summary['seed'] = args.seed
     summary['captured'] = int(result.outcome == 'captured')
     summary['targets'] = 1
+    print(json.dumps(summary))
+    return 0
+
+
+# --- fleets (docs/design.md section 14) --------------------------------------------------------
+#
+# Chaser 0 and target 0 start where a single run would put them (--chaser, --target, else the
+# map's scenario); the others at seeded random free points (seed --seed): chasers within the box
+# around the map and those two starts (grown by a fifth), the targets within the scenario's
+# bounds, else that box. Target j walks with seed --seed + j.
+
+
+def run_fleet(args: argparse.Namespace, world: World, config: PlannerConfig, chaser: Point,
+              motion0: Motion, md: Optional[MapData]) -> int:
+    """
+    Run the fleet and print its summary line (the single run's keys and the fleet's).
+
+    :param args: the parsed flags of ``chase sim``
+    :param world: the chasers' obstacles, ``config`` their planning parameters
+    :param chaser: chaser 0's start, ``motion0`` target 0's motion, ``md`` the map (or None)
+    """
+    k = args.chasers if args.chasers is not None else 1
+    m = args.targets if args.targets is not None else 1
+    polys = md.polygons() if md else []
+    raw = World(polys) if args.robot_radius else world
+    scen = md.scenario if md else None
+    box = bounds_around(polys, [chaser, motion0.position])
+    area = (scen.bounds if scen and scen.bounds else None) or box
+    gap = 2.0 * args.robot_radius
+    try:
+        starts = spread_starts(world, [chaser], k, box, args.seed, gap)
+        where = spread_starts(raw, [motion0.position], m, area, args.seed + 1)
+        motions = [motion0] + [make_motion(args.target_motion, p, args.target_step, raw,
+                                           scen.bounds if scen else None, args.seed + j)
+                               for j, p in enumerate(where[1:], 1)]
+        result = run_fleet_sim(world, config, starts, motions, args.max_ticks,
+                               robot_radius=args.robot_radius, margin=args.assign_margin,
+                               spare=Spare(args.spare), assign_every=args.assign_every)
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+    if args.trace:
+        try:
+            write_trace(result.trace, args.trace)
+        except OSError as exc:
+            raise UsageError(f'cannot write trace {args.trace!r}: {exc.strerror}') from None
+    if args.plot:
+        from chase_planner.plotting import plot_trace
+        plot_trace(result.trace, polys, args.plot)
+    summary = result.summary()
+    summary['seed'] = args.seed
     print(json.dumps(summary))
     return 0

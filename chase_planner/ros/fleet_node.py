@@ -42,6 +42,7 @@ from chase_planner.ros.params import load_map_param, ParamError, ParameterSet
 from chase_planner.ros.spin import spin_node
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Path
+from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.node import Node
 from rclpy.time import Time
 from std_msgs.msg import Int32MultiArray, MultiArrayDimension, String
@@ -57,6 +58,17 @@ ASSIGNMENT_QOS = qos.STATUS_QOS
 CAPTURED_TOPIC = 'fleet/captured'
 #: a tick that comes later than this many periods after the previous one counts as late
 LATE_FACTOR = 1.5
+
+
+def _quiet() -> PublisherEventCallbacks:
+    """
+    Return event callbacks that create no event handler.
+
+    rclpy gives every publisher an incompatible-QoS handler by default, a waitable that the
+    executor adds to its wait set on every spin; with four publishers per robot they, not the
+    core, were most of a 200-chaser tick. The per-robot publishers go without.
+    """
+    return PublisherEventCallbacks(use_default_callbacks=False)
 
 
 def assignment_msg(chased: Sequence[Optional[int]],
@@ -148,11 +160,12 @@ class FleetNode(Node):
         for k in self._own:
             ns = f'chaser_{k}/'
             self._cmd_pub.append(self.create_publisher(PoseStamped, ns + 'chaser/cmd_pose',
-                                                       qos.CMD_QOS))
-            self._path_pub.append(self.create_publisher(Path, ns + 'chaser/path',
-                                                        qos.PATH_QOS))
+                                                       qos.CMD_QOS, event_callbacks=_quiet()))
+            self._path_pub.append(self.create_publisher(Path, ns + 'chaser/path', qos.PATH_QOS,
+                                                        event_callbacks=_quiet()))
             self._status_pub.append(self.create_publisher(String, ns + 'chase/status',
-                                                          qos.STATUS_QOS))
+                                                          qos.STATUS_QOS,
+                                                          event_callbacks=_quiet()))
         for k in range(self._size):
             if k not in self._own:
                 self.create_subscription(PoseStamped, f'chaser_{k}/chaser/cmd_pose',
@@ -162,7 +175,8 @@ class FleetNode(Node):
             topic = f'target_{j}/target/pose'
             if p.emulate_targets:
                 self._target_pub.append(self.create_publisher(PoseStamped, topic,
-                                                              qos.TARGET_PUB_QOS))
+                                                              qos.TARGET_PUB_QOS,
+                                                              event_callbacks=_quiet()))
             else:
                 self.create_subscription(PoseStamped, topic,
                                          lambda m, j=j: self._on_target(j, m),
@@ -351,7 +365,7 @@ class FleetNode(Node):
                 m.step()
             self._target_yaw[j] = conv.heading((before, m.position), self._target_yaw[j])
             self._target_pub[j].publish(conv.fill_pose_stamped(
-                PoseStamped(), m.position, self._target_yaw[j], p.frame_id, stamp))
+                self._cmd_msg, m.position, self._target_yaw[j], p.frame_id, stamp))
 
     def _publish(self, i: int, r: TickResult, stamp) -> None:
         frame = self.params.frame_id

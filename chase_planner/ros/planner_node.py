@@ -373,8 +373,14 @@ class PlannerNode(Node):
 
 
 def main(args: Optional[List[str]] = None) -> int:
-    """Run the planner node until shut down; exit code 2 for a bad parameter."""
-    return spin_node(PlannerNode, 'planner', args)
+    """
+    Run the planner node until shut down; exit code 2 for a bad parameter.
+
+    It spins with the EventsExecutor: ``rclpy.spin``'s executor rebuilds its wait set every
+    wake-up and missed ticks from about 500 Hz on, the EventsExecutor sustains 1 kHz
+    (docs/design.md section 14, ``chase bench --nodes``).
+    """
+    return spin_node(PlannerNode, 'planner', args, events=True)
 
 
 if __name__ == '__main__':

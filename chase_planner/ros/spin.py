@@ -35,13 +35,15 @@ SHUTDOWN_POLL = 0.25
 
 
 def spin_node(make_node: Callable[[], Node], name: str,
-              args: Optional[List[str]] = None) -> int:
+              args: Optional[List[str]] = None, events: bool = False) -> int:
     """
     Create a node and spin it until shut down; return the exit code.
 
     :param make_node: the node class (or a factory taking no arguments)
     :param name: logger name for the one-line error of a bad start
     :param args: command-line arguments for ``rclpy.init`` (``--ros-args ...``)
+    :param events: spin with rclpy's EventsExecutor (``rclpy.experimental``) instead of
+        ``rclpy.spin``'s SingleThreadedExecutor (the planner: docs/design.md section 14)
     :return: 0 after a normal shutdown, 2 when the node could not start
     """
     argv = sys.argv if args is None else args
@@ -66,7 +68,16 @@ def spin_node(make_node: Callable[[], Node], name: str,
     # through SIGINT / SIGTERM; a heartbeat lets the executor see the shutdown
     node.create_timer(SHUTDOWN_POLL, lambda: None)
     try:
-        rclpy.spin(node)
+        if events:
+            from rclpy.experimental import EventsExecutor
+            executor = EventsExecutor()
+            executor.add_node(node)
+            # its spin() runs in C++ and sleeps through SIGINT / SIGTERM; spin_once with a
+            # timeout returns to Python, which sees the signal's shutdown
+            while node.context.ok():
+                executor.spin_once(timeout_sec=SHUTDOWN_POLL)
+        else:
+            rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
