@@ -137,3 +137,24 @@ def test_path_cost_is_the_geodesic_over_the_speed_and_inf_when_unreachable():
     injected = cost_matrix(World(), [(0.0, 0.0)], 2.0, [(3.0, 4.0)],
                            cost=lambda w, c, s, t, v: calls.append(v) or 7.0)
     assert injected[0, 0] == 7.0 and calls == [(0.0, 0.0)]
+
+
+@settings(max_examples=12, deadline=None)
+@given(seed=st.integers(0, 10 ** 6), kind=st.sampled_from(['convex', 'walls', 'u_c', 'gaps',
+                                                           'enclosure', 'star']))
+def test_geodesic_matrix_is_the_pairwise_path_time(seed, kind):
+    from chase_planner.bench.reliability import random_world
+    from chase_planner.core.fleet import spread_starts
+    polys, radius = random_world(seed, kind, 0.5)
+    world = World(polys, robot_radius=radius)
+    arena = (-12.0, -12.0, 12.0, 12.0)
+    chasers = spread_starts(world, [], 4, arena, seed)
+    targets = spread_starts(World(polys), [], 3, arena, seed + 1)   # some inside inflation
+    m = cost_matrix(world, chasers, 0.5, targets)
+    for i, c in enumerate(chasers):
+        for j, t in enumerate(targets):
+            want = path_time(world, c, 0.5, t)
+            if math.isinf(want):
+                assert math.isinf(m[i, j])
+            else:
+                assert m[i, j] == pytest.approx(want, rel=1e-6, abs=1e-6), (i, j)

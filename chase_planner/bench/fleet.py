@@ -146,18 +146,25 @@ def bench_rules(ticks: int = 200, chasers: int = 20, seed: int = 0) -> Dict:
     starts = spread_starts(world, [], chasers, box, seed, 0.2)
     targets = spread_starts(world, [], chasers, box, seed + 1)
     out: Dict = {'chasers': chasers, 'ticks': ticks, 'obstacles': len(world.obstacles)}
-    single = Pursuer(world, config, starts[0])
+    first = Fleet(world, config, starts, 0.1, 0.1, Spare.HOLD, 1)
+    first.tick(targets)
+    pairs = [(s, targets[j]) for s, j in zip(starts, first.assignment) if j is not None]
+    # the same chases without the fleet: each chaser alone after the target it was assigned
+    alone = [Pursuer(world, config, s) for s, _ in pairs]
     t0 = time.perf_counter()
     for _ in range(ticks):
-        single.tick(targets[0])
-    out['single_tick_us'] = 1e6 * (time.perf_counter() - t0) / ticks
+        for p, (_, t) in zip(alone, pairs):
+            p.tick(t)
+    out['single_tick_us'] = 1e6 * (time.perf_counter() - t0) / ticks / len(pairs)
     for every in (1, 25):
         fleet = Fleet(world, config, starts, 0.1, 0.1, Spare.HOLD, every)
+        solved = 0
         t0 = time.perf_counter()
         for _ in range(ticks):
-            fleet.tick(targets)
+            solved += fleet.tick(targets).assigned
         out[f'fleet_every_{every}_us_per_chaser'] = (
             1e6 * (time.perf_counter() - t0) / ticks / chasers)
+        out[f'fleet_every_{every}_assignments'] = solved
     return out
 
 
@@ -303,9 +310,12 @@ def to_markdown(result: Dict) -> str:
               for a in result['assignment']]
     r = result['rules']
     lines += ['', 'Per-tick cost of the fleet rules ({chasers} chasers, {obstacles} obstacles, '
-              'iterative_recovery, {ticks} ticks): one Pursuer.tick {single_tick_us:.0f} us; a '
-              "chaser's share of a fleet tick {fleet_every_25_us_per_chaser:.0f} us assigning "
-              'every 25 ticks, {fleet_every_1_us_per_chaser:.0f} us assigning every tick.'
+              'iterative_recovery, {ticks} ticks): the same chases each alone, one Pursuer.tick '
+              "{single_tick_us:.0f} us; a chaser's share of a fleet tick "
+              '{fleet_every_25_us_per_chaser:.0f} us assigning '
+              'every 25 ticks and at every capture ({fleet_every_25_assignments} assignments), '
+              '{fleet_every_1_us_per_chaser:.0f} us assigning every tick; the difference is the '
+              'assignment (its cost matrix of geodesic times), the separation costs little.'
               .format(**r)]
     for m in result.get('main', []):
         lines += ['', 'The planner run as its own process through its main loop (as `ros2 run '

@@ -30,17 +30,21 @@ shortest path), infinite when the reachability verdict of docs/design.md rule 7 
 from dataclasses import dataclass
 import logging
 import math
-from typing import Callable, List, Optional, Sequence, Tuple
+from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
 
-from chase_planner.core.avoidance.visibility import shortest_length
+import weakref
+
+from chase_planner.core.avoidance.visibility import shortest_length, VisibilityGraph
 from chase_planner.core.geometry import dist, Point
 from chase_planner.core.params import Spare
 from chase_planner.core.world import World
 import numpy as np
 from scipy.optimize import linear_sum_assignment
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import dijkstra
 
-__all__ = ['Assigner', 'Assignment', 'cost_matrix', 'CostFn', 'path_time', 'solve',
-           'total_cost']
+__all__ = ['Assigner', 'Assignment', 'cost_matrix', 'CostFn', 'geodesic_times', 'path_time',
+           'solve', 'total_cost']
 
 _LOG = logging.getLogger(__name__)
 
@@ -86,8 +90,9 @@ def cost_matrix(world: World, chasers: Sequence[Point], speed: float,
     """
     Return the K x M matrix of ticks from each chaser to each target (inf: not assignable).
 
-    A target given as None (captured, lost, removed) has an infinite column. Without obstacles
-    and with the default cost the matrix is computed at once (numpy), otherwise pair by pair.
+    A target given as None (captured, lost, removed) has an infinite column. With the default
+    cost the matrix is computed at once (numpy without obstacles, else
+    :func:`geodesic_times`); an injected cost is called pair by pair.
 
     :param world: the obstacles
     :param chasers: K chaser positions
@@ -107,11 +112,104 @@ def cost_matrix(world: World, chasers: Sequence[Point], speed: float,
         out[:, live] = np.hypot(c[:, None, 0] - t[None, :, 0],
                                 c[:, None, 1] - t[None, :, 1]) / speed
         return out
-    fn = cost or path_time
+    if cost is None:
+        out[:, live] = geodesic_times(world, chasers, speed, [targets[j] for j in live])
+        return out
+    fn = cost
     vel = velocities or [(0.0, 0.0)] * m
     for i, c in enumerate(chasers):
         for j in live:
             out[i, j] = fn(world, c, speed, targets[j], vel[j])
+    return out
+
+
+#: the vertex-to-vertex edges of each visibility graph, as coordinate arrays (built once)
+_EDGES: 'weakref.WeakKeyDictionary[VisibilityGraph, Any]' = weakref.WeakKeyDictionary()
+
+
+def _edges(graph: VisibilityGraph) -> Any:
+    """Return the graph's static edges as (rows, cols, lengths) arrays (cached)."""
+    got = _EDGES.get(graph)
+    if got is None:
+        rows, cols, vals = [], [], []
+        for u in range(graph.n):
+            idx, cost = graph.neighbours(u)
+            rows.append(np.full(len(idx), u))
+            cols.append(idx)
+            vals.append(cost)
+        cat = (lambda parts, kind: np.concatenate(parts).astype(kind) if parts
+               else np.zeros(0, dtype=kind))
+        got = (cat(rows, int), cat(cols, int), cat(vals, float))
+        _EDGES[graph] = got
+    return got
+
+
+def _from_targets(graph: VisibilityGraph, aims: Sequence[Point]) -> np.ndarray:
+    """Return the shortest distance from each aim to every vertex (len(aims) x n; inf: none)."""
+    n, m = graph.n, len(aims)
+    er, ec, ev = _edges(graph)
+    rows, cols, vals = [er], [ec], [ev]
+    for j, aim in enumerate(aims):
+        idx, cost = graph.connect(aim, set())
+        rows.append(np.full(len(idx), n + j))
+        cols.append(idx)
+        vals.append(cost)
+    full = csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+                      shape=(n + m, n + m))
+    return dijkstra(full, directed=True, indices=np.arange(n, n + m))[:, :n]
+
+
+def geodesic_times(world: World, chasers: Sequence[Point], speed: float,
+                   targets: Sequence[Point]) -> np.ndarray:
+    """
+    Return :func:`path_time` for every chaser and target at once (K x M, ticks).
+
+    One multi-source Dijkstra (scipy) from the targets over the visibility graph's vertices
+    (docs/design.md section 8's graph, its edges from the bulk test) and one set of free
+    edges per chaser replace K x M searches; a pair whose straight segment is free (the
+    graph's bulk test, every pair at once) is its length, a pair in different free regions
+    infinite (docs/design.md rule 7).
+
+    :param world: the obstacles
+    :param chasers: the chasers' positions
+    :param speed: h, m per tick
+    :param targets: the targets' positions (a target inside an obstacle: its proxy, rule 4b
+        of docs/design.md, seen from each chaser)
+    """
+    k, m = len(chasers), len(targets)
+    out = np.full((k, m), math.inf)
+    if not k or not m:
+        return out
+    graph = VisibilityGraph.of(world)
+    inside = [world.obstacle_at(t) for t in targets]
+    aims = [[t if inside[j] is None else world.nearest_boundary_point_from(inside[j], t, c)
+             for j, t in enumerate(targets)] for c in chasers]
+    region_c = [world.region(c) for c in chasers]
+    a = np.repeat(np.asarray(chasers, dtype=float).reshape(k, 2), m, axis=0)
+    b = np.asarray([aims[i][j] for i in range(k) for j in range(m)], dtype=float)
+    straight = graph.free(a, b).reshape(k, m)        # the bulk test, all pairs at once
+    plain = [j for j in range(m) if inside[j] is None]
+    table: Dict[int, np.ndarray] = {}
+    links: List[Optional[Tuple[np.ndarray, np.ndarray]]] = [None] * k
+    for i, c in enumerate(chasers):
+        for j in range(m):
+            aim = aims[i][j]
+            if world.region(aim) != region_c[i]:
+                continue
+            if straight[i, j]:
+                out[i, j] = dist(c, aim) / speed
+                continue
+            if inside[j] is not None:       # a proxy depends on the chaser: search the pair
+                out[i, j] = shortest_length(world, c, aim) / speed
+                continue
+            if not table and graph.n:       # one search from every target, only when needed
+                rows = _from_targets(graph, [targets[q] for q in plain])
+                table.update({q: rows[r] for r, q in enumerate(plain)})
+            if links[i] is None:
+                links[i] = graph.connect(c, set())
+            idx, cost = links[i]
+            if len(idx) and j in table:
+                out[i, j] = float(np.min(cost + table[j][idx])) / speed
     return out
 
 
