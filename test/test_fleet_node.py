@@ -94,3 +94,34 @@ def test_bad_fleet_parameters_stop_the_node_with_one_line(context):
         _fleet(context, chaser_starts=[0.0, 0.0, 0.1])
     with pytest.raises(ParamError, match='apart'):
         _fleet(context, chaser_starts=[0.0, 0.0, 0.0, 0.1])
+
+
+def test_the_fleet_table_of_the_design_is_the_parameter_table():
+    """docs/design.md section 5.3 lists each fleet parameter with its default, unit, range."""
+    from pathlib import Path
+
+    from chase_planner.core import params as P
+    text = (Path(__file__).resolve().parents[1] / 'docs/design.md').read_text(encoding='utf-8')
+    lines = text[text.index('`fleet` (section 14;'):].splitlines()
+    start = next(i for i, line in enumerate(lines) if line.startswith('| name'))
+    rows = {}
+    for line in lines[start + 2:]:
+        if not line.startswith('|'):
+            break
+        cells = [c.strip() for c in line.strip('|').split('|')]
+        rows[cells[0].strip('`')] = cells
+    assert set(rows) == {s.name for s in P.FLEET_SPECS}
+    for s in P.FLEET_SPECS:
+        _, kind, default, unit, rng, _ = rows[s.name]
+        assert unit == s.unit, s.name
+        if isinstance(s.default, bool):
+            assert default == str(s.default).lower(), s.name
+        elif isinstance(s.default, (int, float)):
+            assert float(default.replace('^', '**').replace('2**31 - 1', str(2 ** 31 - 1))) \
+                == s.default, s.name
+        if s.choices:
+            assert all(f'`{c}`' in rng for c in s.choices), s.name
+        if s.lo is not None and rng.startswith('[') and not s.is_array:
+            lo, hi = (float(v.replace('2^31 - 1', str(2 ** 31 - 1))) for v in
+                      rng.strip('[]').split(','))
+            assert (lo, hi) == (s.lo, s.hi), s.name

@@ -127,3 +127,35 @@ def test_two_fleet_processes_capture_every_target_without_two_owners(context):
         assert len(own) == len(set(own)), owned
     # the member's chasers took part: some assignment gave chaser 2 or 3 a target
     assert any(c[2] is not None or c[3] is not None for c, _ in seen)
+
+
+@pytest.mark.parametrize('signum', [signal.SIGINT, signal.SIGTERM])
+def test_planner_main_with_the_events_executor_commands_and_stops_cleanly(context, signum):
+    """main() spins with the EventsExecutor; it still plans and still stops on a signal."""
+    from geometry_msgs.msg import PoseStamped
+    node = rclpy.create_node('probe', context=context)
+    ex = SingleThreadedExecutor(context=context)
+    ex.add_node(node)
+    cmds = []
+    node.create_subscription(PoseStamped, 'chaser/cmd_pose', cmds.append, qos.CMD_QOS)
+    pub = node.create_publisher(PoseStamped, 'target/pose', qos.TARGET_PUB_QOS)
+    target = PoseStamped()
+    target.header.frame_id = 'map'
+    target.pose.position.x, target.pose.orientation.w = 5.0, 1.0
+    node.create_timer(0.05, lambda: pub.publish(target))
+    proc = subprocess.Popen([sys.executable, '-m', 'chase_planner.ros.planner_node',
+                             '--ros-args', '-p', 'tick_rate:=200.0'], env=dict(os.environ),
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        moved = spin_until(ex, lambda: any(m.pose.position.x > 0.5 for m in cmds), timeout=30)
+        proc.send_signal(signum)
+        out = proc.communicate(timeout=15)[0]
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate(timeout=10)
+        ex.remove_node(node)
+        node.destroy_node()
+        ex.shutdown()
+    assert moved, out[-2000:]
+    assert proc.returncode == 0, out[-2000:]
