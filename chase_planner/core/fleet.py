@@ -199,7 +199,9 @@ class Fleet:
         self._prev_targets: List[Optional[Point]] = []
         self._ended: List[bool] = [False] * len(starts)
         self._chasing: List[Choice] = [None] * len(starts)
-        self._pos = np.asarray(self.positions, dtype=float).reshape(len(starts), 2)
+        self._pos: List[Point] = self.positions
+        self._cell = 0.0
+        self._grid: Dict[Tuple[int, int], set] = {}
         self.ticks = 0
 
     @property
@@ -296,21 +298,46 @@ class Fleet:
         r = p.tick(target)
         self._ended[i] = r.status is Status.CAPTURED
         if self.gap > 0.0 and len(r.moved) > 1:
-            # only the chasers within reach of this step can be met (numpy, not a loop)
+            # only the chasers within reach of this step can be met: those in the cells around
             reach = self.gap + 2.0 * p.config.chaser_step
-            pos = self._pos
-            d = np.hypot(pos[:, 0] - c[0], pos[:, 1] - c[1])
-            d[i] = math.inf
-            near = [(float(pos[k, 0]), float(pos[k, 1])) for k in np.nonzero(d < reach)[0]]
-            near += [q for q in others if dist(c, q) < reach]
+            near = self._near(i, c, reach) + [q for q in others if dist(c, q) < reach]
             kept = separate(r.moved, near, self.gap)
             if kept != tuple(r.moved):
                 r = self._cut(p, r, kept, near, target)
-        self._pos[i] = r.position
+        self._move(i, r.position)
         self._ended[i] = r.status is Status.CAPTURED
         if self._ended[i]:
             self.captured[j] = True
         return r
+
+    def _key(self, q: Point) -> Tuple[int, int]:
+        return (math.floor(q[0] / self._cell), math.floor(q[1] / self._cell))
+
+    def _near(self, i: int, c: Point, reach: float) -> List[Point]:
+        """Return the other chasers within ``reach`` of c (a grid of cells of that size)."""
+        if reach != self._cell:         # first use, or a new step: rebuild the grid
+            self._cell = reach
+            self._grid = {}
+            for k, q in enumerate(self._pos):
+                self._grid.setdefault(self._key(q), set()).add(k)
+        kx, ky = self._key(c)
+        out = []
+        for gx in (kx - 1, kx, kx + 1):
+            for gy in (ky - 1, ky, ky + 1):
+                for k in self._grid.get((gx, gy), ()):
+                    q = self._pos[k]
+                    if k != i and dist(c, q) < reach:
+                        out.append(q)
+        return out
+
+    def _move(self, i: int, q: Point) -> None:
+        old = self._pos[i]
+        self._pos[i] = q
+        if self._cell > 0.0 and old != q:
+            a, b = self._key(old), self._key(q)
+            if a != b:
+                self._grid[a].discard(i)
+                self._grid.setdefault(b, set()).add(i)
 
     def _cut(self, p: Pursuer, r: TickResult, kept: Tuple[Point, ...],
              near: Sequence[Point], target: Point) -> TickResult:
