@@ -173,8 +173,8 @@ def geodesic_times(world: World, chasers: Sequence[Point], speed: float,
     :param world: the obstacles
     :param chasers: the chasers' positions
     :param speed: h, m per tick
-    :param targets: the targets' positions (a target inside an obstacle: its proxy, rule 4b
-        of docs/design.md, seen from each chaser)
+    :param targets: the targets' positions (a target inside an obstacle: its proxy of
+        docs/design.md rule 4b, seen from each chaser)
     """
     k, m = len(chasers), len(targets)
     out = np.full((k, m), math.inf)
