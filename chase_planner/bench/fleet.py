@@ -184,8 +184,9 @@ def bench_planner_main(map_file: str, rates: List[float], seconds: float = 5.0,
     ``rclpy.spin``); its ticks and late ticks are read from its ``diagnostics`` (every second)
     by a listener in this process on a domain of its own. With 100 obstacles and a target.
 
-    :return: per rate the expected and counted ticks and the late ticks; the highest rate
-        without missed ticks
+    :return: per rate the expected and counted ticks and the late ticks (a gap of more than
+        1.5 periods, counted by the planner); the highest rate with the expected count and no
+        late tick
     """
     import random
     import signal
@@ -247,12 +248,12 @@ def bench_planner_main(map_file: str, rates: List[float], seconds: float = 5.0,
                 trials.append({'rate_hz': rate, 'expected': 0, 'ticks': 0, 'late_ticks': 0,
                                'ok': False})
                 continue
-            (_, n0, l0), (_, n1, l1) = window[0], window[-1]
-            # diagnostics come every second of the node's clock: n1 - n0 ticks in that many s
-            periods = len(window) - 1
-            expected = rate * periods
+            (t0, n0, l0), (t1, n1, l1) = window[0], window[-1]
+            # the diagnostics' receipt times bound the window (their latency is ms in 5 s)
+            expected = rate * (t1 - t0)
             trials.append({'rate_hz': rate, 'expected': round(expected), 'ticks': n1 - n0,
-                           'late_ticks': l1 - l0, 'ok': _enough(n1 - n0, expected)})
+                           'late_ticks': l1 - l0,
+                           'ok': _enough(n1 - n0, expected) and l1 == l0})
     finally:
         rclpy.try_shutdown(context=ctx)
         for k, v in saved.items():
