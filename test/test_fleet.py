@@ -175,6 +175,10 @@ def test_chase_sim_fleet_summary_and_trace(tmp_path):
         assert all(j is None or 0 <= j < 2 for j in tick['assignment'])
         assert tick['chaser'] == tick['chasers'][0]
     assert (tmp_path / 'fleet.png').stat().st_size > 0
+    subprocess.run([sys.executable, '-m', 'chase_planner.cli', 'plot', str(trace), '-o',
+                    str(tmp_path / 'again.png'), '--map', 'config/maps/single_obstacle.geojson'],
+                   check=True, capture_output=True)
+    assert (tmp_path / 'again.png').stat().st_size > 0
     single = json.loads(subprocess.run(
         [sys.executable, '-m', 'chase_planner.cli', 'sim', '--trace', str(trace)],
         capture_output=True, text=True, check=True).stdout)
@@ -182,3 +186,26 @@ def test_chase_sim_fleet_summary_and_trace(tmp_path):
     t = json.loads(trace.read_text())
     assert all(tk['chasers'] == [tk['chaser']] and tk['targets'] == [tk['target']]
                and tk['assignment'] == [0] for tk in t['ticks'])
+
+
+def test_a_fleet_plot_gives_each_target_and_its_chasers_one_colour(tmp_path):
+    from chase_planner.plotting import _fleet_color, HOLD_COLOR, is_fleet, plot_trace
+    from matplotlib.colors import to_rgb
+    from PIL import Image
+    world = World()
+    config = PlannerConfig(method='shortest_leap', chaser_step=0.5, capture_radius=0.3)
+    motions = [make_motion('static', p, 0.0, world) for p in [(6.0, 0.0), (-6.0, 0.0)]]
+    result = run_fleet_sim(world, config, [(0.0, 1.0), (0.0, -1.0)], motions, 50, 0.1)
+    assert is_fleet(result.trace)
+    single = {'ticks': [{'chasers': [[0, 0]], 'targets': [[1, 1]]}]}
+    assert not is_fleet(single)
+    out = tmp_path / 'f.png'
+    plot_trace(result.trace, [], str(out))
+    pixels = set(Image.open(out).convert('RGB').getdata())
+
+    def present(color):
+        r, g, b = (round(255 * v) for v in to_rgb(color))
+        return any(abs(r - p[0]) + abs(g - p[1]) + abs(b - p[2]) < 12 for p in pixels)
+
+    assert present(_fleet_color(0)) and present(_fleet_color(1))
+    assert _fleet_color(None) == HOLD_COLOR and _fleet_color(0) != _fleet_color(1)

@@ -377,8 +377,8 @@ def main(args: Optional[List[str]] = None) -> int:
     Run the planner node until shut down; exit code 2 for a bad parameter.
 
     It spins with the EventsExecutor: ``rclpy.spin``'s executor rebuilds its wait set every
-    wake-up and missed ticks from about 500 Hz on, the EventsExecutor sustains 1 kHz
-    (docs/design.md section 14, ``chase bench --nodes``).
+    wake-up and misses more ticks at every rate from 500 Hz on (docs/design.md section 14.6,
+    ``chase bench --fleet``).
     """
     return spin_node(PlannerNode, 'planner', args, events=True)
 
