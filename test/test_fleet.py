@@ -201,7 +201,9 @@ def test_a_fleet_plot_gives_each_target_and_its_chasers_one_colour(tmp_path):
     assert not is_fleet(single)
     out = tmp_path / 'f.png'
     plot_trace(result.trace, [], str(out))
-    pixels = set(Image.open(out).convert('RGB').getdata())
+    import numpy as np
+    pixels = {tuple(p) for p in
+              np.asarray(Image.open(out).convert('RGB')).reshape(-1, 3).tolist()}
 
     def present(color):
         r, g, b = (round(255 * v) for v in to_rgb(color))

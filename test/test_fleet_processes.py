@@ -92,27 +92,26 @@ def test_two_fleet_processes_capture_every_target_without_two_owners(context):
     ex.add_node(node)
     seen: List = []
     captured = set()
-    chased_now = [None] * 4
+    words = {k: [] for k in range(4)}
 
     def on_assignment(msg):
-        chased, owned = assignment_of(msg)
-        seen.append((chased, owned))
-        chased_now[:] = list(chased)
+        seen.append(assignment_of(msg))
 
-    def on_status(k, msg):
-        if msg.data == 'CAPTURED' and chased_now[k] is not None:
-            captured.add(chased_now[k])
-
+    # each process reports the targets its chasers captured (by index, latched)
+    node.create_subscription(Int32MultiArray, 'fleet/captured',
+                             lambda m: captured.update(m.data), ASSIGNMENT_QOS)
     node.create_subscription(Int32MultiArray, 'fleet/assignment', on_assignment,
                              ASSIGNMENT_QOS)
     for k in range(4):
         node.create_subscription(String, f'chaser_{k}/chase/status',
-                                 lambda m, k=k: on_status(k, m), qos.STATUS_QOS)
+                                 lambda m, k=k: words[k].append(m.data), qos.STATUS_QOS)
     member = _start('member', 2, '[0.0, 4.0, 0.0, 6.0]', False)
     assigner = _start('assigner', 0, '[0.0, 0.0, 0.0, 2.0]', True)
     out = ''
     try:
         done = spin_until(ex, lambda: captured == {0, 1, 2}, timeout=TIME_LIMIT)
+        # the assigner learns the last capture, then assigns nothing
+        spin_until(ex, lambda: seen and seen[-1] == ((None,) * 4, (None,) * 4), timeout=10)
     finally:
         out = _stop(assigner) + _stop(member)
         ex.remove_node(node)
@@ -127,6 +126,8 @@ def test_two_fleet_processes_capture_every_target_without_two_owners(context):
         assert len(own) == len(set(own)), owned
     # the member's chasers took part: some assignment gave chaser 2 or 3 a target
     assert any(c[2] is not None or c[3] is not None for c, _ in seen)
+    assert seen[-1] == ((None,) * 4, (None,) * 4)          # nothing left to chase
+    assert sum(w.count('CAPTURED') for w in words.values()) >= 3
 
 
 @pytest.mark.parametrize('signum', [signal.SIGINT, signal.SIGTERM])
