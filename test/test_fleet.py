@@ -23,8 +23,6 @@ chasers' free region (the oracle's exact free regions) must be captured within a
 
 import json
 import math
-import subprocess
-import sys
 
 from chase_planner.bench.reliability import _Checker, FreeRegions, KINDS, random_world
 from chase_planner.core.assign import path_time
@@ -158,14 +156,17 @@ def test_a_captured_target_frees_its_chaser_for_another():
     assert ft.results[0].status is Status.CAPTURED
 
 
-def test_chase_sim_fleet_summary_and_trace(tmp_path):
+def test_chase_sim_fleet_summary_and_trace(tmp_path, capsys):
+    from chase_planner.cli import main
+
+    def chase(*argv):
+        assert main(list(argv)) == 0
+        return capsys.readouterr().out
+
     trace = tmp_path / 'fleet.json'
-    out = subprocess.run([sys.executable, '-m', 'chase_planner.cli', 'sim', '--map',
-                          'config/maps/single_obstacle.geojson', '--chasers', '3',
-                          '--targets', '2', '--robot-radius', '0.2', '--trace', str(trace),
-                          '--plot', str(tmp_path / 'fleet.png')],
-                         capture_output=True, text=True, check=True)
-    summary = json.loads(out.stdout)
+    summary = json.loads(chase('sim', '--map', 'config/maps/single_obstacle.geojson',
+                               '--chasers', '3', '--targets', '2', '--robot-radius', '0.2',
+                               '--trace', str(trace), '--plot', str(tmp_path / 'fleet.png')))
     assert summary['targets'] == 2 and summary['captured'] == 2
     assert summary['outcome'] == 'captured'
     t = json.loads(trace.read_text())
@@ -175,13 +176,10 @@ def test_chase_sim_fleet_summary_and_trace(tmp_path):
         assert all(j is None or 0 <= j < 2 for j in tick['assignment'])
         assert tick['chaser'] == tick['chasers'][0]
     assert (tmp_path / 'fleet.png').stat().st_size > 0
-    subprocess.run([sys.executable, '-m', 'chase_planner.cli', 'plot', str(trace), '-o',
-                    str(tmp_path / 'again.png'), '--map', 'config/maps/single_obstacle.geojson'],
-                   check=True, capture_output=True)
+    chase('plot', str(trace), '-o', str(tmp_path / 'again.png'), '--map',
+          'config/maps/single_obstacle.geojson')
     assert (tmp_path / 'again.png').stat().st_size > 0
-    single = json.loads(subprocess.run(
-        [sys.executable, '-m', 'chase_planner.cli', 'sim', '--trace', str(trace)],
-        capture_output=True, text=True, check=True).stdout)
+    single = json.loads(chase('sim', '--trace', str(trace)))
     assert single['targets'] == 1 and single['captured'] == int(single['outcome'] == 'captured')
     t = json.loads(trace.read_text())
     assert all(tk['chasers'] == [tk['chaser']] and tk['targets'] == [tk['target']]
