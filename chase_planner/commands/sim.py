@@ -93,7 +93,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def add_fleet_arguments(p: argparse.ArgumentParser) -> None:
     """Add the fleet's flags (docs/design.md section 14); --chasers or --targets runs a fleet."""
     for spec in params.FLEET_SIM_SPECS:
-        _flag(p, spec, {'chasers': 'K', 'targets': 'M'}.get(spec.name))
+        _flag(p, spec, {'chasers': 'K', 'targets': 'M', 'assign_margin': 'F',
+                        'assign_every': 'N'}.get(spec.name))
     p.set_defaults(chasers=None, targets=None)
 
 
