@@ -47,6 +47,7 @@ PARTS = {
     'grids': ('chase_planner.bench.grids', 'run_grid_bench', 'to_markdown'),  # occupancy grids
     # intercept none vs lead (docs/design.md section 13)
     'intercept': ('chase_planner.bench.intercept', 'run_intercept_bench', 'to_markdown'),
+    'fleet': ('chase_planner.bench.fleet', 'run_fleet_bench', 'to_markdown'),
 }
 #: the report when neither --out nor --update-docs is given (ignored by git)
 DEFAULT_OUT = 'chase-bench.md'
@@ -57,7 +58,8 @@ DOCS_FIGURES = 'bench_methods_'
 
 MARK = '<!-- chase bench: {} -->'
 HEADER = ('# Benchmarks\n\nWritten by `{command}`{make}; `--core`, `--nodes`, `--recorder`, '
-          '`--methods`, `--geo`, `--grids`, `--intercept` re-run one part and keep the others, '
+          '`--methods`, `--geo`, `--grids`, `--intercept`, `--fleet` re-run one part and keep the '
+          'others, '
           '`--quick` is a short run, and the line under each part names the command that '
           'measured it. Compare ratios measured in one run: absolute times drift on these '
           'shared 2-core machines.\n')
@@ -134,7 +136,7 @@ def _part_kwargs(part: str, args: argparse.Namespace, out: Optional[Path],
         elif out is not None:
             kwargs.update(out_dir=str(out.parent), figures=f'{out.stem}-methods-')
         kwargs['command'] = command
-    if part == 'nodes' and getattr(args, 'verbose', False):
+    if part in ('nodes', 'fleet') and getattr(args, 'verbose', False):
         kwargs['node_logs'] = True
     return kwargs
 
