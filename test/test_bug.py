@@ -115,3 +115,24 @@ def test_bug0_has_no_verdict_and_keeps_circling():
     assert all(r.status is not Status.UNREACHABLE for r in results)
     assert all(world.is_free(q) for q in visited(results))
     assert sum(polyline_length(r.moved) for r in results) == pytest.approx(200 * H)
+
+
+@pytest.mark.parametrize('method', ['bug0', 'bug1', 'bug2'])
+def test_a_chaser_moved_off_its_boundary_walk_still_steps_at_most_h(method):
+    # pose feedback from a real robot, or a step another chaser shortened, puts the chaser
+    # beside where its boundary walk left it: the next step starts from where it is, <= h
+    h = 0.5
+    world = World([box(-1.0, -3.0, 1.0, 3.0)])
+    p = Pursuer(world, PlannerConfig(method=method, chaser_step=h, capture_radius=0.2),
+                (-4.0, 0.2))
+    target = (4.0, 0.0)
+    for _ in range(8):
+        r = p.tick(target)
+    assert r.status is Status.AVOIDING          # walking along the wall
+    off = (r.position[0] - 0.3 * h, r.position[1])
+    p.set_position(off)
+    for _ in range(20):
+        start = p.position
+        r = p.tick(target)
+        assert r.moved[0] == start
+        assert polyline_length(r.moved) <= h * (1 + 1e-9)

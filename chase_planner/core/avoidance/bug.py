@@ -81,6 +81,12 @@ class _Bug(Avoider):
             if dist(aim, self._verdict) <= _TOL:
                 return hold(position, UNREACHABLE)
             self._verdict = None  # the target moved: try again
+        if (self._follow is not None
+                and dist(position, self.world.point_at(self._follow.pos)) > 10 * EPS):
+            # the chaser is not where the boundary walk left it (a pose reported from a real
+            # robot, a step another chaser shortened): the walk would start from the old spot
+            # and the step be longer than h, so the walk starts afresh from here
+            self._follow = None
         pts: List[Point] = [position]
         left = self.config.chaser_step
         status = CHASING if self._follow is None else AVOIDING
