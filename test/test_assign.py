@@ -158,3 +158,26 @@ def test_geodesic_matrix_is_the_pairwise_path_time(seed, kind):
                 assert math.isinf(m[i, j])
             else:
                 assert m[i, j] == pytest.approx(want, rel=1e-6, abs=1e-6), (i, j)
+
+
+# --- the time to intercept (docs/design.md section 14: the cost is the time to intercept) ------
+
+@pytest.mark.parametrize('velocity, expected', [
+    ((-1.0, 0.0), 5.0),      # coming head-on: they meet half way, |10 - t| = t
+    ((0.5, 0.0), 20.0),      # running away at half the speed: |10 + 0.5 t| = t
+    ((0.0, 0.0), 10.0),      # standing: the time to where it is
+])
+def test_intercept_time_replaces_the_time_to_where_the_target_is(velocity, expected):
+    m = cost_matrix(World(), [(0.0, 0.0)], 1.0, [(10.0, 0.0)], [velocity], horizon=100.0)
+    assert m[0, 0] == pytest.approx(expected, abs=1e-9)
+
+
+def test_intercept_time_beyond_the_horizon_or_blocked_keeps_the_path_time():
+    # running away, no meeting within 15 ticks: the time to where it is now
+    m = cost_matrix(World(), [(0.0, 0.0)], 1.0, [(10.0, 0.0)], [(0.5, 0.0)], horizon=15.0)
+    assert m[0, 0] == pytest.approx(10.0)
+    # the meeting point (5, 0) lies behind a wall: the geodesic to the target now stays
+    wall = World([box(2.0, -3.0, 3.0, 3.0)])
+    base = cost_matrix(wall, [(0.0, 0.0)], 1.0, [(10.0, 0.0)])
+    m = cost_matrix(wall, [(0.0, 0.0)], 1.0, [(10.0, 0.0)], [(-1.0, 0.0)], horizon=100.0)
+    assert m[0, 0] == pytest.approx(base[0, 0]) and base[0, 0] > 10.0

@@ -209,3 +209,19 @@ def test_a_fleet_plot_gives_each_target_and_its_chasers_one_colour(tmp_path):
 
     assert present(_fleet_color(0)) and present(_fleet_color(1))
     assert _fleet_color(None) == HOLD_COLOR and _fleet_color(0) != _fleet_color(1)
+
+
+def test_the_chaser_a_moving_target_runs_towards_is_assigned_it():
+    # the target starts nearer chaser A (8 m against 12 m) but runs towards B at 0.8 h: B meets
+    # it after 12 / 1.8 = 6.7 ticks, A only after 8 / 0.2 = 40, so once the filter has the
+    # target's velocity the assignment is B's; by distance alone it would stay A's
+    config = PlannerConfig(method='visibility', chaser_step=1.0, capture_radius=0.3,
+                           measurement_noise=0.01)
+    a, b = (0.0, 0.0), (20.0, 0.0)
+    fleet = Fleet(World(), config, [a, b], spare=Spare.HOLD, margin=0.0)
+    owners = []
+    for k in range(6):
+        t = (8.0 + 0.8 * k, 0.0)
+        owners.append(fleet.tick([t]).owners)
+    assert owners[0] == (0, None)            # no velocity yet: the nearer chaser
+    assert owners[-1] == (None, 0)           # then the one it runs towards

@@ -36,6 +36,7 @@ import weakref
 
 from chase_planner.core.avoidance.visibility import shortest_length, VisibilityGraph
 from chase_planner.core.geometry import dist, Point
+from chase_planner.core.intercept import lead_time
 from chase_planner.core.params import Spare
 from chase_planner.core.world import World
 import numpy as np
@@ -43,8 +44,8 @@ from scipy.optimize import linear_sum_assignment
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
-__all__ = ['Assigner', 'Assignment', 'cost_matrix', 'CostFn', 'geodesic_times', 'path_time',
-           'solve', 'total_cost']
+__all__ = ['Assigner', 'Assignment', 'cost_matrix', 'CostFn', 'geodesic_times',
+           'intercept_times', 'path_time', 'solve', 'total_cost']
 
 _LOG = logging.getLogger(__name__)
 
@@ -86,7 +87,7 @@ def path_time(world: World, chaser: Point, speed: float, target: Point,
 def cost_matrix(world: World, chasers: Sequence[Point], speed: float,
                 targets: Sequence[Optional[Point]],
                 velocities: Optional[Sequence[Point]] = None,
-                cost: Optional[CostFn] = None) -> np.ndarray:
+                cost: Optional[CostFn] = None, horizon: float = 0.0) -> np.ndarray:
     """
     Return the K x M matrix of ticks from each chaser to each target (inf: not assignable).
 
@@ -100,7 +101,12 @@ def cost_matrix(world: World, chasers: Sequence[Point], speed: float,
     :param targets: M target positions (None: not to be chased)
     :param velocities: M target steps per tick (default: standing still)
     :param cost: the pair cost (default :func:`path_time`)
+    :param horizon: with the default cost and a moving target, the time to intercept it
+        (:func:`intercept_times`, up to this many ticks) replaces the time to its position now
     """
+    if cost is None and velocities is not None and horizon > 0.0:
+        base = cost_matrix(world, chasers, speed, targets)
+        return intercept_times(world, chasers, speed, targets, velocities, horizon, base)
     k, m = len(chasers), len(targets)
     out = np.full((k, m), math.inf)
     live = [j for j, t in enumerate(targets) if t is not None]
@@ -120,6 +126,38 @@ def cost_matrix(world: World, chasers: Sequence[Point], speed: float,
     for i, c in enumerate(chasers):
         for j in live:
             out[i, j] = fn(world, c, speed, targets[j], vel[j])
+    return out
+
+
+def intercept_times(world: World, chasers: Sequence[Point], speed: float,
+                    targets: Sequence[Optional[Point]], velocities: Sequence[Point],
+                    horizon: float, base: np.ndarray) -> np.ndarray:
+    """
+    Return ``base`` with the time to intercept each moving target where the way there is free.
+
+    For a pair whose target moves (a non-zero step per tick) and whose ``base`` entry is finite,
+    the closed-form intercept time (:func:`chase_planner.core.intercept.lead_time`, at most
+    ``horizon`` ticks) replaces the entry when the intercept point is outside every obstacle and
+    the straight segment to it is free; otherwise (around obstacles, or no intercept within the
+    horizon) the entry stays the time to where the target is now.
+
+    :param velocities: M target steps per tick
+    :param horizon: the latest intercept considered, ticks
+    :param base: the K x M ticks to each target's position now (inf: not assignable)
+    """
+    out = np.array(base, dtype=float)
+    for j, (t, v) in enumerate(zip(targets, velocities)):
+        if t is None or (v[0] == 0.0 and v[1] == 0.0):
+            continue
+        for i, c in enumerate(chasers):
+            if not math.isfinite(out[i, j]):
+                continue
+            tau = lead_time(c, speed, t, v, horizon)
+            if tau is None:
+                continue
+            meet = (t[0] + v[0] * tau, t[1] + v[1] * tau)
+            if world.obstacle_at(meet) is None and world.segment_free(c, meet):
+                out[i, j] = tau
     return out
 
 

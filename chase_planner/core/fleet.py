@@ -33,7 +33,9 @@ import time
 from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
 
 from chase_planner.core.assign import Assigner, Assignment, Choice, cost_matrix, CostFn
+from chase_planner.core.estimate import Estimate, Tracker
 from chase_planner.core.geometry import checked_point, dist, Point, polyline_length
+from chase_planner.core.intercept import is_moving
 from chase_planner.core.params import PlannerConfig, Spare
 from chase_planner.core.pursuit import Pursuer, TickResult
 from chase_planner.core.status import Outcome, Status
@@ -196,7 +198,9 @@ class Fleet:
         self._owners: Tuple[Choice, ...] = (None,) * len(starts)
         self._since = 0
         self._live: Optional[Tuple[bool, ...]] = None
-        self._prev_targets: List[Optional[Point]] = []
+        #: the target filter of each target index (docs/design.md section 13), fed every tick
+        self._trackers: Dict[int, Tracker] = {}
+        self._estimates: List[Optional[Estimate]] = []
         self._ended: List[bool] = [False] * len(starts)
         self._chasing: List[Choice] = [None] * len(starts)
         self._pos: List[Point] = self.positions
@@ -219,12 +223,30 @@ class Fleet:
         for p in self.pursuers:
             p.set_world(world)
 
+    def _observe(self, targets: Sequence[Optional[Point]]) -> None:
+        """Feed each target's filter with its position at this tick's time (k / tick_rate)."""
+        c = self.pursuers[0].config
+        now = self.ticks / c.tick_rate
+        out: List[Optional[Estimate]] = []
+        for j, t in enumerate(targets):
+            tr = self._trackers.get(j)
+            if tr is None:
+                tr = self._trackers[j] = Tracker(c.measurement_noise, c.process_noise, c.gate)
+            if t is not None:
+                tr.observe(t, now)
+            out.append(tr.at(now) if t is not None else None)
+        self._estimates = out
+
     def _velocities(self, targets: Sequence[Optional[Point]]) -> List[Point]:
+        """Return each target's estimated step per tick; zero unless it moves significantly."""
+        rate = self.pursuers[0].config.tick_rate
         out = []
         for j, t in enumerate(targets):
-            prev = self._prev_targets[j] if j < len(self._prev_targets) else None
-            out.append((0.0, 0.0) if t is None or prev is None
-                       else (t[0] - prev[0], t[1] - prev[1]))
+            e = self._estimates[j] if j < len(self._estimates) else None
+            if t is None or e is None or not is_moving(e.velocity, e.velocity_cov):
+                out.append((0.0, 0.0))
+            else:
+                out.append((e.velocity[0] / rate, e.velocity[1] / rate))
         return out
 
     def solve(self, targets: Sequence[Optional[Point]],
@@ -238,8 +260,10 @@ class Fleet:
         """
         world = self.pursuers[0].world
         h = self.pursuers[0].config.chaser_step
+        c = self.pursuers[0].config
         cost = cost_matrix(world, self.positions + list(others), h, targets,
-                           self._velocities(targets), self.cost_fn)
+                           self._velocities(targets), self.cost_fn,
+                           horizon=c.intercept_horizon * c.tick_rate)
         self.last_cost = cost
         return self.assigner.update(cost)
 
@@ -260,6 +284,7 @@ class Fleet:
             self.captured += [False] * (m - len(self.captured))
         live_mask = tuple(t is not None and not self.captured[j] for j, t in enumerate(targets))
         live = [t if on else None for t, on in zip(targets, live_mask)]
+        self._observe(live)
         assigned = reassigned = False
         if assignment is not None:
             if len(assignment) != len(self.pursuers):
@@ -277,7 +302,6 @@ class Fleet:
         else:
             self._since += 1
         self._live = live_mask
-        self._prev_targets = list(targets)
         results = []
         for i, p in enumerate(self.pursuers):
             results.append(self._tick_one(i, p, live, others))
@@ -295,7 +319,7 @@ class Fleet:
         if target is None:
             status = Status.CAPTURED if self._ended[i] else Status.IDLE
             return TickResult(status, c, (c,), (c,))
-        r = p.tick(target)
+        r = p.tick(target, self._estimates[j] if j < len(self._estimates) else None)
         self._ended[i] = r.status is Status.CAPTURED
         if self.gap > 0.0 and len(r.moved) > 1:
             # only the chasers within reach of this step can be met: those in the cells around

@@ -735,7 +735,7 @@ FLEET_SPECS: Tuple[Spec, ...] = (
          'drawn from', 'm', -BIG, BIG, read_only=True,
          constraints='[xmin, ymin, xmax, ymax] with xmin < xmax, ymin < ymax'),
     SEED,
-)
+) + INTERCEPT_SPECS  # the chasers' aim and the targets' filters (docs/design.md section 13)
 
 
 FleetParams = values_class('FleetParams', FLEET_SPECS, """
