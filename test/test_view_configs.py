@@ -28,6 +28,7 @@ from pathlib import Path
 import re
 from typing import Dict, Iterator, List, Tuple
 
+from chase_planner.ros.fleet_node import FleetNode
 from chase_planner.ros.obstacle_map_node import ObstacleMapNode
 from chase_planner.ros.planner_node import PlannerNode
 from chase_planner.ros.target_emulator_node import TargetEmulatorNode
@@ -46,6 +47,9 @@ NODES = (
     (PlannerNode, {'map_file': str(MAP), **DATUM}),
     (TargetEmulatorNode, {'map_file': str(MAP), 'output': 'both', **DATUM}),
     (ObstacleMapNode, {'map_file': str(MAP), **DATUM}),
+    # a fleet of 4 chasers and 3 emulated targets: the views' fleet group names their topics
+    (FleetNode, {'map_file': str(MAP), 'chasers': 4, 'targets': 3,
+                 'chaser_starts': [-3.0, -3.0, -2.0, -3.0, -1.0, -3.0, 0.0, -3.0]}),
 )
 
 #: RViz2 display class -> the message type its topic carries (rviz_default_plugins)
