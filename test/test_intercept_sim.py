@@ -25,6 +25,7 @@ import json
 import math
 
 from chase_planner.core.avoidance import METHODS
+from chase_planner.core.intercept import AIM_KINDS
 from chase_planner.core.motions import make_motion
 from chase_planner.core.pursuit import PlannerConfig
 from chase_planner.core.sim import run_sim
@@ -52,7 +53,7 @@ def test_lead_never_enters_an_interior_and_never_exceeds_h(method, sc, seed, mot
     result = run_sim(world, config, chaser, m, 80, robot_radius=radius)
     assert_invariants(world, result.trace, h)
     for t in result.trace['ticks'][1:]:
-        assert t['aim_kind'] in ('target', 'lead', 'horizon', 'closest')
+        assert t['aim_kind'] in AIM_KINDS
         assert world.obstacle_at(tuple(t['aim'])) is None      # the aim is never inside
 
 
@@ -153,7 +154,7 @@ def test_chase_sim_takes_the_fixed_flags_and_traces_the_aim(capsys, tmp_path, mo
     out = capsys.readouterr().out
     assert code == 0 and json.loads(out)['outcome'] in ('captured', 'timeout')
     ticks = read_trace(trace)['ticks']
-    assert all(t['aim_kind'] in ('target', 'lead', 'horizon', 'closest') for t in ticks)
+    assert all(t['aim_kind'] in AIM_KINDS for t in ticks)
     steps = [math.dist(a['target'], b['target']) for a, b in zip(ticks, ticks[1:])]
     assert max(steps) <= 0.8 * 0.5 + 1e-9                 # the ratio of h = 0.5
     if motion in ('constant_velocity', 'patrol', 'waypoints'):

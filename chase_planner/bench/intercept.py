@@ -50,8 +50,8 @@ from chase_planner.io.maps import find_map, load_map
 import numpy as np
 from shapely.geometry import box
 
-__all__ = ['EVADER_RATIO', 'MAX_TICKS', 'MOVER_RATIO', 'run_intercept_bench', 'to_markdown',
-           'WORLDS']
+__all__ = ['EVADER_RATIO', 'MAX_TICKS', 'MOVER_RATIO', 'run_intercept_bench', 'SWEEP_MOTIONS',
+           'SWEEP_RATIOS', 'sweep_table', 'to_markdown', 'WORLDS']
 
 _LOG = logging.getLogger(__name__)
 
@@ -67,6 +67,11 @@ H = 0.5
 MOVER_RATIO = 0.5
 #: speed of the evader, fraction of h (the issue's goal)
 EVADER_RATIO = 0.9
+#: the movers' speed ratios of the sweep (beside :data:`MOVER_RATIO`): lead gains more the
+#: faster the target (ideal crossers: 0.96x of pursuit at 0.5, 0.72x at 0.8)
+SWEEP_RATIOS = (0.8, 0.9)
+#: the motions of the sweep: those with a goal on the movers
+SWEEP_MOTIONS = ('constant_velocity', 'patrol')
 #: obstacles of a random world
 RANDOM_COUNT = 20
 SEEDS_FULL = 30
@@ -88,6 +93,9 @@ class Job:
     methods: Tuple[str, ...]
     motions: Tuple[str, ...]
     max_ticks: int
+    #: the movers' speed ratios run besides :data:`MOVER_RATIO` (the motions of
+    #: :data:`SWEEP_MOTIONS` among ``motions``)
+    sweep: Tuple[float, ...] = ()
 
 
 def _scene(kind: str, seed: int):
@@ -110,28 +118,35 @@ def _scene(kind: str, seed: int):
         (-5.0, -5.0, 5.0, 5.0)
 
 
-def _step(motion: str) -> float:
+def _ratio_of(motion: str) -> float:
+    """Return the step of ``motion`` in the main tables as a fraction of h."""
     if motion == 'random_walk':
-        return 0.5 * H
-    return (EVADER_RATIO if motion == 'evader' else MOVER_RATIO) * H
+        return 0.5
+    return EVADER_RATIO if motion == 'evader' else MOVER_RATIO
 
 
 def run_job(job: Job) -> List[Dict[str, Any]]:
-    """Run one world and seed with every method, motion and intercept."""
+    """Run one world and seed with every method, motion and intercept (and the sweep)."""
     polys, chaser, target, bounds = _scene(job.world, job.seed)
     world = World(polys)
+    runs = [(motion, _ratio_of(motion), False) for motion in job.motions]
+    runs += [(motion, k, True) for k in job.sweep for motion in SWEEP_MOTIONS
+             if motion in job.motions]
     rows = []
     for method in job.methods:
-        for motion in job.motions:
+        for motion, k, sweep in runs:
             for intercept in INTERCEPTS:
-                m = make_motion(motion, target, _step(motion), world, bounds, job.seed)
+                m = make_motion(motion, target, k * H, world, bounds, job.seed)
                 config = PlannerConfig(method=method, chaser_step=H, intercept=intercept,
                                        grid_resolution=GRID_RESOLUTION)
                 r = run_sim(world, config, chaser, m, job.max_ticks)
                 rows.append({'world': job.world, 'seed': job.seed, 'method': method,
-                             'motion': motion, 'intercept': intercept, 'outcome': r.outcome,
+                             'motion': motion, 'ratio': k, 'sweep': sweep,
+                             'intercept': intercept, 'outcome': r.outcome,
                              'ticks': r.ticks, 'tick_s': float(sum(r.tick_seconds)),
-                             'n_ticks': len(r.tick_seconds)})
+                             'n_ticks': len(r.tick_seconds),
+                             'maneuver': sum(t['aim_kind'] == 'maneuver'
+                                             for t in r.trace['ticks'])})
     return rows
 
 
@@ -183,8 +198,37 @@ def aggregate(rows: List[Dict[str, Any]], cap: int) -> Dict[str, Any]:
             c[i] = 1e6 * sum(r['tick_s'] for r in got) / n if n else math.nan
         if not math.isnan(c['none']):
             cost[method] = c
+    for motion, d in overall.items():
+        lead = pick(motion=motion, intercept='lead')
+        n = sum(r['n_ticks'] for r in lead)
+        d['maneuver'] = sum(r.get('maneuver', 0) for r in lead) / n if n else math.nan
     return {'cells': cells, 'pooled': pooled, 'overall': overall, 'cost': cost,
             'goals': _goals(overall, pooled)}
+
+
+def sweep_table(rows: List[Dict[str, Any]], cap: int) -> List[Dict[str, Any]]:
+    """
+    Return lead vs none per mover and speed ratio: pooled, per world, and the goal's verdict.
+
+    The ratio :data:`MOVER_RATIO` comes from the main runs, the others from the sweep's.
+    """
+    out = []
+    for motion in SWEEP_MOTIONS:
+        for k in sorted({r['ratio'] for r in rows if r['motion'] == motion}):
+            got = [r for r in rows if r['motion'] == motion and r['ratio'] == k]
+            d = {i: {'median': _median([r for r in got if r['intercept'] == i], cap),
+                     'rate': _rate([r for r in got if r['intercept'] == i])}
+                 for i in INTERCEPTS}
+            worlds = {}
+            for w in WORLDS:
+                sub = [r for r in got if r['world'] == w]
+                if sub:
+                    worlds[w] = _ratio({i: {'median': _median(
+                        [r for r in sub if r['intercept'] == i], cap)} for i in INTERCEPTS})
+            r = _ratio(d)
+            out.append({'motion': motion, 'ratio': k, **d, 'lead_over_none': r,
+                        'worlds': worlds, 'met': r <= 0.8})
+    return out
 
 
 def _ratio(d: Optional[Dict[str, Any]]) -> float:
@@ -215,14 +259,14 @@ BENCH_MOTIONS = tuple(m for m in MOTIONS if m != 'waypoints')
 
 
 def suite(quick: bool, seeds: Optional[int] = None, methods: Optional[Sequence[str]] = None,
-          motions: Optional[Sequence[str]] = None, max_ticks: Optional[int] = None
-          ) -> List[Job]:
+          motions: Optional[Sequence[str]] = None, max_ticks: Optional[int] = None,
+          ratios: Sequence[float] = SWEEP_RATIOS) -> List[Job]:
     """Return the jobs: every world x seed (the sizes of ``quick`` unless given)."""
     n = seeds or (SEEDS_QUICK if quick else SEEDS_FULL)
     ms = tuple(methods or (QUICK_METHODS if quick else METHODS))
     mo = tuple(motions or BENCH_MOTIONS)
     cap = max_ticks or (MAX_TICKS_QUICK if quick else MAX_TICKS)
-    return [Job(w, s, ms, mo, cap) for w in WORLDS for s in range(n)]
+    return [Job(w, s, ms, mo, cap, tuple(ratios)) for w in WORLDS for s in range(n)]
 
 
 def _workers() -> int:
@@ -234,17 +278,20 @@ def _workers() -> int:
 def run_intercept_bench(quick: bool = False, workers: Optional[int] = None,
                         seeds: Optional[int] = None, methods: Optional[Sequence[str]] = None,
                         motions: Optional[Sequence[str]] = None,
-                        max_ticks: Optional[int] = None) -> Dict[str, Any]:
+                        max_ticks: Optional[int] = None,
+                        ratios: Sequence[float] = SWEEP_RATIOS) -> Dict[str, Any]:
     """
     Run the interception benchmark.
 
     :param quick: 2 seeds, two methods (shortest_leap, visibility), 150 ticks at most.
     :param workers: worker processes (default: the CPUs this process may use).
     :param seeds: seeds per world (overrides the size of ``quick``), as the other sizes below.
-    :returns: ``{'cells', 'pooled', 'overall', 'cost', 'goals', 'seeds', 'max_ticks', ...}``.
+    :param ratios: the movers' speed ratios of the sweep, besides :data:`MOVER_RATIO`.
+    :returns: ``{'cells', 'pooled', 'overall', 'cost', 'goals', 'sweep', 'seeds', 'runs',
+        'sweep_runs', 'max_ticks', ...}`` (``runs``: the main tables' runs).
     """
     t0 = time.perf_counter()
-    jobs = suite(quick, seeds, methods, motions, max_ticks)
+    jobs = suite(quick, seeds, methods, motions, max_ticks, ratios)
     n = workers or _workers()
     rows: List[Dict[str, Any]] = []
     if n > 1 and len(jobs) > 1:
@@ -257,8 +304,10 @@ def run_intercept_bench(quick: bool = False, workers: Optional[int] = None,
         for job in jobs:
             rows.extend(run_job(job))
     cap = jobs[0].max_ticks
-    out = aggregate(rows, cap)
-    out.update(seeds=len({j.seed for j in jobs}), max_ticks=cap, runs=len(rows),
+    main = [r for r in rows if not r['sweep']]
+    out = aggregate(main, cap)
+    out.update(seeds=len({j.seed for j in jobs}), max_ticks=cap, runs=len(main),
+               sweep=sweep_table(rows, cap), sweep_runs=len(rows) - len(main),
                methods=list(jobs[0].methods), motions=list(jobs[0].motions),
                seconds=time.perf_counter() - t0,
                machine=f'{platform.machine()} {n} worker(s), Python '
@@ -280,18 +329,37 @@ def to_markdown(result: Dict[str, Any]) -> str:
              f"moves with a = h/2, the other motions at {MOVER_RATIO:g}x the chaser's speed, "
              f'the evader at {EVADER_RATIO:g}x. Worlds: an open field, the Table 1 maps, '
              f'random worlds of {RANDOM_COUNT} convex obstacles and a single pillar. '
-             f'{result["machine"]}, {result["seconds"]:.0f} s.', '',
+             f'{result["machine"]}, {result["seconds"]:.0f} s (with the '
+             f'{result.get("sweep_runs", 0)} runs of the speed sweep).', '',
              '| goal | lead / none (median ticks) | met |', '|---|---|---|']
     for g in result['goals']:
         lines.append(f'| {g["goal"]} | {_f(g["ratio"], ".2f")} | '
                      f'{"yes" if g["met"] else "**no**"} |')
+    sweep = result.get('sweep') or []
+    if sweep:
+        lines += ['', "**Movers at several speed ratios** (fraction of the chaser's speed; "
+                  'every method, the same seeds): median ticks, lead / none pooled and per '
+                  'world, capture rates, and the goal of lead <= 0.8x none.', '',
+                  '| motion | ratio | none: ticks | lead: ticks | lead / none | '
+                  + ' | '.join(WORLDS) + ' | none: captured | lead: captured | <= 0.8x |',
+                  '|---|---|---|---|---|' + '---|' * len(WORLDS) + '---|---|---|']
+        for e in sweep:
+            per = ' | '.join(_f(e['worlds'].get(w, math.nan), '.2f') for w in WORLDS)
+            lines.append(f'| {e["motion"]} | {e["ratio"]:g} | {_f(e["none"]["median"])} | '
+                         f'{_f(e["lead"]["median"])} | {_f(e["lead_over_none"], ".2f")} | '
+                         f'{per} | {_f(100 * e["none"]["rate"])} % | '
+                         f'{_f(100 * e["lead"]["rate"])} % | '
+                         f'{"yes" if e["met"] else "**no**"} |')
     lines += ['', 'Every world and method pooled, per motion: median ticks to capture and '
-              'capture rate.', '', '| motion | none: ticks | lead: ticks | lead / none | '
-              'none: captured | lead: captured |', '|---|---|---|---|---|---|']
+              "capture rate; maneuver: the share of lead's ticks that aimed at the target "
+              'because the constant-velocity model did not fit it.', '',
+              '| motion | none: ticks | lead: ticks | lead / none | none: captured | '
+              'lead: captured | lead: maneuver |', '|---|---|---|---|---|---|---|']
     for motion, d in result['overall'].items():
         lines.append(f'| {motion} | {_f(d["none"]["median"])} | {_f(d["lead"]["median"])} | '
                      f'{_f(_ratio(d), ".2f")} | {_f(100 * d["none"]["rate"])} % | '
-                     f'{_f(100 * d["lead"]["rate"])} % |')
+                     f'{_f(100 * d["lead"]["rate"])} % | '
+                     f'{_f(100 * d.get("maneuver", math.nan))} % |')
     motions = result['motions']
     for w in WORLDS:
         if not any(k.startswith(w + '/') for k in result['cells']):

@@ -25,6 +25,20 @@ after :data:`REINIT_AFTER` refusals in a row the track starts again at the measu
 target really went elsewhere). Between measurements the estimate coasts: predicted forward,
 its covariance growing, until it is older than the timeout.
 
+Model fit: each accepted measurement's normalised innovation squared (NIS, its squared
+Mahalanobis distance) is kept for the last :data:`NIS_WINDOW` measurements. While the model
+fits, the innovations are white and their NIS sum over n measurements is chi-square with 2n
+degrees of freedom; :func:`fits` tests the sum against that distribution's
+:data:`FIT_CONFIDENCE` quantile (the NIS consistency test of Bar-Shalom, Li and Kirubarajan,
+Estimation with Applications to Tracking and Navigation, 2001). A jump of velocity (a
+reversal) fails it within a few measurements; a sustained turn often does not, since the
+process noise absorbs a little acceleration at every step. So :func:`fits` also tests the
+prediction over :data:`FIT_SPAN`: the latest measurement against the state of at least
+:data:`FIT_SPAN` s before, predicted to its time (covariance grown by the process noise), a
+chi-square test with 2 degrees of freedom. A constant acceleration a moves the target a t^2 / 2
+off the prediction while the model's own spread grows only as t^1.5, so over a second a
+turning or reacting target fails it long before it fails the one-step test.
+
 Everything is a pure function of a frozen :class:`Estimate` and the time passed in; the
 :class:`Tracker` only holds the latest one. Small numpy, no filter library: filterpy is not
 installed and has not been maintained since 2018, a 4-state filter is a few lines, and the
@@ -34,12 +48,13 @@ gating, re-initialisation and coasting rules are ours.
 from dataclasses import dataclass, replace
 import logging
 import math
-from typing import Optional, Sequence, Tuple
+from typing import Dict, Optional, Sequence, Tuple
 
 from chase_planner.core.geometry import Point
 import numpy as np
 
-__all__ = ['Estimate', 'predict', 'REINIT_AFTER', 'start', 'Tracker', 'update']
+__all__ = ['chi2_quantile', 'Estimate', 'FIT_CONFIDENCE', 'FIT_SPAN', 'fits', 'NIS_WINDOW',
+           'predict', 'REINIT_AFTER', 'start', 'Tracker', 'trusted', 'update', 'validated']
 
 _LOG = logging.getLogger(__name__)
 
@@ -47,6 +62,15 @@ _LOG = logging.getLogger(__name__)
 REINIT_AFTER = 3
 #: standard deviation of the velocity of a new track, m/s (nothing is known about it yet)
 INITIAL_SPEED_SIGMA = 10.0
+#: accepted measurements whose NIS the model-fit test sums (half a second at 10 Hz: a turn
+#: shows within it, and five samples give the test its power against a steady bias)
+NIS_WINDOW = 5
+#: confidence of the model-fit test: the filter's gate and lead's significance test use the
+#: same 99.9 % (a target that keeps its velocity fails it once in a thousand windows)
+FIT_CONFIDENCE = 0.999
+#: the span of the prediction test, s: the shortest lead worth taking (at 5 m/s, 5 m ahead);
+#: the prediction is used over spans at least this long
+FIT_SPAN = 1.0
 
 Matrix = Tuple[Tuple[float, ...], ...]
 _H = np.array([[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0]])
@@ -68,6 +92,14 @@ class Estimate:
     :param updates: measurements accepted.
     :param gated: measurements refused by the gate (in total).
     :param refused_in_row: refused in a row since the last accepted one.
+    :param nis: the normalised innovation squared of the last accepted measurements (at most
+        :data:`NIS_WINDOW`, oldest first; a new track has none).
+    :param past: (time, mean, cov) after the accepted measurements of the last
+        :data:`FIT_SPAN` s and the one before them, oldest first.
+    :param span_d2: the squared Mahalanobis distance of the last accepted measurement from
+        the prediction of the state at least :data:`FIT_SPAN` s older (0: none that old yet).
+    :param fit_since: the time since which the model has fitted the target at every
+        measurement (:func:`fits`): the start of the track or the last measurement that failed.
     """
 
     time: float
@@ -77,6 +109,11 @@ class Estimate:
     updates: int = 1
     gated: int = 0
     refused_in_row: int = 0
+    nis: Tuple[float, ...] = ()
+    past: Tuple[Tuple[float, Tuple[float, ...], Matrix], ...] = ()
+    span_d2: float = 0.0
+    fit_since: float = -math.inf
+    maneuvered: bool = False
 
     @property
     def position(self) -> Point:
@@ -131,7 +168,7 @@ def start(z: Point, time: float, measurement_noise: float,
     p[:2, :2] = _noise(measurement_noise, covariance)
     p[2, 2] = p[3, 3] = INITIAL_SPEED_SIGMA ** 2
     return Estimate(float(time), (float(z[0]), float(z[1]), 0.0, 0.0), _tup(p), float(time),
-                    updates=updates, gated=gated)
+                    updates=updates, gated=gated, fit_since=float(time))
 
 
 def predict(est: Estimate, time: float, process_noise: float) -> Estimate:
@@ -180,16 +217,104 @@ def update(est: Estimate, z: Point, time: float, measurement_noise: float, proce
         refused = est.refused_in_row + 1
         if refused >= REINIT_AFTER:
             _LOG.info('target track restarted after %d refused measurements', refused)
-            return start(z, time, measurement_noise, covariance, est.gated + 1,
-                         est.updates + 1), True
-        return replace(est, gated=est.gated + 1, refused_in_row=refused), False
+            # the target went elsewhere: a maneuver too (the new track must prove its model)
+            return replace(start(z, time, measurement_noise, covariance, est.gated + 1,
+                                 est.updates + 1), maneuvered=True), True
+        return replace(est, gated=est.gated + 1, refused_in_row=refused,
+                       fit_since=float(time), maneuvered=True), False
     p = np.asarray(est.cov)
     k = p @ _H.T @ np.linalg.inv(s)
     x = np.asarray(est.mean) + k @ y
     a = np.eye(4) - k @ _H
     p = a @ p @ a.T + k @ r @ k.T                     # Joseph form: stays symmetric, PSD
-    return replace(est, mean=tuple(x.tolist()), cov=_tup(0.5 * (p + p.T)),
-                   last_update=float(time), updates=est.updates + 1, refused_in_row=0), True
+    mean, cov, time = tuple(x.tolist()), _tup(0.5 * (p + p.T)), float(time)
+    span_d2, past = 0.0, est.past
+    if past and time - past[0][0] >= FIT_SPAN:
+        old = predict(Estimate(past[0][0], past[0][1], past[0][2], past[0][0]), time,
+                      process_noise)
+        span_d2 = innovation(old, z, r)[2]
+    past = past + ((time, mean, cov),)
+    while len(past) > 2 and time - past[1][0] >= FIT_SPAN:
+        past = past[1:]
+    new = replace(est, mean=mean, cov=cov, last_update=time, updates=est.updates + 1,
+                  refused_in_row=0, nis=(est.nis + (d2,))[-NIS_WINDOW:], past=past,
+                  span_d2=span_d2)
+    return (new if fits(new) else replace(new, fit_since=time, maneuvered=True)), True
+
+
+def chi2_quantile(p: float, dof: int) -> float:
+    """
+    Return the ``p`` quantile of the chi-square distribution with an even ``dof``.
+
+    For dof = 2n the survival function is exp(-x/2) sum_{k<n} (x/2)^k / k!; the quantile is
+    found by bisection (no statistics library in the core).
+
+    :param p: the probability, 0 < p < 1.
+    :param dof: the degrees of freedom, even and positive.
+    """
+    if not 0.0 < p < 1.0 or dof <= 0 or dof % 2:
+        raise ValueError(f'chi2_quantile needs 0 < p < 1 and an even dof > 0, got {p}, {dof}')
+    n = dof // 2
+
+    def survival(x: float) -> float:
+        term, total = 1.0, 1.0
+        for k in range(1, n):
+            term *= 0.5 * x / k
+            total += term
+        return math.exp(-0.5 * x) * total
+
+    lo, hi = 0.0, float(dof)
+    while survival(hi) > 1.0 - p:
+        hi *= 2.0
+    for _ in range(100):
+        mid = 0.5 * (lo + hi)
+        if survival(mid) > 1.0 - p:
+            lo = mid
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)
+
+
+def validated(est: Estimate) -> float:
+    """Return how long the model has fitted the target, s (since :attr:`Estimate.fit_since`)."""
+    return max(est.time - est.fit_since, 0.0)
+
+
+def trusted(est: Estimate) -> bool:
+    """
+    Return True when the constant-velocity prediction may be used now.
+
+    The model must fit (:func:`fits`); after a maneuver it must have fitted again for
+    :data:`FIT_SPAN` s, so that the prediction test has run over its full span since.
+    """
+    return fits(est) and (not est.maneuvered or validated(est) >= FIT_SPAN)
+
+
+def fits(est: Estimate, confidence: float = FIT_CONFIDENCE) -> bool:
+    """
+    Return True unless the constant-velocity model demonstrably does not fit the target.
+
+    The sum of the last n NIS values (n <= :data:`NIS_WINDOW`) is compared with the
+    ``confidence`` quantile of chi-square with 2n degrees of freedom, and the distance of the
+    last measurement from the prediction over :data:`FIT_SPAN` with that of 2 degrees; a
+    track whose last measurement the gate refused does not fit (it coasts on a velocity the
+    target no longer has); one without accepted innovations yet fits.
+    """
+    if est.refused_in_row:
+        return False
+    n = len(est.nis)
+    return n == 0 or (sum(est.nis) <= _bound(confidence, n)
+                      and est.span_d2 <= _bound(confidence, 1))
+
+
+_BOUNDS: Dict[Tuple[float, int], float] = {}
+
+
+def _bound(confidence: float, n: int) -> float:
+    key = (confidence, n)
+    if key not in _BOUNDS:
+        _BOUNDS[key] = chi2_quantile(confidence, 2 * n)
+    return _BOUNDS[key]
 
 
 class Tracker:

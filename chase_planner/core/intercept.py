@@ -24,7 +24,8 @@ the predicted point of closest approach to the chaser. The aim is never inside a
 predicted point inside one is replaced by the nearest boundary point facing the chaser (the
 World's helper of docs/design.md rule 4b), and one the chaser cannot reach at all (another
 free region) by the target itself. Lead aims ahead only at a target whose estimated velocity
-is significantly non-zero (:func:`is_moving`); otherwise at the target itself. Pure
+is significantly non-zero (:func:`is_moving`), and only while the constant-velocity model fits
+the target (``chase_planner.core.estimate.fits``); otherwise at the target itself. Pure
 functions; the caller passes the estimate and the chaser speed.
 """
 
@@ -39,8 +40,10 @@ __all__ = ['Aim', 'AIM_KINDS', 'closest_approach_time', 'is_moving', 'lead_aim',
            'MOVING_CHI2']
 
 #: the words of ``aim_kind``: the sensed target (intercept none, or no estimate yet), the
-#: intercept point, the horizon-clamped prediction, the closest approach (no intercept)
-AIM_KINDS = ('target', 'lead', 'horizon', 'closest')
+#: intercept point, the horizon-clamped prediction, the closest approach (no intercept), and
+#: the sensed target because the constant-velocity model does not fit it (a moving target that
+#: turns, reverses or reacts: ``chase_planner.core.estimate.fits``)
+AIM_KINDS = ('target', 'lead', 'horizon', 'closest', 'maneuver')
 #: lead aims ahead only when the estimated velocity differs from zero by more than this
 #: squared Mahalanobis distance (chi-square, 2 dof, 99.9 %): a target that does not
 #: significantly move (the paper's drift-free random walk) is aimed at where it is

@@ -20,7 +20,7 @@ from typing import Optional, Tuple
 
 from chase_planner.core.avoidance import METHODS
 from chase_planner.core.avoidance.base import Step
-from chase_planner.core.estimate import Estimate
+from chase_planner.core.estimate import Estimate, trusted
 from chase_planner.core.geometry import checked_point, dist, Point, truncate_polyline
 from chase_planner.core.intercept import is_moving, lead_aim
 from chase_planner.core.params import Intercept, PlannerConfig
@@ -189,11 +189,16 @@ class Pursuer:
         kind = 'target'
         if (estimate is not None and self._config.intercept == Intercept.LEAD.value
                 and is_moving(estimate.velocity, estimate.velocity_cov)):
-            lead = lead_aim(self._world, c, self._config.chaser_speed, estimate.position,
-                            estimate.velocity, self._config.intercept_horizon,
-                            self._avoider.path_length)
-            if lead.kind != 'target':
-                aim, kind = lead.point, lead.kind
+            if not trusted(estimate):
+                # docs/design.md section 13.2: the constant-velocity model does not fit (a
+                # turn, a reversal, an evader's reaction); its prediction would mislead
+                kind = 'maneuver'
+            else:
+                lead = lead_aim(self._world, c, self._config.chaser_speed, estimate.position,
+                                estimate.velocity, self._config.intercept_horizon,
+                                self._avoider.path_length)
+                if lead.kind != 'target':
+                    aim, kind = lead.point, lead.kind
         guard = self._config.reachability_guard
         if guard and not self._world.same_region(c, aim):
             self._avoider.reset()

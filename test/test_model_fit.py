@@ -1,0 +1,155 @@
+# Copyright 2026 chase_planner developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Lead's model-fit check (docs/design.md section 13.2): lead falls back where the model fails.
+
+The constant-velocity filter's statistics decide: the normalised innovation squared (NIS) over
+a short window and the prediction over one second, each against its chi-square bound at
+99.9 %. A straight track fits (false alarms as rare as the confidence says, with margin); a
+target that reverses fails within a few measurements and is aimed at, not led.
+"""
+
+import math
+
+from chase_planner.core import estimate as E
+from chase_planner.core.estimate import Tracker
+from chase_planner.core.params import PlannerConfig
+from chase_planner.core.sim import run_sim
+from chase_planner.core.target import Waypoints
+from chase_planner.core.world import World
+import numpy as np
+import pytest
+
+DT = 0.1
+
+
+@pytest.mark.parametrize('p, dof, want', [(0.999, 2, 13.8155), (0.999, 10, 29.5883),
+                                          (0.99, 2, 9.2103), (0.95, 10, 18.3070)])
+def test_chi2_quantile_matches_the_tables(p, dof, want):
+    assert E.chi2_quantile(p, dof) == pytest.approx(want, abs=1e-3)
+
+
+@pytest.mark.parametrize('p, dof', [(0.0, 2), (1.0, 2), (0.9, 3), (0.9, 0)])
+def test_chi2_quantile_refuses_what_it_cannot_compute(p, dof):
+    with pytest.raises(ValueError):
+        E.chi2_quantile(p, dof)
+
+
+def _feed(points, noise, seed=0, process_noise=1.0):
+    """Feed noisy samples at 10 Hz; return the estimate after each accepted one."""
+    rng = np.random.default_rng(seed)
+    tr = Tracker(noise, process_noise, gate=13.8)
+    out = []
+    for k, (x, y) in enumerate(points):
+        tr.observe((x + rng.normal(0, noise), y + rng.normal(0, noise)), k * DT)
+        out.append(tr.at(k * DT))
+    return out
+
+
+def test_a_straight_track_fits_as_often_as_the_confidence_says():
+    """
+    400 samples of a 4 m/s straight track with the noise the filter assumes (0.1 m).
+
+    Each of the two tests fails a fitting model with probability 0.001 per measurement; the
+    windows overlap, so failures come in short runs: at most 2 % of the measurements may be
+    called a maneuver (20 times the nominal rate), and after the first second the estimate
+    is trusted at least 90 % of the time.
+    """
+    pts = [(4.0 * k * DT, -1.0 + 0.5 * k * DT) for k in range(400)]
+    ests = _feed(pts, 0.1, seed=3)
+    misfit = sum(not E.fits(e) for e in ests)
+    assert misfit <= 0.02 * len(ests)
+    assert sum(E.trusted(e) for e in ests[10:]) >= 0.9 * len(ests[10:])
+
+
+def _reversing(n, speed=4.0, period=30):
+    """Return a track back and forth along x at ``speed``, reversing every ``period`` ticks."""
+    x, pts, v = 0.0, [], speed * DT
+    for k in range(n):
+        pts.append((x, 0.0))
+        x += v if (k // period) % 2 == 0 else -v
+    return pts
+
+
+def test_a_reversal_fails_the_model_within_a_few_measurements_and_is_not_trusted_for_a_span():
+    """
+    At 4 m/s a reversal changes the velocity by 8 m/s in one tick.
+
+    That is 80 m/s^2 against the model's 1 m/s^2 of white acceleration. Within 3 measurements
+    the model fails (the gate or the NIS), and it is not trusted again for FIT_SPAN (10
+    measurements at 10 Hz).
+    """
+    ests = _feed(_reversing(150), 0.1)
+    for r in (30, 60, 90, 120):
+        assert any(not E.fits(e) for e in ests[r:r + 4]), r
+        failed = next(k for k in range(r, r + 4) if not E.fits(ests[k]))
+        span = round(E.FIT_SPAN / DT)
+        assert not any(E.trusted(e) for e in ests[failed:failed + span]), r
+        assert ests[r + 25].maneuvered and E.trusted(ests[r + 25]), r
+
+
+def test_a_steady_turn_fails_the_prediction_over_a_span():
+    """
+    A circle of radius 3 m at 4.5 m/s (the evader around a pillar) fails the model.
+
+    The 6.75 m/s^2 move the target 3.4 m off a one-second prediction whose model spread is about 0.6 m. The
+    span test fails it at every measurement from the first second to the third (later the
+    gate starts refusing measurements and the track restarts: not fitting either).
+    """
+    w = 4.5 / 3.0
+    pts = [(3.0 * math.cos(w * k * DT), 3.0 * math.sin(w * k * DT)) for k in range(60)]
+    ests = _feed(pts, 0.1)
+    assert all(not E.fits(e) or e.maneuvered and not E.trusted(e) for e in ests[15:])
+    assert all(e.span_d2 > E.chi2_quantile(E.FIT_CONFIDENCE, 2) for e in ests[15:30])
+
+
+def _chase(intercept, target, ticks=400):
+    config = PlannerConfig(chaser_step=0.5, capture_radius=0.3, intercept=intercept)
+    return run_sim(World(), config, (0.0, -15.0), target, ticks)
+
+
+def test_lead_falls_back_to_the_target_after_each_reversal():
+    """
+    A target 15 m away going back and forth along x at 4 m/s, reversing every 2 s.
+
+    After a reversal lead's constant-velocity prediction points the wrong way: lead must aim
+    at the sensed target from at most 3 ticks after the reversal for a second (kind
+    ``maneuver``, or ``target`` once the gate restarted the track and its velocity is not
+    significant yet). (The fallback cannot undo the lead taken before a reversal nobody could
+    foresee: here lead needs 45 ticks, none 35; the check limits the damage to that.)
+    """
+    def target():
+        return Waypoints((-4.0, 0.0), 0.4, [(4.0, 0.0), (-4.0, 0.0)])
+
+    none, lead = _chase('none', target()), _chase('lead', target())
+    assert none.outcome == lead.outcome == 'captured'
+    ticks = lead.trace['ticks']
+    reversals = [k for k in range(2, len(ticks) - 1)
+                 if (ticks[k]['target'][0] - ticks[k - 1]['target'][0])
+                 * (ticks[k + 1]['target'][0] - ticks[k]['target'][0]) < 0]
+    assert reversals
+    for r in reversals:
+        after = ticks[r + 3:r + 3 + round(E.FIT_SPAN / DT)]
+        assert after and all(t['aim_kind'] in ('maneuver', 'target')
+                             and t['aim'] == t['target'] for t in after), r
+        assert any(t['aim_kind'] == 'maneuver' for t in ticks[r:r + 4]), r
+    assert 'lead' in {t['aim_kind'] for t in ticks}
+
+
+def test_a_straight_crosser_is_led_and_never_called_a_maneuver():
+    lead = _chase('lead', Waypoints((-10.0, 0.0), 0.4, [(1e5, 0.0)]))
+    kinds = [t['aim_kind'] for t in lead.trace['ticks'][1:]]
+    assert lead.outcome == 'captured' and 'maneuver' not in kinds
+    assert kinds.count('lead') >= len(kinds) - 5
