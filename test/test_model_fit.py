@@ -104,9 +104,10 @@ def test_a_steady_turn_fails_the_prediction_over_a_span():
     """
     A circle of radius 3 m at 4.5 m/s (the evader around a pillar) fails the model.
 
-    The 6.75 m/s^2 move the target 3.4 m off a one-second prediction whose model spread is about 0.6 m. The
-    span test fails it at every measurement from the first second to the third (later the
-    gate starts refusing measurements and the track restarts: not fitting either).
+    Its 6.75 m/s^2 move the target 3.4 m off a one-second prediction whose model spread is
+    about 0.6 m: the span test fails it at every measurement from the first second to the
+    third (later the gate starts refusing measurements and the track restarts, which is not
+    trusted either).
     """
     w = 4.5 / 3.0
     pts = [(3.0 * math.cos(w * k * DT), 3.0 * math.sin(w * k * DT)) for k in range(60)]
