@@ -52,3 +52,16 @@ def test_jobs_are_deterministic_and_share_their_seeds():
     jobs = B.suite(quick=True)
     assert len(jobs) == len(B.WORLDS) * B.SEEDS_QUICK
     assert jobs[0].max_ticks == B.MAX_TICKS_QUICK and 'waypoints' not in jobs[0].motions
+
+
+def test_the_sweep_reports_lead_over_none_per_speed_ratio():
+    res = B.run_intercept_bench(workers=1, seeds=1, methods=('shortest_leap',),
+                                motions=('constant_velocity',), max_ticks=60, ratios=(0.8,))
+    assert res['runs'] == len(B.WORLDS) * 2 and res['sweep_runs'] == len(B.WORLDS) * 2
+    assert [(e['motion'], e['ratio']) for e in res['sweep']] == [
+        ('constant_velocity', B.MOVER_RATIO), ('constant_velocity', 0.8)]
+    for e in res['sweep']:
+        assert set(e['worlds']) == set(B.WORLDS) and e['met'] == (e['lead_over_none'] <= 0.8)
+    text = B.to_markdown(res)
+    assert '**Movers at several speed ratios**' in text
+    assert '| constant_velocity | 0.8 |' in text and 'lead: maneuver' in text
