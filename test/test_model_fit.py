@@ -154,3 +154,12 @@ def test_a_straight_crosser_is_led_and_never_called_a_maneuver():
     kinds = [t['aim_kind'] for t in lead.trace['ticks'][1:]]
     assert lead.outcome == 'captured' and 'maneuver' not in kinds
     assert kinds.count('lead') >= len(kinds) - 5
+
+
+def test_coasting_through_a_dropout_does_not_count_as_fitting():
+    """After a maneuver only measurements that fit restore the trust, not time alone."""
+    ests = _feed(_reversing(40), 0.1)
+    est = ests[33]
+    assert est.maneuvered and not E.trusted(est)
+    later = E.predict(est, est.time + 5.0, 1.0)
+    assert E.validated(later) == E.validated(est) and not E.trusted(later)

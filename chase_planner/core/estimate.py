@@ -276,8 +276,13 @@ def chi2_quantile(p: float, dof: int) -> float:
 
 
 def validated(est: Estimate) -> float:
-    """Return how long the model has fitted the target, s (since :attr:`Estimate.fit_since`)."""
-    return max(est.time - est.fit_since, 0.0)
+    """
+    Return how long the model has fitted the target's measurements, s.
+
+    From :attr:`Estimate.fit_since` to the last accepted measurement: coasting through a
+    dropout tests nothing, so it does not count.
+    """
+    return max(est.last_update - est.fit_since, 0.0)
 
 
 def trusted(est: Estimate) -> bool:
