@@ -21,7 +21,9 @@ section 6) and each process gets its own domain id as a second fence.
 """
 
 import os
+import random
 import sys
+import time
 
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'OFF'
 os.environ.pop('ROS_LOCALHOST_ONLY', None)
@@ -51,3 +53,23 @@ def executor(context):
         yield ex
     finally:
         ros_helpers.shutdown_executor(ex)
+
+
+@pytest.fixture
+def domain(monkeypatch) -> int:
+    """Give a test and the subprocesses it starts a random domain id, discovery on this host."""
+    domain_id = random.Random(os.getpid() ^ time.time_ns()).randint(1, 200)
+    monkeypatch.setenv('ROS_DOMAIN_ID', str(domain_id))
+    monkeypatch.setenv('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    return domain_id
+
+
+@pytest.fixture
+def host_context(domain):
+    """Yield a Context on :func:`domain`, for nodes that talk to a test's subprocesses."""
+    import rclpy
+    from rclpy.context import Context
+    ctx = Context()
+    rclpy.init(context=ctx, domain_id=domain)
+    yield ctx
+    rclpy.try_shutdown(context=ctx)

@@ -22,18 +22,15 @@ message ever gives one target to two chasers.
 """
 
 import os
-import random
 import signal
 import subprocess
 import sys
-import time
-from typing import Iterator, List
+from typing import List
 
 from chase_planner.ros import qos
 from chase_planner.ros.fleet_node import assignment_of, ASSIGNMENT_QOS
 import pytest
 import rclpy
-from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 from ros_helpers import spin_until
 from std_msgs.msg import Int32MultiArray, String
@@ -43,20 +40,9 @@ TIME_LIMIT = 60.0
 
 
 @pytest.fixture
-def domain(monkeypatch) -> int:
-    """Give this test and its subprocesses a random domain id, discovery on this host."""
-    domain_id = random.Random(os.getpid() ^ time.time_ns()).randint(1, 200)
-    monkeypatch.setenv('ROS_DOMAIN_ID', str(domain_id))
-    monkeypatch.setenv('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
-    return domain_id
-
-
-@pytest.fixture
-def context(domain) -> Iterator[Context]:
-    ctx = Context()
-    rclpy.init(context=ctx, domain_id=domain)
-    yield ctx
-    rclpy.try_shutdown(context=ctx)
+def context(host_context):
+    """Return the Context on the test's own domain (these nodes talk to its subprocesses)."""
+    return host_context
 
 
 COMMON = ['targets:=3', 'fleet_chasers:=4', 'chasers:=2', 'tick_rate:=20.0',

@@ -20,13 +20,12 @@ import signal
 import subprocess
 import sys
 import time
-from typing import Iterator, List, Tuple
+from typing import List, Tuple
 
 from chase_planner import cli
 from chase_planner.io.bag import BagError, read_messages
 import pytest
 import rclpy
-from rclpy.context import Context
 from rclpy.duration import Duration
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -37,20 +36,9 @@ RELIABLE = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
 
 
 @pytest.fixture
-def domain(monkeypatch) -> int:
-    """Give this test and its subprocess a random domain id, discovery on this host."""
-    domain_id = random.Random(os.getpid() ^ time.time_ns()).randint(1, 200)
-    monkeypatch.setenv('ROS_DOMAIN_ID', str(domain_id))
-    monkeypatch.setenv('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
-    return domain_id
-
-
-@pytest.fixture
-def context(domain) -> Iterator[Context]:
-    ctx = Context()
-    rclpy.init(context=ctx, domain_id=domain)
-    yield ctx
-    rclpy.try_shutdown(context=ctx)
+def context(host_context):
+    """Return the Context on the test's own domain (these nodes talk to its subprocesses)."""
+    return host_context
 
 
 def start_recorder(out) -> subprocess.Popen:

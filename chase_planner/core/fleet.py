@@ -36,7 +36,7 @@ from chase_planner.core.assign import Assigner, Assignment, Choice, cost_matrix,
 from chase_planner.core.estimate import Estimate, Tracker
 from chase_planner.core.geometry import checked_point, dist, Point, polyline_length
 from chase_planner.core.intercept import is_moving
-from chase_planner.core.params import PlannerConfig, Spare
+from chase_planner.core.params import Intercept, PlannerConfig, Spare
 from chase_planner.core.pursuit import Pursuer, TickResult
 from chase_planner.core.status import Outcome, Status
 from chase_planner.core.target import Motion
@@ -200,6 +200,7 @@ class Fleet:
         self._live: Optional[Tuple[bool, ...]] = None
         #: the target filter of each target index (docs/design.md section 13), fed every tick
         self._trackers: Dict[int, Tracker] = {}
+        self._lead = config.intercept == Intercept.LEAD.value
         self._estimates: List[Optional[Estimate]] = []
         self._ended: List[bool] = [False] * len(starts)
         self._chasing: List[Choice] = [None] * len(starts)
@@ -284,7 +285,12 @@ class Fleet:
             self.captured += [False] * (m - len(self.captured))
         live_mask = tuple(t is not None and not self.captured[j] for j, t in enumerate(targets))
         live = [t if on else None for t, on in zip(targets, live_mask)]
-        self._observe(live)
+        solve_now = assignment is None and (self._live != live_mask or self.ticks == 1
+                                            or self._since + 1 >= self.assign_every)
+        # the targets' filters are fed on the ticks that use them: every tick when the chasers
+        # lead, else the ticks that assign (a filter takes measurements at any spacing)
+        if self._lead or solve_now:
+            self._observe(live)
         assigned = reassigned = False
         if assignment is not None:
             if len(assignment) != len(self.pursuers):
@@ -293,8 +299,7 @@ class Fleet:
             new = tuple(None if j is None or j >= m else int(j) for j in assignment)
             reassigned = new != self._owners
             self._assignment = self._owners = new
-        elif (self._live != live_mask or self._since + 1 >= self.assign_every
-              or self.ticks == 1):
+        elif solve_now:
             a = self.solve(live, others)
             k = len(self.pursuers)
             self._assignment, self._owners = a.targets[:k], a.owners[:k]
@@ -319,7 +324,8 @@ class Fleet:
         if target is None:
             status = Status.CAPTURED if self._ended[i] else Status.IDLE
             return TickResult(status, c, (c,), (c,))
-        r = p.tick(target, self._estimates[j] if j < len(self._estimates) else None)
+        r = p.tick(target, self._estimates[j] if self._lead and j < len(self._estimates)
+                   else None)
         self._ended[i] = r.status is Status.CAPTURED
         if self.gap > 0.0 and len(r.moved) > 1:
             # only the chasers within reach of this step can be met: those in the cells around
