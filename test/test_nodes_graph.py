@@ -229,6 +229,31 @@ def test_emulator_avoids_obstacles_from_topic(context, executor):
     assert max(xs) <= 0.05 and min(xs) < -0.3
 
 
+def test_emulator_takes_a_burst_of_obstacles_and_rejects_a_bad_one(context, executor):
+    # a whole occupancy grid arrives as hundreds of messages: the emulator applies them on its
+    # World builder's thread, keeps stepping meanwhile, and ends with every one in its World;
+    # an invalid polygon is counted and leaves the set as it was
+    emulator, poses, _, obstacle_pub = _emulator_rig(
+        context, executor, rate=100.0, max_speed=50.0, bounds=[-1.0, -1.0, 1.0, 1.0])
+    cells = [box(2.0 + 0.5 * i, 2.0 + 0.5 * j, 2.4 + 0.5 * i, 2.4 + 0.5 * j)
+             for i in range(20) for j in range(10)]
+    for oid, cell in enumerate(cells):
+        obstacle_pub.publish(conv.obstacle_msg(oid, cell, 'map', conv.Time()))
+    bad = PolygonInstanceStamped()
+    bad.header.frame_id = 'map'
+    bad.polygon.id = 999
+    for x, y in ((0.0, 0.0), (1.0, 1.0), (2.0, 2.0)):   # collinear: no area to keep
+        bad.polygon.polygon.points.append(conv.Point32(x=x, y=y, z=0.0))
+    obstacle_pub.publish(bad)
+    before = emulator.steps
+    assert spin_until(executor, lambda: emulator.obstacles_settled
+                      and len(emulator.motion.world.obstacles) == len(cells)
+                      and emulator.rejected_obstacles == 1, timeout=30.0)
+    assert emulator.steps > before                 # it kept stepping through the burst
+    got, sent = unary_union(emulator.motion.world.obstacles), unary_union(cells)
+    assert got.symmetric_difference(sent).area < 1e-5 * sent.area   # float32 vertices
+
+
 def test_emulator_avoids_map_file(context, executor):
     emulator, poses, _, _ = _emulator_rig(
         context, executor, rate=100.0, max_speed=50.0, bounds=[8.0, -6.0, 18.0, 6.0],

@@ -41,6 +41,7 @@ from chase_planner.ros import gps, qos
 from chase_planner.ros.params import (datum_of, load_map_param, override, ParamError,
                                       ParameterSet)
 from chase_planner.ros.spin import spin_node
+from chase_planner.ros.world_builder import WorldBuilder
 from geometry_msgs.msg import PolygonInstanceStamped, PoseStamped
 import numpy as np
 from rclpy.node import Node
@@ -73,16 +74,19 @@ class TargetEmulatorNode(Node):
                 raise ParamError(f"parameter 'output' = {p.output!r}: publishing target/fix "
                                  'needs a datum: set datum_latitude and datum_longitude, or '
                                  'use a geographic map_file')
-            self._store = ObstacleStore()
-            self._store.set_map(self._map.polygons())
-            self._world_version = self._store.version
+            store = ObstacleStore()
+            store.set_map(self._map.polygons())
+            self._obstacle_count = len(store)
             try:
                 self._motion: Motion = make_motion(
                     p.motion, start=p.start, max_step=p.max_step,
-                    world=World(self._store.polygons()), bounds=p.bounds, seed=p.seed,
+                    world=World(store.polygons()), bounds=p.bounds, seed=p.seed,
                     waypoints=self._waypoints(p))
             except ValueError as exc:
                 raise ParamError(f'target motion {p.motion!r} from {p.start}: {exc}') from None
+            # obstacle updates are applied and Worlds built on a worker thread, as the
+            # planner's: a burst of messages (a new occupancy grid) costs the ticks nothing
+            self._builder = WorldBuilder(store, 0.0)
         except BaseException:
             self.destroy_node()
             raise
@@ -109,7 +113,7 @@ class TargetEmulatorNode(Node):
         self._timer = self.create_timer(1.0 / p.rate, self._on_tick)
         self.get_logger().info(
             f'moving the target ({p.motion}) from {p.start} at {p.rate:g} Hz, step <= '
-            f'{p.max_step:g} m, within {list(p.bounds)}, {len(self._store)} map obstacle(s), '
+            f'{p.max_step:g} m, within {list(p.bounds)}, {self._obstacle_count} map obstacle(s), '
             f'frame {p.frame_id!r}')
 
     @property
@@ -156,7 +160,7 @@ class TargetEmulatorNode(Node):
             pending, self._pending_map = self._pending_map, None
             data = (pending[1] if pending is not None and pending[0] == new.map_file
                     else load_map_param(new.map_file, new.map_crs, self._frame))
-            self._store.set_map(data.polygons())
+            self._builder.set_map(data.polygons())
         if hasattr(self._motion, 'max_step'):
             self._motion.max_step = new.max_step
         if new.rate != old.rate:
@@ -165,13 +169,35 @@ class TargetEmulatorNode(Node):
 
     def _on_obstacle(self, msg: PolygonInstanceStamped) -> None:
         try:
-            note = conv.apply_obstacle(self._store, msg, self.params.frame_id)
+            oid, points = conv.obstacle_points(msg, self.params.frame_id)
         except conv.BadInput as exc:
             self.rejected_obstacles += 1
             self.get_logger().warning(f'{exc}; keeping the last valid obstacle set')
             return
-        if note:
-            self.get_logger().warning(note)
+        self._builder.apply(oid, points)  # checked, repaired and built off the tick path
+
+    def _update_world(self) -> None:
+        """Move the target in the World the builder finished; log what the updates did."""
+        for update in self._builder.take():
+            for event in update.events:
+                if event.kind == 'rejected':
+                    self.rejected_obstacles += 1
+                log = self.get_logger()
+                (log.error if event.kind == 'world_error' else log.warning)(event.text)
+            if update.world is not None:
+                self._motion.set_world(update.world)
+
+    @property
+    def obstacles_settled(self) -> bool:
+        """Return True when every obstacle update received is in the World the target uses."""
+        return self._builder.idle
+
+    def destroy_node(self) -> None:
+        """Stop the World builder, then destroy the node."""
+        builder = getattr(self, '_builder', None)
+        if builder is not None:
+            builder.close()
+        super().destroy_node()
 
     @staticmethod
     def _waypoints(p: EmulatorParams) -> List[Point]:
@@ -193,13 +219,7 @@ class TargetEmulatorNode(Node):
 
     def _on_tick(self) -> None:
         self.steps += 1
-        if self._store.version != self._world_version:
-            self._world_version = self._store.version
-            try:
-                self._motion.set_world(World(self._store.polygons()))
-            except Exception as exc:  # noqa: B902  (GEOS errors must not stop the node)
-                self.get_logger().error(f'obstacle set not usable, keeping the last one: '
-                                        f'{exc!r}')
+        self._update_world()
         before = self._motion.position
         if not (self.params.stop_on_capture and self._captured):
             try:
