@@ -91,3 +91,26 @@ def test_console_module_runs_as_a_program():
                        capture_output=True, text=True, timeout=120)
     assert p.returncode == 0, p.stderr
     assert json.loads(p.stdout)['outcome'] == 'captured'
+
+
+def test_an_unwritable_plot_or_trace_is_one_line_before_the_run(tmp_path, capsys):
+    missing = tmp_path / 'no' / 'such'
+    assert main(['sim', '--plot', str(missing / 'x.png')]) == 2
+    err = capsys.readouterr()
+    assert err.out == '' and err.err.count('\n') == 1 and 'does not exist' in err.err
+    assert main(['sim', '--plot', str(tmp_path / 'x.jpg')]) == 2
+    assert 'must end in .png' in capsys.readouterr().err
+    assert main(['sim', '--trace', str(missing / 't.json')]) == 2
+    assert 'does not exist' in capsys.readouterr().err
+
+
+def test_a_fleet_on_a_geographic_map_keeps_the_datum_and_lonlat(tmp_path, capsys):
+    trace = tmp_path / 'f.json'
+    assert main(['sim', '--map', str(MAPS / 'boston_harbor.geojson'),
+                 '--chaser=-70.948,42.318', '--chaser-step', '10', '--chasers', '2',
+                 '--targets', '1', '--max-ticks', '20', '--trace', str(trace)]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    data = json.loads(trace.read_text())
+    assert summary['datum'] == data['datum'] and len(summary['datum']) == 2
+    assert all(len(t['chaser_lonlat']) == 2 and len(t['target_lonlat']) == 2
+               for t in data['ticks'])

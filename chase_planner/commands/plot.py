@@ -59,7 +59,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('source', help='a bag directory or a trace file (chase sim --trace)')
     parser.add_argument('-o', '--output', required=True, help='the PNG file to write')
     parser.add_argument('--map', default=None,
-                        help='GeoJSON map whose obstacles to draw (for a trace; a bag has them)')
+                        help='GeoJSON or map_server YAML map whose obstacles to draw (for a '
+                        'trace; a bag has them)')
     parser.add_argument('--title', default=None, help='figure title')
     parser.add_argument('--size', type=_size, default=(800, 600),
                         help='WIDTHxHEIGHT in pixels (default 800x600)')

@@ -17,6 +17,7 @@
 import argparse
 import json
 import math
+from pathlib import Path
 import sys
 from typing import List, Optional, Tuple
 
@@ -131,9 +132,12 @@ def add_world_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument('--map', metavar='FILE', help='GeoJSON obstacle map or Nav2 map_server YAML '
                    '(default: open field)')
     p.add_argument('--chaser', type=point_arg, metavar='X,Y',
-                   help="chaser start (default: the map's scenario, else 0,0)")
+                   help="chaser start in the map's own coordinates (LON,LAT for a lon/lat map; "
+                   "write --chaser=-70.9,42.3 for a negative first number; default: the map's "
+                   'scenario, else 0,0)')
     p.add_argument('--target', type=point_arg, metavar='X,Y',
-                   help="target start (default: the map's scenario, else 10,10)")
+                   help="target start in the map's own coordinates (default: the map's "
+                   'scenario, else 10,10)')
     for spec in params.CONFIG_SPECS + (params.ROBOT_RADIUS, params.TARGET_STEP, params.SEED):
         _spec_flag(p, spec)
     p.add_argument('--target-motion', choices=SIM_MOTIONS, default=SIM_MOTIONS[0],
@@ -221,8 +225,37 @@ def add_lonlat(trace: dict, frame) -> None:
             t[f'{key}_lonlat'] = [float(a), float(b)]
 
 
+def check_outputs(args: argparse.Namespace) -> None:
+    """Refuse a ``--plot`` or ``--trace`` file that cannot be written, before the run."""
+    for flag, name in (('--plot', args.plot), ('--trace', args.trace)):
+        if not name:
+            continue
+        path = Path(name)
+        if flag == '--plot' and path.suffix.lower() != '.png':
+            raise UsageError(f'{flag} {name}: must end in .png')
+        if not path.parent.is_dir():
+            raise UsageError(f'{flag} {name}: directory {path.parent} does not exist')
+
+
+def write_plot(trace: dict, obstacles: List, path: str) -> None:
+    """Draw the run into ``path``; an unwritable file is one error line."""
+    from chase_planner.plotting import plot_trace
+    try:
+        plot_trace(trace, obstacles, path)
+    except OSError as exc:
+        raise UsageError(f'cannot write plot {path!r}: {exc.strerror or exc}') from None
+
+
+def datum_of_run(args: argparse.Namespace, md: Optional[MapData]) -> Optional[List[float]]:
+    """Return the summary's ``datum``: [latitude, longitude] of the map frame, or None."""
+    frame = md.geo.frame if md and md.geo else frame_from_values(args.datum_latitude,
+                                                                 args.datum_longitude)
+    return [frame.latitude, frame.longitude] if frame else None
+
+
 def run(args: argparse.Namespace) -> int:
     """Run the chase and print its summary."""
+    check_outputs(args)
     world, config, chaser, motion, md = build(args)
     if args.chasers is not None or args.targets is not None:
         return run_fleet(args, world, config, chaser, motion, md)
@@ -239,14 +272,10 @@ def run(args: argparse.Namespace) -> int:
         except OSError as exc:
             raise UsageError(f'cannot write trace {args.trace!r}: {exc.strerror}') from None
     if args.plot:
-        from chase_planner.plotting import plot_trace
-        obstacles: List = md.polygons() if md else []
-        plot_trace(result.trace, obstacles, args.plot)
+        write_plot(result.trace, md.polygons() if md else [], args.plot)
     summary = result.summary()
     summary['seed'] = args.seed
-    frame = md.geo.frame if md and md.geo else frame_from_values(args.datum_latitude,
-                                                                 args.datum_longitude)
-    summary['datum'] = [frame.latitude, frame.longitude] if frame else None
+    summary['datum'] = datum_of_run(args, md)
     summary['captured'] = int(result.outcome == 'captured')
     summary['targets'] = 1
     print(json.dumps(summary))
@@ -290,15 +319,17 @@ def run_fleet(args: argparse.Namespace, world: World, config: PlannerConfig, cha
                                spare=Spare(args.spare), assign_every=args.assign_every)
     except ValueError as exc:
         raise UsageError(str(exc)) from None
+    if md is not None and md.geo is not None:
+        add_lonlat(result.trace, md.geo.frame)      # chaser 0 and the target it chased
     if args.trace:
         try:
             write_trace(result.trace, args.trace)
         except OSError as exc:
             raise UsageError(f'cannot write trace {args.trace!r}: {exc.strerror}') from None
     if args.plot:
-        from chase_planner.plotting import plot_trace
-        plot_trace(result.trace, polys, args.plot)
+        write_plot(result.trace, polys, args.plot)
     summary = result.summary()
     summary['seed'] = args.seed
+    summary['datum'] = datum_of_run(args, md)
     print(json.dumps(summary))
     return 0

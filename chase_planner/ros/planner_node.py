@@ -363,6 +363,8 @@ class PlannerNode(Node):
             self._publish(self._pursuer.tick(target, estimate), stamp)
             self._publish_estimate(estimate, stamp)
         except Exception as exc:  # noqa: B902  (a failing tick must not stop the node)
+            if not self.context.ok():
+                return       # shutting down (Ctrl-C during the tick): nothing to publish to
             self._counts['tick_errors'] += 1
             self.get_logger().error(f'tick failed, holding position: {exc!r}',
                                     throttle_duration_sec=1.0)
