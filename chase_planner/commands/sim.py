@@ -253,6 +253,21 @@ def datum_of_run(args: argparse.Namespace, md: Optional[MapData]) -> Optional[Li
     return [frame.latitude, frame.longitude] if frame else None
 
 
+def finish(args: argparse.Namespace, md: Optional[MapData], trace: dict, obstacles: List,
+           summary: dict) -> dict:
+    """Write ``--trace`` and ``--plot`` of a finished run; return its summary with seed, datum."""
+    if args.trace:
+        try:
+            write_trace(trace, args.trace)
+        except OSError as exc:
+            raise UsageError(f'cannot write trace {args.trace!r}: {exc.strerror}') from None
+    if args.plot:
+        write_plot(trace, obstacles, args.plot)
+    summary['seed'] = args.seed
+    summary['datum'] = datum_of_run(args, md)
+    return summary
+
+
 def run(args: argparse.Namespace) -> int:
     """Run the chase and print its summary."""
     check_outputs(args)
@@ -266,16 +281,7 @@ def run(args: argparse.Namespace) -> int:
     view = live.open_live(args, config.capture_radius)   # None without --live
     if view is not None:
         live.serve_trace(view, result.trace, world.obstacles, args)   # paced, then closed
-    if args.trace:
-        try:
-            write_trace(result.trace, args.trace)
-        except OSError as exc:
-            raise UsageError(f'cannot write trace {args.trace!r}: {exc.strerror}') from None
-    if args.plot:
-        write_plot(result.trace, md.polygons() if md else [], args.plot)
-    summary = result.summary()
-    summary['seed'] = args.seed
-    summary['datum'] = datum_of_run(args, md)
+    summary = finish(args, md, result.trace, md.polygons() if md else [], result.summary())
     summary['captured'] = int(result.outcome == 'captured')
     summary['targets'] = 1
     print(json.dumps(summary))
@@ -321,15 +327,5 @@ def run_fleet(args: argparse.Namespace, world: World, config: PlannerConfig, cha
         raise UsageError(str(exc)) from None
     if md is not None and md.geo is not None:
         add_lonlat(result.trace, md.geo.frame)      # chaser 0 and the target it chased
-    if args.trace:
-        try:
-            write_trace(result.trace, args.trace)
-        except OSError as exc:
-            raise UsageError(f'cannot write trace {args.trace!r}: {exc.strerror}') from None
-    if args.plot:
-        write_plot(result.trace, polys, args.plot)
-    summary = result.summary()
-    summary['seed'] = args.seed
-    summary['datum'] = datum_of_run(args, md)
-    print(json.dumps(summary))
+    print(json.dumps(finish(args, md, result.trace, polys, result.summary())))
     return 0
