@@ -45,8 +45,11 @@ def context(host_context):
     return host_context
 
 
+# chasers at 1 m/s take some 8 s to their targets: far longer than the two processes need to
+# discover each other, so the member's chasers are heard (and assigned) before the assigner's
+# own could capture everything (at 4 m/s that raced discovery on a busy machine)
 COMMON = ['targets:=3', 'fleet_chasers:=4', 'chasers:=2', 'tick_rate:=20.0',
-          'chaser_speed:=4.0', 'robot_radius:=0.2', 'spare:=hold', 'assign_every:=4',
+          'chaser_speed:=1.0', 'robot_radius:=0.2', 'spare:=hold', 'assign_every:=4',
           'map_file:=config/maps/single_obstacle.geojson']
 
 
@@ -111,7 +114,7 @@ def test_two_fleet_processes_capture_every_target_without_two_owners(context):
         own = [j for j in owned if j is not None]
         assert len(own) == len(set(own)), owned
     # the member's chasers took part: some assignment gave chaser 2 or 3 a target
-    assert any(c[2] is not None or c[3] is not None for c, _ in seen)
+    assert any(c[2] is not None or c[3] is not None for c, _ in seen), (seen, out[-3000:])
     assert seen[-1] == ((None,) * 4, (None,) * 4)          # nothing left to chase
     # a chaser's status is published when it changes: one word may stand for two captures
     assert any('CAPTURED' in w for w in words.values())
