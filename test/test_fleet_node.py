@@ -125,3 +125,24 @@ def test_the_fleet_table_of_the_design_is_the_parameter_table():
             lo, hi = (float(v.replace('2^31 - 1', str(2 ** 31 - 1))) for v in
                       rng.strip('[]').split(','))
             assert (lo, hi) == (s.lo, s.hi), s.name
+
+
+@pytest.mark.parametrize('motion', ['constant_velocity', 'correlated_walk', 'patrol', 'evader'])
+def test_emulated_targets_move_with_purpose_in_free_space(context, executor, motion):
+    # every motion of the emulator moves a fleet's targets; none enters the obstacle, none
+    # steps more than a = max_speed / tick_rate; an evader flees from its nearest chaser
+    fleet = _fleet(context, motion=motion, chasers=1, targets=1, chaser_starts=[0.0, 0.0],
+                   target_starts=[14.0, 6.0], chaser_speed=1.0)
+    probe = Node('probe', context=context)
+    poses = Collector(probe, PoseStamped, 'target_0/target/pose', qos.TARGET_SUB_QOS)
+    executor.add_node(fleet)
+    executor.add_node(probe)
+    assert spin_until(executor, lambda: len(poses) >= 40, timeout=30.0)
+    pts = [(m.pose.position.x, m.pose.position.y) for m in poses]
+    a = 1.0 / 50.0
+    assert all(dist(p, q) <= a + 1e-9 for p, q in zip(pts, pts[1:]))
+    from chase_planner.io.maps import load_map
+    from shapely.geometry import Point as SPoint
+    inner = load_map('config/maps/single_obstacle.geojson').polygons()
+    assert not [p for p in pts if any(o.contains(SPoint(p)) for o in inner)]
+    assert len(set(pts)) > 5                      # it moves

@@ -729,8 +729,8 @@ FLEET_SPECS: Tuple[Spec, ...] = (
          read_only=True, constraints='[x0, y0, x1, y1, ...]'),
     Spec('max_speed', 0.5, 'emulated targets: maximum speed; a = max_speed / tick_rate', 'm/s',
          0.0, 1e3),
-    Spec('motion', 'random_walk', 'emulated targets: motion model', read_only=True,
-         choices=('random_walk', 'static')),
+    Spec('motion', 'random_walk', 'emulated targets: motion model (an evader flees from '
+         'its nearest chaser)', read_only=True, choices=MOTIONS),
     Spec('bounds', DEFAULT_BOUNDS, 'area the emulated targets stay in and random starts are '
          'drawn from', 'm', -BIG, BIG, read_only=True,
          constraints='[xmin, ymin, xmax, ymax] with xmin < xmax, ymin < ymax'),

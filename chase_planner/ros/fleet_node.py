@@ -30,11 +30,12 @@ import time
 from typing import Dict, List, Optional, Sequence
 
 from chase_planner.core.fleet import Fleet, FleetAssigner, spread_starts
-from chase_planner.core.geometry import Point
+from chase_planner.core.geometry import dist, Point
+from chase_planner.core.motions import make_motion
 from chase_planner.core.params import FLEET_SPECS, FleetParams, Spare
 from chase_planner.core.pursuit import TickResult
 from chase_planner.core.status import Status
-from chase_planner.core.target import make_motion, Motion
+from chase_planner.core.target import Motion
 from chase_planner.core.world import World
 from chase_planner.ros import conversions as conv
 from chase_planner.ros import qos
@@ -362,6 +363,8 @@ class FleetNode(Node):
                 continue
             before = m.position
             if not self._captured[j]:
+                # an evader flees from the nearest chaser (the other motions ignore it)
+                m.set_chaser(min(self._fleet.positions, key=lambda c: dist(c, before)))
                 m.step()
             self._target_yaw[j] = conv.heading((before, m.position), self._target_yaw[j])
             self._target_pub[j].publish(conv.fill_pose_stamped(
