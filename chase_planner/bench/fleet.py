@@ -24,7 +24,6 @@ Benchmarks of fleets (``chase bench --fleet``); numbers, never asserts.
 """
 
 from dataclasses import dataclass
-import json
 import logging
 import os
 import sys
@@ -32,7 +31,8 @@ import time
 from typing import Dict, List, Optional, Tuple
 
 from chase_planner.bench.nodes import _close, _enough, _executor, _isolated, _overrides
-from chase_planner.bench.nodes import _spin_for, quiet_node_logs, TICK_TOLERANCE
+from chase_planner.bench.nodes import _spin_for, bench_main, machine_lines, quiet_node_logs
+from chase_planner.bench.nodes import TICK_TOLERANCE
 import numpy as np
 
 __all__ = ['bench_assignment', 'bench_chasers', 'bench_rules', 'FleetPlan', 'main',
@@ -328,19 +328,12 @@ def to_markdown(result: Dict) -> str:
                   '|---|---|---|---|---|']
         lines += ['| {rate_hz:g} | {expected} | {ticks} | {late_ticks} | {ok} |'.format(**t)
                   for t in m['trials']]
-    load = result.get('load_average')
-    if load:
-        lines += ['', 'Machine: {} CPUs, load average at the end {:.2f} / {:.2f} / {:.2f} '
-                  '(other work shares it).'.format(result.get('cpus'), *load)]
-    return '\n'.join(lines) + '\n'
+    return '\n'.join(lines + machine_lines(result)) + '\n'
 
 
 def main(argv: Optional[List[str]] = None) -> int:
     """Run the fleet benchmarks and print them (``--quick`` for a short run, ``--json``)."""
-    argv = sys.argv[1:] if argv is None else argv
-    result = run_fleet_bench(quick='--quick' in argv)
-    print(json.dumps(result, indent=1) if '--json' in argv else to_markdown(result))
-    return 0
+    return bench_main(run_fleet_bench, to_markdown, argv)
 
 
 if __name__ == '__main__':

@@ -34,7 +34,7 @@ from pathlib import Path
 import sys
 import tempfile
 import time
-from typing import Dict, Iterator, List, Optional, Sequence, Tuple
+from typing import Callable, Dict, Iterator, List, Optional, Sequence, Tuple
 
 from chase_planner.bench.worlds import grid_map
 from chase_planner.core.status import Status
@@ -450,19 +450,30 @@ def to_markdown(result: Dict) -> str:
                   '|---|---|---|---|---|']
         lines += ['| {pairs} | {expected} | {worst_ticks} | {pairs_without_target} | {ok} |'
                   .format(**t) for t in pr['trials']]
+    return '\n'.join(lines + machine_lines(result)) + '\n'
+
+
+def machine_lines(result: Dict) -> List[str]:
+    """Return the report's line on the machine (CPUs, load average at the end), if measured."""
     load = result.get('load_average')
-    if load:
-        lines += ['', 'Machine: {} CPUs, load average at the end {:.2f} / {:.2f} / {:.2f} '
-                  '(other work shares it).'.format(result.get('cpus'), *load)]
-    return '\n'.join(lines) + '\n'
+    if not load:
+        return []
+    return ['', 'Machine: {} CPUs, load average at the end {:.2f} / {:.2f} / {:.2f} '
+            '(other work shares it).'.format(result.get('cpus'), *load)]
+
+
+def bench_main(run: Callable[..., Dict], to_markdown: Callable[[Dict], str],
+               argv: Optional[List[str]] = None) -> int:
+    """Run a benchmark and print it: markdown, or JSON with ``--json``; ``--quick`` is short."""
+    argv = sys.argv[1:] if argv is None else argv
+    result = run(quick='--quick' in argv)
+    print(json.dumps(result, indent=1) if '--json' in argv else to_markdown(result))
+    return 0
 
 
 def main(argv: Optional[List[str]] = None) -> int:
     """Run the node benchmarks and print them (``--quick`` for a short run, ``--json``)."""
-    argv = sys.argv[1:] if argv is None else argv
-    result = run_node_bench(quick='--quick' in argv)
-    print(json.dumps(result, indent=1) if '--json' in argv else to_markdown(result))
-    return 0
+    return bench_main(run_node_bench, to_markdown, argv)
 
 
 if __name__ == '__main__':

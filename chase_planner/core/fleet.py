@@ -45,7 +45,7 @@ from chase_planner.core.world import World
 import numpy as np
 
 __all__ = ['Fleet', 'FleetSimResult', 'FleetTick', 'run_fleet_sim', 'separate', 'sidestep',
-           'SEPARATION_FLAG', 'spread_starts', 'FleetAssigner']
+           'SEPARATION_FLAG', 'spread_starts', 'step_target', 'FleetAssigner']
 
 _LOG = logging.getLogger(__name__)
 
@@ -389,6 +389,19 @@ class Fleet:
                           r.pendulum_locked, r.flags + (SEPARATION_FLAG,))
 
 
+def step_target(motion: Motion, chasers: Sequence[Point]) -> Point:
+    """
+    Move a fleet's target one tick; an evader flees from the nearest of ``chasers``.
+
+    :param motion: the target's motion model (the other motions ignore the chaser)
+    :param chasers: every chaser's position now (at least one)
+    :return: the target's new position
+    """
+    here = motion.position
+    motion.set_chaser(min(chasers, key=lambda c: dist(c, here)))
+    return motion.step()
+
+
 def spread_starts(world: World, given: Sequence[Point], count: int,
                   bounds: Sequence[float], seed: int, gap: float = 0.0) -> List[Point]:
     """
@@ -579,9 +592,7 @@ def run_fleet_sim(world: World, config: PlannerConfig, starts: Sequence[Point],
         chasers_now = [r.position for r in ft.results]
         for j, mo in enumerate(motions):
             if not captured[j]:
-                # an evader flees from the nearest chaser (the other motions ignore it)
-                mo.set_chaser(min(chasers_now, key=lambda c: dist(c, mo.position)))
-                mo.step()
+                step_target(mo, chasers_now)
     trace = make_trace(config.method, config.chaser_step,
                        max((getattr(mo, 'max_step', 0.0) for mo in motions), default=0.0),
                        config.capture_radius, robot_radius, outcome.value, ticks)

@@ -29,8 +29,8 @@ import sys
 import time
 from typing import Dict, List, Optional, Sequence
 
-from chase_planner.core.fleet import Fleet, FleetAssigner, spread_starts
-from chase_planner.core.geometry import dist, Point
+from chase_planner.core.fleet import Fleet, FleetAssigner, spread_starts, step_target
+from chase_planner.core.geometry import Point
 from chase_planner.core.motions import make_motion
 from chase_planner.core.params import FLEET_SPECS, FleetParams, Spare
 from chase_planner.core.pursuit import TickResult
@@ -363,9 +363,7 @@ class FleetNode(Node):
                 continue
             before = m.position
             if not self._captured[j]:
-                # an evader flees from the nearest chaser (the other motions ignore it)
-                m.set_chaser(min(self._fleet.positions, key=lambda c: dist(c, before)))
-                m.step()
+                step_target(m, self._fleet.positions)
             self._target_yaw[j] = conv.heading((before, m.position), self._target_yaw[j])
             self._target_pub[j].publish(conv.fill_pose_stamped(
                 self._cmd_msg, m.position, self._target_yaw[j], p.frame_id, stamp))

@@ -316,8 +316,7 @@ class PlannerNode(Node):
         for update in self._builder.take():
             for event in update.events:
                 self._counts[counter[event.kind]] += 1
-                log = self.get_logger()
-                (log.error if event.kind == 'world_error' else log.warning)(event.text)
+                event.log(self.get_logger())
             self._ids = update.ids
             if update.world is not None:
                 self._pursuer.set_world(update.world)

@@ -182,8 +182,7 @@ class TargetEmulatorNode(Node):
             for event in update.events:
                 if event.kind == 'rejected':
                     self.rejected_obstacles += 1
-                log = self.get_logger()
-                (log.error if event.kind == 'world_error' else log.warning)(event.text)
+                event.log(self.get_logger())
             if update.world is not None:
                 self._motion.set_world(update.world)
 

@@ -50,6 +50,10 @@ class Event:
     kind: str
     text: str
 
+    def log(self, logger) -> None:
+        """Log it on a node's logger: a World not built as an error, the rest as warnings."""
+        (logger.error if self.kind == 'world_error' else logger.warning)(self.text)
+
 
 @dataclass(frozen=True)
 class Update:
