@@ -343,7 +343,8 @@ def _color(r: float, g: float, b: float, a: float = 1.0) -> ColorRGBA:
     return ColorRGBA(r=r, g=g, b=b, a=a)
 
 
-def _marker(ns: int, kind: int, frame_id: str, stamp: Time, name: str) -> Marker:
+def new_marker(ns: int, kind: int, frame_id: str, stamp: Time, name: str) -> Marker:
+    """Return an ADD marker of ``kind``, id ``ns`` in namespace ``name``, identity pose."""
     m = Marker()
     m.header.frame_id = frame_id
     m.header.stamp = stamp
@@ -384,7 +385,7 @@ def markers_msg(frame_id: str, stamp: Time, obstacles: Optional[Sequence[Polygon
     """
     out = MarkerArray()
     if obstacles is not None:
-        m = _marker(0, Marker.LINE_LIST, frame_id, stamp, 'obstacles')
+        m = new_marker(0, Marker.LINE_LIST, frame_id, stamp, 'obstacles')
         m.scale.x = 0.05
         m.color = _color(0.8, 0.2, 0.2)
         m.points = _line_list(obstacles)
@@ -393,7 +394,7 @@ def markers_msg(frame_id: str, stamp: Time, obstacles: Optional[Sequence[Polygon
         out.markers.append(m)
     for ns, p, color in (('chaser', chaser, _color(0.1, 0.4, 1.0)),
                          ('target', target, _color(1.0, 0.6, 0.0))):
-        m = _marker(0, Marker.SPHERE, frame_id, stamp, ns)
+        m = new_marker(0, Marker.SPHERE, frame_id, stamp, ns)
         if p is None:
             m.action = Marker.DELETE
         else:
@@ -406,7 +407,7 @@ def markers_msg(frame_id: str, stamp: Time, obstacles: Optional[Sequence[Polygon
         out.markers.append(m)
     for i, (trail, color) in enumerate(((chaser_trail, _color(0.1, 0.4, 1.0, 0.8)),
                                         (target_trail, _color(1.0, 0.6, 0.0, 0.8)))):
-        m = _marker(i, Marker.LINE_STRIP, frame_id, stamp, 'trails')
+        m = new_marker(i, Marker.LINE_STRIP, frame_id, stamp, 'trails')
         m.scale.x = 0.03
         m.color = color
         m.points = [PointMsg(x=float(p[0]), y=float(p[1]), z=0.0) for p in trail]

@@ -32,6 +32,7 @@ from typing import Optional, Sequence, Tuple
 
 from builtin_interfaces.msg import Time
 from chase_planner.core.triangles import triangulate
+from chase_planner.ros import conversions as conv
 from geometry_msgs.msg import Point as PointMsg
 from shapely.geometry import Polygon
 from std_msgs.msg import ColorRGBA
@@ -55,14 +56,7 @@ YIELD_EVERY = 2048
 
 def _marker(kind: int, ns: str, mid: int, frame_id: str, stamp: Time,
             rgba: Tuple[float, float, float, float]) -> Marker:
-    m = Marker()
-    m.header.frame_id = frame_id
-    m.header.stamp = stamp
-    m.ns = ns
-    m.id = mid
-    m.type = kind
-    m.action = Marker.ADD
-    m.pose.orientation.w = 1.0
+    m = conv.new_marker(mid, kind, frame_id, stamp, ns)
     m.color = ColorRGBA(r=rgba[0], g=rgba[1], b=rgba[2], a=rgba[3])
     return m
 
