@@ -110,7 +110,9 @@ def test_empty_and_bad_input():
 @st.composite
 def holed_polygon(draw):
     """Draw a star-shaped outline of radius >= 3 with up to four star-shaped holes inside."""
-    n = draw(st.integers(3, 24))
+    # n >= 5 vertices at radius >= 3 enclose the disc of radius 3 cos(pi / 5) = 2.43, beyond
+    # the holes' reach of 1.5 + 0.7; a triangle's edges can cut through a hole (invalid input)
+    n = draw(st.integers(5, 24))
     outer = star(0, 0, draw(st.lists(st.floats(3.0, 8.0), min_size=n, max_size=n)),
                  draw(st.floats(0, math.pi)))
     k = draw(st.integers(0, 4))
