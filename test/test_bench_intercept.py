@@ -14,8 +14,15 @@
 
 """The interception benchmark's code at a tiny size (its figures are in docs/benchmarks.md)."""
 
+import math
+
 from chase_planner.bench import intercept as B
 from chase_planner.commands import bench
+from chase_planner.core.estimate import trusted
+from chase_planner.core.motions import make_motion
+from chase_planner.core.target import bounds_around
+from chase_planner.core.world import World
+import pytest
 
 
 def test_the_bench_is_a_part_of_chase_bench():
@@ -25,14 +32,17 @@ def test_the_bench_is_a_part_of_chase_bench():
 def test_a_tiny_run_reports_every_world_the_goals_and_the_cost():
     res = B.run_intercept_bench(workers=1, seeds=1, methods=('shortest_leap',),
                                 motions=('static', 'constant_velocity', 'evader'), max_ticks=60)
-    assert res['runs'] == len(B.WORLDS) * 1 * 3 * 2
+    assert res['runs'] == len(B.WORLDS) * 1 * 3 * len(B.ARMS)
     assert set(res['pooled']) == {f'{w}/{m}' for w in B.WORLDS
                                   for m in ('static', 'constant_velocity', 'evader')}
     static = res['overall']['static']
-    assert static['none'] == static['lead']         # a target that never moves: the same
+    assert static['none'] == static['lead'] == static['oracle']   # it never moves: the same
     assert [g['goal'].split(':')[0] for g in res['goals']] == [
-        'constant_velocity', 'patrol', 'random_walk', f'evader at {B.EVADER_RATIO:g}x, single '
-        'pillar']
+        f'constant_velocity at {B.MOVER_RATIO:g}x', f'patrol at {B.MOVER_RATIO:g}x',
+        'random_walk', f'evader at {B.EVADER_RATIO:g}x, single pillar']
+    cv = res['goals'][0]                            # patrol is not in this run: no worlds
+    assert set(cv['worlds']) == set(B.WORLDS) and cv['met'] == (cv['ratio'] <= 0.8)
+    assert res['goals'][1]['worlds'] == {}
     cost = res['cost']['shortest_leap']
     assert cost['none'] > 0 and cost['lead'] > 0
     text = B.to_markdown(res)
@@ -57,11 +67,34 @@ def test_jobs_are_deterministic_and_share_their_seeds():
 def test_the_sweep_reports_lead_over_none_per_speed_ratio():
     res = B.run_intercept_bench(workers=1, seeds=1, methods=('shortest_leap',),
                                 motions=('constant_velocity',), max_ticks=60, ratios=(0.8,))
-    assert res['runs'] == len(B.WORLDS) * 2 and res['sweep_runs'] == len(B.WORLDS) * 2
-    assert [(e['motion'], e['ratio']) for e in res['sweep']] == [
-        ('constant_velocity', B.MOVER_RATIO), ('constant_velocity', 0.8)]
+    arms = len(B.ARMS)
+    assert res['runs'] == len(B.WORLDS) * arms and res['sweep_runs'] == len(B.WORLDS) * arms
+    assert [(e['motion'], e['ratio']) for e in res['sweep']] == sorted(
+        [('constant_velocity', B.MOVER_RATIO), ('constant_velocity', 0.8)])
     for e in res['sweep']:
         assert set(e['worlds']) == set(B.WORLDS) and e['met'] == (e['lead_over_none'] <= 0.8)
+        assert e['oracle_over_none'] == e['oracle']['median'] / e['none']['median']
     text = B.to_markdown(res)
     assert '**Movers at several speed ratios**' in text
     assert '| constant_velocity | 0.8 |' in text and 'lead: maneuver' in text
+
+
+def test_the_oracle_knows_the_true_velocity_of_the_last_step():
+    m = make_motion('constant_velocity', (1.0, 2.0), 0.45, World(), (-50, -50, 50, 50), 3)
+    est = B.oracle(m, 10.0)
+    assert est(0.1).velocity == (0.0, 0.0)             # nothing seen to move yet
+    for k in range(2, 30):
+        before = m.position
+        m.step()
+        e = est(k / 10.0)
+        assert e.position == m.position and e.time == k / 10.0
+        assert e.velocity == pytest.approx(((m.position[0] - before[0]) * 10.0,
+                                            (m.position[1] - before[1]) * 10.0), abs=1e-9)
+        assert math.hypot(*e.velocity) == pytest.approx(4.5) and trusted(e)
+
+
+def test_movers_on_the_table1_maps_roam_the_map_and_the_walk_keeps_its_box():
+    polys, chaser, target, walk, movers = B._scene('table1', 0)
+    assert walk == (39.0, -1.0, 41.0, 1.0)                 # the paper's box
+    assert movers == bounds_around(polys, [chaser, target])
+    assert movers[2] - movers[0] > 10 * (walk[2] - walk[0])

@@ -17,7 +17,8 @@
 import math
 
 from chase_planner.core.avoidance.visibility import shortest_length
-from chase_planner.core.intercept import closest_approach_time, is_moving, lead_aim, lead_time
+from chase_planner.core.intercept import (approach_direction, closest_approach_time,
+                                          is_moving, lead_aim, lead_gain, lead_time)
 from chase_planner.core.world import World
 from hypothesis import given, settings, strategies as st
 import pytest
@@ -131,3 +132,70 @@ def test_only_a_significantly_moving_target_is_led():
     assert is_moving((2.0, 0.0), cov)              # d^2 = 16
     assert not is_moving((0.0, 0.0), ((0.0, 0.0), (0.0, 0.0)))
     assert is_moving((1e-3, 0.0), ((0.0, 0.0), (0.0, 0.0)))
+
+
+def _pursuit_time(k, angle, r=10.0, dt=1e-3):
+    """Simulate pure pursuit at speed S of a straight target at k S; return the capture time."""
+    c, t = [0.0, 0.0], [r, 0.0]
+    v = (k * S * math.cos(angle), k * S * math.sin(angle))
+    time = 0.0
+    while math.dist(c, t) > S * dt:
+        d = math.dist(c, t)
+        c[0] += S * dt * (t[0] - c[0]) / d
+        c[1] += S * dt * (t[1] - c[1]) / d
+        t[0] += v[0] * dt
+        t[1] += v[1] * dt
+        time += dt
+    return time
+
+
+@pytest.mark.parametrize('k, angle', [(0.5, math.pi / 2), (0.8, math.pi / 3), (0.9, 0.3),
+                                      (0.3, 2.0), (0.6, 0.0)])
+def test_lead_gain_is_interception_over_simulated_pure_pursuit(k, angle):
+    """lead_gain against lead_time's closed form over a simulated pursuit curve (1 ms steps)."""
+    t_int = lead_time((0.0, 0.0), S, (10.0, 0.0),
+                      (k * S * math.cos(angle), k * S * math.sin(angle)), 1e3)
+    assert lead_gain(k, math.cos(angle)) == pytest.approx(t_int / _pursuit_time(k, angle),
+                                                          rel=5e-3)
+
+
+def test_lead_gain_bounds():
+    assert lead_gain(0.9, 1.0) == pytest.approx(1.0) == lead_gain(0.9, -1.0)
+    assert lead_gain(0.5, 0.0) == pytest.approx(math.sqrt(0.75))   # the best-placed crosser
+    with pytest.raises(ValueError):
+        lead_gain(1.0, 0.0)
+
+
+def test_the_approach_direction_is_the_last_leg_of_the_free_path():
+    assert approach_direction(World(), (0.0, 0.0), (3.0, 4.0)) == pytest.approx((0.6, 0.8))
+    wall = World([box(4.0, -1.0, 5.0, 12.0)])
+    d = approach_direction(wall, (0.0, 0.0), (10.0, 0.0))     # round the corner (5, -1)
+    assert d == pytest.approx((5.0 / math.hypot(5.0, 1.0), 1.0 / math.hypot(5.0, 1.0)))
+    assert approach_direction(World(), (1.0, 1.0), (1.0, 1.0)) is None
+
+
+PILLAR = World([box(-2.0, -2.0, 2.0, 2.0)])
+
+
+@pytest.mark.parametrize('velocity, kind', [
+    ((0.0, 4.5), 'fleeing'),     # on along the path's last leg (up the pillar's right side)
+    ((3.0, 0.0), 'lead'),        # off it by 79 degrees, away from the pillar: lead saves time
+    ((1.5, -0.3), 'lead'),       # slow and across it
+    ((0.0, -4.5), 'lead'),       # back towards the chaser
+])
+def test_an_evader_running_on_round_a_pillar_is_pursued(velocity, kind):
+    """
+    A target running on along the free path's last leg is pursued, one moving across is led.
+
+    The chaser below-left of the pillar, the target right of it: the free path rounds the
+    corner (2, -2) and reaches the target going up. A target running on up that leg keeps
+    the free-path distance growing at its own speed whatever the chaser does (lead saves
+    nothing there); one moving across it is led.
+    """
+    chaser, target = (-3.0, -3.0), (2.5, 0.5)
+    d = approach_direction(PILLAR, chaser, target)
+    assert d == pytest.approx((0.5 / math.hypot(0.5, 2.5), 2.5 / math.hypot(0.5, 2.5)))
+    aim = lead_aim(PILLAR, chaser, S, target, velocity, 10.0)
+    assert aim.kind == kind
+    if kind == 'fleeing':
+        assert aim.point == target and aim.time == 0.0

@@ -83,20 +83,23 @@ def _reversing(n, speed=4.0, period=30):
     return pts
 
 
-def test_a_reversal_fails_the_model_within_a_few_measurements_and_is_not_trusted_for_a_span():
+def test_a_reversal_fails_the_model_within_a_few_measurements_and_restarts_the_new_way():
     """
     At 4 m/s a reversal changes the velocity by 8 m/s in one tick.
 
     That is 80 m/s^2 against the model's 1 m/s^2 of white acceleration. Within 3 measurements
-    the model fails (the gate or the NIS), and it is not trusted again for FIT_SPAN (10
-    measurements at 10 Hz).
+    the model fails (the gate or the NIS); the gate's third refusal restarts the track with the
+    velocity of the refused measurements, so from the failure on every trusted estimate points
+    the new way, and the track is trusted again within 5 measurements (not after a second).
     """
     ests = _feed(_reversing(150), 0.1)
     for r in (30, 60, 90, 120):
         assert any(not E.fits(e) for e in ests[r:r + 4]), r
         failed = next(k for k in range(r, r + 4) if not E.fits(ests[k]))
-        span = round(E.FIT_SPAN / DT)
-        assert not any(E.trusted(e) for e in ests[failed:failed + span]), r
+        new_way = math.copysign(1.0, ests[r - 1].velocity[0]) * -1.0
+        after = ests[failed:failed + round(E.FIT_SPAN / DT)]
+        assert all(e.velocity[0] * new_way > 0 for e in after if E.trusted(e)), r
+        assert any(E.trusted(e) for e in after[:5]), r
         assert ests[r + 25].maneuvered and E.trusted(ests[r + 25]), r
 
 
@@ -106,14 +109,17 @@ def test_a_steady_turn_fails_the_prediction_over_a_span():
 
     Its 6.75 m/s^2 move the target 3.4 m off a one-second prediction whose model spread is
     about 0.6 m: the span test fails it at every measurement from the first second to the
-    third (later the gate starts refusing measurements and the track restarts, which is not
-    trusted either).
+    third (later the gate starts refusing measurements and the track restarts; a restarted
+    track is trusted only until its own span test runs).
     """
     w = 4.5 / 3.0
     pts = [(3.0 * math.cos(w * k * DT), 3.0 * math.sin(w * k * DT)) for k in range(60)]
     ests = _feed(pts, 0.1)
-    assert all(not E.fits(e) or e.maneuvered and not E.trusted(e) for e in ests[15:])
+    assert all(not E.trusted(e) for e in ests[15:30])
     assert all(e.span_d2 > E.chi2_quantile(E.FIT_CONFIDENCE, 2) for e in ests[15:30])
+    # a track restarted on the circle fits until the span test can run on it, a second later
+    runs = ''.join('T' if E.trusted(e) else '.' for e in ests[15:]).split('.')
+    assert max(map(len, runs)) < round(E.FIT_SPAN / DT) + 2
 
 
 def _chase(intercept, target, ticks=400):
@@ -125,11 +131,11 @@ def test_lead_falls_back_to_the_target_after_each_reversal():
     """
     A target 15 m away going back and forth along x at 4 m/s, reversing every 2 s.
 
-    After a reversal lead's constant-velocity prediction points the wrong way: lead must aim
-    at the sensed target from at most 3 ticks after the reversal for a second (kind
-    ``maneuver``, or ``target`` once the gate restarted the track and its velocity is not
-    significant yet). (The fallback cannot undo the lead taken before a reversal nobody could
-    foresee: here lead needs 45 ticks, none 35; the check limits the damage to that.)
+    After a reversal lead's constant-velocity prediction points the wrong way: from at most 3
+    ticks after the reversal lead must aim at the sensed target (kind ``maneuver``, or
+    ``target`` while the restarted track's velocity is not significant) or ahead of it the
+    new way (the restarted track's velocity), never the old way. (The fallback cannot undo the
+    lead taken before a reversal nobody could foresee; the check limits the damage to that.)
     """
     def target():
         return Waypoints((-4.0, 0.0), 0.4, [(4.0, 0.0), (-4.0, 0.0)])
@@ -142,9 +148,11 @@ def test_lead_falls_back_to_the_target_after_each_reversal():
                  * (ticks[k + 1]['target'][0] - ticks[k]['target'][0]) < 0]
     assert reversals
     for r in reversals:
+        new_way = math.copysign(1.0, ticks[r + 1]['target'][0] - ticks[r]['target'][0])
         after = ticks[r + 3:r + 3 + round(E.FIT_SPAN / DT)]
-        assert after and all(t['aim_kind'] in ('maneuver', 'target')
-                             and t['aim'] == t['target'] for t in after), r
+        assert after and all(t['aim'] == t['target'] or t['aim_kind'] in ('lead', 'horizon')
+                             and (t['aim'][0] - t['target'][0]) * new_way > 0
+                             for t in after), r
         assert any(t['aim_kind'] == 'maneuver' for t in ticks[r:r + 4]), r
     assert 'lead' in {t['aim_kind'] for t in ticks}
 

@@ -17,7 +17,7 @@
 import math
 
 from chase_planner.core.geometry import dist
-from chase_planner.core.motions import make_motion, MOTIONS, Patrol
+from chase_planner.core.motions import DEFLECT_STEP, make_motion, MOTIONS, Patrol, TURN_ANGLE
 from chase_planner.core.world import World
 from hypothesis import given, HealthCheck, settings, strategies as st
 import pytest
@@ -66,11 +66,28 @@ def test_each_step_is_bounded_free_and_seeded(kind, sc, seed):
 
 def test_constant_velocity_goes_straight_between_turns():
     m = make_motion('constant_velocity', (0.0, 0.0), 0.25, None, (-1e3, -1e3, 1e3, 1e3), 4)
-    path = _walk(m, 200)
+    path = _walk(m, 2000)
     headings = [math.atan2(b[1] - a[1], b[0] - a[0]) for a, b in zip(path, path[1:])]
-    turns = sum(abs(h1 - h0) > 1e-9 for h0, h1 in zip(headings, headings[1:]))
-    assert 0 < turns < 20                                 # about 2 % of 200 ticks
+    turns = [abs(math.remainder(h1 - h0, 2 * math.pi)) for h0, h1 in zip(headings, headings[1:])]
+    turns = [t for t in turns if t > 1e-9]
+    assert 0 < len(turns) < 25                           # 0.5 % of 2000 ticks: about 10
+    assert all(t <= TURN_ANGLE + 1e-9 for t in turns)    # a turn, never a reversal
     assert all(dist(a, b) == pytest.approx(0.25) for a, b in zip(path, path[1:]))
+
+
+@pytest.mark.parametrize('approach', [0.0, 0.6, -1.2])
+def test_constant_velocity_slides_along_an_obstacle_it_meets(approach):
+    """A blocked step turns by the smallest multiple of DEFLECT_STEP that frees it."""
+    wall = World([box(2.0, -50.0, 3.0, 50.0)])
+    m = make_motion('constant_velocity', (0.0, 0.0), 0.25, wall, (-50, -50, 50, 50), 1)
+    m.heading = approach
+    path = _walk(m, 40)
+    for a, b in zip(path, path[1:]):
+        assert dist(a, b) == pytest.approx(0.25) and wall.segment_free(a, b)
+    last = math.atan2(path[-1][1] - path[-2][1], path[-1][0] - path[-2][0])
+    assert path[-1][0] <= 2.0 and abs(abs(last) - math.pi / 2) <= DEFLECT_STEP + 1e-9
+    if approach:                                          # it keeps the side it came from
+        assert math.copysign(1.0, last) == math.copysign(1.0, approach)
 
 
 def test_correlated_walk_turns_a_little_every_tick():

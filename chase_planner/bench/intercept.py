@@ -22,11 +22,17 @@ intercepts: an open field, the paper's Table 1 maps (seed s plays ``table1_{s % 
 worlds of :data:`RANDOM_COUNT` convex obstacles (:func:`~chase_planner.bench.worlds.
 random_scenario`) and a single-pillar world (a 4 m square pillar in a 10 m box, the chaser
 starting on the far side: the lion-and-man set-up). The paper's random walk moves with a = h/2
-(eqs. 1-2), the other motions at :data:`MOVER_RATIO` of the chaser's speed, the evader at
-:data:`EVADER_RATIO`. A run ends at capture, an unreachable verdict or :data:`MAX_TICKS`; a
-run that did not capture counts with the cap in the medians (so the medians never flatter a
-method that loses its target). One job per world and seed runs every combination in it, so a
-world is built once; jobs run on every CPU. The cost per tick is the mean time of
+(eqs. 1-2) in its own bounds (on the Table 1 maps the paper's 2 m box), the other motions at
+:data:`MOVER_RATIO` of the chaser's speed, the evader at :data:`EVADER_RATIO`, anywhere in the
+world (on the Table 1 maps the box around the map, :func:`~chase_planner.core.target.
+bounds_around`: a car in a 2 m box would only bounce). Besides none and lead every run is also
+made with the *oracle*, lead fed the target's true velocity (its last step over the tick time,
+no noise, no delay, always trusted) instead of the filter's estimate: not a method, the ceiling
+of any lead that assumes the target keeps its velocity, so that the report separates what the
+filter loses from what the geometry allows. A run ends at capture, an unreachable verdict or
+:data:`MAX_TICKS`; a run that did not capture counts with the cap in the medians (so the
+medians never flatter a method that loses its target). One job per world and seed runs every
+combination in it, so a world is built once; jobs run on every CPU. The cost per tick is the mean time of
 ``Pursuer.tick`` (with lead: the target filter and the aim too) over all runs of a method.
 ``dstar_lite`` runs with cells of :data:`GRID_RESOLUTION`.
 """
@@ -38,13 +44,14 @@ import math
 import os
 import platform
 import time
-from typing import Any, Dict, List, Optional, Sequence, Tuple
+from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
 
 from chase_planner.bench.worlds import random_scenario
+from chase_planner.core.estimate import Estimate
 from chase_planner.core.motions import make_motion, MOTIONS
 from chase_planner.core.params import Intercept, Method, PlannerConfig
 from chase_planner.core.sim import run_sim
-from chase_planner.core.target import bounds_around
+from chase_planner.core.target import bounds_around, Motion
 from chase_planner.core.world import World
 from chase_planner.io.maps import find_map, load_map
 import numpy as np
@@ -61,15 +68,20 @@ WORLD_TITLES = {'open': 'Open field', 'table1': 'Table 1 maps (1-8 obstacles)',
                 'random': 'Random worlds', 'pillar': 'Single pillar'}
 METHODS = tuple(m.value for m in Method)
 INTERCEPTS = tuple(i.value for i in Intercept)
+#: the bench's columns: each intercept, and lead with the true velocity (:func:`oracle`)
+ARMS = INTERCEPTS + ('oracle',)
 #: h, m per tick (10 Hz: 5 m/s)
 H = 0.5
-#: speed of constant_velocity, correlated_walk, patrol, waypoints and static, fraction of h
-MOVER_RATIO = 0.5
+#: speed of constant_velocity, correlated_walk, patrol, waypoints and static, fraction of h:
+#: that of the evader (the issue fixes no mover speed; at 0.5 no lead can meet 0.8x, since
+#: even the best-placed crosser is met in sqrt(1 - 0.5^2) = 0.87 of pure pursuit's time)
+MOVER_RATIO = 0.9
 #: speed of the evader, fraction of h (the issue's goal)
 EVADER_RATIO = 0.9
 #: the movers' speed ratios of the sweep (beside :data:`MOVER_RATIO`): lead gains more the
-#: faster the target (ideal crossers: 0.96x of pursuit at 0.5, 0.72x at 0.8)
-SWEEP_RATIOS = (0.8, 0.9)
+#: faster the target (ideal straight crossers, every heading alike: 0.87x of pursuit's median
+#: time at 0.5, 0.60x at 0.8, 0.43x at 0.9)
+SWEEP_RATIOS = (0.5, 0.8)
 #: the motions of the sweep: those with a goal on the movers
 SWEEP_MOTIONS = ('constant_velocity', 'patrol')
 #: obstacles of a random world
@@ -99,23 +111,50 @@ class Job:
 
 
 def _scene(kind: str, seed: int):
-    """Return (polygons, chaser, target, bounds) of one world and seed."""
+    """
+    Return (polygons, chaser, target, walk bounds, mover bounds) of one world and seed.
+
+    The walk bounds hold the paper's random walk (and ``static``), the mover bounds every other
+    motion; they differ on the Table 1 maps only.
+    """
     rng = np.random.default_rng([12, WORLDS.index(kind), seed])
     if kind == 'open':
         a, d = rng.uniform(0.0, 2.0 * math.pi), rng.uniform(10.0, 20.0)
-        return [], (0.0, 0.0), (d * math.cos(a), d * math.sin(a)), (-40.0, -40.0, 40.0, 40.0)
+        b = (-40.0, -40.0, 40.0, 40.0)
+        return [], (0.0, 0.0), (d * math.cos(a), d * math.sin(a)), b, b
     if kind == 'table1':
         md = load_map(find_map(f'table1_{seed % 8 + 1}'))
         s = md.scenario
         polys = md.polygons()
-        bounds = s.bounds or bounds_around(polys, [s.chaser, s.target])
-        return polys, s.chaser, s.target, bounds
+        around = bounds_around(polys, [s.chaser, s.target])
+        return polys, s.chaser, s.target, s.bounds or around, around
     if kind == 'random':
         sc = random_scenario(RANDOM_COUNT, 'convex', seed)
-        return list(sc.polygons), sc.chaser, sc.target, sc.bounds
+        return list(sc.polygons), sc.chaser, sc.target, sc.bounds, sc.bounds
     a = math.pi + rng.uniform(-0.5, 0.5)
-    return [box(-2.0, -2.0, 2.0, 2.0)], (4.0 * math.cos(a), 4.0 * math.sin(a)), (4.0, 0.0), \
-        (-5.0, -5.0, 5.0, 5.0)
+    b = (-5.0, -5.0, 5.0, 5.0)
+    return [box(-2.0, -2.0, 2.0, 2.0)], (4.0 * math.cos(a), 4.0 * math.sin(a)), (4.0, 0.0), b, b
+
+
+#: the motions that keep to the walk bounds (:func:`_scene`)
+WALKS = ('random_walk', 'static')
+
+
+def oracle(motion: Motion, rate: float) -> Callable[[float], Estimate]:
+    """
+    Return an estimator that knows the target's true velocity: its last step times ``rate``.
+
+    The estimate is exact (covariance 1e-12 m^2), never coasts and always fits: lead with it is
+    the best a constant-velocity prediction can do (section 13 of docs/design.md).
+    """
+    last = [motion.position]
+    cov = tuple(tuple(1e-12 if i == j else 0.0 for j in range(4)) for i in range(4))
+
+    def estimate(now: float) -> Estimate:
+        (x0, y0), (x, y) = last[0], motion.position
+        last[0] = motion.position
+        return Estimate(now, (x, y, (x - x0) * rate, (y - y0) * rate), cov, now)
+    return estimate
 
 
 def _ratio_of(motion: str) -> float:
@@ -127,7 +166,7 @@ def _ratio_of(motion: str) -> float:
 
 def run_job(job: Job) -> List[Dict[str, Any]]:
     """Run one world and seed with every method, motion and intercept (and the sweep)."""
-    polys, chaser, target, bounds = _scene(job.world, job.seed)
+    polys, chaser, target, walk_bounds, mover_bounds = _scene(job.world, job.seed)
     world = World(polys)
     runs = [(motion, _ratio_of(motion), False) for motion in job.motions]
     runs += [(motion, k, True) for k in job.sweep for motion in SWEEP_MOTIONS
@@ -135,14 +174,17 @@ def run_job(job: Job) -> List[Dict[str, Any]]:
     rows = []
     for method in job.methods:
         for motion, k, sweep in runs:
-            for intercept in INTERCEPTS:
+            bounds = walk_bounds if motion in WALKS else mover_bounds
+            for arm in ARMS:
                 m = make_motion(motion, target, k * H, world, bounds, job.seed)
+                intercept = 'lead' if arm == 'oracle' else arm
                 config = PlannerConfig(method=method, chaser_step=H, intercept=intercept,
                                        grid_resolution=GRID_RESOLUTION)
-                r = run_sim(world, config, chaser, m, job.max_ticks)
+                est = oracle(m, config.tick_rate) if arm == 'oracle' else None
+                r = run_sim(world, config, chaser, m, job.max_ticks, estimator=est)
                 rows.append({'world': job.world, 'seed': job.seed, 'method': method,
                              'motion': motion, 'ratio': k, 'sweep': sweep,
-                             'intercept': intercept, 'outcome': r.outcome,
+                             'intercept': arm, 'outcome': r.outcome,
                              'ticks': r.ticks, 'tick_s': float(sum(r.tick_seconds)),
                              'n_ticks': len(r.tick_seconds),
                              'maneuver': sum(t['aim_kind'] == 'maneuver'
@@ -171,24 +213,24 @@ def aggregate(rows: List[Dict[str, Any]], cap: int) -> Dict[str, Any]:
         for method in METHODS:
             for motion in MOTIONS:
                 got = {i: pick(world=w, method=method, motion=motion, intercept=i)
-                       for i in INTERCEPTS}
+                       for i in ARMS}
                 if got['none']:
                     cells[f'{w}/{method}/{motion}'] = {
                         i: {'median': _median(got[i], cap), 'rate': _rate(got[i]),
-                            'runs': len(got[i])} for i in INTERCEPTS}
+                            'runs': len(got[i])} for i in ARMS}
     pooled: Dict[str, Any] = {}
     for w in WORLDS:
         for motion in MOTIONS:
-            got = {i: pick(world=w, motion=motion, intercept=i) for i in INTERCEPTS}
+            got = {i: pick(world=w, motion=motion, intercept=i) for i in ARMS}
             if got['none']:
                 pooled[f'{w}/{motion}'] = {i: {'median': _median(got[i], cap),
-                                               'rate': _rate(got[i])} for i in INTERCEPTS}
+                                               'rate': _rate(got[i])} for i in ARMS}
     overall = {}
     for motion in MOTIONS:
-        got = {i: pick(motion=motion, intercept=i) for i in INTERCEPTS}
+        got = {i: pick(motion=motion, intercept=i) for i in ARMS}
         if got['none']:
             overall[motion] = {i: {'median': _median(got[i], cap), 'rate': _rate(got[i])}
-                               for i in INTERCEPTS}
+                               for i in ARMS}
     cost = {}
     for method in METHODS:
         c = {}
@@ -218,38 +260,56 @@ def sweep_table(rows: List[Dict[str, Any]], cap: int) -> List[Dict[str, Any]]:
             got = [r for r in rows if r['motion'] == motion and r['ratio'] == k]
             d = {i: {'median': _median([r for r in got if r['intercept'] == i], cap),
                      'rate': _rate([r for r in got if r['intercept'] == i])}
-                 for i in INTERCEPTS}
+                 for i in ARMS}
             worlds = {}
             for w in WORLDS:
                 sub = [r for r in got if r['world'] == w]
                 if sub:
-                    worlds[w] = _ratio({i: {'median': _median(
-                        [r for r in sub if r['intercept'] == i], cap)} for i in INTERCEPTS})
+                    med = {i: {'median': _median([r for r in sub if r['intercept'] == i], cap)}
+                           for i in ARMS}
+                    worlds[w] = {'lead': _ratio(med), 'oracle': _ratio(med, 'oracle')}
             r = _ratio(d)
             out.append({'motion': motion, 'ratio': k, **d, 'lead_over_none': r,
-                        'worlds': worlds, 'met': r <= 0.8})
+                        'oracle_over_none': _ratio(d, 'oracle'), 'worlds': worlds,
+                        'met': r <= 0.8})
     return out
 
 
-def _ratio(d: Optional[Dict[str, Any]]) -> float:
-    if not d or not d['none']['median']:
+def _ratio(d: Optional[Dict[str, Any]], arm: str = 'lead') -> float:
+    """Return the median ticks of ``arm`` over those of none (NaN without both)."""
+    if not d or arm not in d or not d['none']['median']:
         return math.nan
-    return d['lead']['median'] / d['none']['median']
+    return d[arm]['median'] / d['none']['median']
 
 
 def _goals(overall: Dict[str, Any], pooled: Dict[str, Any]) -> List[Dict[str, Any]]:
-    """Return the issue's goals, each with its measured ratio and whether it is met."""
+    """
+    Return the issue's goals, each with its measured ratio and whether it is met.
+
+    Each goal also carries the oracle's ratio (the ceiling of a constant-velocity lead) and, for
+    the pooled ones, the ratio of lead and of the oracle in each world.
+    """
+    def per_world(motion):
+        return {w: {'lead': _ratio(pooled.get(f'{w}/{motion}')),
+                    'oracle': _ratio(pooled.get(f'{w}/{motion}'), 'oracle')}
+                for w in WORLDS if f'{w}/{motion}' in pooled}
+
     out = []
     for motion in ('constant_velocity', 'patrol'):
-        r = _ratio(overall.get(motion))
-        out.append({'goal': f'{motion}: lead median ticks <= 0.8x none', 'ratio': r,
-                    'met': r <= 0.8})
-    r = _ratio(overall.get('random_walk'))
+        d = overall.get(motion)
+        r = _ratio(d)
+        out.append({'goal': f'{motion} at {MOVER_RATIO:g}x: lead median ticks <= 0.8x none',
+                    'ratio': r, 'oracle': _ratio(d, 'oracle'), 'met': r <= 0.8,
+                    'worlds': per_world(motion)})
+    d = overall.get('random_walk')
+    r = _ratio(d)
     out.append({'goal': 'random_walk: lead median ticks within 5 % of none', 'ratio': r,
-                'met': abs(r - 1.0) <= 0.05})
-    r = _ratio(pooled.get('pillar/evader'))
+                'oracle': _ratio(d, 'oracle'), 'met': abs(r - 1.0) <= 0.05,
+                'worlds': per_world('random_walk')})
+    d = pooled.get('pillar/evader')
+    r = _ratio(d)
     out.append({'goal': f'evader at {EVADER_RATIO:g}x, single pillar: lead <= 0.8x none',
-                'ratio': r, 'met': r <= 0.8})
+                'ratio': r, 'oracle': _ratio(d, 'oracle'), 'met': r <= 0.8, 'worlds': {}})
     return out
 
 
@@ -320,59 +380,72 @@ def _f(v: float, fmt: str = '.0f') -> str:
 
 
 def to_markdown(result: Dict[str, Any]) -> str:
-    """Return the report section: goals, the pooled table, one table per world, the cost."""
+    """Return the report section: goals, the sweep, the pooled table, each world, the cost."""
     cap = result['max_ticks']
     lines = ['## Interception: intercept none vs lead', '',
-             f'{result["seeds"]} seeds per world, the same for both intercepts; '
+             f'{result["seeds"]} seeds per world, the same for every arm; '
              f'{result["runs"]} runs of at most {cap} ticks (h = {H} m, 10 Hz); medians of '
              f'ticks to capture count a run that did not capture as {cap}. The random walk '
              f"moves with a = h/2, the other motions at {MOVER_RATIO:g}x the chaser's speed, "
              f'the evader at {EVADER_RATIO:g}x. Worlds: an open field, the Table 1 maps, '
              f'random worlds of {RANDOM_COUNT} convex obstacles and a single pillar. '
+             "*oracle* is lead fed the true velocity instead of the filter's estimate: not a "
+             'method, the ceiling of a constant-velocity lead. '
              f'{result["machine"]}, {result["seconds"]:.0f} s (with the '
              f'{result.get("sweep_runs", 0)} runs of the speed sweep).', '',
-             '| goal | lead / none (median ticks) | met |', '|---|---|---|']
+             '| goal | lead / none (median ticks) | oracle / none | per world, lead (oracle) '
+             '| met |', '|---|---|---|---|---|']
     for g in result['goals']:
+        per = ', '.join(f'{w} {_f(v["lead"], ".2f")} ({_f(v["oracle"], ".2f")})'
+                        for w, v in g.get('worlds', {}).items()) or '-'
         lines.append(f'| {g["goal"]} | {_f(g["ratio"], ".2f")} | '
+                     f'{_f(g.get("oracle", math.nan), ".2f")} | {per} | '
                      f'{"yes" if g["met"] else "**no**"} |')
     sweep = result.get('sweep') or []
     if sweep:
         lines += ['', "**Movers at several speed ratios** (fraction of the chaser's speed; "
                   'every method, the same seeds): median ticks, lead / none pooled and per '
-                  'world, capture rates, and the goal of lead <= 0.8x none.', '',
-                  '| motion | ratio | none: ticks | lead: ticks | lead / none | '
+                  'world (oracle / none in brackets), capture rates, and the goal of lead <= '
+                  '0.8x none.', '',
+                  '| motion | ratio | none: ticks | lead: ticks | lead / none | oracle / none | '
                   + ' | '.join(WORLDS) + ' | none: captured | lead: captured | <= 0.8x |',
-                  '|---|---|---|---|---|' + '---|' * len(WORLDS) + '---|---|---|']
+                  '|---|---|---|---|---|---|' + '---|' * len(WORLDS) + '---|---|---|']
         for e in sweep:
-            per = ' | '.join(_f(e['worlds'].get(w, math.nan), '.2f') for w in WORLDS)
+            per = ' | '.join(
+                f'{_f(e["worlds"][w]["lead"], ".2f")} ({_f(e["worlds"][w]["oracle"], ".2f")})'
+                if w in e['worlds'] else '-' for w in WORLDS)
             lines.append(f'| {e["motion"]} | {e["ratio"]:g} | {_f(e["none"]["median"])} | '
                          f'{_f(e["lead"]["median"])} | {_f(e["lead_over_none"], ".2f")} | '
-                         f'{per} | {_f(100 * e["none"]["rate"])} % | '
+                         f'{_f(e["oracle_over_none"], ".2f")} | {per} | '
+                         f'{_f(100 * e["none"]["rate"])} % | '
                          f'{_f(100 * e["lead"]["rate"])} % | '
                          f'{"yes" if e["met"] else "**no**"} |')
     lines += ['', 'Every world and method pooled, per motion: median ticks to capture and '
               "capture rate; maneuver: the share of lead's ticks that aimed at the target "
               'because the constant-velocity model did not fit it.', '',
-              '| motion | none: ticks | lead: ticks | lead / none | none: captured | '
-              'lead: captured | lead: maneuver |', '|---|---|---|---|---|---|---|']
+              '| motion | none: ticks | lead: ticks | oracle: ticks | lead / none | '
+              'oracle / none | none: captured | lead: captured | lead: maneuver |',
+              '|---|---|---|---|---|---|---|---|---|']
     for motion, d in result['overall'].items():
         lines.append(f'| {motion} | {_f(d["none"]["median"])} | {_f(d["lead"]["median"])} | '
-                     f'{_f(_ratio(d), ".2f")} | {_f(100 * d["none"]["rate"])} % | '
+                     f'{_f(d["oracle"]["median"])} | {_f(_ratio(d), ".2f")} | '
+                     f'{_f(_ratio(d, "oracle"), ".2f")} | {_f(100 * d["none"]["rate"])} % | '
                      f'{_f(100 * d["lead"]["rate"])} % | '
                      f'{_f(100 * d.get("maneuver", math.nan))} % |')
     motions = result['motions']
     for w in WORLDS:
         if not any(k.startswith(w + '/') for k in result['cells']):
             continue
-        lines += ['', f'**{WORLD_TITLES[w]}**: median ticks none / lead (capture % none / '
-                  'lead)', '', '| method | ' + ' | '.join(motions) + ' |',
+        lines += ['', f'**{WORLD_TITLES[w]}**: median ticks none / lead / oracle (capture % '
+                  'none / lead)', '', '| method | ' + ' | '.join(motions) + ' |',
                   '|---|' + '---|' * len(motions)]
         for method in result['methods']:
             cells = []
             for motion in motions:
                 d = result['cells'].get(f'{w}/{method}/{motion}')
                 cells.append('-' if d is None else
-                             f'{_f(d["none"]["median"])} / {_f(d["lead"]["median"])} '
+                             f'{_f(d["none"]["median"])} / {_f(d["lead"]["median"])} / '
+                             f'{_f(d["oracle"]["median"])} '
                              f'({_f(100 * d["none"]["rate"])} / {_f(100 * d["lead"]["rate"])})')
             lines.append(f'| {method} | ' + ' | '.join(cells) + ' |')
     lines += ['', 'Cost per tick (mean of `Pursuer.tick`, with lead also the target filter and '

@@ -22,8 +22,9 @@ where one is given (a NavSatFix converted to the map frame), else ``measurement_
 times the identity. A measurement whose squared Mahalanobis distance from the prediction
 exceeds ``gate`` (a chi-square threshold with 2 degrees of freedom) is refused and counted;
 after :data:`REINIT_AFTER` refusals in a row the track starts again at the measurement (the
-target really went elsewhere). Between measurements the estimate coasts: predicted forward,
-its covariance growing, until it is older than the timeout.
+target really went elsewhere), its velocity that of the last two refused measurements. Between
+measurements the estimate coasts: predicted forward, its covariance growing, until it is older
+than the timeout.
 
 Model fit: each accepted measurement's normalised innovation squared (NIS, its squared
 Mahalanobis distance) is kept for the last :data:`NIS_WINDOW` measurements. While the model
@@ -100,6 +101,9 @@ class Estimate:
         the prediction of the state at least :data:`FIT_SPAN` s older (0: none that old yet).
     :param fit_since: the time since which the model has fitted the target at every
         measurement (:func:`fits`): the start of the track or the last measurement that failed.
+    :param maneuvered: the track has failed the model at least once (or restarted after one).
+    :param refused_at: (time, x, y) of the last measurement the gate refused while refusals
+        run in a row (empty otherwise); a restart takes its velocity from it.
     """
 
     time: float
@@ -114,6 +118,7 @@ class Estimate:
     span_d2: float = 0.0
     fit_since: float = -math.inf
     maneuvered: bool = False
+    refused_at: Tuple[float, ...] = ()
 
     @property
     def position(self) -> Point:
@@ -218,10 +223,14 @@ def update(est: Estimate, z: Point, time: float, measurement_noise: float, proce
         if refused >= REINIT_AFTER:
             _LOG.info('target track restarted after %d refused measurements', refused)
             # the target went elsewhere: a maneuver too (the new track must prove its model)
-            return replace(start(z, time, measurement_noise, covariance, est.gated + 1,
-                                 est.updates + 1), maneuvered=True), True
+            new = replace(start(z, time, measurement_noise, covariance, est.gated + 1,
+                                est.updates + 1), maneuvered=True)
+            if est.refused_at:
+                new = _restarted(new, est.refused_at, z, time, r)
+            return new, True
         return replace(est, gated=est.gated + 1, refused_in_row=refused,
-                       fit_since=float(time), maneuvered=True), False
+                       fit_since=float(time), maneuvered=True,
+                       refused_at=(float(time), float(z[0]), float(z[1]))), False
     p = np.asarray(est.cov)
     k = p @ _H.T @ np.linalg.inv(s)
     x = np.asarray(est.mean) + k @ y
@@ -240,6 +249,28 @@ def update(est: Estimate, z: Point, time: float, measurement_noise: float, proce
                   refused_in_row=0, nis=(est.nis + (d2,))[-NIS_WINDOW:], past=past,
                   span_d2=span_d2)
     return (new if fits(new) else replace(new, fit_since=time, maneuvered=True)), True
+
+
+def _restarted(new: Estimate, before: Tuple[float, ...], z: Point, time: float,
+               r: np.ndarray) -> Estimate:
+    """
+    Return the restarted track ``new`` with the velocity of two refused measurements.
+
+    The velocity is (z - z0) / dt of the previous refused measurement z0 (at ``before``) and
+    this one, its covariance that of a difference of two measurements (2 R / dt^2, the position
+    and velocity correlated by R / dt): the target's new velocity from the measurements that
+    broke the old track, instead of none.
+    """
+    t0, x0, y0 = before
+    dt = time - t0
+    if not dt > 0.0:
+        return new
+    p = np.zeros((4, 4))
+    p[:2, :2] = r
+    p[2:, 2:] = 2.0 * r / dt ** 2
+    p[:2, 2:] = p[2:, :2] = r / dt
+    mean = (float(z[0]), float(z[1]), (z[0] - x0) / dt, (z[1] - y0) / dt)
+    return replace(new, mean=mean, cov=_tup(p))
 
 
 def chi2_quantile(p: float, dof: int) -> float:
@@ -287,12 +318,16 @@ def validated(est: Estimate) -> float:
 
 def trusted(est: Estimate) -> bool:
     """
-    Return True when the constant-velocity prediction may be used now.
+    Return True when the constant-velocity prediction may be used now: the model fits.
 
-    The model must fit (:func:`fits`); after a maneuver it must have fitted again for
-    :data:`FIT_SPAN` s, so that the prediction test has run over its full span since.
+    A new track is trusted as soon as it fits (a straight crosser is led at once). So is a
+    track restarted after a maneuver: the restart took the velocity of the two measurements that
+    broke the old track (:func:`update`), which a patrol's new leg or a car after its turn keeps;
+    a target that keeps reacting fails the fit again within a few measurements. (Requiring the
+    model to fit again for :data:`FIT_SPAN` after a maneuver, as before the two-point restart,
+    cost a patrol at 0.9x of the chaser's speed about a third of each leg: docs/design.md 13.2.)
     """
-    return fits(est) and (not est.maneuvered or validated(est) >= FIT_SPAN)
+    return fits(est)
 
 
 def fits(est: Estimate, confidence: float = FIT_CONFIDENCE) -> bool:

@@ -25,25 +25,37 @@ predicted point inside one is replaced by the nearest boundary point facing the 
 World's helper of docs/design.md rule 4b), and one the chaser cannot reach at all (another
 free region) by the target itself. Lead aims ahead only at a target whose estimated velocity
 is significantly non-zero (:func:`is_moving`), and only while the constant-velocity model fits
-the target (``chase_planner.core.estimate.fits``); otherwise at the target itself. Pure
-functions; the caller passes the estimate and the chaser speed.
+the target (``chase_planner.core.estimate.fits``); otherwise at the target itself. A target
+that runs away along the free path from the chaser (:func:`lead_gain` near 1: an evader
+keeping a pillar between itself and the chaser) is aimed at too: the free-path distance then
+grows at the target's speed whatever the chaser does, and the chaser's best is to shrink it at
+its own, which is pursuit along that path. Pure functions; the caller passes the estimate and
+the chaser speed.
 """
 
 from dataclasses import dataclass
 import math
 from typing import Callable, Optional, Sequence, Tuple
 
+from chase_planner.core.avoidance.visibility import shortest_path
 from chase_planner.core.geometry import Point
 from chase_planner.core.world import World
 
-__all__ = ['Aim', 'AIM_KINDS', 'closest_approach_time', 'is_moving', 'lead_aim', 'lead_time',
-           'MOVING_CHI2']
+__all__ = ['Aim', 'AIM_KINDS', 'approach_direction', 'closest_approach_time', 'is_moving',
+           'FLEE_COS', 'fleeing', 'lead_aim', 'lead_gain', 'lead_time', 'MIN_GAIN', 'MOVING_CHI2']
 
 #: the words of ``aim_kind``: the sensed target (intercept none, or no estimate yet), the
 #: intercept point, the horizon-clamped prediction, the closest approach (no intercept), and
 #: the sensed target because the constant-velocity model does not fit it (a moving target that
-#: turns, reverses or reacts: ``chase_planner.core.estimate.fits``)
-AIM_KINDS = ('target', 'lead', 'horizon', 'closest', 'maneuver')
+#: turns, reverses or reacts: ``chase_planner.core.estimate.fits``), and the sensed target
+#: because it flees along the free path, where leading gains less than :data:`MIN_GAIN`
+AIM_KINDS = ('target', 'lead', 'horizon', 'closest', 'maneuver', 'fleeing')
+#: lead gives way to pursuit where the closed form, unrolled along the free path to the
+#: target, promises to save less than this share of pursuit's time (:func:`lead_gain`)
+MIN_GAIN = 0.05
+#: ... and only where the target runs away: its velocity within 45 degrees of the path's last
+#: leg (a slow crosser, whose lead also saves less than MIN_GAIN, is still led)
+FLEE_COS = math.sqrt(0.5)
 #: lead aims ahead only when the estimated velocity differs from zero by more than this
 #: squared Mahalanobis distance (chi-square, 2 dof, 99.9 %): a target that does not
 #: significantly move (the paper's drift-free random walk) is aimed at where it is
@@ -124,6 +136,62 @@ def closest_approach_time(chaser: Tuple[float, float], target: Tuple[float, floa
     return min(max(-(dx * velocity[0] + dy * velocity[1]) / vv, 0.0), horizon)
 
 
+def lead_gain(ratio: float, cos_angle: float) -> float:
+    """
+    Return interception's time over pure pursuit's for a slower target in free space.
+
+    A target at ``ratio`` (< 1) of the chaser's speed whose velocity makes an angle with the
+    line of sight from the chaser (cos 1: running straight away) is met in
+    (k cos a + sqrt(1 - k^2 sin^2 a)) / (1 + k cos a) of the time pure pursuit takes (pure
+    pursuit's capture time R (1 + k cos a) / (s (1 - k^2)); interception's the root of
+    :func:`lead_time`). 1 when it runs straight away or straight at the chaser.
+
+    :param ratio: the target's speed over the chaser's, 0 <= ratio < 1.
+    :param cos_angle: the cosine of the angle, in [-1, 1].
+    """
+    k, c = float(ratio), min(max(float(cos_angle), -1.0), 1.0)
+    if not 0.0 <= k < 1.0:
+        raise ValueError(f'lead_gain needs 0 <= ratio < 1, got {ratio!r}')
+    return (k * c + math.sqrt(max(1.0 - k * k * (1.0 - c * c), 0.0))) / (1.0 + k * c)
+
+
+def approach_direction(world: World, chaser: Point, target: Point) -> Optional[Point]:
+    """
+    Return the unit direction in which the shortest free path from the chaser reaches the target.
+
+    The straight line where it is free, else the last leg of the visibility graph's shortest
+    path; None when the points coincide or no free path joins them.
+    """
+    if world.empty or world.segment_free(chaser, target):
+        a = chaser
+    else:
+        path = shortest_path(world, chaser, target)
+        if path is None or len(path) < 2:
+            return None
+        a = path[-2]
+    dx, dy = target[0] - a[0], target[1] - a[1]
+    n = math.hypot(dx, dy)
+    return None if n == 0.0 else (dx / n, dy / n)
+
+
+def fleeing(world: World, chaser: Point, speed: float, target: Point, velocity: Point) -> bool:
+    """
+    Return True when a slower target runs away along the free path so lead gains < MIN_GAIN.
+
+    The free path to the target is unrolled into a line; :func:`lead_gain` of the angle between
+    the target's velocity and the path's last leg is what lead could save there. Running away:
+    that angle below 45 degrees (:data:`FLEE_COS`).
+    """
+    v = math.hypot(velocity[0], velocity[1])
+    if not (speed > 0.0 and 0.0 < v < speed):
+        return False
+    d = approach_direction(world, chaser, target)
+    if d is None:
+        return False
+    cos_angle = (velocity[0] * d[0] + velocity[1] * d[1]) / v
+    return cos_angle > FLEE_COS and lead_gain(v / speed, cos_angle) > 1.0 - MIN_GAIN
+
+
 @dataclass(frozen=True)
 class Aim:
     """
@@ -157,6 +225,8 @@ def lead_aim(world: World, chaser: Point, speed: float, target: Point, velocity:
     :param path_length: the method's estimate of the free path length between two free
         points (None, or a function returning None: the straight line).
     """
+    if fleeing(world, chaser, speed, target, velocity):
+        return Aim(_free(world, chaser, target), 'fleeing', 0.0)
     t = lead_time(chaser, speed, target, velocity, horizon)
     if t is None:
         unclamped = lead_time(chaser, speed, target, velocity, math.inf)

@@ -15,8 +15,11 @@
 """
 Targets that move with purpose (docs/design.md section 13): each seeded, bounded, in free space.
 
-* :class:`ConstantVelocity`: straight at ``max_step`` per tick, turning to a new random heading
-  now and then (probability :data:`TURN_PROBABILITY` per tick) and whenever the step is blocked.
+* :class:`ConstantVelocity`: straight at ``max_step`` per tick, turning now and then
+  (probability :data:`TURN_PROBABILITY` per tick) by a seeded angle of at most
+  :data:`TURN_ANGLE` either way; a blocked step turns by the smallest angle that frees it
+  (multiples of :data:`DEFLECT_STEP`): a car or a boat that keeps its course and follows a
+  kerb or a coast it meets.
 * :class:`CorrelatedWalk`: the heading drifts by a normal angle (:data:`HEADING_SIGMA`) each
   tick, at ``max_step``; a blocked step draws a new heading.
 * :class:`Patrol`: a closed circuit of waypoints, each leg the shortest free path between its
@@ -54,8 +57,13 @@ __all__ = ['ConstantVelocity', 'CorrelatedWalk', 'Evader', 'make_motion', 'MOTIO
 
 _LOG = logging.getLogger(__name__)
 
-#: constant_velocity: the chance per tick of turning to a new random heading
-TURN_PROBABILITY = 0.02
+#: constant_velocity: the chance per tick of a turn (at 10 Hz one every 20 s on average:
+#: "occasional", rarer than a chase lasts)
+TURN_PROBABILITY = 0.005
+#: constant_velocity: the largest turn either way, rad (a turn, never a reversal)
+TURN_ANGLE = 0.5 * math.pi
+#: constant_velocity: a blocked step tries headings this many radians apart, nearest first
+DEFLECT_STEP = math.radians(5.0)
 #: correlated_walk: standard deviation of the heading's change per tick, rad
 HEADING_SIGMA = 0.3
 #: patrol without waypoints: the side of the square circuit, m
@@ -89,6 +97,15 @@ class _Heading(Motion):
     def _turn(self) -> None:
         """Change the heading before the step (the subclass's rule)."""
 
+    def _blocked(self) -> Optional[Point]:
+        """Return the step after the heading's step was blocked (a new heading), or None."""
+        for _ in range(self.max_tries):
+            self.heading = float(self.rng.uniform(0.0, 2.0 * math.pi))
+            nxt = self._try(self.heading)
+            if nxt is not None:
+                return nxt
+        return None
+
     def _try(self, heading: float) -> Optional[Point]:
         x, y = self._position
         nxt = (x + self.max_step * math.cos(heading), y + self.max_step * math.sin(heading))
@@ -97,14 +114,11 @@ class _Heading(Motion):
         return None
 
     def step(self) -> Point:
-        """Turn by the rule, step; a blocked step draws new headings."""
+        """Turn by the rule, step; a blocked step takes the subclass's way out."""
         self._turn()
         nxt = self._try(self.heading)
-        tries = 0
-        while nxt is None and tries < self.max_tries:
-            tries += 1
-            self.heading = float(self.rng.uniform(0.0, 2.0 * math.pi))
-            nxt = self._try(self.heading)
+        if nxt is None:
+            nxt = self._blocked()
         if nxt is None:
             _LOG.debug('%s: no allowed step, target stays', type(self).__name__)
             return self._position
@@ -113,11 +127,30 @@ class _Heading(Motion):
 
 
 class ConstantVelocity(_Heading):
-    """Straight at ``max_step`` per tick; a new random heading now and then, or when blocked."""
+    """
+    Straight at ``max_step`` per tick, an occasional turn, the smallest deflection when blocked.
+
+    A turn (probability :data:`TURN_PROBABILITY` per tick) changes the heading by a uniform
+    angle in [-TURN_ANGLE, TURN_ANGLE]. A blocked step tries the headings k DEFLECT_STEP to
+    either side, k = 1, 2, ... up to a half turn, the side tried first drawn once per block; the
+    first free one becomes the heading, so the target slides along the obstacle or bound it met.
+    """
 
     def _turn(self) -> None:
         if self.rng.uniform() < TURN_PROBABILITY:
-            self.heading = float(self.rng.uniform(0.0, 2.0 * math.pi))
+            self.heading = float(self.heading + self.rng.uniform(-TURN_ANGLE, TURN_ANGLE))
+
+    def _blocked(self) -> Optional[Point]:
+        side = 1.0 if self.rng.uniform() < 0.5 else -1.0
+        base = self.heading
+        for k in range(1, int(math.pi / DEFLECT_STEP) + 1):
+            for sign in (side, -side):
+                heading = base + sign * k * DEFLECT_STEP
+                nxt = self._try(heading)
+                if nxt is not None:
+                    self.heading = float(heading)
+                    return nxt
+        return None
 
 
 class CorrelatedWalk(_Heading):

@@ -197,7 +197,9 @@ class Pursuer:
                 lead = lead_aim(self._world, c, self._config.chaser_speed, estimate.position,
                                 estimate.velocity, self._config.intercept_horizon,
                                 self._avoider.path_length)
-                if lead.kind != 'target':
+                if lead.kind == 'fleeing':
+                    kind = lead.kind
+                elif lead.kind != 'target':
                     aim, kind = lead.point, lead.kind
         guard = self._config.reachability_guard
         if guard and not self._world.same_region(c, aim):

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import time
 from typing import Any, Callable, Dict, List, Optional
 
-from chase_planner.core.estimate import Tracker
+from chase_planner.core.estimate import Estimate, Tracker
 from chase_planner.core.geometry import Point, polyline_length
 from chase_planner.core.params import Intercept
 from chase_planner.core.pursuit import PlannerConfig, Pursuer
@@ -62,7 +62,8 @@ class SimResult:
 
 def run_sim(world: World, config: PlannerConfig, chaser: Point, motion: Motion,
             max_ticks: int, robot_radius: float = 0.0,
-            clock: Optional[Callable[[], float]] = None) -> SimResult:
+            clock: Optional[Callable[[], float]] = None,
+            estimator: Optional[Callable[[float], Optional[Estimate]]] = None) -> SimResult:
     """
     Run a chase until capture, an unreachable verdict or ``max_ticks``.
 
@@ -80,6 +81,8 @@ def run_sim(world: World, config: PlannerConfig, chaser: Point, motion: Motion,
     :param robot_radius: recorded in the trace.
     :param clock: timer for per-tick planning time (``time.perf_counter`` by default); the
         trace does not depend on it.
+    :param estimator: with lead, the estimate at a tick's time in place of the target filter's
+        (the benchmark's oracle, which knows the target's true velocity); None: the filter.
     """
     clock = clock or time.perf_counter
     pursuer = Pursuer(world, config, chaser)
@@ -94,7 +97,9 @@ def run_sim(world: World, config: PlannerConfig, chaser: Point, motion: Motion,
         now = k / config.tick_rate
         t0 = clock()
         estimate = None
-        if lead:
+        if lead and estimator is not None:
+            estimate = estimator(now)
+        elif lead:
             tracker.observe(sensed, now)
             estimate = tracker.at(now)
         result = pursuer.tick(sensed, estimate)
