@@ -170,4 +170,5 @@ def test_coasting_through_a_dropout_does_not_count_as_fitting():
     est = ests[33]
     assert est.maneuvered and not E.trusted(est)
     later = E.predict(est, est.time + 5.0, 1.0)
-    assert E.validated(later) == E.validated(est) and not E.trusted(later)
+    assert later.nis == est.nis and later.refused_in_row == est.refused_in_row
+    assert not E.trusted(later)

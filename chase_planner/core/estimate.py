@@ -55,7 +55,7 @@ from chase_planner.core.geometry import Point
 import numpy as np
 
 __all__ = ['chi2_quantile', 'Estimate', 'FIT_CONFIDENCE', 'FIT_SPAN', 'fits', 'NIS_WINDOW',
-           'predict', 'REINIT_AFTER', 'start', 'Tracker', 'trusted', 'update', 'validated']
+           'predict', 'REINIT_AFTER', 'start', 'Tracker', 'trusted', 'update']
 
 _LOG = logging.getLogger(__name__)
 
@@ -99,8 +99,6 @@ class Estimate:
         :data:`FIT_SPAN` s and the one before them, oldest first.
     :param span_d2: the squared Mahalanobis distance of the last accepted measurement from
         the prediction of the state at least :data:`FIT_SPAN` s older (0: none that old yet).
-    :param fit_since: the time since which the model has fitted the target at every
-        measurement (:func:`fits`): the start of the track or the last measurement that failed.
     :param maneuvered: the track has failed the model at least once (or restarted after one).
     :param refused_at: (time, x, y) of the last measurement the gate refused while refusals
         run in a row (empty otherwise); a restart takes its velocity from it.
@@ -116,7 +114,6 @@ class Estimate:
     nis: Tuple[float, ...] = ()
     past: Tuple[Tuple[float, Tuple[float, ...], Matrix], ...] = ()
     span_d2: float = 0.0
-    fit_since: float = -math.inf
     maneuvered: bool = False
     refused_at: Tuple[float, ...] = ()
 
@@ -173,7 +170,7 @@ def start(z: Point, time: float, measurement_noise: float,
     p[:2, :2] = _noise(measurement_noise, covariance)
     p[2, 2] = p[3, 3] = INITIAL_SPEED_SIGMA ** 2
     return Estimate(float(time), (float(z[0]), float(z[1]), 0.0, 0.0), _tup(p), float(time),
-                    updates=updates, gated=gated, fit_since=float(time))
+                    updates=updates, gated=gated)
 
 
 def predict(est: Estimate, time: float, process_noise: float) -> Estimate:
@@ -229,7 +226,7 @@ def update(est: Estimate, z: Point, time: float, measurement_noise: float, proce
                 new = _restarted(new, est.refused_at, z, time, r)
             return new, True
         return replace(est, gated=est.gated + 1, refused_in_row=refused,
-                       fit_since=float(time), maneuvered=True,
+                       maneuvered=True,
                        refused_at=(float(time), float(z[0]), float(z[1]))), False
     p = np.asarray(est.cov)
     k = p @ _H.T @ np.linalg.inv(s)
@@ -248,7 +245,7 @@ def update(est: Estimate, z: Point, time: float, measurement_noise: float, proce
     new = replace(est, mean=mean, cov=cov, last_update=time, updates=est.updates + 1,
                   refused_in_row=0, nis=(est.nis + (d2,))[-NIS_WINDOW:], past=past,
                   span_d2=span_d2)
-    return (new if fits(new) else replace(new, fit_since=time, maneuvered=True)), True
+    return (new if fits(new) else replace(new, maneuvered=True)), True
 
 
 def _restarted(new: Estimate, before: Tuple[float, ...], z: Point, time: float,
@@ -304,16 +301,6 @@ def chi2_quantile(p: float, dof: int) -> float:
         else:
             hi = mid
     return 0.5 * (lo + hi)
-
-
-def validated(est: Estimate) -> float:
-    """
-    Return how long the model has fitted the target's measurements, s.
-
-    From :attr:`Estimate.fit_since` to the last accepted measurement: coasting through a
-    dropout tests nothing, so it does not count.
-    """
-    return max(est.last_update - est.fit_since, 0.0)
 
 
 def trusted(est: Estimate) -> bool:
