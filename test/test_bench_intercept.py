@@ -31,7 +31,9 @@ def test_the_bench_is_a_part_of_chase_bench():
 
 def test_a_tiny_run_reports_every_world_the_goals_and_the_cost():
     res = B.run_intercept_bench(workers=1, seeds=1, methods=('shortest_leap',),
-                                motions=('static', 'constant_velocity', 'evader'), max_ticks=60)
+                                motions=('static', 'constant_velocity', 'evader'), max_ticks=60,
+                                rollouts=0)
+    assert res['rollouts'] == {}
     assert res['runs'] == len(B.WORLDS) * 1 * 3 * len(B.ARMS)
     assert set(res['pooled']) == {f'{w}/{m}' for w in B.WORLDS
                                   for m in ('static', 'constant_velocity', 'evader')}
@@ -98,3 +100,17 @@ def test_movers_on_the_table1_maps_roam_the_map_and_the_walk_keeps_its_box():
     assert walk == (39.0, -1.0, 41.0, 1.0)                 # the paper's box
     assert movers == bounds_around(polys, [chaser, target])
     assert movers[2] - movers[0] > 10 * (walk[2] - walk[0])
+
+
+def test_the_rollout_chaser_is_deterministic_and_reported(monkeypatch):
+    """The bound of what a chaser knowing the evader gains: seeded, both chasers capture."""
+    monkeypatch.setattr(B, 'ROLLOUT_DEPTH', 2)
+    a, b = B.run_rollouts(2), B.run_rollouts(2)
+    assert a == b and a['seeds'] == 2
+    assert all(0 < k < B.MAX_TICKS for k in a['pursuit'] + a['rollout'])
+    assert a['ratio'] == a['rollout_median'] / a['pursuit_median']
+    assert B.rollout_chase(0, False) == a['pursuit'][0]         # pursuit alone, the same run
+    res = B.run_intercept_bench(workers=1, seeds=1, methods=('shortest_leap',),
+                                motions=('evader',), max_ticks=40, ratios=(), rollouts=1)
+    assert res['rollouts']['seeds'] == 1
+    assert '**The evader against a chaser that knows it**' in B.to_markdown(res)

@@ -21,7 +21,7 @@ from chase_planner.core.motions import DEFLECT_STEP, make_motion, MOTIONS, Patro
 from chase_planner.core.world import World
 from hypothesis import given, HealthCheck, settings, strategies as st
 import pytest
-from shapely.geometry import box
+from shapely.geometry import box, Point
 from strategies import scenario
 
 PURPOSEFUL = ('constant_velocity', 'correlated_walk', 'patrol', 'evader')
@@ -137,3 +137,20 @@ def test_the_evader_keeps_a_pillar_between_itself_and_the_chaser():
     path = _walk(m, 60, lion)
     for k, p in enumerate(path[1:]):
         assert not world.segment_free(lion(k), p)      # never in the chaser's sight
+
+
+@pytest.mark.parametrize('seed', range(4))
+def test_the_evader_rounds_a_corner_with_the_chaser_behind_it(seed):
+    """
+    At the pillar's corner, the chaser coming up the side behind it, the evader goes on round.
+
+    A step that rounds the corner ends up to a step from the pillar; counted from the boundary
+    the hugging penalty outweighed the gain and the evader stood at the corner until caught.
+    """
+    world = World([box(-2.0, -2.0, 2.0, 2.0)])
+    m = make_motion('evader', (2.02, 1.97), 0.45, world, (-5, -5, 5, 5), seed)
+    path = _walk(m, 6, lambda k: (2.0, -1.1 + 0.5 * k))
+    assert all(a != b for a, b in zip(path, path[1:]))            # never stands still
+    assert path[-1][1] > 2.0 and path[-1][0] < 1.0                # along the top, away
+    edges = world.obstacles[0].boundary
+    assert all(edges.distance(Point(p)) <= 2 * 0.45 for p in path)    # it hugs the pillar

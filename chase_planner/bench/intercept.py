@@ -32,12 +32,15 @@ of any lead that assumes the target keeps its velocity, so that the report separ
 filter loses from what the geometry allows. A run ends at capture, an unreachable verdict or
 :data:`MAX_TICKS`; a run that did not capture counts with the cap in the medians (so the
 medians never flatter a method that loses its target). One job per world and seed runs every
-combination in it, so a world is built once; jobs run on every CPU. The cost per tick is the mean time of
-``Pursuer.tick`` (with lead: the target filter and the aim too) over all runs of a method.
-``dstar_lite`` runs with cells of :data:`GRID_RESOLUTION`.
+combination in it, so a world is built once; jobs run on every CPU. The cost per tick is the
+mean time of ``Pursuer.tick`` (with lead: the target filter and the aim too) over all runs of
+a method. ``dstar_lite`` runs with cells of :data:`GRID_RESOLUTION`. Against the evader a
+chaser that knows the evader's policy (:func:`rollout_chase`) bounds what any chaser could
+gain over pursuit.
 """
 
 from concurrent.futures import ProcessPoolExecutor
+import copy
 from dataclasses import dataclass
 import logging
 import math
@@ -47,7 +50,9 @@ import time
 from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
 
 from chase_planner.bench.worlds import random_scenario
+from chase_planner.core.avoidance.visibility import shortest_path
 from chase_planner.core.estimate import Estimate
+from chase_planner.core.geometry import dist, Point, truncate_polyline
 from chase_planner.core.motions import make_motion, MOTIONS
 from chase_planner.core.params import Intercept, Method, PlannerConfig
 from chase_planner.core.sim import run_sim
@@ -335,11 +340,115 @@ def _workers() -> int:
     return os.cpu_count() or 1
 
 
+#: the rollout chaser against the evader (:func:`rollout_chase`): seeds (full, quick), the
+#: headings of its candidate steps, and how many ticks each rollout looks ahead
+ROLLOUT_SEEDS = 10
+ROLLOUT_SEEDS_QUICK = 1
+ROLLOUT_HEADINGS = 16
+ROLLOUT_DEPTH = 15
+
+
+def _pursue(world: World, c: Point, t: Point) -> Point:
+    """Return the end of a step of h along the shortest free path from ``c`` to ``t``."""
+    path = shortest_path(world, c, t)
+    return c if path is None else truncate_polyline(path, H)[-1]
+
+
+def _copy_evader(m: Motion) -> Motion:
+    """Return a copy of an evader that draws what it would draw (its generator copied)."""
+    out = copy.copy(m)
+    out.rng = copy.deepcopy(m.rng)
+    return out
+
+
+def _rollout_value(world: World, c: Point, m: Motion, depth: int, eps: float) -> float:
+    """Return the ticks pursuit needs from here, or after ``depth`` the rest at h - a a tick."""
+    for k in range(depth):
+        t = m.position
+        if dist(c, t) <= eps:
+            return float(k)
+        c = _pursue(world, c, t)
+        if dist(c, t) <= eps:
+            return float(k + 1)
+        m.set_chaser(c)
+        m.step()
+    path = shortest_path(world, c, m.position)
+    if path is None:
+        return math.inf
+    gap = sum(dist(a, b) for a, b in zip(path, path[1:]))
+    return depth + gap / (H * (1.0 - EVADER_RATIO))
+
+
+def rollout_chase(seed: int, smart: bool, max_ticks: int = MAX_TICKS,
+                  depth: int = ROLLOUT_DEPTH) -> int:
+    """
+    Return the ticks to capture the evader of the single-pillar world (``max_ticks``: none).
+
+    ``smart``: the chaser knows the evader's policy and its random draws; each tick it tries the
+    pursuit step and :data:`ROLLOUT_HEADINGS` others, plays each ``depth`` ticks on with the
+    evader's true response and pursuit, and takes the best. Otherwise it pursues along the
+    shortest free path. Not a method: a bound on what any chaser could gain over pursuit here.
+    """
+    polys, c, target, _, bounds = _scene('pillar', seed)
+    world = World(polys)
+    m = make_motion('evader', target, EVADER_RATIO * H, world, bounds, seed)
+    eps = PlannerConfig().capture_radius
+    for k in range(1, max_ticks + 1):
+        t = m.position
+        if dist(c, t) <= eps:
+            return k - 1
+        steps = [_pursue(world, c, t)]
+        if smart:
+            for j in range(ROLLOUT_HEADINGS):
+                a = 2.0 * math.pi * j / ROLLOUT_HEADINGS
+                q = (c[0] + H * math.cos(a), c[1] + H * math.sin(a))
+                if (bounds[0] <= q[0] <= bounds[2] and bounds[1] <= q[1] <= bounds[3]
+                        and world.is_free(q) and world.segment_free(c, q)):
+                    steps.append(q)
+        best, value = steps[0], math.inf
+        for q in steps if len(steps) > 1 else ():
+            if dist(q, t) <= eps:
+                best = q
+                break
+            e = _copy_evader(m)
+            e.set_chaser(q)
+            e.step()
+            v = _rollout_value(world, q, e, depth, eps)
+            if v < value:
+                best, value = q, v
+        c = best
+        if dist(c, t) <= eps:
+            return k
+        m.set_chaser(c)
+        m.step()
+    return max_ticks
+
+
+def _rollout_pair(seed: int) -> Tuple[int, int]:
+    return rollout_chase(seed, False), rollout_chase(seed, True, depth=ROLLOUT_DEPTH)
+
+
+def run_rollouts(seeds: int, workers: int = 1) -> Dict[str, Any]:
+    """Return pursuit's and the rollout chaser's ticks against the evader, and their ratio."""
+    if seeds <= 0:
+        return {}
+    if workers > 1 and seeds > 1:
+        with ProcessPoolExecutor(max_workers=workers) as pool:
+            pairs = list(pool.map(_rollout_pair, range(seeds)))
+    else:
+        pairs = [_rollout_pair(s) for s in range(seeds)]
+    pursuit, rollout = [p[0] for p in pairs], [p[1] for p in pairs]
+    med_p, med_r = float(np.median(pursuit)), float(np.median(rollout))
+    return {'seeds': seeds, 'pursuit': pursuit, 'rollout': rollout, 'pursuit_median': med_p,
+            'rollout_median': med_r, 'ratio': med_r / med_p if med_p else math.nan}
+
+
 def run_intercept_bench(quick: bool = False, workers: Optional[int] = None,
                         seeds: Optional[int] = None, methods: Optional[Sequence[str]] = None,
                         motions: Optional[Sequence[str]] = None,
                         max_ticks: Optional[int] = None,
-                        ratios: Sequence[float] = SWEEP_RATIOS) -> Dict[str, Any]:
+                        ratios: Sequence[float] = SWEEP_RATIOS,
+                        rollouts: Optional[int] = None) -> Dict[str, Any]:
     """
     Run the interception benchmark.
 
@@ -347,6 +456,8 @@ def run_intercept_bench(quick: bool = False, workers: Optional[int] = None,
     :param workers: worker processes (default: the CPUs this process may use).
     :param seeds: seeds per world (overrides the size of ``quick``), as the other sizes below.
     :param ratios: the movers' speed ratios of the sweep, besides :data:`MOVER_RATIO`.
+    :param rollouts: seeds of :func:`run_rollouts` (default :data:`ROLLOUT_SEEDS`, quick
+        :data:`ROLLOUT_SEEDS_QUICK`; 0: none), run when the evader is among the motions.
     :returns: ``{'cells', 'pooled', 'overall', 'cost', 'goals', 'sweep', 'seeds', 'runs',
         'sweep_runs', 'max_ticks', ...}`` (``runs``: the main tables' runs).
     """
@@ -369,6 +480,10 @@ def run_intercept_bench(quick: bool = False, workers: Optional[int] = None,
     out.update(seeds=len({j.seed for j in jobs}), max_ticks=cap, runs=len(main),
                sweep=sweep_table(rows, cap), sweep_runs=len(rows) - len(main),
                methods=list(jobs[0].methods), motions=list(jobs[0].motions),
+               rollouts=run_rollouts(
+                   (rollouts if rollouts is not None
+                    else ROLLOUT_SEEDS_QUICK if quick else ROLLOUT_SEEDS)
+                   if 'evader' in jobs[0].motions else 0, n),
                seconds=time.perf_counter() - t0,
                machine=f'{platform.machine()} {n} worker(s), Python '
                        f'{platform.python_version()}')
@@ -401,6 +516,18 @@ def to_markdown(result: Dict[str, Any]) -> str:
         lines.append(f'| {g["goal"]} | {_f(g["ratio"], ".2f")} | '
                      f'{_f(g.get("oracle", math.nan), ".2f")} | {per} | '
                      f'{"yes" if g["met"] else "**no**"} |')
+    ro = result.get('rollouts') or {}
+    if ro:
+        lines += ['', f'**The evader against a chaser that knows it** ({ro["seeds"]} seeds of the '
+                  'single pillar): each tick that chaser tries the pursuit step and '
+                  f'{ROLLOUT_HEADINGS} others, plays each {ROLLOUT_DEPTH} ticks on with the '
+                  "evader's true response (its policy and random draws) and pursuit, and takes "
+                  'the best. It needs a median of '
+                  f'{_f(ro["rollout_median"])} ticks against pursuit\'s '
+                  f'{_f(ro["pursuit_median"])} '
+                  f'({_f(ro["ratio"], ".2f")}x): what any chaser could gain over pursuit here. '
+                  f'Per seed, pursuit / rollout: '
+                  + ', '.join(f'{a} / {b}' for a, b in zip(ro['pursuit'], ro['rollout'])) + '.']
     sweep = result.get('sweep') or []
     if sweep:
         lines += ['', "**Movers at several speed ratios** (fraction of the chaser's speed; "

@@ -30,9 +30,10 @@ Targets that move with purpose (docs/design.md section 13): each seeded, bounded
 * :class:`Evader`: each tick the step of length up to ``max_step`` (of :data:`EVADER_HEADINGS`
   headings, seeded offset, or standing still) that ends farthest from the chaser, measured
   along the free path (the straight line where the chaser sees the point, else the visibility
-  graph's geodesic distance), less :data:`HUG` times its distance from the nearest obstacle:
-  the man of the lion-and-man game, who keeps a pillar between himself and the lion. The
-  chaser's position is passed in (:meth:`Evader.set_chaser`).
+  graph's geodesic distance), less :data:`HUG` times how much farther than one step it is from
+  the nearest obstacle: the man of the lion-and-man game, who keeps a pillar between himself
+  and the lion and rounds its corners. The chaser's position is passed in
+  (:meth:`Evader.set_chaser`).
 
 A step is taken only when it ends inside the bounds, outside every obstacle interior, and its
 segment is free (:meth:`~chase_planner.core.target.Motion.allowed`, ``World.segment_free``);
@@ -70,7 +71,8 @@ HEADING_SIGMA = 0.3
 PATROL_SIDE = 12.0
 #: evader: the headings tried each tick
 EVADER_HEADINGS = 24
-#: evader: the weight of its distance from the nearest obstacle (> 1: it hugs obstacles)
+#: evader: the weight of its distance from the nearest obstacle beyond one step (> 1: it hugs
+#: obstacles)
 HUG = 1.25
 #: evader: distances from obstacles beyond this count as this, m
 HUG_RANGE = 5.0
@@ -250,12 +252,15 @@ class Evader(Motion):
 
     Of the steps along :data:`EVADER_HEADINGS` headings (offset by a seeded angle each tick)
     and standing still, the one whose end scores best: its distance from the chaser along the
-    free path, less :data:`HUG` times its distance from the nearest obstacle (at most
-    :data:`HUG_RANGE`). With HUG > 1 a step away from an obstacle never pays (the free-path
-    distance grows by at most the step), so the evader keeps an obstacle between itself and
-    the chaser and circles a pillar instead of running into a corner: the man of the
-    lion-and-man game. Without obstacles it runs straight away. Without a chaser position it
-    stands still.
+    free path, less :data:`HUG` times its distance from the nearest obstacle beyond
+    ``max_step`` (at most :data:`HUG_RANGE`). With HUG > 1 a step farther away from an
+    obstacle never pays (the free-path distance grows by at most the step), so the evader keeps
+    an obstacle between itself and the chaser and circles a pillar instead of running into a
+    corner: the man of the lion-and-man game. Within one step of the obstacle it is free: a
+    step that rounds a corner of the pillar ends up to a step away from it (with the penalty
+    counted from the boundary the evader stood still at every corner until the chaser came
+    near). Without obstacles it runs straight away. Without a chaser position it stands
+    still.
     """
 
     def __init__(self, start: Point, max_step: float, world: Optional[World] = None,
@@ -323,7 +328,8 @@ class Evader(Motion):
         if self._edges_of is not self.world:
             self._edges = shapely.union_all([g.boundary for g in self.world.obstacles])
             self._edges_of = self.world
-        return np.minimum(shapely.distance(self._edges, shapely.points(pts)), HUG_RANGE)
+        near = shapely.distance(self._edges, shapely.points(pts))
+        return np.minimum(np.maximum(near - self.max_step, 0.0), HUG_RANGE)
 
     def step(self) -> Point:
         """Take the allowed step that scores best (or stay)."""
