@@ -114,3 +114,14 @@ def test_the_rollout_chaser_is_deterministic_and_reported(monkeypatch):
                                 motions=('evader',), max_ticks=40, ratios=(), rollouts=1)
     assert res['rollouts']['seeds'] == 1
     assert '**The evader against a chaser that knows it**' in B.to_markdown(res)
+
+
+def test_the_paired_median_compares_each_run_with_none_on_the_same_seed():
+    rows = [{'world': 'open', 'seed': s, 'method': 'visibility', 'motion': 'patrol',
+             'ratio': 0.9, 'intercept': arm, 'outcome': 'captured' if t < 300 else 'timeout',
+             'ticks': t}
+            for s, (n, lead) in enumerate([(100, 50), (10, 20), (40, 30), (60, 300)])
+            for arm, t in (('none', n), ('lead', lead))]
+    # 0.5, 2.0, 0.75 and 300 / 60 = 5.0 (the cap counts): the median is (0.75 + 2.0) / 2
+    assert B.paired_median(rows, 300) == pytest.approx(1.375)
+    assert math.isnan(B.paired_median(rows, 300, 'oracle'))

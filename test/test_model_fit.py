@@ -26,6 +26,7 @@ import math
 from chase_planner.core import estimate as E
 from chase_planner.core.estimate import Tracker
 from chase_planner.core.params import PlannerConfig
+from chase_planner.core.pursuit import Pursuer
 from chase_planner.core.sim import run_sim
 from chase_planner.core.target import Waypoints
 from chase_planner.core.world import World
@@ -172,3 +173,26 @@ def test_coasting_through_a_dropout_does_not_count_as_fitting():
     later = E.predict(est, est.time + 5.0, 1.0)
     assert later.nis == est.nis and later.refused_in_row == est.refused_in_row
     assert not E.trusted(later)
+
+
+def test_persistence_is_how_long_the_target_keeps_a_velocity():
+    """Reversals every 3 s: the runs between maneuvers last about 3 s; a straight track: inf."""
+    straight = _feed([(4.0 * k * DT, 0.0) for k in range(100)], 0.1)
+    assert E.persistence(straight[-1]) == math.inf
+    ests = _feed(_reversing(150), 0.1)
+    assert len(ests[-1].legs) == E.LEGS_KEPT
+    # each run lasts from the restart after one reversal to the first misfit after the next:
+    # 3 s, less up to 3 ticks of refusals before the restart, plus up to 3 ticks of detection
+    assert all(3.0 - 0.35 <= leg <= 3.0 + 0.35 for leg in ests[-1].legs)
+    assert E.persistence(ests[-1]) == pytest.approx(sum(ests[-1].legs) / E.LEGS_KEPT)
+
+
+def test_lead_predicts_no_further_ahead_than_the_target_keeps_its_velocity():
+    """A crosser met beyond the horizon: the aim is its position a persistence ahead."""
+    config = PlannerConfig(chaser_step=0.5, intercept='lead', intercept_horizon=10.0)
+    cov = tuple(tuple(1e-6 if i == j else 0.0 for j in range(4)) for i in range(4))
+    for legs, ahead in (((), 10.0), ((1.0, 2.0, 3.0), 2.0)):
+        est = E.Estimate(0.0, (30.0, 0.0, 0.0, 4.5), cov, 0.0, legs=legs)   # met in 13.8 s
+        result = Pursuer(World(), config, (0.0, 0.0)).tick((30.0, 0.0), est)
+        assert result.aim_kind == 'horizon'
+        assert result.aim == pytest.approx((30.0, 4.5 * ahead))

@@ -250,7 +250,7 @@ def aggregate(rows: List[Dict[str, Any]], cap: int) -> Dict[str, Any]:
         n = sum(r['n_ticks'] for r in lead)
         d['maneuver'] = sum(r.get('maneuver', 0) for r in lead) / n if n else math.nan
     return {'cells': cells, 'pooled': pooled, 'overall': overall, 'cost': cost,
-            'goals': _goals(overall, pooled)}
+            'goals': _goals(overall, pooled, rows, cap)}
 
 
 def sweep_table(rows: List[Dict[str, Any]], cap: int) -> List[Dict[str, Any]]:
@@ -287,13 +287,37 @@ def _ratio(d: Optional[Dict[str, Any]], arm: str = 'lead') -> float:
     return d[arm]['median'] / d['none']['median']
 
 
-def _goals(overall: Dict[str, Any], pooled: Dict[str, Any]) -> List[Dict[str, Any]]:
+def paired_median(rows: List[Dict[str, Any]], cap: int, arm: str = 'lead') -> float:
+    """
+    Return the median over runs of ``arm``'s ticks over none's on the same world, seed, method.
+
+    Runs that did not capture count as ``cap``, as in the medians.
+    """
+    def ticks(r):
+        return r['ticks'] if r['outcome'] == 'captured' else cap
+
+    none = {(r['world'], r['seed'], r['method'], r['motion'], r['ratio']): ticks(r)
+            for r in rows if r['intercept'] == 'none'}
+    out = [ticks(r) / none[k] for r in rows if r['intercept'] == arm
+           for k in [(r['world'], r['seed'], r['method'], r['motion'], r['ratio'])]
+           if none.get(k)]
+    return float(np.median(out)) if out else math.nan
+
+
+def _goals(overall: Dict[str, Any], pooled: Dict[str, Any], rows: List[Dict[str, Any]],
+           cap: int) -> List[Dict[str, Any]]:
     """
     Return the issue's goals, each with its measured ratio and whether it is met.
 
-    Each goal also carries the oracle's ratio (the ceiling of a constant-velocity lead) and, for
-    the pooled ones, the ratio of lead and of the oracle in each world.
+    The verdict is on the ratio of the median ticks (lead's median over none's). Each goal also
+    carries the oracle's ratio (the ceiling of a constant-velocity lead), the median of the
+    paired ratios (lead over none run by run, :func:`paired_median`) and, for the pooled ones,
+    the ratio of lead and of the oracle in each world.
     """
+    def paired(motion, world=None):
+        return paired_median([r for r in rows if r['motion'] == motion
+                              and (world is None or r['world'] == world)], cap)
+
     def per_world(motion):
         return {w: {'lead': _ratio(pooled.get(f'{w}/{motion}')),
                     'oracle': _ratio(pooled.get(f'{w}/{motion}'), 'oracle')}
@@ -304,17 +328,18 @@ def _goals(overall: Dict[str, Any], pooled: Dict[str, Any]) -> List[Dict[str, An
         d = overall.get(motion)
         r = _ratio(d)
         out.append({'goal': f'{motion} at {MOVER_RATIO:g}x: lead median ticks <= 0.8x none',
-                    'ratio': r, 'oracle': _ratio(d, 'oracle'), 'met': r <= 0.8,
-                    'worlds': per_world(motion)})
+                    'ratio': r, 'oracle': _ratio(d, 'oracle'), 'paired': paired(motion),
+                    'met': r <= 0.8, 'worlds': per_world(motion)})
     d = overall.get('random_walk')
     r = _ratio(d)
     out.append({'goal': 'random_walk: lead median ticks within 5 % of none', 'ratio': r,
-                'oracle': _ratio(d, 'oracle'), 'met': abs(r - 1.0) <= 0.05,
-                'worlds': per_world('random_walk')})
+                'oracle': _ratio(d, 'oracle'), 'paired': paired('random_walk'),
+                'met': abs(r - 1.0) <= 0.05, 'worlds': per_world('random_walk')})
     d = pooled.get('pillar/evader')
     r = _ratio(d)
     out.append({'goal': f'evader at {EVADER_RATIO:g}x, single pillar: lead <= 0.8x none',
-                'ratio': r, 'oracle': _ratio(d, 'oracle'), 'met': r <= 0.8, 'worlds': {}})
+                'ratio': r, 'oracle': _ratio(d, 'oracle'), 'paired': paired('evader', 'pillar'),
+                'met': r <= 0.8, 'worlds': {}})
     return out
 
 
@@ -508,13 +533,14 @@ def to_markdown(result: Dict[str, Any]) -> str:
              'method, the ceiling of a constant-velocity lead. '
              f'{result["machine"]}, {result["seconds"]:.0f} s (with the '
              f'{result.get("sweep_runs", 0)} runs of the speed sweep).', '',
-             '| goal | lead / none (median ticks) | oracle / none | per world, lead (oracle) '
-             '| met |', '|---|---|---|---|---|']
+             '| goal | lead / none (median ticks) | oracle / none | run by run: median of lead '
+             '/ none | per world, lead (oracle) | met |', '|---|---|---|---|---|---|']
     for g in result['goals']:
         per = ', '.join(f'{w} {_f(v["lead"], ".2f")} ({_f(v["oracle"], ".2f")})'
                         for w, v in g.get('worlds', {}).items()) or '-'
         lines.append(f'| {g["goal"]} | {_f(g["ratio"], ".2f")} | '
-                     f'{_f(g.get("oracle", math.nan), ".2f")} | {per} | '
+                     f'{_f(g.get("oracle", math.nan), ".2f")} | '
+                     f'{_f(g.get("paired", math.nan), ".2f")} | {per} | '
                      f'{"yes" if g["met"] else "**no**"} |')
     ro = result.get('rollouts') or {}
     if ro:

@@ -54,8 +54,9 @@ from typing import Dict, Optional, Sequence, Tuple
 from chase_planner.core.geometry import Point
 import numpy as np
 
-__all__ = ['chi2_quantile', 'Estimate', 'FIT_CONFIDENCE', 'FIT_SPAN', 'fits', 'NIS_WINDOW',
-           'predict', 'REINIT_AFTER', 'start', 'Tracker', 'trusted', 'update']
+__all__ = ['chi2_quantile', 'Estimate', 'FIT_CONFIDENCE', 'FIT_SPAN', 'fits', 'LEGS_KEPT',
+           'NIS_WINDOW', 'persistence', 'predict', 'REINIT_AFTER', 'start', 'Tracker', 'trusted',
+           'update']
 
 _LOG = logging.getLogger(__name__)
 
@@ -69,6 +70,8 @@ NIS_WINDOW = 5
 #: confidence of the model-fit test: the filter's gate and lead's significance test use the
 #: same 99.9 % (a target that keeps its velocity fails it once in a thousand windows)
 FIT_CONFIDENCE = 0.999
+#: the runs between maneuvers whose mean is :func:`persistence`
+LEGS_KEPT = 3
 #: the span of the prediction test, s: the shortest lead worth taking (at 5 m/s, 5 m ahead);
 #: the prediction is used over spans at least this long
 FIT_SPAN = 1.0
@@ -102,6 +105,11 @@ class Estimate:
     :param maneuvered: the track has failed the model at least once (or restarted after one).
     :param refused_at: (time, x, y) of the last measurement the gate refused while refusals
         run in a row (empty otherwise); a restart takes its velocity from it.
+    :param stretch_start: the time the current run of measurements that fit the model began
+        (the track's start, or the first fitting measurement after a maneuver; NaN while the
+        model does not fit).
+    :param legs: the durations of the last :data:`LEGS_KEPT` such runs that a maneuver ended,
+        s, oldest first: how long the target has kept a velocity (:func:`persistence`).
     """
 
     time: float
@@ -116,6 +124,8 @@ class Estimate:
     span_d2: float = 0.0
     maneuvered: bool = False
     refused_at: Tuple[float, ...] = ()
+    stretch_start: float = math.nan
+    legs: Tuple[float, ...] = ()
 
     @property
     def position(self) -> Point:
@@ -170,7 +180,7 @@ def start(z: Point, time: float, measurement_noise: float,
     p[:2, :2] = _noise(measurement_noise, covariance)
     p[2, 2] = p[3, 3] = INITIAL_SPEED_SIGMA ** 2
     return Estimate(float(time), (float(z[0]), float(z[1]), 0.0, 0.0), _tup(p), float(time),
-                    updates=updates, gated=gated)
+                    updates=updates, gated=gated, stretch_start=float(time))
 
 
 def predict(est: Estimate, time: float, process_noise: float) -> Estimate:
@@ -221,12 +231,12 @@ def update(est: Estimate, z: Point, time: float, measurement_noise: float, proce
             _LOG.info('target track restarted after %d refused measurements', refused)
             # the target went elsewhere: a maneuver too (the new track must prove its model)
             new = replace(start(z, time, measurement_noise, covariance, est.gated + 1,
-                                est.updates + 1), maneuvered=True)
+                                est.updates + 1), maneuvered=True, legs=_ended(est, time))
             if est.refused_at:
                 new = _restarted(new, est.refused_at, z, time, r)
             return new, True
         return replace(est, gated=est.gated + 1, refused_in_row=refused,
-                       maneuvered=True,
+                       maneuvered=True, legs=_ended(est, time), stretch_start=math.nan,
                        refused_at=(float(time), float(z[0]), float(z[1]))), False
     p = np.asarray(est.cov)
     k = p @ _H.T @ np.linalg.inv(s)
@@ -245,7 +255,26 @@ def update(est: Estimate, z: Point, time: float, measurement_noise: float, proce
     new = replace(est, mean=mean, cov=cov, last_update=time, updates=est.updates + 1,
                   refused_in_row=0, nis=(est.nis + (d2,))[-NIS_WINDOW:], past=past,
                   span_d2=span_d2)
-    return (new if fits(new) else replace(new, maneuvered=True)), True
+    if fits(new):
+        return (replace(new, stretch_start=time) if math.isnan(est.stretch_start) else new), True
+    return replace(new, maneuvered=True, legs=_ended(est, time), stretch_start=math.nan), True
+
+
+def _ended(est: Estimate, time: float) -> Tuple[float, ...]:
+    """Return ``est.legs`` with the run of fitting measurements that ends at ``time``."""
+    if math.isnan(est.stretch_start):
+        return est.legs
+    return (est.legs + (max(time - est.stretch_start, 0.0),))[-LEGS_KEPT:]
+
+
+def persistence(est: Estimate) -> float:
+    """
+    Return how long the target has been seen to keep a velocity, s (inf before any maneuver).
+
+    The mean of :attr:`Estimate.legs`: a patrol's legs, a car's stretches between turns, an
+    evader's brief runs. Lead predicts no further ahead than this (docs/design.md 13.2).
+    """
+    return sum(est.legs) / len(est.legs) if est.legs else math.inf
 
 
 def _restarted(new: Estimate, before: Tuple[float, ...], z: Point, time: float,

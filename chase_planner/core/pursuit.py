@@ -20,7 +20,7 @@ from typing import Optional, Tuple
 
 from chase_planner.core.avoidance import METHODS
 from chase_planner.core.avoidance.base import Step
-from chase_planner.core.estimate import Estimate, trusted
+from chase_planner.core.estimate import Estimate, persistence, trusted
 from chase_planner.core.geometry import checked_point, dist, Point, truncate_polyline
 from chase_planner.core.intercept import is_moving, lead_aim
 from chase_planner.core.params import Intercept, PlannerConfig
@@ -194,9 +194,10 @@ class Pursuer:
                 # turn, a reversal, an evader's reaction); its prediction would mislead
                 kind = 'maneuver'
             else:
+                # no further ahead than the target has been seen to keep a velocity
+                horizon = min(self._config.intercept_horizon, persistence(estimate))
                 lead = lead_aim(self._world, c, self._config.chaser_speed, estimate.position,
-                                estimate.velocity, self._config.intercept_horizon,
-                                self._avoider.path_length)
+                                estimate.velocity, horizon, self._avoider.path_length)
                 if lead.kind == 'fleeing':
                     kind = lead.kind
                 elif lead.kind != 'target':
