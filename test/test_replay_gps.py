@@ -23,6 +23,7 @@ from the recorded fixes, converted about the run's datum and checked as the plan
 import json
 import math
 from pathlib import Path
+from typing import Dict, Optional
 
 from bag_helpers import rewrite_bag, with_params
 from chase_planner import cli
@@ -60,8 +61,13 @@ def _bad_fixes():
     return out
 
 
-def _gps_chase(executor, context, bag: Path, planner_datum: bool, bad: bool):
-    """Chase with the target as fixes only, recorded by a recorder with its default topics."""
+def _gps_chase(executor, context, bag: Path, planner_datum: bool, bad: bool,
+               published: Optional[Dict[str, int]] = None):
+    """
+    Chase with the target as fixes only, recorded by a recorder with its default topics.
+
+    With ``bad``, bad fixes are published among the good ones; ``published`` counts them by kind.
+    """
     def add(node):
         executor.add_node(node)
         return node
@@ -82,13 +88,24 @@ def _gps_chase(executor, context, bag: Path, planner_datum: bool, bad: bool):
     add(TargetEmulatorNode(context=context, parameter_overrides=overrides(
         output='fix', gps_noise=0.05, rate=RATE, max_speed=0.25 * RATE, seed=3,
         start_x=8.0, start_y=0.5, bounds=[6.0, -4.0, 12.0, 4.0], **DATUM)))
+    published = {} if published is None else published
     if bad:
         probe = add(Node('probe', context=context))
         pub = probe.create_publisher(NavSatFix, 'target/fix', qos.TARGET_PUB_QOS)
         assert spin_until(executor, lambda: planner.status == 'CHASING')
-        for m in _bad_fixes():    # among the good ones, while the planner chases
-            pub.publish(m)
-            spin_for(executor, 0.03)
+        kinds = ('no_fix', 'nonfinite', 'range', 'range')
+        for m, kind in zip(_bad_fixes(), kinds):    # among the good ones, while it chases
+            # best effort, depth 1: a good fix arriving first replaces a bad one not yet taken;
+            # publish again until the planner has counted it (delivery here takes far less
+            # than the 0.2 s waited per try, so one is never counted twice)
+            key = f'rejected_target_{kind}'
+            before = planner.counts[key]
+            for _ in range(25):
+                pub.publish(m)
+                published[kind] = published.get(kind, 0) + 1
+                if spin_until(executor, lambda: planner.counts[key] > before, timeout=0.2):
+                    break
+            assert planner.counts[key] == before + 1, kind
     assert spin_until(executor, lambda: planner.status in DONE, timeout=30.0)
     spin_for(executor, 0.3)    # the last messages reach the recorder
     rec.close()
@@ -132,7 +149,9 @@ def test_a_gps_chase_is_recorded_and_replays(context, executor, tmp_path, capsys
 def test_a_gps_chase_with_bad_fixes_replays(context, executor, tmp_path, capsys):
     """Bad fixes among good ones: the planner drops them, and so does replay."""
     bag = tmp_path / 'gps-bad'
-    planner = _gps_chase(executor, context, bag, planner_datum=False, bad=True)
+    published: Dict[str, int] = {}
+    planner = _gps_chase(executor, context, bag, planner_datum=False, bad=True,
+                         published=published)
     counts = planner.counts
     assert (counts['rejected_target_no_fix'], counts['rejected_target_nonfinite'],
             counts['rejected_target_range']) == (1, 1, 2)
@@ -144,8 +163,9 @@ def test_a_gps_chase_with_bad_fixes_replays(context, executor, tmp_path, capsys)
     assert frame == planner.datum
     good = fix_targets(run, frame)
     statuses = [f.msg.status.status for f in run.fixes]
-    assert statuses.count(NavSatStatus.STATUS_NO_FIX) == 1
-    assert len(good) == len(run.fixes) - 4
+    # the recorder keeps every fix published, the planner took one of each kind
+    assert statuses.count(NavSatStatus.STATUS_NO_FIX) == published['no_fix']
+    assert len(good) == len(run.fixes) - sum(published.values())
     assert all(math.isfinite(v) for g in good for v in g.value)
     _replay(bag, capsys)
 
