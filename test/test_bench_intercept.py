@@ -20,6 +20,7 @@ from chase_planner.bench import intercept as B
 from chase_planner.commands import bench
 from chase_planner.core.estimate import trusted
 from chase_planner.core.motions import make_motion
+from chase_planner.core.params import PlannerConfig
 from chase_planner.core.target import bounds_around
 from chase_planner.core.world import World
 import pytest
@@ -83,7 +84,7 @@ def test_the_sweep_reports_lead_over_none_per_speed_ratio():
 
 def test_the_oracle_knows_the_true_velocity_of_the_last_step():
     m = make_motion('constant_velocity', (1.0, 2.0), 0.45, World(), (-50, -50, 50, 50), 3)
-    est = B.oracle(m, 10.0)
+    est = B.oracle(m, PlannerConfig(tick_rate=10.0))
     assert est(0.1).velocity == (0.0, 0.0)             # nothing seen to move yet
     for k in range(2, 30):
         before = m.position

@@ -17,8 +17,11 @@
 import math
 
 from chase_planner.core.avoidance.visibility import shortest_length
+from chase_planner.core.estimate import Estimate
 from chase_planner.core.intercept import (approach_direction, closest_approach_time,
                                           is_moving, lead_aim, lead_gain, lead_time)
+from chase_planner.core.params import PlannerConfig
+from chase_planner.core.pursuit import Pursuer
 from chase_planner.core.world import World
 from hypothesis import given, settings, strategies as st
 import pytest
@@ -199,3 +202,34 @@ def test_an_evader_running_on_round_a_pillar_is_pursued(velocity, kind):
     assert aim.kind == kind
     if kind == 'fleeing':
         assert aim.point == target and aim.time == 0.0
+
+
+@pytest.mark.parametrize('speed', [S, 1.2 * S])
+def test_a_target_as_fast_or_faster_is_never_fleeing(speed):
+    """A target as fast as the chaser or faster is led by the closed form, never pursued."""
+    aim = lead_aim(PILLAR, (-3.0, -3.0), S, (2.5, 0.5), (0.0, speed), 10.0)
+    assert aim.kind != 'fleeing'
+
+
+def test_the_pursuer_aims_at_the_sensed_target_when_it_flees():
+    """Pursuer with lead: kind fleeing, the aim is the sensed target (or its boundary point)."""
+    config = PlannerConfig(chaser_step=0.5, intercept='lead')
+    cov = tuple(tuple(1e-6 if i == j else 0.0 for j in range(4)) for i in range(4))
+    est = Estimate(0.0, (2.5, 0.5, 0.0, 4.5), cov, 0.0)
+    result = Pursuer(PILLAR, config, (-3.0, -3.0)).tick((2.5, 0.5), est)
+    assert result.aim_kind == 'fleeing' and result.aim == (2.5, 0.5)
+    inside = Estimate(0.0, (1.9, 0.5, 0.0, 4.5), cov, 0.0)    # sensed just inside the pillar
+    result = Pursuer(PILLAR, config, (-3.0, -3.0)).tick((1.9, 0.5), inside)
+    assert result.aim_kind == 'fleeing' and result.aim == pytest.approx((2.0, 0.5))
+    assert 'target_in_obstacle' in result.flags
+
+
+@pytest.mark.parametrize('args', [
+    ((math.nan, 0.0), S, (10.0, 0.0), (0.0, 1.0), 10.0),
+    ((0.0, 0.0), S, (10.0, 0.0), (math.inf, 1.0), 10.0),
+    ((0.0, 0.0), math.nan, (10.0, 0.0), (0.0, 1.0), 10.0),
+    ((0.0, 0.0), S, (10.0, 0.0), (0.0, 1.0), math.nan),
+])
+def test_lead_aim_refuses_what_is_not_finite(args):
+    with pytest.raises(ValueError):
+        lead_aim(World(), *args)

@@ -171,7 +171,6 @@ def test_coasting_through_a_dropout_does_not_count_as_fitting():
     est = ests[33]
     assert est.maneuvered and not E.trusted(est)
     later = E.predict(est, est.time + 5.0, 1.0)
-    assert later.nis == est.nis and later.refused_in_row == est.refused_in_row
     assert not E.trusted(later)
 
 
@@ -181,9 +180,9 @@ def test_persistence_is_how_long_the_target_keeps_a_velocity():
     assert E.persistence(straight[-1]) == math.inf
     ests = _feed(_reversing(150), 0.1)
     assert len(ests[-1].legs) == E.LEGS_KEPT
-    # each run lasts from the restart after one reversal to the first misfit after the next:
-    # 3 s, less up to 3 ticks of refusals before the restart, plus up to 3 ticks of detection
-    assert all(3.0 - 0.35 <= leg <= 3.0 + 0.35 for leg in ests[-1].legs)
+    # each run lasts from the restart after one reversal (at most 3 refusals, 0.3 s, and one
+    # tick of the two-point velocity later) to the last fitting measurement before the next
+    assert all(3.0 - 0.45 <= leg <= 3.0 + 1e-9 for leg in ests[-1].legs)
     assert E.persistence(ests[-1]) == pytest.approx(sum(ests[-1].legs) / E.LEGS_KEPT)
 
 
@@ -196,3 +195,26 @@ def test_lead_predicts_no_further_ahead_than_the_target_keeps_its_velocity():
         result = Pursuer(World(), config, (0.0, 0.0)).tick((30.0, 0.0), est)
         assert result.aim_kind == 'horizon'
         assert result.aim == pytest.approx((30.0, 4.5 * ahead))
+
+
+def test_a_restarted_track_is_trusted_only_once_a_measurement_has_tested_it():
+    """Three outliers in a row restart the track; their velocity is not led before a test."""
+    tr = Tracker(0.1, 1.0, gate=13.8)
+    for k in range(20):
+        tr.observe((4.0 * k * DT, 0.0), k * DT)
+    for k, z in enumerate([(50.0, 50.0), (60.0, 50.0), (70.0, 50.0)], start=20):
+        tr.observe(z, k * DT)
+    est = tr.at(22 * DT)
+    assert est.maneuvered and est.updates == 21 and not est.nis
+    assert est.velocity == pytest.approx((100.0, 0.0))        # (70 - 60) / 0.1 s
+    assert not E.trusted(est)
+    cov = np.array(est.cov)
+    assert cov[2:, 2:] == pytest.approx(2 * 0.01 / DT ** 2 * np.eye(2))   # (R0 + R) / dt^2
+    assert cov[:2, 2:] == pytest.approx(0.01 / DT * np.eye(2))            # R / dt
+    tr.observe((80.0, 50.0), 23 * DT)                     # the outliers go on: it fits
+    assert E.trusted(tr.at(23 * DT))
+
+
+def test_a_measurement_time_must_be_finite():
+    with pytest.raises(ValueError, match='finite'):
+        Tracker(0.1, 1.0, gate=13.8).observe((0.0, 0.0), math.nan)

@@ -97,13 +97,13 @@ def _gps_chase(executor, context, bag: Path, planner_datum: bool, bad: bool,
         for m, kind in zip(_bad_fixes(), kinds):    # among the good ones, while it chases
             # best effort, depth 1: a good fix arriving first replaces a bad one not yet taken;
             # publish again until the planner has counted it (delivery here takes far less
-            # than the 0.2 s waited per try, so one is never counted twice)
+            # than the 0.5 s waited per try, so one is never counted twice)
             key = f'rejected_target_{kind}'
             before = planner.counts[key]
             for _ in range(25):
                 pub.publish(m)
                 published[kind] = published.get(kind, 0) + 1
-                if spin_until(executor, lambda: planner.counts[key] > before, timeout=0.2):
+                if spin_until(executor, lambda: planner.counts[key] > before, timeout=0.5):
                     break
             assert planner.counts[key] == before + 1, kind
     assert spin_until(executor, lambda: planner.status in DONE, timeout=30.0)

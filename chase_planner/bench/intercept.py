@@ -51,9 +51,9 @@ from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
 
 from chase_planner.bench.worlds import random_scenario
 from chase_planner.core.avoidance.visibility import shortest_path
-from chase_planner.core.estimate import Estimate
+from chase_planner.core.estimate import Estimate, Tracker
 from chase_planner.core.geometry import dist, Point, truncate_polyline
-from chase_planner.core.motions import make_motion, MOTIONS
+from chase_planner.core.motions import Evader, make_motion, MOTIONS
 from chase_planner.core.params import Intercept, Method, PlannerConfig
 from chase_planner.core.sim import run_sim
 from chase_planner.core.target import bounds_around, Motion
@@ -145,20 +145,26 @@ def _scene(kind: str, seed: int):
 WALKS = ('random_walk', 'static')
 
 
-def oracle(motion: Motion, rate: float) -> Callable[[float], Estimate]:
+def oracle(motion: Motion, config: PlannerConfig) -> Callable[[float], Estimate]:
     """
-    Return an estimator that knows the target's true velocity: its last step times ``rate``.
+    Return an estimator that knows the target's true velocity: its last step times the rate.
 
     The estimate is exact (covariance 1e-12 m^2), never coasts and always fits: lead with it is
-    the best a constant-velocity prediction can do (section 13 of docs/design.md).
+    the best a constant-velocity prediction can do (section 13 of docs/design.md). Its
+    persistence (how far ahead lead predicts) is the target filter's, fed the same positions,
+    so that only the velocity differs from lead's.
     """
     last = [motion.position]
     cov = tuple(tuple(1e-12 if i == j else 0.0 for j in range(4)) for i in range(4))
+    tracker = Tracker(config.measurement_noise, config.process_noise, config.gate)
+    rate = config.tick_rate
 
     def estimate(now: float) -> Estimate:
         (x0, y0), (x, y) = last[0], motion.position
         last[0] = motion.position
-        return Estimate(now, (x, y, (x - x0) * rate, (y - y0) * rate), cov, now)
+        tracker.observe((x, y), now)
+        legs = tracker.state.legs if tracker.state is not None else ()
+        return Estimate(now, (x, y, (x - x0) * rate, (y - y0) * rate), cov, now, legs=legs)
     return estimate
 
 
@@ -185,7 +191,7 @@ def run_job(job: Job) -> List[Dict[str, Any]]:
                 intercept = 'lead' if arm == 'oracle' else arm
                 config = PlannerConfig(method=method, chaser_step=H, intercept=intercept,
                                        grid_resolution=GRID_RESOLUTION)
-                est = oracle(m, config.tick_rate) if arm == 'oracle' else None
+                est = oracle(m, config) if arm == 'oracle' else None
                 r = run_sim(world, config, chaser, m, job.max_ticks, estimator=est)
                 rows.append({'world': job.world, 'seed': job.seed, 'method': method,
                              'motion': motion, 'ratio': k, 'sweep': sweep,
@@ -293,7 +299,7 @@ def paired_median(rows: List[Dict[str, Any]], cap: int, arm: str = 'lead') -> fl
 
     Runs that did not capture count as ``cap``, as in the medians.
     """
-    def ticks(r):
+    def ticks(r: Dict[str, Any]) -> int:
         return r['ticks'] if r['outcome'] == 'captured' else cap
 
     none = {(r['world'], r['seed'], r['method'], r['motion'], r['ratio']): ticks(r)
@@ -314,11 +320,11 @@ def _goals(overall: Dict[str, Any], pooled: Dict[str, Any], rows: List[Dict[str,
     paired ratios (lead over none run by run, :func:`paired_median`) and, for the pooled ones,
     the ratio of lead and of the oracle in each world.
     """
-    def paired(motion, world=None):
+    def paired(motion: str, world: Optional[str] = None) -> float:
         return paired_median([r for r in rows if r['motion'] == motion
                               and (world is None or r['world'] == world)], cap)
 
-    def per_world(motion):
+    def per_world(motion: str) -> Dict[str, Dict[str, float]]:
         return {w: {'lead': _ratio(pooled.get(f'{w}/{motion}')),
                     'oracle': _ratio(pooled.get(f'{w}/{motion}'), 'oracle')}
                 for w in WORLDS if f'{w}/{motion}' in pooled}
@@ -379,7 +385,7 @@ def _pursue(world: World, c: Point, t: Point) -> Point:
     return c if path is None else truncate_polyline(path, H)[-1]
 
 
-def _copy_evader(m: Motion) -> Motion:
+def _copy_evader(m: Evader) -> Evader:
     """Return a copy of an evader that draws what it would draw (its generator copied)."""
     out = copy.copy(m)
     out.rng = copy.deepcopy(m.rng)
@@ -416,7 +422,7 @@ def rollout_chase(seed: int, smart: bool, max_ticks: int = MAX_TICKS,
     """
     polys, c, target, _, bounds = _scene('pillar', seed)
     world = World(polys)
-    m = make_motion('evader', target, EVADER_RATIO * H, world, bounds, seed)
+    m = Evader(target, EVADER_RATIO * H, world, bounds, seed)
     eps = PlannerConfig().capture_radius
     for k in range(1, max_ticks + 1):
         t = m.position
@@ -549,7 +555,7 @@ def to_markdown(result: Dict[str, Any]) -> str:
                   f'{ROLLOUT_HEADINGS} others, plays each {ROLLOUT_DEPTH} ticks on with the '
                   "evader's true response (its policy and random draws) and pursuit, and takes "
                   'the best. It needs a median of '
-                  f'{_f(ro["rollout_median"])} ticks against pursuit\'s '
+                  f'{_f(ro["rollout_median"])} ticks against pursuit' "'s "
                   f'{_f(ro["pursuit_median"])} '
                   f'({_f(ro["ratio"], ".2f")}x): what any chaser could gain over pursuit here. '
                   f'Per seed, pursuit / rollout: '

@@ -103,8 +103,9 @@ class Estimate:
     :param span_d2: the squared Mahalanobis distance of the last accepted measurement from
         the prediction of the state at least :data:`FIT_SPAN` s older (0: none that old yet).
     :param maneuvered: the track has failed the model at least once (or restarted after one).
-    :param refused_at: (time, x, y) of the last measurement the gate refused while refusals
-        run in a row (empty otherwise); a restart takes its velocity from it.
+    :param refused_at: (time, x, y, r_xx, r_xy, r_yy) of the last measurement the gate refused
+        while refusals run in a row, with its covariance (empty otherwise); a restart takes its
+        velocity from it.
     :param stretch_start: the time the current run of measurements that fit the model began
         (the track's start, or the first fitting measurement after a maneuver; NaN while the
         model does not fit).
@@ -229,15 +230,17 @@ def update(est: Estimate, z: Point, time: float, measurement_noise: float, proce
         refused = est.refused_in_row + 1
         if refused >= REINIT_AFTER:
             _LOG.info('target track restarted after %d refused measurements', refused)
-            # the target went elsewhere: a maneuver too (the new track must prove its model)
+            # the target went elsewhere: a maneuver too (the new track's first measurement must
+            # fit before lead uses it, fits)
             new = replace(start(z, time, measurement_noise, covariance, est.gated + 1,
-                                est.updates + 1), maneuvered=True, legs=_ended(est, time))
+                                est.updates + 1), maneuvered=True, legs=_ended(est))
             if est.refused_at:
                 new = _restarted(new, est.refused_at, z, time, r)
             return new, True
         return replace(est, gated=est.gated + 1, refused_in_row=refused,
-                       maneuvered=True, legs=_ended(est, time), stretch_start=math.nan,
-                       refused_at=(float(time), float(z[0]), float(z[1]))), False
+                       maneuvered=True, legs=_ended(est), stretch_start=math.nan,
+                       refused_at=(float(time), float(z[0]), float(z[1]), r[0, 0], r[0, 1],
+                                   r[1, 1])), False
     p = np.asarray(est.cov)
     k = p @ _H.T @ np.linalg.inv(s)
     x = np.asarray(est.mean) + k @ y
@@ -254,17 +257,21 @@ def update(est: Estimate, z: Point, time: float, measurement_noise: float, proce
         past = past[1:]
     new = replace(est, mean=mean, cov=cov, last_update=time, updates=est.updates + 1,
                   refused_in_row=0, nis=(est.nis + (d2,))[-NIS_WINDOW:], past=past,
-                  span_d2=span_d2)
+                  span_d2=span_d2, refused_at=())
     if fits(new):
         return (replace(new, stretch_start=time) if math.isnan(est.stretch_start) else new), True
-    return replace(new, maneuvered=True, legs=_ended(est, time), stretch_start=math.nan), True
+    return replace(new, maneuvered=True, legs=_ended(est), stretch_start=math.nan), True
 
 
-def _ended(est: Estimate, time: float) -> Tuple[float, ...]:
-    """Return ``est.legs`` with the run of fitting measurements that ends at ``time``."""
+def _ended(est: Estimate) -> Tuple[float, ...]:
+    """
+    Return ``est.legs`` with the run of fitting measurements ``est`` is in, now ended.
+
+    The run lasted from its first to its last fitting measurement (``est.last_update``).
+    """
     if math.isnan(est.stretch_start):
         return est.legs
-    return (est.legs + (max(time - est.stretch_start, 0.0),))[-LEGS_KEPT:]
+    return (est.legs + (max(est.last_update - est.stretch_start, 0.0),))[-LEGS_KEPT:]
 
 
 def persistence(est: Estimate) -> float:
@@ -282,18 +289,19 @@ def _restarted(new: Estimate, before: Tuple[float, ...], z: Point, time: float,
     """
     Return the restarted track ``new`` with the velocity of two refused measurements.
 
-    The velocity is (z - z0) / dt of the previous refused measurement z0 (at ``before``) and
-    this one, its covariance that of a difference of two measurements (2 R / dt^2, the position
-    and velocity correlated by R / dt): the target's new velocity from the measurements that
-    broke the old track, instead of none.
+    The velocity is (z - z0) / dt of the previous refused measurement z0 (``before``: its
+    time, position and covariance R0) and this one (covariance R); its covariance is that of the
+    difference, (R0 + R) / dt^2, and the position's correlation with it R / dt: the target's
+    new velocity from the measurements that broke the old track, instead of none.
     """
-    t0, x0, y0 = before
+    t0, x0, y0, a, b, c = before
     dt = time - t0
     if not dt > 0.0:
         return new
+    r0 = np.array([[a, b], [b, c]])
     p = np.zeros((4, 4))
     p[:2, :2] = r
-    p[2:, 2:] = 2.0 * r / dt ** 2
+    p[2:, 2:] = (r0 + r) / dt ** 2
     p[:2, 2:] = p[2:, :2] = r / dt
     mean = (float(z[0]), float(z[1]), (z[0] - x0) / dt, (z[1] - y0) / dt)
     return replace(new, mean=mean, cov=_tup(p))
@@ -354,13 +362,17 @@ def fits(est: Estimate, confidence: float = FIT_CONFIDENCE) -> bool:
     ``confidence`` quantile of chi-square with 2n degrees of freedom, and the distance of the
     last measurement from the prediction over :data:`FIT_SPAN` with that of 2 degrees; a
     track whose last measurement the gate refused does not fit (it coasts on a velocity the
-    target no longer has); one without accepted innovations yet fits.
+    target no longer has). A new track without accepted innovations yet fits (its velocity,
+    zero with a large spread, is led only once it is significant); a track the gate restarted
+    does not until one measurement has tested its two-point velocity (three outliers in a row
+    would otherwise be led at once).
     """
     if est.refused_in_row:
         return False
     n = len(est.nis)
-    return n == 0 or (sum(est.nis) <= _bound(confidence, n)
-                      and est.span_d2 <= _bound(confidence, 1))
+    if n == 0:
+        return not est.maneuvered
+    return sum(est.nis) <= _bound(confidence, n) and est.span_d2 <= _bound(confidence, 1)
 
 
 _BOUNDS: Dict[Tuple[float, int], float] = {}
@@ -414,6 +426,8 @@ class Tracker:
         A measurement older than the state is ignored (returns False, not counted); a track
         older than the timeout starts again.
         """
+        if not math.isfinite(time):
+            raise ValueError(f'a measurement time must be finite, got {time!r}')
         s = self.state
         if s is not None and time < s.time:
             return False

@@ -38,7 +38,7 @@ import math
 from typing import Callable, Optional, Sequence, Tuple
 
 from chase_planner.core.avoidance.visibility import shortest_path
-from chase_planner.core.geometry import Point
+from chase_planner.core.geometry import checked_point, Point
 from chase_planner.core.world import World
 
 __all__ = ['Aim', 'AIM_KINDS', 'approach_direction', 'closest_approach_time', 'is_moving',
@@ -224,9 +224,18 @@ def lead_aim(world: World, chaser: Point, speed: float, target: Point, velocity:
     :param horizon: the furthest time ahead, s.
     :param path_length: the method's estimate of the free path length between two free
         points (None, or a function returning None: the straight line).
+    :raises ValueError: a point or the velocity is not finite, or the speed or horizon is not
+        finite and >= 0 (the horizon may be inf).
     """
-    if fleeing(world, chaser, speed, target, velocity):
-        return Aim(_free(world, chaser, target), 'fleeing', 0.0)
+    chaser = checked_point(chaser, 'chaser')
+    target = checked_point(target, 'target')
+    velocity = checked_point(velocity, 'target velocity')
+    if not (math.isfinite(speed) and speed >= 0.0 and horizon >= 0.0):
+        raise ValueError(f'lead_aim needs a finite speed >= 0 and a horizon >= 0, got '
+                         f'{speed!r}, {horizon!r}')
+    here = _free(world, chaser, target)       # where the target is (a boundary point if inside)
+    if fleeing(world, chaser, speed, here, velocity):
+        return Aim(here, 'fleeing', 0.0)
     t = lead_time(chaser, speed, target, velocity, horizon)
     if t is None:
         unclamped = lead_time(chaser, speed, target, velocity, math.inf)

@@ -74,7 +74,7 @@ EVADER_HEADINGS = 24
 #: evader: the weight of its distance from the nearest obstacle beyond one step (> 1: it hugs
 #: obstacles)
 HUG = 1.25
-#: evader: distances from obstacles beyond this count as this, m
+#: evader: distances from obstacles beyond one step count up to this, m
 HUG_RANGE = 5.0
 
 

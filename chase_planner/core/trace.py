@@ -61,8 +61,9 @@ class AimTick(TraceTick, total=False):
     """
     A tick of a ``chase sim`` trace: also ``aim``, the point planned towards, and ``aim_kind``.
 
-    ``aim_kind`` is ``target``, ``lead``, ``horizon``, ``closest`` or ``maneuver``
-    (docs/design.md section 13); both keys are optional in a trace (a bag's run has none).
+    ``aim_kind`` is ``target``, ``lead``, ``horizon``, ``closest``, ``maneuver`` or
+    ``fleeing`` (docs/design.md section 13); both keys are optional in a trace (a bag's run has
+    none).
     """
 
     aim: List[float]
