@@ -51,10 +51,8 @@ __all__ = ['Aim', 'AIM_KINDS', 'approach_direction', 'closest_approach_time', 'i
 #: because it flees along the free path, where leading gains less than :data:`MIN_GAIN`
 AIM_KINDS = ('target', 'lead', 'horizon', 'closest', 'maneuver', 'fleeing')
 #: lead gives way to pursuit where the closed form, unrolled along the free path to the
-#: target, promises to save less than this share of pursuit's time (:func:`lead_gain`); at
-#: 0.9x the chaser's speed that is a target within 17 degrees of the path's last leg, well
-#: above the filter's error of direction (about 6 degrees at 4.5 m/s and the defaults)
-MIN_GAIN = 0.02
+#: target, promises to save less than this share of pursuit's time (:func:`lead_gain`)
+MIN_GAIN = 0.05
 #: ... and only where the target runs away: its velocity within 45 degrees of the path's last
 #: leg (a slow crosser, whose lead also saves less than MIN_GAIN, is still led)
 FLEE_COS = math.sqrt(0.5)
