@@ -50,7 +50,7 @@ import time
 from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
 
 from chase_planner.bench.worlds import random_scenario
-from chase_planner.core.avoidance.visibility import shortest_path
+from chase_planner.core.avoidance.visibility import shortest_length, shortest_path
 from chase_planner.core.estimate import Estimate, Tracker
 from chase_planner.core.geometry import dist, Point, truncate_polyline
 from chase_planner.core.motions import Evader, make_motion, MOTIONS
@@ -403,11 +403,7 @@ def _rollout_value(world: World, c: Point, m: Motion, depth: int, eps: float) ->
             return float(k + 1)
         m.set_chaser(c)
         m.step()
-    path = shortest_path(world, c, m.position)
-    if path is None:
-        return math.inf
-    gap = sum(dist(a, b) for a, b in zip(path, path[1:]))
-    return depth + gap / (H * (1.0 - EVADER_RATIO))
+    return depth + shortest_length(world, c, m.position) / (H * (1.0 - EVADER_RATIO))
 
 
 def rollout_chase(seed: int, smart: bool, max_ticks: int = MAX_TICKS,
