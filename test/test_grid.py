@@ -23,6 +23,7 @@ from hypothesis import strategies as st
 import numpy as np
 import pytest
 import shapely
+from shapely.affinity import affine_transform
 from shapely.geometry import Polygon
 from shapely.ops import unary_union
 from test_obstacle_verdicts import CASES
@@ -38,15 +39,23 @@ def corner(grid, c, r):
 
 
 def cells_union(grid, mask):
-    """Return the union of the occupied cell squares, one rectangle per run of a row."""
+    """
+    Return the union of the occupied cell squares, one rectangle per run of a row.
+
+    The union is taken in cell coordinates, where every corner is an integer and GEOS is exact,
+    then placed with :func:`corner`'s rotation and offset. (The union of the placed rectangles
+    lost whole cells to rounding on some rotated grids: 7 of 1,426 on a 99 x 33 grid at yaw
+    0.25, resolution 1.25.)
+    """
     rects = []
     for r in range(mask.shape[0]):
         row = np.concatenate(([False], mask[r], [False]))
         edges = np.flatnonzero(row[1:] != row[:-1])
         for a, b in zip(edges[::2], edges[1::2]):
-            rects.append(Polygon([corner(grid, a, r), corner(grid, b, r),
-                                  corner(grid, b, r + 1), corner(grid, a, r + 1)]))
-    return unary_union(rects)
+            rects.append(Polygon([(a, r), (b, r), (b, r + 1), (a, r + 1)]))
+    x0, y0, yaw = grid.origin
+    s, co, si = grid.resolution, math.cos(yaw), math.sin(yaw)
+    return affine_transform(unary_union(rects), [s * co, -s * si, s * si, s * co, x0, y0])
 
 
 def centres(grid, mask):
