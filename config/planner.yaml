@@ -33,3 +33,18 @@
     measurement_noise: 0.1       # m, standard deviation of a target pose
     process_noise: 1.0           # m/s^2, the target's white acceleration
     gate: 13.8                   # chi-square (2 dof) gate of the target filter
+    # the body and cmd_vel (docs/design.md section 18); chaser_speed is the largest speed
+    kinematics: holonomic        # holonomic | diff_drive | ackermann
+    max_angular_speed: 2.0       # rad/s
+    max_linear_accel: 2.5        # m/s^2
+    max_angular_accel: 3.2       # rad/s^2
+    wheelbase: 0.5               # m, ackermann
+    max_steering_angle: 0.6      # rad, ackermann
+    allow_reverse: false         # ackermann may drive backwards
+    control_horizon: 0.5         # s, checked beyond the tick (at least the braking distance)
+    lookahead_time: 1.0          # s, lookahead = speed * lookahead_time along the path
+    rotate_to_heading_angle: 0.785  # rad, diff_drive turns on the spot beyond it
+    cmd_vel_stamped: true        # false: cmd_vel is a plain Twist
+    odom_feedback: false         # true: the chaser's pose comes from odom
+    odom_origin: [0.0, 0.0, 0.0]  # the odom frame's pose in frame_id [x, y, yaw]
+    odom_timeout: 0.5            # s, older odometry stops the body

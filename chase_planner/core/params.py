@@ -44,6 +44,7 @@ __all__ = [
     'step_per_tick', 'target_defaults', 'TargetSource', 'unknown_names', 'values_class',
     'GRID_SPECS', 'GridOptions',  # occupancy grids
     'FLEET_SIM_SPECS', 'FLEET_SPECS', 'FleetParams', 'Spare',
+    'BODY_SPECS', 'BodyParams', 'CMD_VEL_SPECS', 'Kinematics',  # the body (section 18)
 ]
 
 #: the largest coordinate a position parameter may have: the core's working range, m
@@ -74,6 +75,17 @@ class Intercept(str, enum.Enum):
 
     NONE = 'none'
     LEAD = 'lead'
+
+    def __str__(self) -> str:
+        return self.value
+
+
+class Kinematics(str, enum.Enum):
+    """The chaser's body (the values of the ``kinematics`` parameter, docs/design.md sec. 18)."""
+
+    HOLONOMIC = 'holonomic'
+    DIFF_DRIVE = 'diff_drive'
+    ACKERMANN = 'ackermann'
 
     def __str__(self) -> str:
         return self.value
@@ -410,6 +422,69 @@ def _check_datum(obj: Any) -> None:
             raise s.error(v, s.constraints)
 
 
+# --- the body: kinematics, limits, the controller (docs/design.md section 18) ---------------
+
+KINEMATICS = Spec('kinematics', Kinematics.HOLONOMIC.value, "the chaser's body: holonomic "
+                  '(moves as planned, the default), diff_drive (unicycle: forward speed and turn '
+                  'rate) or ackermann (car-like: forward speed and steering angle)',
+                  read_only=True, choices=tuple(k.value for k in Kinematics))
+MAX_ANGULAR_SPEED = Spec('max_angular_speed', 2.0, 'diff_drive, ackermann: largest turn rate',
+                         'rad/s', 0.0, 1e3, lo_open=True)
+MAX_LINEAR_ACCEL = Spec('max_linear_accel', 2.5, 'diff_drive, ackermann: largest change of the '
+                        'forward speed per second, speeding up and braking', 'm/s^2', 0.0, 1e4,
+                        lo_open=True)
+MAX_ANGULAR_ACCEL = Spec('max_angular_accel', 3.2, 'diff_drive, ackermann: largest change of '
+                         'the turn rate per second', 'rad/s^2', 0.0, 1e4, lo_open=True)
+WHEELBASE = Spec('wheelbase', 0.5, 'ackermann: distance between the axles (the pose is the '
+                 "rear axle's centre)", 'm', 0.0, 100.0, lo_open=True)
+MAX_STEERING_ANGLE = Spec('max_steering_angle', 0.6, 'ackermann: largest steering angle; the '
+                          'smallest turning radius is wheelbase / tan(max_steering_angle)',
+                          'rad', 0.0, 1.5, lo_open=True)
+ALLOW_REVERSE = Spec('allow_reverse', False, 'ackermann: drive backwards to a path behind the '
+                     'body (diff_drive turns on the spot instead)')
+CONTROL_HORIZON = Spec('control_horizon', 0.5, 'controller: a command is used only when the arc '
+                       'it sweeps over the tick and this much longer (at least the braking '
+                       'distance) stays out of the inflated obstacles', 's', 0.0, 60.0)
+LOOKAHEAD_TIME = Spec('lookahead_time', 1.0, 'controller: the lookahead point lies this many '
+                      'seconds of the current speed along the path (between a quarter and all '
+                      'of chaser_speed times it)', 's', 0.0, 60.0, lo_open=True)
+ROTATE_TO_HEADING_ANGLE = Spec('rotate_to_heading_angle', 0.785, 'diff_drive: turn on the spot '
+                               'while the lookahead point is further off the heading than this',
+                               'rad', 0.0, 3.14)
+#: the parameters of the body and its controller (``chase sim`` flags, the planner node)
+BODY_SPECS: Tuple[Spec, ...] = (KINEMATICS, MAX_ANGULAR_SPEED, MAX_LINEAR_ACCEL,
+                                MAX_ANGULAR_ACCEL, WHEELBASE, MAX_STEERING_ANGLE, ALLOW_REVERSE,
+                                CONTROL_HORIZON, LOOKAHEAD_TIME, ROTATE_TO_HEADING_ANGLE)
+
+BodyParams = values_class('BodyParams', BODY_SPECS, """
+    The chaser's body and its controller (one field per spec of ``BODY_SPECS``).
+
+    The largest forward speed is ``chaser_speed``, outside this table
+    (``chase_planner.core.kinematics.Limits.of``).
+    """)
+
+
+def _check_odom_origin(obj: Any) -> None:
+    s = spec_of(obj.SPECS, 'odom_origin')
+    o = obj.odom_origin
+    if len(o) != 3 or not all(math.isfinite(v) for v in o) or max(abs(o[0]), abs(o[1])) > BIG:
+        raise s.error(o, s.constraints)
+
+
+#: the planner node's velocity commands and odometry (docs/design.md section 18)
+CMD_VEL_SPECS: Tuple[Spec, ...] = (
+    Spec('cmd_vel_stamped', True, 'publish cmd_vel as geometry_msgs/TwistStamped (false: a '
+         "plain Twist, as Nav2's enable_stamped_cmd_vel)", read_only=True),
+    Spec('odom_feedback', False, "take the chaser's pose from odom (nav_msgs/Odometry)",
+         read_only=True),
+    Spec('odom_origin', (0.0, 0.0, 0.0), "the odom frame's pose in frame_id [x, y, yaw] (the "
+         'stand-in for a map -> odom transform)', 'm, m, rad', read_only=True,
+         constraints='[x, y, yaw], finite, |x|, |y| <= 1e6'),
+    Spec('odom_timeout', 0.5, 'odom_feedback: odometry older than this stops the body (a zero '
+         'command)', 's', 1e-3, 3600.0),
+)
+
+
 # --- core planning configuration ----------------------------------------------------------------
 
 #: the parameters one chase's planning depends on (the fields of PlannerConfig)
@@ -449,7 +524,7 @@ PLANNER_SPECS: Tuple[Spec, ...] = (
     POSE_FEEDBACK, _start('x', 'chaser'), _start('y', 'chaser'), MAP_FILE, GRID_RESOLUTION,
     # the Earth: GPS and geographic maps (docs/design.md section 11)
     *GEO_SPECS, TARGET_SOURCE,
-) + INTERCEPT_SPECS  # interception (docs/design.md section 13)
+) + INTERCEPT_SPECS + BODY_SPECS + CMD_VEL_SPECS  # interception (13), the body (18)
 
 
 def _planner_config(self: Any) -> Any:
@@ -464,8 +539,11 @@ PlannerParams = values_class('PlannerParams', PLANNER_SPECS, """
 
     ``config`` is the core's :class:`PlannerConfig` of them, ``chaser_step`` h and ``start``
     the start position.
-    """, checks=(_check_frame, _check_datum), namespace={
+    """, checks=(_check_frame, _check_datum, _check_odom_origin), namespace={
     'config': property(_planner_config),
+    'body': property(lambda self: BodyParams(**{s.name: getattr(self, s.name)
+                                                for s in BODY_SPECS}),
+                     doc="the chaser's body and its controller"),
     'chaser_step': property(lambda self: step_per_tick(self.chaser_speed, self.tick_rate),
                             doc='h, the chaser step per tick (chaser_speed / tick_rate), m'),
     'start': property(lambda self: (self.start_x, self.start_y), doc='the start position'),
