@@ -44,6 +44,7 @@
     control_horizon: 0.5         # s, checked beyond the tick (at least the braking distance)
     lookahead_time: 1.0          # s, lookahead = speed * lookahead_time along the path
     rotate_to_heading_angle: 0.785  # rad, diff_drive turns on the spot beyond it
+    track_margin: 0.1            # m, the plan keeps this far from the inflated obstacles
     cmd_vel_stamped: true        # false: cmd_vel is a plain Twist
     odom_feedback: false         # true: the chaser's pose comes from odom
     odom_origin: [0.0, 0.0, 0.0]  # the odom frame's pose in frame_id [x, y, yaw]

@@ -448,13 +448,18 @@ CONTROL_HORIZON = Spec('control_horizon', 0.5, 'controller: a command is used on
 LOOKAHEAD_TIME = Spec('lookahead_time', 1.0, 'controller: the lookahead point lies this many '
                       'seconds of the current speed along the path (between a quarter and all '
                       'of chaser_speed times it)', 's', 0.0, 60.0, lo_open=True)
+TRACK_MARGIN = Spec('track_margin', 0.1, 'diff_drive, ackermann: the method plans around the '
+                    'obstacles inflated by this much more than robot_radius, so that the body '
+                    'has room to follow its path (the controller checks the body against '
+                    'robot_radius alone)', 'm', 0.0, 100.0)
 ROTATE_TO_HEADING_ANGLE = Spec('rotate_to_heading_angle', 0.785, 'diff_drive: turn on the spot '
                                'while the lookahead point is further off the heading than this',
                                'rad', 0.0, 3.14)
 #: the parameters of the body and its controller (``chase sim`` flags, the planner node)
 BODY_SPECS: Tuple[Spec, ...] = (KINEMATICS, MAX_ANGULAR_SPEED, MAX_LINEAR_ACCEL,
                                 MAX_ANGULAR_ACCEL, WHEELBASE, MAX_STEERING_ANGLE, ALLOW_REVERSE,
-                                CONTROL_HORIZON, LOOKAHEAD_TIME, ROTATE_TO_HEADING_ANGLE)
+                                CONTROL_HORIZON, LOOKAHEAD_TIME, ROTATE_TO_HEADING_ANGLE,
+                                TRACK_MARGIN)
 
 BodyParams = values_class('BodyParams', BODY_SPECS, """
     The chaser's body and its controller (one field per spec of ``BODY_SPECS``).

@@ -15,19 +15,22 @@
 """Headless chase loop: world, target motion, pursuer, ticks -> trace (docs/design.md sec. 5.6)."""
 
 from dataclasses import dataclass
+import math
 import time
 from typing import Any, Callable, Dict, List, Optional
 
+from chase_planner.core.controller import Controller, holonomic_command, Trail
 from chase_planner.core.estimate import Estimate, Tracker
-from chase_planner.core.geometry import Point, polyline_length
-from chase_planner.core.params import Intercept
+from chase_planner.core.geometry import dist, Point, polyline_length
+from chase_planner.core.kinematics import BodyState, integrate
+from chase_planner.core.params import BodyParams, Intercept
 from chase_planner.core.pursuit import PlannerConfig, Pursuer
 from chase_planner.core.status import Outcome, Status, VERDICTS
 from chase_planner.core.target import Motion
 from chase_planner.core.trace import make_trace, Trace, trace_tick
 from chase_planner.core.world import World
 
-__all__ = ['Outcome', 'run_sim', 'SimResult']
+__all__ = ['Outcome', 'run_body_sim', 'run_sim', 'SimResult', 'tracking_path']
 
 
 @dataclass(frozen=True)
@@ -57,13 +60,16 @@ class SimResult:
         gap = polyline_length((last['chaser'], last['target']))
         return {'outcome': self.outcome, 'ticks': self.ticks, 'chaser_distance': moved,
                 'target_distance': target_path, 'final_gap': gap,
-                'method': self.trace['method'], 'final_state': last['state']}
+                'method': self.trace['method'], 'final_state': last['state'],
+                'kinematics': self.trace.get('kinematics', 'holonomic'),
+                'stops': self.trace.get('stops', 0)}
 
 
 def run_sim(world: World, config: PlannerConfig, chaser: Point, motion: Motion,
             max_ticks: int, robot_radius: float = 0.0,
             clock: Optional[Callable[[], float]] = None,
-            estimator: Optional[Callable[[float], Optional[Estimate]]] = None) -> SimResult:
+            estimator: Optional[Callable[[float], Optional[Estimate]]] = None,
+            body: Optional[BodyParams] = None, yaw: Optional[float] = None) -> SimResult:
     """
     Run a chase until capture, an unreachable verdict or ``max_ticks``.
 
@@ -83,30 +89,34 @@ def run_sim(world: World, config: PlannerConfig, chaser: Point, motion: Motion,
         trace does not depend on it.
     :param estimator: with lead, the estimate at a tick's time in place of the target filter's
         (the benchmark's oracle, which knows the target's true velocity); None: the filter.
+    :param body: the chaser's body (docs/design.md section 18); None or holonomic: it moves as
+        planned (its heading stays ``yaw``); diff_drive and ackermann: :func:`run_body_sim`.
+    :param yaw: the body's start heading, rad (None: towards the target).
     """
+    if yaw is None:
+        yaw = _facing(chaser, motion.position)
+    if body is not None and body.kinematics != 'holonomic':
+        return run_body_sim(world, config, chaser, motion, max_ticks, body, yaw, robot_radius,
+                            clock, estimator)
     clock = clock or time.perf_counter
+    dt = 1.0 / config.tick_rate
     pursuer = Pursuer(world, config, chaser)
     ticks = [trace_tick(0, motion.position, pursuer.position, Status.IDLE,
-                        [pursuer.position], motion.position, 'target')]
+                        [pursuer.position], motion.position, 'target', heading=yaw,
+                        cmd=[0.0, 0.0, 0.0])]
     seconds: List[float] = []
     outcome = Outcome.TIMEOUT
-    lead = config.intercept == Intercept.LEAD.value
-    tracker = Tracker(config.measurement_noise, config.process_noise, config.gate)
+    estimate_at = _estimator(config, estimator)
     for k in range(1, max_ticks + 1):
         sensed = motion.position
-        now = k / config.tick_rate
         t0 = clock()
-        estimate = None
-        if lead and estimator is not None:
-            estimate = estimator(now)
-        elif lead:
-            tracker.observe(sensed, now)
-            estimate = tracker.at(now)
+        estimate = estimate_at(sensed, k / config.tick_rate)
         result = pursuer.tick(sensed, estimate)
         seconds.append(clock() - t0)
+        cmd = holonomic_command(result.moved, yaw, dt)
         ticks.append(trace_tick(k, sensed, result.position, result.status, result.moved,
                                 result.aim if result.aim is not None else sensed,
-                                result.aim_kind))
+                                result.aim_kind, heading=yaw, cmd=cmd.as_list()))
         if result.status in VERDICTS:
             outcome = Outcome.of(result.status)
             break
@@ -114,4 +124,117 @@ def run_sim(world: World, config: PlannerConfig, chaser: Point, motion: Motion,
         motion.step()
     trace = make_trace(config.method, config.chaser_step, getattr(motion, 'max_step', 0.0),
                        config.capture_radius, robot_radius, outcome.value, ticks)
+    trace.update(kinematics='holonomic', stops=0)
+    return SimResult(trace, seconds)
+
+
+def _facing(a: Point, b: Point) -> float:
+    return math.atan2(b[1] - a[1], b[0] - a[0]) if dist(a, b) > 0.0 else 0.0
+
+
+def _estimator(config: PlannerConfig,
+               oracle: Optional[Callable[[float], Optional[Estimate]]]
+               ) -> Callable[[Point, float], Optional[Estimate]]:
+    """Return (sensed, time) -> the estimate a tick aims by (None without lead)."""
+    lead = config.intercept == Intercept.LEAD.value
+    tracker = Tracker(config.measurement_noise, config.process_noise, config.gate)
+
+    def at(sensed: Point, now: float) -> Optional[Estimate]:
+        if not lead:
+            return None
+        if oracle is not None:
+            return oracle(now)
+        tracker.observe(sensed, now)
+        return tracker.at(now)
+    return at
+
+
+#: the statuses a body stops for (CAPTURED only once the body itself is within eps)
+_HOLD = (Status.UNREACHABLE, Status.TARGET_LOST, Status.IDLE)
+#: points per tick of the arc a body's trace records as ``moved``
+_ARC_POINTS = 8
+
+
+def tracking_path(world: World, path, aim: Optional[Point]) -> List[Point]:
+    """
+    Return the path the controller tracks: the tick's plan, then the aim when it is in sight.
+
+    A direct step (CHASING) plans only one tick; the segment on to the aim, when free, gives the
+    lookahead its length. A committed detour ends at its own last point.
+    """
+    out = [tuple(p) for p in path]
+    if aim is not None and dist(out[-1], aim) > 1e-9 and world.segment_free(out[-1], aim):
+        out.append(tuple(aim))
+    return out
+
+
+def run_body_sim(world: World, config: PlannerConfig, chaser: Point, motion: Motion,
+                 max_ticks: int, body: BodyParams, yaw: float = 0.0, robot_radius: float = 0.0,
+                 clock: Optional[Callable[[], float]] = None,
+                 estimator: Optional[Callable[[float], Optional[Estimate]]] = None
+                 ) -> SimResult:
+    """
+    Run a chase with a diff_drive or ackermann body (docs/design.md section 18).
+
+    The method plans for its exact chaser as ever (the paper's rules hold for that chaser's
+    path), but only while the body is within the lookahead (``chaser_speed`` times
+    ``lookahead_time``) of it along its trail (:class:`~chase_planner.core.controller.Trail`);
+    else the planner waits. The controller turns the trail left to drive, the committed path
+    and the aim in sight into a command within the limits
+    (:class:`~chase_planner.core.controller.Controller`) and the body holds it for the tick
+    (:func:`~chase_planner.core.kinematics.integrate`, exact). The body, not the plan, is
+    captured: within eps of the tick's sensed target at the tick's end. ``moved`` is the arc,
+    sampled; ``heading``, ``cmd`` and ``mode`` the body's; the trace's ``stops`` counts the
+    ticks without a safe command. Times per tick include the controller's.
+    """
+    clock = clock or time.perf_counter
+    dt = 1.0 / config.tick_rate
+    eps = config.capture_radius
+    ctl = Controller.of(world, body, config.chaser_speed, config.tick_rate)
+    pursuer = Pursuer(world, config, chaser)
+    if body.track_margin > 0.0 and not world.empty:
+        # a start within the margin walks out of it (chaser_in_obstacle), as after a new map
+        pursuer.set_world(World(world.obstacles, robot_radius=body.track_margin))
+    state = BodyState(pursuer.position[0], pursuer.position[1], yaw)
+    trail = Trail(pursuer.position, config.chaser_speed * body.lookahead_time)
+    ticks = [trace_tick(0, motion.position, state.position, Status.IDLE, [state.position],
+                        motion.position, 'target', heading=yaw, cmd=[0.0, 0.0, 0.0],
+                        mode='hold')]
+    seconds: List[float] = []
+    outcome = Outcome.TIMEOUT
+    estimate_at = _estimator(config, estimator)
+    result = None
+    for k in range(1, max_ticks + 1):
+        sensed = motion.position
+        t0 = clock()
+        estimate = estimate_at(sensed, k / config.tick_rate)
+        trail.advance(state.position)
+        if result is None or trail.length <= trail.lag or result.status in VERDICTS:
+            result = pursuer.tick(sensed, estimate)
+            trail.extend(result.moved)
+        status = result.status
+        hold = status in _HOLD or (status is Status.CAPTURED
+                                   and dist(state.position, sensed) <= eps)
+        ahead = tuple(result.path[len(result.moved):])
+        path = tracking_path(world, trail.points + list(ahead), result.aim)
+        control = ctl.command(state, path, hold)
+        seconds.append(clock() - t0)
+        arc = [integrate(state, control.command, dt * i / _ARC_POINTS).position
+               for i in range(_ARC_POINTS + 1)]
+        state = integrate(state, control.command, dt)
+        if status is not Status.UNREACHABLE:
+            status = Status.CAPTURED if dist(state.position, sensed) <= eps else (
+                Status.CHASING if status is Status.CAPTURED else status)
+        ticks.append(trace_tick(k, sensed, state.position, status, arc,
+                                result.aim if result.aim is not None else sensed,
+                                result.aim_kind, heading=state.yaw,
+                                cmd=control.command.as_list(), mode=control.mode))
+        if status in VERDICTS:
+            outcome = Outcome.of(status)
+            break
+        motion.set_chaser(state.position)
+        motion.step()
+    trace = make_trace(config.method, config.chaser_step, getattr(motion, 'max_step', 0.0),
+                       config.capture_radius, robot_radius, outcome.value, ticks)
+    trace.update(kinematics=str(body.kinematics), stops=ctl.stops)
     return SimResult(trace, seconds)

@@ -23,8 +23,8 @@ places that build one (``chase sim``, a bag's run, the benchmarks), and ``TRACE_
 
 from typing import Any, Iterable, List, Optional, Sequence, TypedDict
 
-__all__ = ['AGENT_KEYS', 'AimTick', 'make_trace', 'TICK_KEYS', 'Trace', 'trace_tick',
-           'TRACE_KEYS', 'TraceTick']
+__all__ = ['AGENT_KEYS', 'AimTick', 'BodyTick', 'BodyTrace', 'make_trace', 'TICK_KEYS',
+           'Trace', 'trace_tick', 'TRACE_KEYS', 'TraceTick']
 
 
 class _TraceTickKeys(TypedDict):
@@ -70,6 +70,21 @@ class AimTick(TraceTick, total=False):
     aim_kind: str
 
 
+class BodyTick(AimTick, total=False):
+    """
+    A tick of a ``chase sim`` trace with the body (docs/design.md section 18).
+
+    ``heading`` is the body's yaw after the tick (rad), ``cmd`` the velocity command held
+    during it, [linear.x, linear.y, angular.z] in the body frame (m/s, m/s, rad/s), ``mode``
+    the controller's word for it (``chase_planner.core.controller.Control``). Optional: older
+    traces and a bag's run have none.
+    """
+
+    heading: float
+    cmd: List[float]
+    mode: str
+
+
 class Trace(TypedDict):
     """A whole chase: the parameters it ran with, its outcome and its ticks."""
 
@@ -80,6 +95,13 @@ class Trace(TypedDict):
     robot_radius: Optional[float]
     outcome: str
     ticks: List[TraceTick]
+
+
+class BodyTrace(Trace, total=False):
+    """A trace with the body: ``kinematics`` and ``stops`` (ticks without a safe command)."""
+
+    kinematics: str
+    stops: int
 
 
 TRACE_KEYS = tuple(Trace.__annotations__)
@@ -97,9 +119,13 @@ def trace_tick(tick: int, target: Sequence[float], chaser: Sequence[float], stat
                aim_kind: Optional[str] = None,
                chasers: Optional[Sequence[Sequence[float]]] = None,
                targets: Optional[Sequence[Sequence[float]]] = None,
-               assignment: Optional[Sequence[Optional[int]]] = None) -> TraceTick:
+               assignment: Optional[Sequence[Optional[int]]] = None,
+               heading: Optional[float] = None, cmd: Optional[Sequence[float]] = None,
+               mode: Optional[str] = None) -> TraceTick:
     """
     Return one tick of a trace (positions as lists of two floats); ``aim`` when given.
+
+    ``heading``, ``cmd`` and ``mode`` (the body, docs/design.md section 18) when given.
 
     Without ``chasers``, ``targets`` and ``assignment`` the tick is one chaser's after one
     target: ``[chaser]``, ``[target]`` and ``[0]``.
@@ -112,6 +138,12 @@ def trace_tick(tick: int, target: Sequence[float], chaser: Sequence[float], stat
                                 if assignment is not None else [0]))
     if aim is not None:
         out = AimTick(**out, aim=_pt(aim), aim_kind=str(aim_kind or 'target'))
+    if heading is not None:
+        out = BodyTick(**out, heading=float(heading))
+    if cmd is not None:
+        out = BodyTick(**out, cmd=[float(c) for c in cmd])
+    if mode is not None:
+        out = BodyTick(**out, mode=str(mode))
     return out
 
 

@@ -1,0 +1,389 @@
+# Copyright 2026 chase_planner developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The path-tracking controller: a tick's plan -> a velocity command within the body's limits.
+
+After Nav2's Regulated Pure Pursuit (docs/design.md section 18): a lookahead point on the path
+at a distance scaled by the speed, the pure-pursuit curvature 2 y / d^2 to it, the speed
+regulated by the curvature, turning on the spot first when the path lies well off the heading
+(diff_drive), reversing to a path behind the body when allowed (ackermann). Then the hard
+rules, which Regulated Pure Pursuit checks only on a costmap:
+
+- every command keeps every limit after the last one
+  (:func:`~chase_planner.core.kinematics.clamp`);
+- a command is used only when the arc it sweeps over the tick, continued at the same curvature
+  for the longer of ``control_horizon`` seconds and its braking distance, enters no (inflated)
+  obstacle of the World (:meth:`Controller.safe`, exact: see :func:`sweep`);
+- when neither the pure-pursuit command nor any command of the dynamic window (the commands
+  reachable within the accelerations) is safe, the command is the stop
+  (:func:`~chase_planner.core.kinematics.brake`), counted in :attr:`Controller.stops`. The stop
+  slows down along the arc the previous command swept, and that arc was checked for at least
+  its braking distance, so the stop itself never collides (by induction from rest).
+"""
+
+from dataclasses import dataclass
+import math
+from typing import Any, List, Optional, Sequence, Tuple
+
+from chase_planner.core.geometry import Point
+from chase_planner.core.kinematics import (BodyState, brake, braking_distance, clamp, Command,
+                                           integrate, Limits)
+from chase_planner.core.world import World
+import numpy as np
+import shapely
+
+__all__ = ['Control', 'Controller', 'holonomic_command', 'sweep', 'Trail']
+
+#: the largest turn of one piece of a swept arc, rad
+_PIECE_ANGLE = math.pi / 16
+#: the most pieces of one swept arc
+_MAX_PIECES = 64
+#: below this sagitta a piece of arc is its chord, m
+_FLAT = 1e-12
+#: the dynamic window's grid: speeds and turn rates tried when the pure-pursuit command is unsafe
+_GRID_V, _GRID_W = 7, 9
+#: further fractions of the window's half-width tried (slow, short sweeps near obstacles)
+_FINE = np.array([0.05, 0.2])
+#: the lowest speed the curvature regulation slows to, as a fraction of the largest
+_MIN_REGULATED = 0.25
+
+
+def sweep(state: BodyState, cmd: Command, duration: float, extra: float) -> List[Any]:
+    """
+    Return shapely geometries whose union covers the arc that holding ``cmd`` sweeps.
+
+    The arc runs from ``state`` for ``duration`` seconds and ``extra`` metres further at the same
+    curvature. It is cut into pieces of at most pi / 16 of turn; each piece is covered by the
+    triangle of its two ends and the meeting point of their tangents (the arc lies inside it,
+    and touches its outer sides only at the ends), or by its chord when the sagitta is below
+    1e-12 m. A command that does not move (v = 0: turning on the spot) sweeps nothing.
+
+    :param state: where the arc starts.
+    :param cmd: the command held.
+    :param duration: s, the tick.
+    :param extra: m, the length beyond the tick.
+    """
+    if cmd.v == 0.0:
+        return []
+    length = abs(cmd.v) * duration + extra
+    k = cmd.curvature
+    turn = abs(k) * length
+    n = min(_MAX_PIECES, max(1, math.ceil(turn / _PIECE_ANGLE)))
+    total = length / abs(cmd.v)
+    poses = [integrate(state, cmd, total * i / n) for i in range(n + 1)]
+    ds = length / n
+    half = 0.5 * abs(k) * ds
+    tangent = math.tan(half) / abs(k) if k != 0.0 else 0.0
+    flat = k == 0.0 or (1.0 - math.cos(half)) / abs(k) < _FLAT
+    sign = 1.0 if cmd.v > 0.0 else -1.0
+    out: List[Any] = []
+    if flat:
+        coords = np.array([[p.x, p.y] for p in poses])
+        return [shapely.LineString(coords)]
+    tris = np.empty((n, 4, 2))
+    for i in range(n):
+        a, b = poses[i], poses[i + 1]
+        x = (a.x + sign * tangent * math.cos(a.yaw), a.y + sign * tangent * math.sin(a.yaw))
+        tris[i] = ((a.x, a.y), x, (b.x, b.y), (a.x, a.y))
+    out.extend(shapely.polygons(tris))
+    return out
+
+
+def holonomic_command(moved: Sequence[Point], yaw: float, dt: float) -> Command:
+    """
+    Return the command of a holonomic body for a tick's ``moved`` polyline.
+
+    The velocity from the start to the end of the tick, in the body frame of heading ``yaw``
+    (linear.x ahead, linear.y to the left): an omnidirectional base that takes it ends the tick
+    where the plan did. Along a polyline with a corner it cuts the corner; that straight chord
+    is what :meth:`Controller.safe` checks for such a body.
+    """
+    (x0, y0), (x1, y1) = moved[0], moved[-1]
+    vx, vy = (x1 - x0) / dt, (y1 - y0) / dt
+    c, s = math.cos(yaw), math.sin(yaw)
+    return Command(c * vx + s * vy, 0.0, -s * vx + c * vy)
+
+
+class Trail:
+    """
+    The planned positions the body has still to drive: the ticks' ``moved`` polylines, chained.
+
+    The method plans for an exact point chaser that may run on the obstacle boundaries; the body
+    follows that chaser's trail (docs/design.md section 18) and the method plans its next tick
+    only while the body is within :attr:`lag` along the trail (else the planner waits for it).
+
+    :param start: the chaser's start.
+    :param lag: m, the longest trail the planner runs ahead of the body.
+    """
+
+    def __init__(self, start: Point, lag: float) -> None:
+        self.points: List[Point] = [tuple(map(float, start))]
+        self.lag = float(lag)
+
+    def extend(self, moved: Sequence[Point]) -> None:
+        """Append a tick's ``moved`` polyline (it starts where the trail ends)."""
+        for p in moved[1:]:
+            q = (float(p[0]), float(p[1]))
+            if math.dist(q, self.points[-1]) > 1e-12:
+                self.points.append(q)
+
+    def reset(self, position: Point) -> None:
+        """Forget the trail: the planner starts again from ``position``."""
+        self.points = [tuple(map(float, position))]
+
+    def advance(self, position: Point) -> None:
+        """
+        Drop the trail behind the body at ``position``.
+
+        The body is projected on the first stretch of the trail (as long as :attr:`lag` plus a
+        little), so a trail that comes back past the body (a pendulum) is not skipped.
+        """
+        pts = self.points
+        if len(pts) < 2:
+            return
+        best, best_d, run = 0, math.inf, 0.0
+        foot = pts[0]
+        for i in range(len(pts) - 1):
+            a, b = np.asarray(pts[i]), np.asarray(pts[i + 1])
+            ab = b - a
+            n2 = float(ab @ ab)
+            along = float((np.asarray(position) - a) @ ab)
+            t = 0.0 if n2 == 0.0 else min(1.0, max(0.0, along / n2))
+            q = a + t * ab
+            d = math.dist(q, position)
+            if d < best_d - 1e-12:
+                best, best_d, foot = i, d, (float(q[0]), float(q[1]))
+            run += math.sqrt(n2)
+            if run > 2.0 * self.lag:
+                break
+        self.points = [foot] + [p for p in pts[best + 1:] if math.dist(p, foot) > 1e-12] or [foot]
+
+    @property
+    def length(self) -> float:
+        """Return the length of the trail left, m."""
+        return sum(math.dist(a, b) for a, b in zip(self.points, self.points[1:]))
+
+
+@dataclass(frozen=True)
+class Control:
+    """
+    One tick's command and why.
+
+    :param command: the velocity command.
+    :param mode: ``track`` (pure pursuit), ``rotate`` (diff_drive turns on the spot),
+        ``reverse`` (ackermann backs up), ``search`` (the best safe command of the dynamic
+        window), ``stop`` (no safe command: braking, counted), ``hold`` (asked to stop) or
+        ``arrived`` (no path left).
+    :param carrot: the lookahead point (None without a path).
+    """
+
+    command: Command
+    mode: str
+    carrot: Optional[Point] = None
+
+    @property
+    def stop(self) -> bool:
+        """Return True when no safe command existed (the stop that is counted)."""
+        return self.mode == 'stop'
+
+
+class Controller:
+    """
+    Tracks a tick's plan with one body: see the module docstring.
+
+    :param world: the obstacles, inflated by the robot radius (the body is its centre).
+    :param limits: the body's limits.
+    :param dt: the tick, s (1 / tick_rate).
+    :param horizon: s, how far beyond the tick a command's arc is checked (``control_horizon``).
+    :param lookahead_time: s, the lookahead is the speed times it (``lookahead_time``).
+    :param rotate_angle: rad, diff_drive turns on the spot beyond this heading error.
+    """
+
+    def __init__(self, world: World, limits: Limits, dt: float, horizon: float = 0.5,
+                 lookahead_time: float = 1.0, rotate_angle: float = 0.785) -> None:
+        self.limits = limits
+        self.dt = float(dt)
+        self.horizon = float(horizon)
+        self.lookahead_time = float(lookahead_time)
+        self.rotate_angle = float(rotate_angle)
+        self.stops = 0
+        self.set_world(world)
+
+    @classmethod
+    def of(cls, world: World, body: Any, chaser_speed: float, tick_rate: float) -> 'Controller':
+        """Return the controller of a ``BodyParams`` at ``chaser_speed`` and ``tick_rate``."""
+        return cls(world, Limits.of(body, chaser_speed), 1.0 / tick_rate, body.control_horizon,
+                   body.lookahead_time, body.rotate_to_heading_angle)
+
+    def set_world(self, world: World) -> None:
+        """Use new obstacles from the next command on."""
+        self.world = world
+        self._obstacles = np.array(world.obstacles, dtype=object)
+        self._tree = shapely.STRtree(self._obstacles) if len(self._obstacles) else None
+
+    # --- safety -------------------------------------------------------------------------------
+
+    def extra_length(self, cmd: Command) -> float:
+        """Return how far beyond the tick a command's arc is checked, m."""
+        return max(abs(cmd.v) * self.horizon, braking_distance(cmd, self.limits))
+
+    def _unsafe(self, groups: List[List[Any]]) -> np.ndarray:
+        """Return, per group of swept geometries, True when one enters an obstacle interior."""
+        bad = np.zeros(len(groups), dtype=bool)
+        if self._tree is None:
+            return bad
+        geoms, owner = [], []
+        for i, g in enumerate(groups):
+            geoms.extend(g)
+            owner.extend([i] * len(g))
+        if not geoms:
+            return bad
+        geoms_a = np.array(geoms, dtype=object)
+        pairs = self._tree.query(geoms_a, predicate='intersects')
+        if pairs.shape[1] == 0:
+            return bad
+        # the interiors meet unless the two only touch (sliding along an edge is allowed)
+        touch = shapely.touches(geoms_a[pairs[0]], self._obstacles[pairs[1]])
+        for j in pairs[0][~touch]:
+            bad[owner[j]] = True
+        return bad
+
+    def safe(self, state: BodyState, cmd: Command) -> bool:
+        """
+        Return True when holding ``cmd`` for the tick and :meth:`extra_length` beyond is free.
+
+        Exact for the arc: the covering geometries of :func:`sweep` meet no obstacle interior
+        (they may touch a boundary). A body that stands inside an obstacle has no safe motion.
+        """
+        if self.world.obstacle_at(state.position) is not None:
+            return False
+        return not self._unsafe([sweep(state, cmd, self.dt, self.extra_length(cmd))])[0]
+
+    # --- tracking -----------------------------------------------------------------------------
+
+    def _carrot(self, state: BodyState, path: Sequence[Point]) -> Optional[Point]:
+        pts = [tuple(map(float, p)) for p in path]
+        while len(pts) > 1 and math.dist(pts[0], pts[1]) < 1e-12:
+            pts.pop(0)
+        if len(pts) < 2:
+            if pts and math.dist(pts[0], state.position) > 1e-9:
+                return pts[0]
+            return None
+        line = shapely.LineString(pts)
+        if line.length < 1e-9:
+            return None
+        lim = self.limits
+        # a car looks at least two turning radii ahead: it must start a turn before the corner
+        far = max(lim.max_speed * self.lookahead_time, 2.0 * lim.min_turning_radius)
+        near = max(_MIN_REGULATED * far, lim.max_speed * self.dt, lim.min_turning_radius)
+        ld = min(max(abs(state.v) * self.lookahead_time, near), far)
+        p = line.interpolate(min(ld, line.length))     # the path starts at the body
+        end = (p.x, p.y)
+        return end if math.dist(end, state.position) > 1e-9 else None
+
+    def _pursuit(self, state: BodyState, carrot: Point) -> Tuple[Command, str, float]:
+        """Return the wanted command toward ``carrot``, its mode and its curvature."""
+        lim = self.limits
+        dx, dy = carrot[0] - state.x, carrot[1] - state.y
+        c, s = math.cos(state.yaw), math.sin(state.yaw)
+        lx, ly = c * dx + s * dy, -s * dx + c * dy
+        d2 = lx * lx + ly * ly
+        angle = math.atan2(ly, lx)
+        vmax = lim.max_speed
+        if not lim.ackermann and abs(angle) > self.rotate_angle:
+            w = math.copysign(min(lim.max_angular_speed,
+                                  math.sqrt(2.0 * lim.max_angular_accel * abs(angle))), angle)
+            return Command(0.0, w), 'rotate', math.inf
+        k = 2.0 * ly / d2
+        mode, sign = 'track', 1.0
+        if lim.ackermann:
+            if lx < 0.0 and lim.allow_reverse:
+                mode, sign = 'reverse', -1.0
+            elif lx < 0.0:
+                k = math.copysign(lim.max_curvature, ly if ly != 0.0 else 1.0)
+            k = max(-lim.max_curvature, min(lim.max_curvature, k))
+        v = vmax
+        if k != 0.0:
+            radius = 1.0 / abs(k)
+            regulate = vmax * self.lookahead_time       # Regulated Pure Pursuit's min radius
+            if radius < regulate:
+                v *= max(radius / regulate, _MIN_REGULATED)
+            v = min(v, lim.max_angular_speed / abs(k))
+        v *= sign
+        return Command(v, k * v), mode, k
+
+    def _window(self, state: BodyState) -> List[Command]:
+        """Return the commands of the dynamic window (within every limit after the last one)."""
+        lim, prev = self.limits, state.command
+        dv, dw = lim.max_linear_accel * self.dt, lim.max_angular_accel * self.dt
+        steps = np.concatenate([np.linspace(-1.0, 1.0, _GRID_V), _FINE, -_FINE])
+        vs = {0.0 if abs(v) < 1e-12 else v
+              for v in np.clip(prev.v + dv * steps, lim.min_speed, lim.max_speed).tolist()}
+        if abs(prev.v) <= dv:
+            vs.update(v for v in (0.0, dv * _FINE[0], -dv * _FINE[0])
+                      if lim.min_speed <= v <= lim.max_speed)
+        ws = [0.0 if abs(w) < 1e-12 else w
+              for w in (prev.w + dw * np.linspace(-1.0, 1.0, _GRID_W)).tolist()]
+        out = {clamp(Command(v, w), prev, lim, self.dt) for v in sorted(vs) for w in ws}
+        out.update(clamp(Command(v, 0.0), prev, lim, self.dt) for v in vs)
+        return sorted(out, key=lambda c: (c.v, c.w))
+
+    def command(self, state: BodyState, path: Sequence[Point], hold: bool = False) -> Control:
+        """
+        Return this tick's command for a body at ``state`` following ``path``.
+
+        :param state: the body's pose and its current command (the last one).
+        :param path: the tick's plan (the method's step and its committed path) from about
+            the body's position.
+        :param hold: stop (CAPTURED, UNREACHABLE, TARGET_LOST, ...): brake, not counted.
+        """
+        lim, prev = self.limits, state.command
+        if hold:
+            return Control(brake(prev, lim, self.dt), 'hold')
+        carrot = self._carrot(state, path)
+        if carrot is None:
+            return Control(brake(prev, lim, self.dt), 'arrived')
+        wanted, mode, k = self._pursuit(state, carrot)
+        cmd = clamp(wanted, prev, lim, self.dt)
+        if mode != 'rotate':       # keep the curvature at the speed the acceleration allows
+            cmd = clamp(Command(cmd.v, k * cmd.v), prev, lim, self.dt)
+        if self.safe(state, cmd):
+            return Control(cmd, mode, carrot)
+        best = self._search(state, carrot)
+        if best is not None:
+            return Control(best, 'search', carrot)
+        self.stops += 1
+        return Control(brake(prev, lim, self.dt), 'stop', carrot)
+
+    def _search(self, state: BodyState, carrot: Point) -> Optional[Command]:
+        """Return the safe command of the dynamic window that gets nearest the carrot."""
+        if self.world.obstacle_at(state.position) is not None:
+            return None
+        # standing still is a stop, not a command found
+        cands = [c for c in self._window(state) if abs(c.v) > 1e-9 or abs(c.w) > 1e-9]
+
+        def cost(c: Command) -> float:
+            end = integrate(state, c, self.dt)
+            heading = math.atan2(carrot[1] - end.y, carrot[0] - end.x) - end.yaw
+            off = abs(math.atan2(math.sin(heading), math.cos(heading)))
+            return math.dist(end.position, carrot) + 0.1 * off * self.limits.max_speed
+
+        cands.sort(key=cost)
+        groups = [sweep(state, c, self.dt, self.extra_length(c)) for c in cands]
+        bad = self._unsafe(groups)
+        for c, b in zip(cands, bad):
+            if not b:
+                return c
+        return None
