@@ -272,10 +272,10 @@ def integrate(state: BodyState, cmd: Command, dt: float) -> BodyState:
     x, y, th = state.x, state.y, state.yaw
     v, vy, w = cmd.v, cmd.vy, cmd.w
     a = w * dt
-    if abs(a) < 1e-9:     # series: sin(a)/a and (1 - cos(a))/a to second order
-        s, c = 1.0 - a * a / 6.0, a / 2.0 - a ** 3 / 24.0
-    else:
-        s, c = math.sin(a) / a, (1.0 - math.cos(a)) / a
+    if a == 0.0:
+        s, c = 1.0, 0.0
+    else:       # (1 - cos a) / a as 2 sin^2(a / 2) / a: no cancellation for a small turn
+        s, c = math.sin(a) / a, 2.0 * math.sin(0.5 * a) ** 2 / a
     bx, by = (v * s - vy * c) * dt, (v * c + vy * s) * dt
     ct, st = math.cos(th), math.sin(th)
     yaw = math.atan2(math.sin(th + a), math.cos(th + a))
