@@ -43,6 +43,7 @@ from chase_planner.core.kinematics import (BodyState, brake, braking_distance, c
 from chase_planner.core.world import World
 import numpy as np
 import shapely
+from shapely.ops import substring
 
 __all__ = ['Control', 'Controller', 'holonomic_command', 'sweep', 'Trail']
 
@@ -289,7 +290,12 @@ class Controller:
         far = max(lim.max_speed * self.lookahead_time, 2.0 * lim.min_turning_radius)
         near = max(_MIN_REGULATED * far, lim.max_speed * self.dt, lim.min_turning_radius)
         ld = min(max(abs(state.v) * self.lookahead_time, near), far)
-        p = line.interpolate(min(ld, line.length))     # the path starts at the body
+        # the body's place on the path: the nearest point of its first stretch (a path that
+        # comes back past the body later is not skipped to), as Nav2 prunes its plan
+        reach = min(line.length, 2.0 * far + math.dist(pts[0], state.position))
+        head = line if reach >= line.length else substring(line, 0.0, reach)
+        s0 = head.project(shapely.Point(state.position))
+        p = line.interpolate(min(s0 + ld, line.length))
         end = (p.x, p.y)
         return end if math.dist(end, state.position) > 1e-9 else None
 

@@ -1,0 +1,165 @@
+# Copyright 2026 chase_planner developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The path-tracking controller on its own (docs/design.md section 18).
+
+A straight path, a right-angle corner round an obstacle, a U-turn narrower than the Ackermann
+turning circle and a path behind the body; every command within the limits, no arc into an
+obstacle (checked on 64 points of each exact arc against the polygon, not with the
+controller's own test).
+"""
+
+import math
+
+from chase_planner.core.controller import Controller, sweep
+from chase_planner.core.kinematics import BodyState, Command, integrate, Limits, within
+from chase_planner.core.world import World
+import numpy as np
+import pytest
+import shapely
+import shapely.prepared
+from shapely.geometry import box, Point as ShapelyPoint
+
+DT = 0.1
+
+
+def drive(world, limits, path, state, ticks, horizon=0.5):
+    """Run the controller on a fixed path; return the states, the controls, the controller."""
+    ctl = Controller(world, limits, DT, horizon=horizon)
+    states, controls = [state], []
+    for _ in range(ticks):
+        c = ctl.command(state, path)
+        assert within(c.command, state.command, limits, DT), (c, state)
+        controls.append(c)
+        state = integrate(state, c.command, DT)
+        states.append(state)
+    return states, controls, ctl
+
+
+def assert_never_enters(polys, states, controls):
+    """Each tick's exact arc, on 64 points, stays out of every polygon's interior."""
+    inner = [shapely.prepared.prep(p.buffer(-1e-9)) for p in polys]
+    for s, c in zip(states, controls):
+        pts = [integrate(s, c.command, DT * i / 64) for i in range(65)]
+        xy = np.array([(p.x, p.y) for p in pts])
+        for poly in inner:
+            assert not shapely.contains_xy(poly.context, xy[:, 0], xy[:, 1]).any(), c
+
+
+def test_straight_path_stays_on_the_line_and_speeds_up_within_the_acceleration():
+    """Along a straight path the body stays on it, reaching chaser_speed at max_linear_accel."""
+    lim = Limits('diff_drive', 1.0, 2.0, 2.0, 3.0)
+    states, controls, ctl = drive(World([]), lim, [(0.0, 0.0), (20.0, 0.0)],
+                                  BodyState(0.0, 0.0, 0.0), 30)
+    assert all(abs(s.y) < 1e-12 and abs(s.yaw) < 1e-12 for s in states)
+    speeds = [c.command.v for c in controls]
+    assert speeds[:5] == pytest.approx([0.2, 0.4, 0.6, 0.8, 1.0])
+    assert speeds[-1] == 1.0 and ctl.stops == 0
+
+
+@pytest.mark.parametrize('kinematics', ['diff_drive', 'ackermann'])
+def test_right_angle_corner_is_not_cut(kinematics):
+    """A path round the corner of a box, 0.1 m off it: the body goes round, never through."""
+    wall = box(-5.0, 0.1, 2.9, 6.0)       # the corner is at (2.9, 0.1)
+    path = [(0.0, 0.0), (3.0, 0.0), (3.0, 5.0)]
+    lim = Limits(kinematics, 1.0, 2.0, 2.5, 3.2)
+    states, controls, ctl = drive(World([wall]), lim, path, BodyState(0.0, 0.0, 0.0), 120)
+    assert_never_enters([wall], states, controls)
+    assert states[-1].y > 3.0 and states[-1].x > 2.9      # it went round, up the far side
+
+
+def _u_turn():
+    """Two lanes 0.4 m apart between walls, joined at the end: a 1.0 m wide turning space."""
+    walls = [box(-5.0, 0.15, 2.8, 0.25),        # the divider between the lanes
+             box(-5.0, -0.6, 5.0, -0.3),        # below the lower lane
+             box(-5.0, 0.7, 5.0, 1.0),          # above the upper lane
+             box(3.4, -0.6, 4.0, 1.0)]          # the end wall
+    path = [(0.0, 0.0), (3.1, 0.0), (3.1, 0.45), (0.0, 0.45)]
+    return walls, path
+
+
+@pytest.mark.parametrize('reverse', [False, True])
+def test_u_turn_narrower_than_the_turning_circle(reverse):
+    """The car cannot turn in 1.0 m (circle 1.46 m): it stops, or reverses if allowed."""
+    walls, path = _u_turn()
+    lim = Limits('ackermann', 1.0, 2.0, 2.5, 3.2, wheelbase=0.5, max_steering_angle=0.6,
+                 allow_reverse=reverse)
+    assert 2 * lim.min_turning_radius > 1.0
+    states, controls, ctl = drive(World(walls), lim, path, BodyState(0.0, 0.0, 0.0), 250)
+    assert_never_enters(walls, states, controls)
+    if reverse:
+        assert any(c.command.v < 0.0 for c in controls)
+    else:
+        # it creeps as far as it safely can, then stops for good: counted, at rest
+        assert ctl.stops > 0 and ctl.stops == sum(c.stop for c in controls)
+        assert controls[-1].stop and controls[-1].command == Command()
+        assert all(c.command.v >= 0.0 for c in controls)
+    # it never reached the upper lane through the divider
+    assert not any(s.y > 0.25 and s.x < 2.8 for s in states)
+
+
+def test_path_behind_a_diff_drive_turns_on_the_spot_first():
+    """A path behind the body: diff_drive turns on the spot, then drives it."""
+    lim = Limits('diff_drive', 1.0, 2.0, 2.5, 3.2)
+    states, controls, _ = drive(World([]), lim, [(0.0, 0.0), (-5.0, 0.0)],
+                                BodyState(0.0, 0.0, 0.0), 40)
+    assert controls[0].mode == 'rotate' and controls[0].command.v == 0.0
+    assert controls[0].command.w != 0.0
+    assert math.cos(states[-1].yaw) < -0.99 and states[-1].x < -1.0
+    assert all(c.command.v >= 0.0 for c in controls)
+
+
+@pytest.mark.parametrize('reverse', [False, True])
+def test_path_behind_a_car(reverse):
+    """A car backs up to a path behind it when allowed, else turns forwards at full lock."""
+    lim = Limits('ackermann', 1.0, 2.0, 2.5, 3.2, allow_reverse=reverse)
+    states, controls, _ = drive(World([]), lim, [(0.0, 0.0), (-5.0, 0.0)],
+                                BodyState(0.0, 0.0, 0.0), 30)
+    if reverse:
+        assert controls[0].mode == 'reverse' and controls[-1].command.v < 0.0
+        assert states[-1].x < -1.0
+    else:
+        assert all(c.command.v >= 0.0 for c in controls)
+        moving = [c.command for c in controls if c.command.v > 0.0]
+        assert moving and all(abs(c.curvature) == pytest.approx(lim.max_curvature)
+                              for c in moving[3:10])
+
+
+def test_hold_brakes_and_no_safe_command_is_a_counted_stop():
+    """hold brakes without counting; a car whose path runs into a wall stops before it."""
+    wall = box(1.5, -5.0, 2.5, 5.0)
+    lim = Limits('ackermann', 1.0, 0.5, 2.5, 1.0)
+    ctl = Controller(World([wall]), lim, DT, horizon=0.5)
+    moving = BodyState(0.0, 0.0, 0.0, 0.5, 0.0)
+    held = ctl.command(moving, [(0.0, 0.0), (5.0, 0.0)], hold=True)
+    assert held.mode == 'hold' and held.command.v == pytest.approx(0.25) and ctl.stops == 0
+    states, controls, ctl = drive(World([wall]), lim, [(0.0, 0.0), (5.0, 0.0)],
+                                  BodyState(0.0, 0.0, 0.0), 120)
+    assert_never_enters([wall], states, controls)
+    assert ctl.stops > 0 and states[-1].x < 1.5 and controls[-1].command == Command()
+
+
+def test_sweep_covers_the_arc():
+    """The covering triangles hold every point of the exact arc."""
+    s = BodyState(0.2, -0.1, 0.3)
+    cmd = Command(0.8, 1.7)
+    geoms = sweep(s, cmd, DT, 0.6)
+    from shapely.ops import unary_union
+    cover = unary_union(geoms).buffer(1e-12)
+    total = DT + 0.6 / 0.8
+    for i in range(101):
+        p = integrate(s, cmd, total * i / 100)
+        assert cover.contains(ShapelyPoint(p.x, p.y))
+    assert sweep(s, Command(0.0, 1.0), DT, 0.6) == []
