@@ -140,6 +140,31 @@ def _geographic(ax: Any) -> None:
     ax.add_artist(bar)
 
 
+#: heading arrows drawn along a body's trail (docs/design.md section 18)
+HEADING_ARROWS = 20
+
+
+def heading_arrows(trace: Dict[str, Any]) -> Optional[Tuple[np.ndarray, np.ndarray]]:
+    """
+    Return where and which way to draw the body's heading: (points, unit vectors), or None.
+
+    Only a trace of a body that turns (``kinematics`` diff_drive or ackermann) whose ticks
+    record ``heading`` has them: at most :data:`HEADING_ARROWS` ticks evenly spread over the
+    run, the first and the last included.
+    """
+    ticks = trace.get('ticks') or []
+    if trace.get('kinematics', 'holonomic') == 'holonomic':
+        return None
+    rows = [t for t in ticks if 'heading' in t]
+    if not rows:
+        return None
+    idx = np.unique(np.linspace(0, len(rows) - 1, min(HEADING_ARROWS, len(rows))).round()
+                    .astype(int))
+    xy = np.asarray([rows[i]['chaser'] for i in idx], dtype=float)
+    yaw = np.asarray([rows[i]['heading'] for i in idx], dtype=float)
+    return xy, np.column_stack([np.cos(yaw), np.sin(yaw)])
+
+
 def plot_trace(trace: Dict[str, Any], obstacles: List[Any], path: str,
                title: Optional[str] = None,
                size: Tuple[int, int] = DEFAULT_SIZE) -> Figure:
@@ -193,6 +218,13 @@ def plot_trace(trace: Dict[str, Any], obstacles: List[Any], path: str,
                 label='unreachable')
         ax.plot(*target[-1], 'x', color='k', markersize=10, zorder=7)
 
+    arrows = heading_arrows(trace)
+    if arrows is not None:
+        xy, uv = arrows
+        size = 0.04 * max(float(np.ptp(chaser, axis=0).max()), 1.0)   # of the trail's extent
+        ax.quiver(xy[:, 0], xy[:, 1], size * uv[:, 0], size * uv[:, 1], color='k',
+                  angles='xy', scale_units='xy', scale=1.0, width=0.004, zorder=8,
+                  label=f"heading ({trace.get('kinematics')})")
     n = len(ticks) - 1
     method = trace.get('method') or 'unknown'
     ax.legend(title=f'{method}: {n} ticks, {outcome}', loc='best', fontsize='small',

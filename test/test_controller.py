@@ -29,8 +29,8 @@ from chase_planner.core.world import World
 import numpy as np
 import pytest
 import shapely
-import shapely.prepared
 from shapely.geometry import box, Point as ShapelyPoint
+import shapely.prepared
 
 DT = 0.1
 
@@ -138,7 +138,7 @@ def test_path_behind_a_car(reverse):
 
 
 def test_hold_brakes_and_no_safe_command_is_a_counted_stop():
-    """hold brakes without counting; a car whose path runs into a wall stops before it."""
+    """Hold brakes without counting; a car whose path runs into a wall stops before it."""
     wall = box(1.5, -5.0, 2.5, 5.0)
     lim = Limits('ackermann', 1.0, 0.5, 2.5, 1.0)
     ctl = Controller(World([wall]), lim, DT, horizon=0.5)

@@ -34,7 +34,7 @@ def limits(draw, kinematics=st.sampled_from(['diff_drive', 'ackermann'])):
 
 
 def test_quarter_circle_is_exact():
-    """v = 1 m/s, w = pi/2 rad/s for 1 s: a quarter of the circle of radius 2/pi."""
+    """Holding v = 1 m/s, w = pi/2 rad/s for 1 s is a quarter of the circle of radius 2/pi."""
     r = 2.0 / math.pi
     end = integrate(BodyState(1.0, 2.0, 0.0), Command(1.0, math.pi / 2), 1.0)
     assert end.x == pytest.approx(1.0 + r, abs=1e-12)
@@ -95,7 +95,7 @@ def test_clamp_leaves_a_feasible_command_alone():
 
 
 def test_reverse_only_when_allowed():
-    """v < 0 is refused unless an ackermann body may reverse; diff_drive never reverses."""
+    """Backwards (v < 0) only for an ackermann body that may reverse; never diff_drive."""
     for kind, allow, low in (('ackermann', True, -0.25), ('ackermann', False, 0.0),
                              ('diff_drive', True, 0.0)):
         lim = Limits(kind, allow_reverse=allow)

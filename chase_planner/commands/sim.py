@@ -144,6 +144,9 @@ def add_world_arguments(p: argparse.ArgumentParser) -> None:
                    help=f'target motion (default {SIM_MOTIONS[0]})')
     for spec in params.GEO_SPECS:  # --datum-latitude, --datum-longitude, --map-crs
         _flag(p, spec)
+    # the body and its controller (docs/design.md section 18): --kinematics and the limits
+    for spec in params.BODY_SPECS:
+        _spec_flag(p, spec)
     # a mover's speed relative to the chaser's, and the waypoints of a patrol
     _spec_flag(p, params.TARGET_SPEED_RATIO)
     p.add_argument('--waypoints', type=_waypoints, metavar='X0,Y0,X1,Y1,...',
@@ -168,6 +171,12 @@ def target_step_of(args: argparse.Namespace) -> float:
 def config_of(args: argparse.Namespace) -> PlannerConfig:
     """Return the planning configuration the flags give."""
     return PlannerConfig(**{s.name: getattr(args, s.name) for s in params.CONFIG_SPECS})
+
+
+def body_of(args: argparse.Namespace) -> params.BodyParams:
+    """Return the body the flags give (``--kinematics`` and the limit flags)."""
+    return params.BodyParams(**{s.name: getattr(args, s.name, s.default)
+                                for s in params.BODY_SPECS})
 
 
 def build(args: argparse.Namespace) -> Tuple[World, PlannerConfig, Tuple[float, float],
@@ -273,9 +282,12 @@ def run(args: argparse.Namespace) -> int:
     check_outputs(args)
     world, config, chaser, motion, md = build(args)
     if args.chasers is not None or args.targets is not None:
+        if args.kinematics != params.Kinematics.HOLONOMIC.value:
+            raise UsageError(f'--kinematics {args.kinematics}: a fleet (--chasers, --targets) '
+                             'has holonomic chasers only, so far')
         return run_fleet(args, world, config, chaser, motion, md)
     result: SimResult = run_sim(world, config, chaser, motion, args.max_ticks,
-                                robot_radius=args.robot_radius)
+                                robot_radius=args.robot_radius, body=body_of(args))
     if md is not None and md.geo is not None:
         add_lonlat(result.trace, md.geo.frame)
     view = live.open_live(args, config.capture_radius)   # None without --live

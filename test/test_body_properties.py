@@ -1,0 +1,114 @@
+# Copyright 2026 chase_planner developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+A diff_drive or ackermann body chasing, over random worlds, random limits and every method.
+
+The trace is replayed from its own records: each tick's command after the last one keeps every
+limit, holding it from the last tick's pose and heading ends where the tick says (so the arc is
+known exactly), that arc on 32 points never enters the raw polygons inflated by
+``robot_radius`` minus 1e-9, and the trace's ``stops`` are its ticks of mode ``stop``. A
+diff_drive body captures a static target the holonomic chaser captures, within the bound of
+docs/design.md section 18.
+"""
+
+import math
+
+from chase_planner.core.avoidance import METHODS
+from chase_planner.core.kinematics import BodyState, Command, integrate, Limits, within
+from chase_planner.core.params import BodyParams, PlannerConfig
+from chase_planner.core.sim import run_sim
+from chase_planner.core.target import make_motion
+from chase_planner.core.world import World
+from hypothesis import given, HealthCheck, settings, strategies as st
+import numpy as np
+import shapely
+from shapely.prepared import prep
+from strategies import scenario
+
+DT = 0.1
+SLOW = [HealthCheck.too_slow, HealthCheck.filter_too_much, HealthCheck.data_too_large]
+
+
+@st.composite
+def bodies(draw, kinematics=st.sampled_from(['diff_drive', 'ackermann'])):
+    """Draw a body with random limits."""
+    return BodyParams(kinematics=draw(kinematics),
+                      max_angular_speed=draw(st.floats(0.8, 3.0)),
+                      max_linear_accel=draw(st.floats(0.8, 4.0)),
+                      max_angular_accel=draw(st.floats(1.0, 6.0)),
+                      wheelbase=draw(st.floats(0.2, 0.6)),
+                      max_steering_angle=draw(st.floats(0.4, 0.8)),
+                      allow_reverse=draw(st.booleans()),
+                      control_horizon=draw(st.sampled_from([0.0, 0.3, 0.5])))
+
+
+def check_body_trace(trace, polys, radius, body, speed):
+    """Assert the limits, the exact arcs' clearance and the stop count of a body's trace."""
+    lim = Limits.of(body, speed)
+    grown = [prep(p.buffer(radius - 1e-9) if radius > 1e-9 else p.buffer(-1e-9))
+             for p in polys]
+    ticks = trace['ticks']
+    prev = ticks[0]
+    state = BodyState(prev['chaser'][0], prev['chaser'][1], prev['heading'])
+    for t in ticks[1:]:
+        v, vy, w = t['cmd']
+        cmd = Command(v, w, vy)
+        assert within(cmd, state.command, lim, DT), (t['tick'], cmd, state)
+        pts = np.array([integrate(state, cmd, DT * i / 32).position for i in range(33)])
+        for g in grown:
+            assert not shapely.contains_xy(g.context, pts[:, 0], pts[:, 1]).any(), t['tick']
+        state = integrate(state, cmd, DT)
+        assert math.dist(state.position, t['chaser']) < 1e-9
+        assert math.cos(state.yaw - t['heading']) > 1.0 - 1e-12
+    assert trace['stops'] == sum(t.get('mode') == 'stop' for t in ticks)
+    assert trace['kinematics'] == body.kinematics
+
+
+@given(scenario(), st.sampled_from(sorted(m.value for m in METHODS)), bodies(),
+       st.sampled_from(['static', 'random_walk']), st.integers(0, 3))
+@settings(max_examples=14, deadline=None, suppress_health_check=SLOW)
+def test_every_command_within_the_limits_and_no_entry(sc, method, body, motion, seed):
+    """Every method, random worlds and limits: limits kept, raw polygons never entered."""
+    polys, radius, world, chaser, target = sc
+    cfg = PlannerConfig(method=method, chaser_step=0.1, tick_rate=1.0 / DT)
+    m = make_motion(motion, target, 0.04, World(polys), None, seed)
+    res = run_sim(world, cfg, chaser, m, 120, robot_radius=radius, body=body)
+    check_body_trace(res.trace, polys, radius, body, cfg.chaser_speed)
+    assert res.summary()['stops'] == res.trace['stops']
+
+
+def capture_bound(holonomic_ticks: int, body: BodyParams, speed: float, rate: float) -> int:
+    """Return docs/design.md section 18's bound on a diff_drive body's ticks to capture."""
+    turn = math.pi / body.max_angular_speed + 2.0 * speed / body.max_linear_accel
+    return 2 * holonomic_ticks + math.ceil(turn * rate) + 20
+
+
+@given(scenario(), st.sampled_from(sorted(m.value for m in METHODS)),
+       bodies(kinematics=st.just('diff_drive')))
+@settings(max_examples=10, deadline=None, suppress_health_check=SLOW)
+def test_diff_drive_captures_within_the_bound(sc, method, body):
+    """A static target the holonomic chaser captures in N ticks: diff_drive within the bound."""
+    polys, radius, world, chaser, target = sc
+    cfg = PlannerConfig(method=method, chaser_step=0.1, tick_rate=1.0 / DT)
+    raw = World(polys)
+    holo = run_sim(world, cfg, chaser, make_motion('static', target, 0.0, raw, None, 0), 400,
+                   robot_radius=radius)
+    if holo.outcome != 'captured':
+        return
+    bound = capture_bound(holo.ticks, body, cfg.chaser_speed, cfg.tick_rate)
+    res = run_sim(world, cfg, chaser, make_motion('static', target, 0.0, raw, None, 0), bound,
+                  robot_radius=radius, body=body)
+    check_body_trace(res.trace, polys, radius, body, cfg.chaser_speed)
+    assert res.outcome == 'captured', (holo.ticks, bound, res.summary())
