@@ -20,8 +20,7 @@ limit, holding it from the last tick's pose and heading ends where the tick says
 known exactly), that arc on 32 points never enters the raw polygons inflated by
 ``robot_radius`` minus 1e-9, and the trace's ``stops`` are its ticks of mode ``stop``. A
 diff_drive body captures a static target the holonomic chaser captures, within the bound of
-docs/design.md section 18, on the paper's maps; on random worlds that is not yet always so
-(section 18.4), and that test is an expected failure that reports when it passes.
+docs/design.md section 18, on the paper's maps and on random worlds.
 """
 
 import math
@@ -34,7 +33,7 @@ from chase_planner.core.sim import run_sim
 from chase_planner.core.target import make_motion
 from chase_planner.core.world import World
 from chase_planner.io.maps import load_map
-from hypothesis import given, HealthCheck, Phase, settings, strategies as st
+from hypothesis import given, HealthCheck, settings, strategies as st
 import numpy as np
 import pytest
 import shapely
@@ -120,12 +119,9 @@ def test_diff_drive_captures_within_the_bound_on_the_maps(name, method):
     assert res.outcome == 'captured' and res.trace['stops'] == 0, (holo.ticks, bound)
 
 
-@pytest.mark.xfail(strict=False, reason='docs/design.md section 18.4: on random worlds the body '
-                   'can search without progress in a sharp concave notch (bug1 round a star)')
 @given(scenario(), st.sampled_from(sorted(m.value for m in METHODS)),
        bodies(kinematics=st.just('diff_drive')))
-@settings(max_examples=6, deadline=None, suppress_health_check=SLOW,
-          phases=[Phase.explicit, Phase.reuse, Phase.generate])   # an expected failure: no shrink
+@settings(max_examples=8, deadline=None, suppress_health_check=SLOW)
 def test_diff_drive_captures_within_the_bound(sc, method, body):
     """
     A static target the holonomic chaser captures in N ticks: diff_drive within the bound.

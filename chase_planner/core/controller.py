@@ -220,6 +220,7 @@ class Controller:
         self.lookahead_time = float(lookahead_time)
         self.rotate_angle = float(rotate_angle)
         self.stops = 0
+        self._guide: Point = (math.nan, math.nan)
         self.set_world(world)
 
     @classmethod
@@ -296,6 +297,8 @@ class Controller:
         head = line if reach >= line.length else substring(line, 0.0, reach)
         s0 = head.project(shapely.Point(state.position))
         p = line.interpolate(min(s0 + ld, line.length))
+        g = line.interpolate(min(s0 + lim.max_speed * self.dt, line.length))
+        self._guide = (g.x, g.y)      # one tick's travel along the path: the search's heading
         end = (p.x, p.y)
         return end if math.dist(end, state.position) > 1e-9 else None
 
@@ -382,7 +385,8 @@ class Controller:
 
         def cost(c: Command) -> float:
             end = integrate(state, c, self.dt)
-            heading = math.atan2(carrot[1] - end.y, carrot[0] - end.x) - end.yaw
+            guide = self._guide if math.dist(self._guide, end.position) > 1e-9 else carrot
+            heading = math.atan2(guide[1] - end.y, guide[0] - end.x) - end.yaw
             off = abs(math.atan2(math.sin(heading), math.cos(heading)))
             return math.dist(end.position, carrot) + 0.1 * off * self.limits.max_speed
 
