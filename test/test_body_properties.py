@@ -99,7 +99,7 @@ def capture_bound(holonomic_ticks: int, body: BodyParams, speed: float, rate: fl
     return 2 * holonomic_ticks + math.ceil(turn * rate) + 20
 
 
-@pytest.mark.parametrize('name', ['pendulum', 'ir_wrong_end', 'table1_8'])
+@pytest.mark.parametrize('name', ['pendulum', 'ir_wrong_end', 'table1_1'])
 @pytest.mark.parametrize('method', ['shortest_leap', 'iterative_recovery', 'visibility'])
 def test_diff_drive_captures_within_the_bound_on_the_maps(name, method):
     """The paper's maps, its two methods and visibility: diff_drive captures within the bound."""
