@@ -53,13 +53,15 @@ setup(
     license='Apache-2.0',
     # colcon test runs pytest for packages that declare it as a test dependency
     extras_require={'test': ['pytest']},
+    # the nodes' entry points take charge of SIGINT and SIGTERM before importing the node
+    # module (chase_planner/ros/entry.py, docs/design.md section 16)
     entry_points={
         'console_scripts': [
-            'planner = chase_planner.ros.planner_node:main',
-            'target_emulator = chase_planner.ros.target_emulator_node:main',
-            'obstacle_map = chase_planner.ros.obstacle_map_node:main',
-            'recorder = chase_planner.ros.recorder_node:main',
-            'fleet = chase_planner.ros.fleet_node:main',
+            'planner = chase_planner.ros.entry:planner',
+            'target_emulator = chase_planner.ros.entry:target_emulator',
+            'obstacle_map = chase_planner.ros.entry:obstacle_map',
+            'recorder = chase_planner.ros.entry:recorder',
+            'fleet = chase_planner.ros.entry:fleet',
             'chase = chase_planner.cli:main',
         ],
     },

@@ -45,6 +45,7 @@ from chase_planner.ros.world_builder import WorldBuilder
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import PolygonInstanceStamped, PoseStamped
 from nav_msgs.msg import Odometry, Path
+from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.time import Time
 from std_msgs.msg import Float64, String
@@ -58,6 +59,8 @@ DIAGNOSTICS_PERIOD = 1.0
 TRAIL_LENGTH = 2000
 #: a tick that comes later than this many periods after the previous one counts as late
 LATE_FACTOR = 1.5
+#: seconds the hold at shutdown waits for its reliable subscribers' acknowledgements
+HOLD_ACK_TIMEOUT = 0.5
 #: the parameters declared before the map is loaded (the map's projection depends on them)
 FIRST = ('map_file', 'map_crs', 'datum_latitude', 'datum_longitude')
 
@@ -103,6 +106,7 @@ class PlannerNode(Node):
         self._yaw = 0.0
         self._status: Optional[str] = None
         self._last: Optional[TickResult] = None
+        self._commanded = False               # a cmd_pose was published: hold at stop
         self._counts: Dict[str, int] = {k: 0 for k in (
             'ticks', 'tick_errors', 'world_errors', 'late_ticks', 'rejected_target_nonfinite',
             'rejected_target_range', 'rejected_target_quaternion', 'rejected_target_frame',
@@ -373,6 +377,7 @@ class PlannerNode(Node):
     def _publish_hold(self, stamp) -> None:
         c = self._pursuer.position
         frame = self.params.frame_id
+        self._commanded = True
         try:
             self._cmd_pub.publish(conv.fill_pose_stamped(PoseStamped(), c, self._yaw, frame,
                                                          stamp))
@@ -382,9 +387,27 @@ class PlannerNode(Node):
             self.get_logger().error(f'cannot publish the holding command: {exc!r}',
                                     throttle_duration_sec=1.0)
 
+    def hold_at_stop(self, timeout: float = HOLD_ACK_TIMEOUT) -> bool:
+        """
+        Publish one hold at shutdown: the chaser's position as its last command.
+
+        Only once a command has been published (a planner that never commanded, e.g. waiting
+        for ``chaser/pose``, has no position to hold). Waits up to ``timeout`` seconds for the
+        reliable subscribers of ``chaser/cmd_pose`` to acknowledge it.
+
+        :param timeout: bound of the wait for acknowledgements, seconds
+        :return: True when a hold was published
+        """
+        if not self._commanded:
+            return False
+        self._publish_hold(self.get_clock().now().to_msg())
+        self._cmd_pub.wait_for_all_acked(Duration(seconds=timeout))
+        return True
+
     def _publish(self, r: TickResult, stamp) -> None:
         frame = self.params.frame_id
         self._last = r
+        self._commanded = True
         self._yaw = conv.heading(r.moved, self._yaw)
         self._cmd_pub.publish(conv.fill_pose_stamped(self._cmd_msg, r.position, self._yaw, frame,
                                                      stamp))
@@ -480,9 +503,11 @@ def main(args: Optional[List[str]] = None) -> int:
 
     It spins with the EventsExecutor: ``rclpy.spin``'s executor rebuilds its wait set every
     wake-up and misses more ticks at every rate from 500 Hz on (docs/design.md section 14.6,
-    ``chase bench --fleet``).
+    ``chase bench --fleet``). Stopped by SIGINT or SIGTERM, its last command is a hold
+    (docs/design.md section 16).
     """
-    return spin_node(PlannerNode, 'planner', args, events=True)
+    return spin_node(PlannerNode, 'planner', args, events=True,
+                     on_stop=lambda node, executor: node.hold_at_stop())
 
 
 if __name__ == '__main__':

@@ -29,9 +29,7 @@ node cleanly: the queued messages are taken, then the bag is closed.
 
 import datetime
 import importlib
-import signal
 import sys
-import threading
 import time
 from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
 
@@ -39,11 +37,10 @@ from chase_planner.core.params import CHASE_TOPICS, RECORDER_SPECS, RecorderPara
 from chase_planner.errors import UsageError
 from chase_planner.io import bag as bagio
 from chase_planner.ros.params import declare
-import rclpy
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from chase_planner.ros.spin import spin_node
+from rclpy.executors import Executor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.signals import SignalHandlerOptions
 from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability
 from rosbags.interfaces import QosTime
 
@@ -235,7 +232,7 @@ class RecorderNode(Node):
         super().destroy_node()
 
 
-def drain(executor: SingleThreadedExecutor, node: RecorderNode, quiet: float = 0.05,
+def drain(executor: Executor, node: RecorderNode, quiet: float = 0.05,
           limit: float = 2.0) -> None:
     """
     Spin until no message arrived for ``quiet`` seconds (at most ``limit`` seconds).
@@ -253,37 +250,15 @@ def drain(executor: SingleThreadedExecutor, node: RecorderNode, quiet: float = 0
 
 
 def main(args: Optional[List[str]] = None) -> int:
-    """Run the recorder until SIGINT or SIGTERM; return the exit code."""
-    # Our own handlers only set a flag: the bag is never touched from inside a signal handler
-    # (the writer is not re-entrant), the loop below notices within 0.1 s.
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    stop = threading.Event()
+    """
+    Run the recorder until SIGINT or SIGTERM; return the exit code.
 
-    def on_signal(signum: int, frame: Any) -> None:
-        stop.set()
-
-    signal.signal(signal.SIGINT, on_signal)
-    signal.signal(signal.SIGTERM, on_signal)
-    node: Optional[RecorderNode] = None
-    code = 0
-    try:
-        node = RecorderNode()
-        executor = SingleThreadedExecutor()
-        executor.add_node(node)
-        while not stop.is_set() and rclpy.ok():
-            executor.spin_once(timeout_sec=0.1)
-        if rclpy.ok():
-            drain(executor, node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except UsageError as exc:
-        print(f'recorder: error: {exc}', file=sys.stderr)
-        code = 2
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return code
+    A signal only sets a flag (ros/entry.py): the bag is never touched from inside a signal
+    handler (the writer is not re-entrant). The loop notices it within a poll period, the
+    messages already queued in the middleware are drained into the bag, and destroying the
+    node closes it.
+    """
+    return spin_node(RecorderNode, 'recorder', args, on_stop=lambda node, ex: drain(ex, node))
 
 
 if __name__ == '__main__':
