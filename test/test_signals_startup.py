@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """
-SIGINT and SIGTERM at any stage of start-up stop every executable cleanly (design.md 16).
+A signal at any stage of start-up stops every executable cleanly (docs/design.md section 16).
 
 Each executable runs as its console script, as a user runs it, and is signalled during its
 imports, at the end of its construction (its first log line) and while it spins, with SIGINT at
@@ -77,7 +77,7 @@ def test_console_scripts_start_at_the_entry_module():
 
 
 def _entry_probe(ignore_sigint: bool, signum: int) -> subprocess.CompletedProcess:
-    """A process that installs the handlers, then signals itself while 'importing'."""
+    """Run a process that installs the handlers, then signals itself while 'importing'."""
     code = ('import os, signal, sys\n'
             f'if {ignore_sigint}: signal.signal(signal.SIGINT, signal.SIG_IGN)\n'
             'from chase_planner.ros import entry\n'

@@ -381,10 +381,11 @@ def run_signal_cycles(cycles: int, seed: int = 0, max_delay: float = 3.0, busy: 
 def to_markdown(result: Dict[str, Any]) -> str:
     """Return the counts of :func:`run_signal_cycles` as a Markdown table and notes."""
     s = result['settings']
+    modes = ', '.join('inherited ignored' if m else 'default' for m in s['ignore_sigint_modes'])
+    delays = f"uniform 0-{s['max_delay']:g} s" if not s['delays'] else str(s['delays'])
     lines = [
         f"{s['cycles']} cycle(s) per executable, signal ({', '.join(s['signals'])}) and SIGINT "
-        f"mode ({', '.join('inherited ignored' if m else 'default' for m in s['ignore_sigint_modes'])}"
-        f"), delays {'uniform 0-%g s' % s['max_delay'] if not s['delays'] else s['delays']}, "
+        f'mode ({modes}), delays {delays}, '
         f"seed {s['seed']}, {s['busy']} busy loop(s), {s['rate']:g} Hz, map {s['map']}, "
         f"hang = not exited {s['timeout']:g} s after the signal.",
         '',

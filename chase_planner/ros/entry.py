@@ -17,8 +17,9 @@ The executables' entry points: SIGINT and SIGTERM are taken in charge before any
 
 The console scripts of setup.py call the functions at the end of this module. It imports only
 the standard library's ``signal``, ``os``, ``sys`` and ``importlib`` (not even ``typing``; and
-the package's empty ``__init__`` modules): the handlers are installed within the first milliseconds of the
-package's code, then the node module (numpy, shapely, rclpy, ...) is imported. What a signal
+the package's empty ``__init__`` modules): the handlers are installed within the first
+milliseconds of the package's code, then the node module (numpy, shapely, rclpy, ...) is
+imported. What a signal
 does at each stage, and why, is docs/design.md section 16:
 
 - ``importing`` (from here to ``rclpy.init``): nothing to clean up exists, the process ends at
@@ -129,25 +130,25 @@ def run(module: str) -> int:
 
 
 def planner() -> int:
-    """Run the planner (console script ``planner``)."""
+    """Run the planning node: the console script ``planner``."""
     return run('chase_planner.ros.planner_node')
 
 
 def target_emulator() -> int:
-    """Run the target emulator (console script ``target_emulator``)."""
+    """Run the target emulator: the console script ``target_emulator``."""
     return run('chase_planner.ros.target_emulator_node')
 
 
 def obstacle_map() -> int:
-    """Run the obstacle map (console script ``obstacle_map``)."""
+    """Run the obstacle map: the console script ``obstacle_map``."""
     return run('chase_planner.ros.obstacle_map_node')
 
 
 def recorder() -> int:
-    """Run the recorder (console script ``recorder``)."""
+    """Record the chase topics: the console script ``recorder``."""
     return run('chase_planner.ros.recorder_node')
 
 
 def fleet() -> int:
-    """Run the fleet node (console script ``fleet``)."""
+    """Run the fleet node: the console script ``fleet``."""
     return run('chase_planner.ros.fleet_node')
