@@ -35,8 +35,9 @@ ROOT = Path(__file__).resolve().parent.parent
 
 #: per executable 2 cycles of each (signal, SIGINT mode), in the order (SIGINT, default),
 #: (SIGINT, ignored), (SIGTERM, default), (SIGTERM, ignored); 0.3 s is after the entry point's
-#: first line and before the imports end; 'logged' is the end of the node's construction
-DELAYS = [0.3, 'logged', 0.3, 'logged+0.6', 'logged', 'logged+0.6', 0.3, 'logged']
+#: first line and before the imports end; 'logged' is the end of the node's construction;
+#: 'spinning' a little later (the planner: once two of its commands have arrived)
+DELAYS = [0.3, 'logged', 0.3, 'spinning', 'logged', 'spinning', 0.3, 'logged']
 
 
 @pytest.mark.parametrize('name', ALL)
@@ -54,7 +55,7 @@ def test_signal_at_each_stage_of_start_up_stops_cleanly(name):
         assert c['bags']['unreadable'] == 0, report
         assert c['bags']['readable'] >= 5, report
     if name == 'planner':
-        # signalled while chasing (logged+0.6: some 30 ticks), its last command holds
+        # signalled while chasing, its last command holds
         assert c['holds']['not_hold'] == 0, report
         assert c['holds']['hold'] >= 2, report
 

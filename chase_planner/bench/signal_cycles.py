@@ -156,6 +156,15 @@ class _Listener:
         with self._lock:
             return list(self._commands)
 
+    def wait_commands(self, count: int, proc: subprocess.Popen, limit: float) -> None:
+        """Wait until ``count`` commands have arrived (or ``proc`` ended, or ``limit`` s)."""
+        deadline = time.monotonic() + limit
+        while time.monotonic() < deadline and proc.poll() is None:
+            with self._lock:
+                if len(self._commands) >= count:
+                    return
+            time.sleep(0.01)
+
     def close(self) -> None:
         """Stop spinning and shut the context down."""
         self._rclpy.try_shutdown(context=self.context)
@@ -187,14 +196,22 @@ def _bag_state(bag: Optional[str]) -> Tuple[str, Optional[str]]:
     return 'readable', None
 
 
-def _parse_delay(delay: Any) -> Tuple[float, bool]:
-    """Return (seconds, after_log) of a delay: a number, ``logged`` or ``logged+SECONDS``."""
+#: a ``spinning`` delay: this long after the node's first log line (and, for the planner, after
+#: two of its commands have arrived), seconds
+SPINNING_AFTER = 0.3
+
+
+def _parse_delay(delay: Any) -> Tuple[float, str]:
+    """Return (seconds, event) of a delay: a number, ``logged[+SECONDS]`` or ``spinning``."""
     if isinstance(delay, str):
         head, _, tail = delay.partition('+')
+        if head == 'spinning' and not tail:
+            return SPINNING_AFTER, head
         if head != 'logged':
-            raise ValueError(f'delay {delay!r}: a number of seconds, logged or logged+SECONDS')
-        return (float(tail) if tail else 0.0), True
-    return float(delay), False
+            raise ValueError(f'delay {delay!r}: a number of seconds, logged, logged+SECONDS '
+                             'or spinning')
+        return (float(tail) if tail else 0.0), head
+    return float(delay), 'start'
 
 
 def _wait_logged(name: str, log: str, proc: subprocess.Popen, limit: float) -> None:
@@ -216,7 +233,8 @@ def one_cycle(name: str, signum: int, ignore_sigint: bool, delay: Any, workdir: 
 
     :param delay: seconds after the start; or ``logged`` / ``logged+SECONDS``: when (that long
         after) the node's first log line appears, which it writes at the end of its construction,
-        just before it spins
+        just before it spins; or ``spinning``: :data:`SPINNING_AFTER` after that line and, for
+        the planner, after two of its commands have arrived
     :param listener: for the planner, the node that publishes its target and keeps its commands
     :return: ``delay``, ``code`` (None for a hang), ``hang``, ``traceback`` (text or None),
         ``bag`` / ``bag_error`` (recorder), ``commands`` and ``hold`` (planner: True / False,
@@ -233,9 +251,11 @@ def one_cycle(name: str, signum: int, ignore_sigint: bool, delay: Any, workdir: 
     with open(log, 'wb') as out:
         proc = subprocess.Popen(cmd, env=dict(os.environ), stdin=subprocess.DEVNULL,
                                 stdout=out, stderr=subprocess.STDOUT)
-        seconds, after_log = _parse_delay(delay)
-        if after_log:
+        seconds, event = _parse_delay(delay)
+        if event != 'start':
             _wait_logged(name, log, proc, timeout * 3)
+        if event == 'spinning' and listener is not None:
+            listener.wait_commands(2, proc, timeout * 3)
         time.sleep(seconds)
         hang = False
         try:
@@ -326,8 +346,8 @@ def run_signal_cycles(cycles: int, seed: int = 0, max_delay: float = 3.0, busy: 
     :param ignore_sigint_modes: False: SIGINT at its default; True: inherited as ignored
     :param signals: signal names
     :param delays: the delays themselves instead of random ones, used in turn over each
-        executable's cycles (in the order signal, mode, cycle); seconds, or ``logged`` /
-        ``logged+SECONDS`` (see :func:`one_cycle`), e.g. one per stage of start-up
+        executable's cycles (in the order signal, mode, cycle); seconds, ``logged``,
+        ``logged+SECONDS`` or ``spinning`` (see :func:`one_cycle`), e.g. one per stage
     :param timeout: seconds after the signal before a cycle counts as a hang
     :return: ``executables``: per name the counts (cycles, hangs, tracebacks, exit codes, bags
         for the recorder, holds for the planner, the first traceback and every failure), and
