@@ -33,31 +33,40 @@ import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
 
-#: per executable 2 cycles of each (signal, SIGINT mode), in the order (SIGINT, default),
-#: (SIGINT, ignored), (SIGTERM, default), (SIGTERM, ignored); 0.3 s is after the entry point's
-#: first line and before the imports end; 'logged' is the end of the node's construction;
-#: 'spinning' a little later (the planner: once two of its commands have arrived)
-DELAYS = [0.3, 'logged', 0.3, 'spinning', 'logged', 'spinning', 0.3, 'logged']
+#: the delay of each executable's cycles, in the order (SIGINT, default), (SIGINT, ignored),
+#: (SIGTERM, default), (SIGTERM, ignored). 'importing': numpy is loaded, the node module's
+#: imports are under way; 'logged': the end of the node's construction, its first log line;
+#: 'spinning': a little later (the planner: once two of its commands have arrived). Every
+#: executable meets the three stages, and every (signal, mode) meets each stage somewhere.
+DELAYS = {
+    'planner': ['spinning', 'importing', 'logged', 'spinning'],
+    'target_emulator': ['importing', 'logged', 'spinning', 'importing'],
+    'obstacle_map': ['logged', 'importing', 'importing', 'spinning'],
+    'recorder': ['importing', 'spinning', 'logged', 'importing'],
+    'fleet': ['importing', 'spinning', 'importing', 'logged'],
+}
 
 
 @pytest.mark.parametrize('name', ALL)
 def test_signal_at_each_stage_of_start_up_stops_cleanly(name):
-    r = run_signal_cycles(2, busy=0, executables=[name], delays=DELAYS)
+    r = run_signal_cycles(1, busy=0, executables=[name], delays=DELAYS[name])
     c = r['executables'][name]
     report = to_markdown(r)
-    assert c['cycles'] == 8
+    assert c['cycles'] == 4
+    assert c['failures'] == [], report
     assert c['hangs'] == 0, report
     assert c['tracebacks'] == 0, report
-    assert c['codes'] == {'0': 8}, report
-    assert c['failures'] == [], report
+    assert c['codes'] == {'0': 4}, report
+    assert c['early']['cycles'] == 0, report      # every signal came after the first line
     if name == 'recorder':
         # a bag exists once the node was built, and it is readable
         assert c['bags']['unreadable'] == 0, report
-        assert c['bags']['readable'] >= 5, report
+        assert c['bags']['readable'] >= 2, report
     if name == 'planner':
         # signalled while chasing, its last command holds
         assert c['holds']['not_hold'] == 0, report
         assert c['holds']['hold'] >= 2, report
+    assert set(DELAYS) == set(ALL)
 
 
 def test_console_scripts_start_at_the_entry_module():

@@ -199,46 +199,86 @@ def _bag_state(bag: Optional[str]) -> Tuple[str, Optional[str]]:
 #: a ``spinning`` delay: this long after the node's first log line (and, for the planner, after
 #: two of its commands have arrived), seconds
 SPINNING_AFTER = 0.3
+#: the events a delay may count from
+EVENTS = ('start', 'armed', 'importing', 'logged', 'spinning')
+#: a shared object every node module loads early in its imports (numpy's core), long before
+#: ``rclpy.init``: an ``importing`` delay counts from its appearance in the process
+IMPORTING_MARK = b'_multiarray_umath'
 
 
 def _parse_delay(delay: Any) -> Tuple[float, str]:
-    """Return (seconds, event) of a delay: a number, ``logged[+SECONDS]`` or ``spinning``."""
+    """Return (seconds, event) of a delay: a number, ``EVENT`` or ``EVENT+SECONDS``."""
     if isinstance(delay, str):
         head, _, tail = delay.partition('+')
-        if head == 'spinning' and not tail:
-            return SPINNING_AFTER, head
-        if head != 'logged':
-            raise ValueError(f'delay {delay!r}: a number of seconds, logged, logged+SECONDS '
-                             'or spinning')
-        return (float(tail) if tail else 0.0), head
+        if head not in EVENTS:
+            raise ValueError(f'delay {delay!r}: a number of seconds, or one of '
+                             f'{", ".join(EVENTS)}, optionally +SECONDS')
+        return (float(tail) if tail else (SPINNING_AFTER if head == 'spinning' else 0.0)), head
     return float(delay), 'start'
 
 
-def _wait_logged(name: str, log: str, proc: subprocess.Popen, limit: float) -> None:
-    """Wait until the node's first log line (the end of its construction) is in ``log``."""
-    mark = f'[{name}]:'.encode()
+def armed(pid: int) -> Optional[bool]:
+    """
+    Say whether process ``pid`` catches SIGTERM: the package's handlers are in (Linux).
+
+    Python itself catches SIGINT but not SIGTERM, and ``ros/entry.py`` installs both at once;
+    so SIGTERM caught means the package's first line has run.
+
+    :return: True or False, None when ``/proc/<pid>/status`` cannot be read
+    """
+    try:
+        with open(f'/proc/{pid}/status', encoding='ascii') as f:
+            for line in f:
+                if line.startswith('SigCgt:'):
+                    return bool(int(line.split()[1], 16) >> (signal.SIGTERM - 1) & 1)
+    except (OSError, ValueError):
+        return None
+    return None
+
+
+def importing(pid: int) -> bool:
+    """Say whether :data:`IMPORTING_MARK` is mapped into process ``pid`` (Linux)."""
+    try:
+        with open(f'/proc/{pid}/maps', 'rb') as f:
+            return IMPORTING_MARK in f.read()
+    except OSError:
+        return False
+
+
+def _wait(done: Any, proc: subprocess.Popen, limit: float) -> None:
     deadline = time.monotonic() + limit
-    while time.monotonic() < deadline and proc.poll() is None:
-        with open(log, 'rb') as f:
-            if mark in f.read():
-                return
+    while time.monotonic() < deadline and proc.poll() is None and not done():
         time.sleep(0.005)
+
+
+def _logged(name: str, log: str) -> Any:
+    """Return a check: the node's first log line (the end of its construction) is in ``log``."""
+    mark = f'[{name}]:'.encode()
+
+    def check() -> bool:
+        with open(log, 'rb') as f:
+            return mark in f.read()
+    return check
 
 
 def one_cycle(name: str, signum: int, ignore_sigint: bool, delay: Any, workdir: str, k: int,
               listener: Optional[_Listener] = None,
               timeout: float = EXIT_TIMEOUT) -> Dict[str, Any]:
     """
-    Start ``name``, send ``signum`` after ``delay`` seconds, and say how it ended.
+    Start ``name``, send ``signum`` after ``delay``, and say how it ended.
 
-    :param delay: seconds after the start; or ``logged`` / ``logged+SECONDS``: when (that long
-        after) the node's first log line appears, which it writes at the end of its construction,
-        just before it spins; or ``spinning``: :data:`SPINNING_AFTER` after that line and, for
-        the planner, after two of its commands have arrived
+    :param delay: seconds after the start; or an event, optionally ``+SECONDS`` after it:
+        ``armed``, the package's handlers are in (:func:`armed`); ``importing``, numpy's core
+        is loaded (:func:`importing`: the node module's imports are under way, whoever handles
+        the signals); ``logged``, the node's first log line, which it writes at the end of its construction,
+        just before it spins; ``spinning``, :data:`SPINNING_AFTER` after that line and, for the
+        planner, after two of its commands have arrived
     :param listener: for the planner, the node that publishes its target and keeps its commands
-    :return: ``delay``, ``code`` (None for a hang), ``hang``, ``traceback`` (text or None),
-        ``bag`` / ``bag_error`` (recorder), ``commands`` and ``hold`` (planner: True / False,
-        None without two commands)
+    :return: ``delay``, ``armed`` (the handlers were in when the signal was sent; None:
+        unknown), ``code`` (None for a hang), ``hang`` (None, ``lost``: a second signal ended
+        it, ``stuck``: killed), ``traceback`` (text or None), ``bag`` / ``bag_error``
+        (recorder), ``commands`` and ``hold`` (planner: True / False, None without two
+        commands)
     """
     words, bag = _ros_args(name, workdir, k)
     cmd = command(name) + words
@@ -248,28 +288,40 @@ def one_cycle(name: str, signum: int, ignore_sigint: bool, delay: Any, workdir: 
     if listener is not None:
         listener.reset()
     log = os.path.join(workdir, f'out_{k}.txt')
+    seconds, event = _parse_delay(delay)
     with open(log, 'wb') as out:
         proc = subprocess.Popen(cmd, env=dict(os.environ), stdin=subprocess.DEVNULL,
                                 stdout=out, stderr=subprocess.STDOUT)
-        seconds, event = _parse_delay(delay)
-        if event != 'start':
-            _wait_logged(name, log, proc, timeout * 3)
+        limit = timeout * 3
+        if event == 'armed':
+            _wait(lambda: armed(proc.pid) is not False, proc, limit)
+        elif event == 'importing':
+            _wait(lambda: importing(proc.pid), proc, limit)
+        elif event in ('logged', 'spinning'):
+            _wait(_logged(name, log), proc, limit)
         if event == 'spinning' and listener is not None:
-            listener.wait_commands(2, proc, timeout * 3)
+            listener.wait_commands(2, proc, limit)
         time.sleep(seconds)
-        hang = False
+        was_armed = armed(proc.pid)
+        hang = None
+        proc.send_signal(signum)
         try:
-            proc.send_signal(signum)
             proc.wait(timeout)
         except subprocess.TimeoutExpired:
-            hang = True
-            proc.kill()
-            proc.wait(10)
+            # a signal that never reached a handler is lost: a second one then ends it
+            proc.send_signal(signum)
+            try:
+                proc.wait(timeout)
+                hang = 'lost'
+            except subprocess.TimeoutExpired:
+                hang = 'stuck'
+                proc.kill()
+                proc.wait(10)
     with open(log, encoding='utf-8', errors='replace') as f:
         text = f.read()
     os.remove(log)
-    row: Dict[str, Any] = {'delay': _shown(delay), 'signal': int(signum), 'hang': hang,
-                           'code': None if hang else proc.returncode,
+    row: Dict[str, Any] = {'delay': _shown(delay), 'signal': int(signum), 'armed': was_armed,
+                           'hang': hang, 'code': None if hang else proc.returncode,
                            'traceback': _traceback(text)}
     if name == 'recorder':
         row['bag'], row['bag_error'] = _bag_state(bag)
@@ -288,23 +340,28 @@ def _shown(delay: Any) -> str:
 
 
 def _empty_counts() -> Dict[str, Any]:
-    return {'cycles': 0, 'hangs': 0, 'tracebacks': 0, 'codes': {}, 'unclean_codes': 0,
-            'ended_by_signal': 0,
-            'first_traceback': None, 'failures': [],
+    return {'cycles': 0, 'hangs': 0, 'lost': 0, 'tracebacks': 0, 'codes': {},
+            'unclean_codes': 0, 'ended_by_signal': 0, 'first_traceback': None,
+            'first_traceback_early': False,
+            'failures': [], 'early': {'cycles': 0, 'failures': 0},
             'bags': {'none': 0, 'readable': 0, 'unreadable': 0},
             'holds': {'hold': 0, 'not_hold': 0, 'fewer_than_2': 0}}
 
 
 def _count(c: Dict[str, Any], row: Dict[str, Any], what: str) -> None:
     c['cycles'] += 1
+    early = row['armed'] is False
+    if early:
+        c['early']['cycles'] += 1
     bad = []
     if row['hang']:
         c['hangs'] += 1
-        bad.append('hang')
+        c['lost'] += row['hang'] == 'lost'
+        bad.append(f"hang ({row['hang']})")
     else:
         code = row['code']
         c['codes'][str(code)] = c['codes'].get(str(code), 0) + 1
-        if code == -row['signal']:
+        if code == -row['signal'] and early:
             # the signal's default action: it came before the package's first line ran
             # (the interpreter's own start-up; docs/design.md section 16)
             c['ended_by_signal'] += 1
@@ -313,9 +370,13 @@ def _count(c: Dict[str, Any], row: Dict[str, Any], what: str) -> None:
             bad.append(f'exit {code}')
     if row['traceback'] is not None:
         c['tracebacks'] += 1
-        bad.append('traceback')
-        if c['first_traceback'] is None:
-            c['first_traceback'] = f'{what}, delay {row["delay"]}:\n{row["traceback"]}'
+        last = row['traceback'].strip().splitlines()[-1]
+        bad.append(f'traceback ({last[:80]})')
+        # keep the first, or the first after the handlers were in: that one is the package's
+        if c['first_traceback'] is None or (c['first_traceback_early'] and not early):
+            when = ', before the handlers were in' if early else ''
+            c['first_traceback'] = f'{what}, delay {row["delay"]}{when}:\n{row["traceback"]}'
+            c['first_traceback_early'] = early
     if 'bag' in row:
         c['bags'][row['bag']] += 1
         if row['bag'] == 'unreadable':
@@ -326,7 +387,9 @@ def _count(c: Dict[str, Any], row: Dict[str, Any], what: str) -> None:
         if row['hold'] is False:
             bad.append('last command not a hold')
     if bad:
-        c['failures'].append(f'{what}, delay {row["delay"]}: {", ".join(bad)}')
+        c['early']['failures'] += early
+        when = ' (before the handlers were in)' if early else ''
+        c['failures'].append(f'{what}, delay {row["delay"]}{when}: {", ".join(bad)}')
 
 
 def run_signal_cycles(cycles: int, seed: int = 0, max_delay: float = 3.0, busy: int = 2,
@@ -409,24 +472,27 @@ def to_markdown(result: Dict[str, Any]) -> str:
         f"seed {s['seed']}, {s['busy']} busy loop(s), {s['rate']:g} Hz, map {s['map']}, "
         f"hang = not exited {s['timeout']:g} s after the signal.",
         '',
-        'A clean cycle: exit code 0, or ended by the signal it was sent (before the package ran: '
-        'docs/design.md section 16), no traceback, no hang, the bag readable, the last command '
-        'a hold.',
+        "A clean cycle: exit code 0 (or, signalled before the package's handlers were in, "
+        "ended by that signal), no traceback, no hang, the recorder's bag readable, the "
+        "planner's last command a hold. 'Early': signalled before the handlers were in (the "
+        "interpreter's own start-up, SIGTERM not yet caught: docs/design.md section 16); "
+        "'late' failures are the package's. A hang is 'lost' when a second signal ended it.",
         '',
-        '| executable | cycles | clean | hangs | tracebacks | other exit codes | ended by the '
-        'signal | exit codes | bags readable / unreadable / none | last command a hold / not / '
-        '< 2 commands |',
-        '|---|---|---|---|---|---|---|---|---|---|']
+        '| executable | cycles | early | clean | failures early / late | hangs (lost) '
+        '| tracebacks | other exit codes | exit codes | bags readable / unreadable / none '
+        '| last command a hold / not / < 2 commands |',
+        '|---|---|---|---|---|---|---|---|---|---|---|']
     for name, c in result['executables'].items():
         clean = c['cycles'] - len(c['failures'])
+        early = c['early']['failures']
         codes = ', '.join(f'{k}: {v}' for k, v in sorted(c['codes'].items()))
         bags = ('{readable} / {unreadable} / {none}'.format(**c['bags'])
                 if name == 'recorder' else '')
         holds = ('{hold} / {not_hold} / {fewer_than_2}'.format(**c['holds'])
                  if name == 'planner' else '')
-        lines.append(f"| {name} | {c['cycles']} | {clean} | {c['hangs']} | {c['tracebacks']} "
-                     f"| {c['unclean_codes']} | {c['ended_by_signal']} | {codes} | {bags} "
-                     f'| {holds} |')
+        lines.append(f"| {name} | {c['cycles']} | {c['early']['cycles']} | {clean} "
+                     f"| {early} / {len(c['failures']) - early} | {c['hangs']} ({c['lost']}) "
+                     f"| {c['tracebacks']} | {c['unclean_codes']} | {codes} | {bags} | {holds} |")
     for name, c in result['executables'].items():
         if c['first_traceback']:
             lines += ['', f'First traceback of {name} ({c["first_traceback"].splitlines()[0]}):',

@@ -55,14 +55,12 @@ def spin_node(make_node: Callable[[], Node], name: str,
     :return: 0 after a normal shutdown (a signal at any stage), 2 when the node could not start
     """
     # the console scripts installed the handlers before the imports; ``python -m`` and other
-    # callers get them here, before rclpy.init, and give them back at the end
-    mine = entry.install(entry.STARTING)
+    # callers get them here, before rclpy.init. They stay until the process ends (a signal
+    # after the return is recorded and ignored, never a KeyboardInterrupt on the way out); an
+    # in-process caller that wants its own back calls entry.uninstall()
+    entry.install(entry.STARTING)
     entry.enter(entry.STARTING)
-    try:
-        return _run(make_node, name, args, events, on_stop)
-    finally:
-        if mine:
-            entry.uninstall()
+    return _run(make_node, name, args, events, on_stop)
 
 
 def _run(make_node: Callable[[], Node], name: str, args: Optional[List[str]], events: bool,
