@@ -270,9 +270,9 @@ def one_cycle(name: str, signum: int, ignore_sigint: bool, delay: Any, workdir: 
     :param delay: seconds after the start; or an event, optionally ``+SECONDS`` after it:
         ``armed``, the package's handlers are in (:func:`armed`); ``importing``, numpy's core
         is loaded (:func:`importing`: the node module's imports are under way, whoever handles
-        the signals); ``logged``, the node's first log line, which it writes at the end of its construction,
-        just before it spins; ``spinning``, :data:`SPINNING_AFTER` after that line and, for the
-        planner, after two of its commands have arrived
+        the signals); ``logged``, the node's first log line, which it writes at the end of
+        its construction, just before it spins; ``spinning``, :data:`SPINNING_AFTER` after
+        that line and, for the planner, after two of its commands have arrived
     :param listener: for the planner, the node that publishes its target and keeps its commands
     :return: ``delay``, ``armed`` (the handlers were in when the signal was sent; None:
         unknown), ``code`` (None for a hang), ``hang`` (None, ``lost``: a second signal ended
