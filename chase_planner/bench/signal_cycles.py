@@ -397,7 +397,7 @@ def run_signal_cycles(cycles: int, seed: int = 0, max_delay: float = 3.0, busy: 
                       ignore_sigint_modes: Sequence[bool] = (False, True),
                       signals: Sequence[str] = ('SIGINT', 'SIGTERM'),
                       delays: Optional[Sequence[Any]] = None,
-                      timeout: float = EXIT_TIMEOUT) -> Dict[str, Any]:
+                      timeout: float = EXIT_TIMEOUT, after: str = 'start') -> Dict[str, Any]:
     """
     Run ``cycles`` start/signal cycles per executable, signal and SIGINT mode.
 
@@ -412,10 +412,13 @@ def run_signal_cycles(cycles: int, seed: int = 0, max_delay: float = 3.0, busy: 
         executable's cycles (in the order signal, mode, cycle); seconds, ``logged``,
         ``logged+SECONDS`` or ``spinning`` (see :func:`one_cycle`), e.g. one per stage
     :param timeout: seconds after the signal before a cycle counts as a hang
+    :param after: the event the random delays count from (``start``, ``armed``, ``importing``,
+        ``logged``; see :func:`one_cycle`), e.g. ``logged`` to signal running nodes
     :return: ``executables``: per name the counts (cycles, hangs, tracebacks, exit codes, bags
         for the recorder, holds for the planner, the first traceback and every failure), and
         the settings
     """
+    _parse_delay(after)
     unknown = [n for n in executables if n not in ALL]
     if unknown:
         raise ValueError(f'unknown executables {unknown}: choose from {", ".join(ALL)}')
@@ -424,7 +427,7 @@ def run_signal_cycles(cycles: int, seed: int = 0, max_delay: float = 3.0, busy: 
         'settings': {'cycles': cycles, 'seed': seed, 'max_delay': max_delay, 'busy': busy,
                      'signals': list(signals), 'ignore_sigint_modes': list(ignore_sigint_modes),
                      'delays': None if delays is None else list(delays), 'rate': RATE,
-                     'map': MAP, 'timeout': timeout},
+                     'map': MAP, 'timeout': timeout, 'after': after},
         'executables': {n: _empty_counts() for n in executables}}
     target = load_map(find_map(MAP)).scenario.target
     loops = [subprocess.Popen([sys.executable, '-c', 'while True: pass'],
@@ -442,6 +445,8 @@ def run_signal_cycles(cycles: int, seed: int = 0, max_delay: float = 3.0, busy: 
                             for _ in range(cycles):
                                 delay = (delays[j % len(delays)] if delays
                                          else rng.uniform(0.0, max_delay))
+                                if not delays and after != 'start':
+                                    delay = f'{after}+{delay:.3f}'
                                 j += 1
                                 row = one_cycle(name, getattr(signal, sig), ignored, delay,
                                                 workdir, k,
@@ -465,7 +470,8 @@ def to_markdown(result: Dict[str, Any]) -> str:
     """Return the counts of :func:`run_signal_cycles` as a Markdown table and notes."""
     s = result['settings']
     modes = ', '.join('inherited ignored' if m else 'default' for m in s['ignore_sigint_modes'])
-    delays = f"uniform 0-{s['max_delay']:g} s" if not s['delays'] else str(s['delays'])
+    delays = (f"uniform 0-{s['max_delay']:g} s after {s.get('after', 'start')}"
+              if not s['delays'] else str(s['delays']))
     lines = [
         f"{s['cycles']} cycle(s) per executable, signal ({', '.join(s['signals'])}) and SIGINT "
         f'mode ({modes}), delays {delays}, '
