@@ -155,7 +155,8 @@ def test_core_is_pure(module):
 def test_one_status_vocabulary():
     """The status words exist once, as the Status enum; no module spells them as literals."""
     words = {s.value for s in Status}
-    assert words == {'IDLE', 'CHASING', 'AVOIDING', 'CAPTURED', 'UNREACHABLE', 'TARGET_LOST'}
+    assert words == {'IDLE', 'CHASING', 'AVOIDING', 'CAPTURED', 'UNREACHABLE', 'TARGET_LOST',
+                     'WAITING_FOR_MAP'}
     offenders = []
     for name, path in MODULES.items():
         if name == 'chase_planner.core.status':

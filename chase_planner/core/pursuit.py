@@ -16,6 +16,7 @@
 
 from dataclasses import dataclass, field
 import logging
+import math
 from typing import Optional, Tuple
 
 from chase_planner.core.avoidance import METHODS
@@ -82,6 +83,12 @@ class Pursuer:
         self._avoider = METHODS[config.method](world, config)
         self._seen_target = False
         self.ticks = 0
+        #: how many times the chaser found itself inside an obstacle and left it
+        #: (docs/design.md rule 1c)
+        self.exits = 0
+        #: ticks spent leaving obstacles (docs/design.md rule 1c), over all
+        self.exit_ticks = 0
+        self._leaving = 0               # ticks of the exit under way (0: not leaving)
 
     @staticmethod
     def _checked_start(world: World, start: Point) -> Point:
@@ -143,22 +150,48 @@ class Pursuer:
         c = self._position
         return TickResult(status, c, (c,), (c,), target, aim, in_obstacle)
 
-    def _escape(self, index: int, target: Point) -> TickResult:
+    def _escape(self, index: int, target: Optional[Point]) -> TickResult:
         """
         Step at most h towards the nearest boundary point of the obstacle covering the chaser.
 
         The chaser can only be inside when the obstacles changed under it (a new map, a larger
-        robot radius) or a reported pose lies inside one; a jump out would break the h-per-tick
-        bound, so it walks out along the shortest way and reports ``chaser_in_obstacle``.
+        robot radius, a polygon arrived on the topic) or a reported pose lies inside one; a jump
+        out would break the h-per-tick bound, so it walks out along the shortest way and reports
+        ``chaser_in_obstacle`` (docs/design.md rule 1c). The straight segment to the nearest
+        boundary point lies inside the obstacle, and every point of it is exactly as deep as
+        its distance to that point: each tick is h shallower, never deeper, and the chaser is
+        out after ceil(depth / h) ticks.
         """
         c = self._position
         self._avoider.reset()
         exit_point = self._world.nearest_boundary_point(index, c)
+        if not self._leaving:
+            self.exits += 1
+            depth = dist(c, exit_point)
+            _LOG.warning('chaser at (%.3f, %.3f) is inside obstacle %d, %.3f m deep: leaving '
+                         'by the shortest way out, towards (%.3f, %.3f), in %d tick(s)', c[0],
+                         c[1], index, depth, exit_point[0], exit_point[1],
+                         max(1, math.ceil(depth / self._config.chaser_step - 1e-9)))
+        self._leaving += 1
+        self.exit_ticks += 1
         moved = truncate_polyline((c, exit_point), self._config.chaser_step)
         self._position = moved[-1]
-        _LOG.warning('chaser inside obstacle %d: stepping out towards %s', index, exit_point)
         return TickResult(Status.AVOIDING, self._position, moved, (c, exit_point), target,
                           exit_point, flags=('chaser_in_obstacle',))
+
+    def wait(self, target: Optional[Point] = None) -> TickResult:
+        """
+        Hold where the chaser is with the status WAITING_FOR_MAP (docs/design.md section 17).
+
+        The planner node calls this instead of :meth:`tick` until its obstacles have come: no
+        rule runs, the chaser does not move and the method's state is kept. ``ticks`` does not
+        count it.
+
+        :param target: the sensed target, only reported (None: none)
+        """
+        t = None if target is None else checked_point(target, 'target')
+        c = self._position
+        return TickResult(Status.WAITING_FOR_MAP, c, (c,), (c,), t)
 
     def tick(self, target: Optional[Point], estimate: Optional[Estimate] = None) -> TickResult:
         """
@@ -171,14 +204,21 @@ class Pursuer:
         aim is the intercept point instead (docs/design.md section 13); the rules are the same.
         """
         self.ticks += 1
-        if target is None:
-            return self._hold(Status.TARGET_LOST if self._seen_target else Status.IDLE)
-        t = checked_point(target, 'target')
-        self._seen_target = True
+        t = None if target is None else checked_point(target, 'target')
+        if t is not None:
+            self._seen_target = True
         c = self._position
         inside_c = self._world.obstacle_at(c)
         if inside_c is not None:
+            # docs/design.md rule 1c comes before 1a: a chaser inside an obstacle leaves it,
+            # target or not
             return self._escape(inside_c, t)
+        if self._leaving:
+            _LOG.info('chaser out of the obstacle at (%.3f, %.3f) after %d tick(s)', c[0], c[1],
+                      self._leaving)
+            self._leaving = 0
+        if t is None:
+            return self._hold(Status.TARGET_LOST if self._seen_target else Status.IDLE)
         eps = self._config.capture_radius
         if dist(c, t) <= eps:
             return self._hold(Status.CAPTURED, t, t)

@@ -16,14 +16,16 @@
 
 import enum
 
-__all__ = ['Outcome', 'Status', 'VERDICTS']
+__all__ = ['BEFORE_CHASE', 'Outcome', 'Status', 'VERDICTS']
 
 
 class Status(str, enum.Enum):
     """
     The planner's status words (a fixed interface, docs/design.md section 4).
 
-    An avoider's step reports CHASING, AVOIDING or UNREACHABLE; the pursuer adds the others.
+    An avoider's step reports CHASING, AVOIDING or UNREACHABLE; the pursuer adds the others
+    (WAITING_FOR_MAP: the planner node holds before its obstacles have come, docs/design.md
+    section 17).
     """
 
     IDLE = 'IDLE'
@@ -32,6 +34,7 @@ class Status(str, enum.Enum):
     CAPTURED = 'CAPTURED'
     UNREACHABLE = 'UNREACHABLE'
     TARGET_LOST = 'TARGET_LOST'
+    WAITING_FOR_MAP = 'WAITING_FOR_MAP'
 
     def __str__(self) -> str:
         return self.value
@@ -39,6 +42,8 @@ class Status(str, enum.Enum):
 
 #: the words that end a chase
 VERDICTS = (Status.CAPTURED, Status.UNREACHABLE)
+#: the holds before a chase begins: no target yet, or no obstacles yet
+BEFORE_CHASE = (Status.IDLE, Status.WAITING_FOR_MAP)
 
 
 class Outcome(str, enum.Enum):

@@ -37,7 +37,7 @@ from typing import Any, Dict, Iterable, List, Optional, Tuple
 from chase_planner.core.geo import fix_position, FixError, frame_from_values, LocalFrame
 from chase_planner.core.obstacles import ObstacleError, ObstacleStore
 from chase_planner.core.params import step_per_tick
-from chase_planner.core.status import Outcome, Status, VERDICTS
+from chase_planner.core.status import BEFORE_CHASE, Outcome, Status, VERDICTS
 from chase_planner.core.trace import make_trace, Trace, trace_tick, TraceTick
 from chase_planner.io.bag import bag_topics, BagError, read_messages
 
@@ -361,8 +361,8 @@ def _recorded_ticks(run: Run, start: Tuple[float, float],
 
 
 def _chase_ticks(ticks: List[TraceTick]) -> List[TraceTick]:
-    """Leave out the IDLE holds before the first target and the holds after the verdict."""
-    first = next((i for i, t in enumerate(ticks) if i and t['state'] != Status.IDLE),
+    """Leave out the holds before the chase (IDLE, WAITING_FOR_MAP) and after the verdict."""
+    first = next((i for i, t in enumerate(ticks) if i and t['state'] not in BEFORE_CHASE),
                  len(ticks))
     ticks = ticks[:1] + ticks[first:]
     for i, t in enumerate(ticks):
@@ -379,10 +379,11 @@ def trace_from_run(run: Run) -> Trace:
 
     Tick ``k`` is the ``k``-th ``chaser/cmd_pose``; its target is the last target logged
     before it, its state the last status word logged before the next tick. Ticks before the
-    first target (IDLE) and after CAPTURED or UNREACHABLE (holds) are left out, so the tick
-    count is that of the chase. A run with a datum (docs/design.md section 11) gains the key
-    ``datum`` ([latitude, longitude]); its targets are the accepted ``target/fix`` messages
-    when the planner took them from there (``target_source: fix``).
+    chase (IDLE before the first target, WAITING_FOR_MAP before the obstacles) and after
+    CAPTURED or UNREACHABLE (holds) are left out, so the tick count is that of the chase. A
+    run with a datum (docs/design.md section 11) gains the key ``datum`` ([latitude,
+    longitude]); its targets are the accepted ``target/fix`` messages when the planner took
+    them from there (``target_source: fix``).
     """
     params = run.params or {}
     sx, sy = _real(params, 'start_x'), _real(params, 'start_y')
