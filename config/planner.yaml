@@ -33,3 +33,7 @@
     measurement_noise: 0.1       # m, standard deviation of a target pose
     process_noise: 1.0           # m/s^2, the target's white acceleration
     gate: 13.8                   # chi-square (2 dof) gate of the target filter
+    # before the map (docs/design.md section 17): hold (WAITING_FOR_MAP) until the obstacles
+    # topic has given a set and it is built; the default is true with map_file '', else false
+    wait_for_obstacles: true
+    obstacles_timeout: 0.0       # s, then plan with what there is (0: wait for ever)

@@ -134,7 +134,8 @@ def test_planner_main_with_the_events_executor_commands_and_stops_cleanly(contex
     target.pose.position.x, target.pose.orientation.w = 5.0, 1.0
     node.create_timer(0.05, lambda: pub.publish(target))
     proc = subprocess.Popen([sys.executable, '-m', 'chase_planner.ros.planner_node',
-                             '--ros-args', '-p', 'tick_rate:=200.0'], env=dict(os.environ),
+                             '--ros-args', '-p', 'tick_rate:=200.0', '-p',
+                             'wait_for_obstacles:=false'], env=dict(os.environ),
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
         moved = spin_until(ex, lambda: any(m.pose.position.x > 0.5 for m in cmds), timeout=30)

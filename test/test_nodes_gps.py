@@ -96,7 +96,8 @@ def test_bad_fixes_are_counted_last_good_kept_then_target_lost(context, executor
     probe = add(executor, Node('probe', context=context))
     pub = probe.create_publisher(NavSatFix, 'target/fix', qos.TARGET_PUB_QOS)
     planner = add(executor, PlannerNode(context=context, parameter_overrides=overrides(
-        target_source='fix', target_timeout=0.3, tick_rate=50.0, **DATUM)))
+        target_source='fix', target_timeout=0.3, tick_rate=50.0, wait_for_obstacles=False,
+        **DATUM)))
     datum = Collector(probe, NavSatFix, 'map/datum', qos.STATUS_QOS)
     assert wait_for_subscribers(executor, pub)
     good = fix_msg(45.0001, 7.5002, variance=4.0)

@@ -179,7 +179,8 @@ def test_two_namespaced_pairs_do_not_cross_talk(context, executor, tmp_path):
                      Collector(node, PoseStamped, 'target/pose', qos.TARGET_SUB_QOS))
         planners[ns] = add(executor, PlannerNode(
             context=context, namespace=ns,
-            parameter_overrides=overrides(tick_rate=100.0, chaser_speed=20.0)))
+            parameter_overrides=overrides(tick_rate=100.0, chaser_speed=20.0,
+                                          wait_for_obstacles=ns == '/a')))
         add(executor, TargetEmulatorNode(context=context, namespace=ns,
                                          parameter_overrides=overrides(
                                              motion='static', start_x=x, start_y=y)))

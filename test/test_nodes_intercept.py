@@ -44,7 +44,7 @@ def test_planner_publishes_the_estimate_the_prediction_and_the_aim(context, exec
     probe.create_timer(0.02, publish)
     planner = PlannerNode(context=context, parameter_overrides=overrides(
         tick_rate=20.0, chaser_speed=4.0, intercept='lead', intercept_horizon=4.0,
-        target_timeout=5.0))
+        target_timeout=5.0, wait_for_obstacles=False))
     executor.add_node(planner)
 
     def aim_of(d):

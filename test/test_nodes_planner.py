@@ -62,6 +62,9 @@ class Probe:
             self.target_pub.publish(pose_msg(*self.target))
 
     def planner(self, **params):
+        # these tests chase without an obstacles publisher (or feed it themselves): no wait
+        # for an obstacle set unless a test asks for it (test_nodes_wait.py)
+        params.setdefault('wait_for_obstacles', False)
         node = PlannerNode(context=self.context, namespace=self.node.get_namespace(),
                            parameter_overrides=overrides(**params))
         self.executor.add_node(node)

@@ -80,6 +80,7 @@ def _gps_chase(executor, context, bag: Path, planner_datum: bool, bad: bool,
             map_file=str(MAP), **DATUM)))
     planner = add(PlannerNode(context=context, parameter_overrides=overrides(
         target_source='fix', tick_rate=RATE, chaser_speed=0.5 * RATE, target_timeout=0.25,
+        wait_for_obstacles=False,
         # without a datum the planner's frame is about the first fix: start away from it
         **({'map_file': str(MAP)} if planner_datum else {'start_x': -10.0}), **geo)))
     if planner_datum:

@@ -42,6 +42,7 @@ __all__ = [
     'PLANNER_SPECS', 'PlannerConfig', 'PlannerParams', 'EmulatorParams', 'ObstacleMapParams',
     'RECORDER_SPECS', 'RecorderParams', 'Spec', 'as_mapping', 'chaser_defaults', 'spec_of',
     'step_per_tick', 'target_defaults', 'TargetSource', 'unknown_names', 'values_class',
+    'wait_defaults',
     'GRID_SPECS', 'GridOptions',  # occupancy grids
     'FLEET_SIM_SPECS', 'FLEET_SPECS', 'FleetParams', 'Spare',
 ]
@@ -307,6 +308,14 @@ MAP_FILE = Spec('map_file', '', 'GeoJSON obstacle map loaded at start and on cha
                 'none); obstacles from the obstacles topic are added; its scenario member gives '
                 'the default start positions and bounds',
                 constraints='a readable GeoJSON or map_server YAML file')
+# before the map (docs/design.md section 17)
+WAIT_FOR_OBSTACLES = Spec('wait_for_obstacles', True, 'hold with the status WAITING_FOR_MAP '
+                          'until an obstacle set has come on the obstacles topic and been '
+                          'built (default: true when map_file is empty at start, else false)')
+OBSTACLES_TIMEOUT = Spec('obstacles_timeout', 0.0, 'with wait_for_obstacles: stop waiting '
+                         'after this long, say so and plan with the obstacles there are (0: '
+                         'wait for ever, as Nav2 does not plan without a map)', 's', 0.0,
+                         86400.0)
 TARGET_STEP = Spec('target_step', 0.25, 'a, largest target step per tick', 'm', 0.0, 1e3)
 SEED = Spec('seed', 0, 'seed of the random walk', lo=0, hi=2 ** 31 - 1, read_only=True)
 
@@ -449,7 +458,9 @@ PLANNER_SPECS: Tuple[Spec, ...] = (
     POSE_FEEDBACK, _start('x', 'chaser'), _start('y', 'chaser'), MAP_FILE, GRID_RESOLUTION,
     # the Earth: GPS and geographic maps (docs/design.md section 11)
     *GEO_SPECS, TARGET_SOURCE,
-) + INTERCEPT_SPECS  # interception (docs/design.md section 13)
+) + INTERCEPT_SPECS + (  # interception (docs/design.md section 13)
+    WAIT_FOR_OBSTACLES, OBSTACLES_TIMEOUT,  # before the map (docs/design.md section 17)
+)
 
 
 def _planner_config(self: Any) -> Any:
@@ -528,6 +539,17 @@ def chaser_defaults(chaser: Optional[Point]) -> Dict[str, Any]:
     :param chaser: the scenario's chaser start, or None
     """
     return {} if chaser is None else {'start_x': chaser[0], 'start_y': chaser[1]}
+
+
+def wait_defaults(map_file: str) -> Dict[str, Any]:
+    """
+    Return the planner's default of ``wait_for_obstacles`` for its ``map_file`` at start.
+
+    Without a map file the obstacles can only come over the topic, so the planner waits for
+    them; with one it plans at once with the map (docs/design.md section 17). An explicit
+    value wins.
+    """
+    return {WAIT_FOR_OBSTACLES.name: not map_file}
 
 
 def target_defaults(target: Optional[Point], bounds: Optional[Sequence[float]],

@@ -31,7 +31,8 @@ from chase_planner.core.geo import SensedTarget
 from chase_planner.core.geometry import Point
 from chase_planner.core.grid import vertex_count
 from chase_planner.core.obstacles import ObstacleStore
-from chase_planner.core.params import chaser_defaults, PLANNER_SPECS, PlannerParams, TargetSource
+from chase_planner.core.params import (chaser_defaults, PLANNER_SPECS, PlannerParams, TargetSource,
+                                       wait_defaults)
 from chase_planner.core.pursuit import Pursuer, Status, TickResult
 from chase_planner.core.world import World
 from chase_planner.io.maps import MapData
@@ -60,6 +61,11 @@ TRAIL_LENGTH = 2000
 LATE_FACTOR = 1.5
 #: the parameters declared before the map is loaded (the map's projection depends on them)
 FIRST = ('map_file', 'map_crs', 'datum_latitude', 'datum_longitude')
+#: an obstacle set has come once no obstacle message has come for this long, s, and every
+#: one received is built (the topic has no end-of-set mark; docs/design.md section 17)
+OBSTACLES_QUIET = 0.5
+#: how often the planner says that it is still waiting for its obstacles, s
+WAITING_LOG_PERIOD = 5.0
 
 
 class PlannerNode(Node):
@@ -108,7 +114,14 @@ class PlannerNode(Node):
             'rejected_target_range', 'rejected_target_quaternion', 'rejected_target_frame',
             'rejected_obstacles',
             'repaired_obstacles', 'rejected_chaser_pose',
-            'rejected_target_no_fix', 'rejected_chaser_fix')}
+            'rejected_target_no_fix', 'rejected_chaser_fix',
+            # before the map (docs/design.md section 17)
+            'obstacle_messages', 'waiting_ticks')}
+        # waiting for the obstacles (docs/design.md section 17)
+        self._started = self.get_clock().now()
+        self._last_obstacle: Optional[Time] = None
+        self._map_ready = False         # an obstacle set has come and been built
+        self._timed_out = False         # obstacles_timeout passed before it did
         self._tick_times: List[float] = []
         self._warned: Dict[str, float] = {}
         self._last_tick_wall: Optional[float] = None
@@ -151,14 +164,16 @@ class PlannerNode(Node):
                                    self._on_chaser_point, self._reject_chaser_fix,
                                    p.target_source == TargetSource.FIX, p.pose_feedback)
         # raw: a 100,000-point polygon decodes in a millisecond instead of a quarter second
-        self.create_subscription(PolygonInstanceStamped, 'obstacles', self._on_obstacle,
-                                 qos.obstacles_qos(), raw=True)
+        self._obstacle_sub = self.create_subscription(
+            PolygonInstanceStamped, 'obstacles', self._on_obstacle, qos.obstacles_qos(),
+            raw=True)
         if p.pose_feedback:
             self.create_subscription(PoseStamped, 'chaser/pose', self._on_chaser_pose,
                                      qos.CHASER_POSE_SUB_QOS)
         self._tick_timer = self.create_timer(1.0 / p.tick_rate, self._on_tick)
         self.create_timer(DIAGNOSTICS_PERIOD, self._publish_diagnostics)
-        self._set_status(Status.IDLE.value)
+        self._set_status(Status.WAITING_FOR_MAP.value if p.wait_for_obstacles
+                         else Status.IDLE.value)
         self.get_logger().info(
             f'planning with {p.method} at {p.tick_rate:g} Hz, step {p.chaser_step:g} m, from '
             f'{p.start}, {map_size} map obstacle(s), frame {p.frame_id!r}')
@@ -210,13 +225,24 @@ class PlannerNode(Node):
         """Return the last tick's result (None before the first tick)."""
         return self._last
 
+    @property
+    def map_ready(self) -> bool:
+        """Return True once an obstacle set has come on ``obstacles`` and been built."""
+        return self._map_ready
+
+    @property
+    def obstacles_timed_out(self) -> bool:
+        """Return True when ``obstacles_timeout`` passed with no obstacle set (section 17)."""
+        return self._timed_out
+
     # --- parameters -----------------------------------------------------------------------
 
     def _map_defaults(self, values: Dict[str, Any]) -> Dict[str, Any]:
         """Load ``map_file``; its scenario's chaser start is the default start."""
         self._map = load_map_param(values['map_file'], values['map_crs'], datum_of(values))
         scenario = self._map.scenario
-        return chaser_defaults(scenario.chaser if scenario is not None else None)
+        return {**chaser_defaults(scenario.chaser if scenario is not None else None),
+                **wait_defaults(values['map_file'])}
 
     def _check_params(self, old: PlannerParams, new: PlannerParams) -> Optional[str]:
         if new.map_file != old.map_file:
@@ -299,6 +325,8 @@ class PlannerNode(Node):
             self._counts['rejected_obstacles'] += 1
             self.get_logger().warning(f'{exc}; keeping the last valid obstacle set')
             return
+        self._counts['obstacle_messages'] += 1
+        self._last_obstacle = self.get_clock().now()
         self._builder.apply(oid, points)  # checked, repaired and built off the tick path
 
     def _fresh_target(self, now: Time) -> Optional[Point]:
@@ -359,7 +387,12 @@ class PlannerNode(Node):
                 self._pursuer.set_position(feedback)
             target = self._fresh_target(now)
             estimate = self._tracker.at(now.nanoseconds * 1e-9) if target is not None else None
-            self._publish(self._pursuer.tick(target, estimate), stamp)
+            if self._waiting(now):
+                # docs/design.md section 17: no move before the obstacles are known
+                self._counts['waiting_ticks'] += 1
+                self._publish(self._pursuer.wait(target), stamp)
+            else:
+                self._publish(self._pursuer.tick(target, estimate), stamp)
             self._publish_estimate(estimate, stamp)
         except Exception as exc:  # noqa: B902  (a failing tick must not stop the node)
             if not self.context.ok():
@@ -369,6 +402,46 @@ class PlannerNode(Node):
                                     throttle_duration_sec=1.0)
             self._publish_hold(stamp)
         self._tick_times.append(time.perf_counter() - start)
+
+    def _waiting_words(self) -> str:
+        p = self.params
+        until = (f'at most {p.obstacles_timeout:g} s (obstacles_timeout)'
+                 if p.obstacles_timeout > 0 else 'as long as it takes (obstacles_timeout 0)')
+        return (f'waiting for the obstacles on {self._obstacle_sub.topic_name} before moving, '
+                f'{until}; set wait_for_obstacles false to plan without them')
+
+    def _waiting(self, now: Time) -> bool:
+        """
+        Return True while the chaser must hold for its obstacles (docs/design.md section 17).
+
+        The set has come once an obstacle message has been received, none for
+        ``OBSTACLES_QUIET`` s, and every one received is in the World planned with (the
+        builder is idle after this tick's swap). Until then, and unless ``obstacles_timeout``
+        has passed, a planner with ``wait_for_obstacles`` waits.
+        """
+        p = self.params
+        waited = (now - self._started).nanoseconds * 1e-9
+        last = self._last_obstacle
+        if not self._map_ready and last is not None and self._builder.idle and (
+                now - last).nanoseconds * 1e-9 >= OBSTACLES_QUIET:
+            self._map_ready = True
+            late = ' (after obstacles_timeout)' if self._timed_out else ''
+            self._timed_out = False
+            self.get_logger().info(
+                f'obstacle set received and built{late}: {len(self._world.obstacles)} '
+                f'obstacle(s) from {self._counts["obstacle_messages"]} message(s), '
+                f'{waited:.1f} s after start')
+        if self._map_ready or not p.wait_for_obstacles or self._timed_out:
+            return False
+        if 0.0 < p.obstacles_timeout <= waited:
+            self._timed_out = True
+            self.get_logger().warning(
+                f'no obstacle set on {self._obstacle_sub.topic_name} after {waited:.1f} s '
+                f'(obstacles_timeout {p.obstacles_timeout:g} s): planning with the '
+                f'{len(self._world.obstacles)} obstacle(s) there are')
+            return False
+        self.get_logger().info(self._waiting_words(), throttle_duration_sec=WAITING_LOG_PERIOD)
+        return True
 
     def _publish_hold(self, stamp) -> None:
         c = self._pursuer.position
@@ -384,6 +457,7 @@ class PlannerNode(Node):
 
     def _publish(self, r: TickResult, stamp) -> None:
         frame = self.params.frame_id
+        self._log_exit(self._last, r)
         self._last = r
         self._yaw = conv.heading(r.moved, self._yaw)
         self._cmd_pub.publish(conv.fill_pose_stamped(self._cmd_msg, r.position, self._yaw, frame,
@@ -400,6 +474,20 @@ class PlannerNode(Node):
                                      or self._target_trail[-1] != r.target):
             self._target_trail.append(r.target)
         self._publish_markers(r, stamp)
+
+    def _log_exit(self, before: Optional[TickResult], r: TickResult) -> None:
+        """Say when the chaser starts and ends leaving an obstacle (docs/design.md rule 1c)."""
+        was = before is not None and 'chaser_in_obstacle' in before.flags
+        now = 'chaser_in_obstacle' in r.flags
+        if now and not was and r.aim is not None:
+            c = r.moved[0]
+            self.get_logger().warning(
+                f'the chaser at ({c[0]:.3f}, {c[1]:.3f}) is inside an obstacle '
+                f'({math.dist(c, r.aim):.3f} m deep): leaving by the shortest way out, towards '
+                f'({r.aim[0]:.3f}, {r.aim[1]:.3f}), at most {self.params.chaser_step:g} m a tick')
+        elif was and not now:
+            self.get_logger().info(f'the chaser is out of the obstacle '
+                                   f'({self._pursuer.exits} exit(s) so far)')
 
     def _publish_estimate(self, estimate, stamp) -> None:
         """Publish the target filter's estimate and predicted track (docs/design.md section 13)."""
@@ -443,9 +531,10 @@ class PlannerNode(Node):
         level = DiagnosticStatus.OK
         flags = r.flags if r is not None else ()
         inside = 'chaser_in_obstacle' in flags
-        if status in (Status.UNREACHABLE.value, Status.TARGET_LOST.value) or inside or (
+        if status in (Status.UNREACHABLE.value, Status.TARGET_LOST.value,
+                      Status.WAITING_FOR_MAP.value) or inside or (
                 r is not None and r.target_in_obstacle) or (
-                'grid_no_path' in flags or 'no_path' in flags):
+                'grid_no_path' in flags or 'no_path' in flags) or self._timed_out:
             level = DiagnosticStatus.WARN
         values = {
             'method': self.params.method,
@@ -464,6 +553,13 @@ class PlannerNode(Node):
             'aim': (f'{r.aim[0]:.3f},{r.aim[1]:.3f}' if r is not None and r.aim is not None
                     else ''),
             'target_gated': self._tracker.gated,
+            # before the map (docs/design.md section 17), leaving an obstacle (docs/design.md
+            # rule 1c)
+            'waiting_for_obstacles': status == Status.WAITING_FOR_MAP.value,
+            'obstacles_received': self._map_ready,
+            'obstacles_timed_out': self._timed_out,
+            'chaser_exits': self._pursuer.exits,
+            'chaser_exit_ticks': self._pursuer.exit_ticks,
         }
         values.update(self._counts)
         if times:
