@@ -347,8 +347,10 @@ def bench_pairs(counts: List[int], rate: float = 50.0, seconds: float = 3.0,
             pairs = []
             for i in range(n):
                 ns = f'/pair{i}'
+                # no obstacle_map here: plan at once (docs/design.md section 17)
                 planner = PlannerNode(context=ctx, namespace=ns, parameter_overrides=_overrides(
-                    tick_rate=rate, chaser_speed=0.5, map_file=map_file))
+                    tick_rate=rate, chaser_speed=0.5, map_file=map_file,
+                    wait_for_obstacles=False))
                 emulator = TargetEmulatorNode(context=ctx, namespace=ns,
                                               parameter_overrides=_overrides(
                                                   rate=rate, max_speed=0.5, start_x=10.0,
