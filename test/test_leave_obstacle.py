@@ -139,3 +139,16 @@ def test_wait_holds_without_planning():
     assert p.wait(None).target is None
     with pytest.raises(ValueError, match='target'):
         p.wait((math.nan, 0.0))
+
+
+def test_a_bag_trace_leaves_out_the_holds_before_the_chase():
+    """A recorded run drawn as a trace starts with the chase, not with the wait for the map."""
+    from chase_planner.core.trace import trace_tick
+    from chase_planner.io.run import _chase_ticks
+    words = ['IDLE', 'WAITING_FOR_MAP', 'WAITING_FOR_MAP', 'IDLE', 'WAITING_FOR_MAP',
+             'CHASING', 'AVOIDING', 'CAPTURED', 'CAPTURED']
+    ticks = [trace_tick(k, (5.0, 0.0), (0.1 * max(0, k - 4), 0.0), w, [(0.0, 0.0)])
+             for k, w in enumerate(words)]
+    out = _chase_ticks(ticks)
+    assert [t['state'] for t in out] == ['IDLE', 'CHASING', 'AVOIDING', 'CAPTURED']
+    assert [t['tick'] for t in out] == [0, 1, 2, 3]

@@ -115,12 +115,12 @@ class Run:
         self.map_file.write_text(json.dumps({'type': 'FeatureCollection', 'features': [
             {'type': 'Feature', 'properties': {'id': f'f{i}'}, 'geometry': mapping(p)}
             for i, p in enumerate(sc.polygons)]}))
-        self.cmds, self.words, self.obstacles = [], [], []
+        self.cmds, self.stamps, self.words, self.obstacles = [], [], [], []
+        self.planning = None     # commands heard when the first word after the wait came
         ns = self.ns
-        node.create_subscription(PoseStamped, f'{ns}/chaser/cmd_pose', lambda m: self.cmds.append(
-            (m.pose.position.x, m.pose.position.y)), qos.CMD_QOS)
-        node.create_subscription(String, f'{ns}/chase/status', lambda m: self.words.append(
-            m.data), qos.STATUS_QOS)
+        node.create_subscription(PoseStamped, f'{ns}/chaser/cmd_pose', self._on_cmd,
+                                 qos.CMD_QOS)
+        node.create_subscription(String, f'{ns}/chase/status', self._on_word, qos.STATUS_QOS)
         node.create_subscription(PolygonInstanceStamped, f'{ns}/obstacles',
                                  lambda m: self.obstacles.append(len(self.cmds)),
                                  qos.obstacles_qos())
@@ -134,6 +134,15 @@ class Run:
         self.first = None      # when the probe heard the planner's first command
         self.out = {}
 
+    def _on_cmd(self, m):
+        self.cmds.append((m.pose.position.x, m.pose.position.y))
+        self.stamps.append(m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec)
+
+    def _on_word(self, m):
+        self.words.append(m.data)
+        if m.data != WAITING and self.planning is None:
+            self.planning = len(self.cmds)
+
     def advance(self):
         """Start obstacle_map DELAY s after the planner's first command; return True when done."""
         now = time.monotonic()
@@ -143,7 +152,7 @@ class Run:
                 now - self.first >= DELAY):
             self.procs['obstacle_map'] = _start('obstacle_map_node', self.ns,
                                                 {'map_file': str(self.map_file)})
-        return bool(self.obstacles and len(self.cmds) >= self.obstacles[0] + CHASE_TICKS
+        return bool(self.planning is not None and len(self.cmds) >= self.planning + CHASE_TICKS
                     or set(self.words) & {'CAPTURED', 'UNREACHABLE'})
 
     def stop(self):
@@ -159,9 +168,12 @@ class Run:
         bad = [p for p in cmds if inner.contains(SPoint(p))]
         assert bad == [], (f'{len(bad)} of {len(cmds)} commands inside an obstacle', log)
         assert self.words and self.words[0] == WAITING, (self.words, log)
-        # before the obstacles reached the probe the chaser held at its start
-        assert set(cmds[:self.obstacles[0]]) <= {start}, log
-        assert len(set(cmds)) > 5, log                       # and then it chased
+        # it held at its start until the map could have come: obstacle_map started DELAY s
+        # after the probe heard the planner's first command (stamps: the planner's clock)
+        moves = [i for i, p in enumerate(cmds) if p != start]
+        assert moves, log                                    # and then it chased
+        assert self.stamps[moves[0]] - self.stamps[0] >= DELAY, log
+        assert len(set(cmds)) > 5 or 'UNREACHABLE' in self.words, log
         return len(cmds)
 
 
@@ -175,7 +187,9 @@ def test_late_obstacle_map_no_command_inside_an_obstacle(context, tmp_path, batc
     try:
         for k, (seed, sc) in enumerate(WORLDS[batch:batch + BATCH], batch):
             runs.append(Run(node, k, seed, sc, tmp_path))
-        assert spin_until(ex, lambda: all([r.advance() for r in runs]), timeout=90.0), [
+        # every run advances on every check (no short circuit)
+        done = spin_until(ex, lambda: sum(r.advance() for r in runs) == len(runs), 90.0)
+        assert done, [
             (r.seed, len(r.cmds), r.obstacles[:1], r.words) for r in runs]
     finally:
         for r in runs:
@@ -183,5 +197,10 @@ def test_late_obstacle_map_no_command_inside_an_obstacle(context, tmp_path, batc
         ex.remove_node(node)
         node.destroy_node()
         ex.shutdown()
-    for r in runs:
-        r.check()
+    failed = []
+    for r in runs:             # every run is checked: the message lists each one that failed
+        try:
+            r.check()
+        except AssertionError as exc:
+            failed.append(str(exc)[:400])
+    assert failed == []

@@ -420,9 +420,9 @@ class PlannerNode(Node):
         has passed, a planner with ``wait_for_obstacles`` waits.
         """
         p = self.params
-        waited = (now - self._started).nanoseconds * 1e-9
+        waited = (now - self._started).nanoseconds * 1e-9 if now >= self._started else 0.0
         last = self._last_obstacle
-        if not self._map_ready and last is not None and self._builder.idle and (
+        if not self._map_ready and last is not None and self._builder.idle and now >= last and (
                 now - last).nanoseconds * 1e-9 >= OBSTACLES_QUIET:
             self._map_ready = True
             late = ' (after obstacles_timeout)' if self._timed_out else ''
