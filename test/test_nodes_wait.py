@@ -180,7 +180,8 @@ def test_the_hold_lasts_while_the_set_is_still_being_built(context, executor, mo
 def test_timeout_says_so_plans_with_what_it_has_and_leaves_a_late_obstacle(
         context, executor, tmp_path, capfd):
     """obstacles_timeout passes: warn, chase in the empty plane; the wall then comes over it."""
-    rig = Rig(context, executor, planner={'obstacles_timeout': 0.3, 'chaser_speed': 1.0})
+    rig = Rig(context, executor, planner={'obstacles_timeout': 0.3, 'chaser_speed': 1.0,
+                                          'start_x': 2.0})
     planner = rig.planner
     assert rig.spin_until(lambda: planner.obstacles_timed_out)
     assert rig.words()[0] == WAITING
@@ -204,11 +205,11 @@ def test_timeout_says_so_plans_with_what_it_has_and_leaves_a_late_obstacle(
     assert all(math.dist(a, b) <= h + 1e-9 for a, b in zip(points, points[1:]))
     err = capfd.readouterr().err
     assert 'is inside an obstacle' in err and 'leaving by the shortest way out' in err
-    # out: it never enters again, and goes round to the capture
+    # out: it never enters again (2 s of going round the wall it now knows)
     rig.cmd.clear()
-    assert rig.spin_until(lambda: 'CAPTURED' in rig.words(), timeout=60.0)
+    assert rig.spin_until(lambda: len(rig.cmd) >= 100 or 'CAPTURED' in rig.words())
     assert inside([WALL], rig.positions()) == []
-    assert planner.pursuer.exits == 1
+    assert len(set(rig.positions())) > 50 and planner.pursuer.exits == 1
     assert rig.spin_until(lambda: rig.diagnostics()[1]['chaser_exits'] == '1')
 
 

@@ -52,7 +52,7 @@ RATE = 10.0
 SPEED = 1.0
 #: obstacle_map starts this long after the planner's first command, s
 DELAY = 2.0
-#: commands of the chase kept after the probe received the obstacles
+#: commands of the chase kept after the planner plans and the probe has the obstacles
 CHASE_TICKS = 25
 #: obstacles travel as float32: a command on a boundary may lie this far inside, m
 F32_TOL = 1e-4
@@ -152,8 +152,10 @@ class Run:
                 now - self.first >= DELAY):
             self.procs['obstacle_map'] = _start('obstacle_map_node', self.ns,
                                                 {'map_file': str(self.map_file)})
-        return bool(self.planning is not None and len(self.cmds) >= self.planning + CHASE_TICKS
-                    or set(self.words) & {'CAPTURED', 'UNREACHABLE'})
+        if set(self.words) & {'CAPTURED', 'UNREACHABLE'}:
+            return True
+        return bool(self.planning is not None and self.obstacles and len(self.cmds) >= max(
+            self.planning, self.obstacles[0]) + CHASE_TICKS)
 
     def stop(self):
         for name, proc in self.procs.items():
