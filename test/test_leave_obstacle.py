@@ -99,7 +99,7 @@ def test_a_chaser_under_a_new_obstacle_leaves_by_the_shortest_way(case):
 
 
 def test_the_exit_needs_no_target():
-    """Rule 1c comes before 1a: without a target the chaser still leaves, then holds IDLE."""
+    """docs/design.md rule 1c comes before 1a: with no target the chaser leaves, then idles."""
     p = Pursuer(World(), PlannerConfig(chaser_step=0.5), (0.2, 0.0))
     p.set_world(World([box(-3, -1, 3, 1)]))     # 0.8 m below its nearest edge, y = 1
     results = [p.tick(None) for _ in range(3)]
