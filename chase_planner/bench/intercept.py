@@ -37,9 +37,14 @@ mean time of ``Pursuer.tick`` (with lead: the target filter and the aim too) ove
 a method. ``dstar_lite`` runs with cells of :data:`GRID_RESOLUTION`. Against the evader a
 chaser that knows the evader's policy (:func:`rollout_chase`) bounds what any chaser could
 gain over pursuit.
+
+A run that a method cannot do (it refuses the world with a ValueError or a package error) is
+kept as a row of outcome :data:`NOT_RUN` with its reason: the report lists such runs and the
+statistics leave them out. ``tiny`` (``chase bench --tiny``) is a smoke test of the code path.
 """
 
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import as_completed, ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
 import copy
 from dataclasses import dataclass
 import logging
@@ -58,6 +63,7 @@ from chase_planner.core.params import Intercept, Method, PlannerConfig
 from chase_planner.core.sim import run_sim
 from chase_planner.core.target import bounds_around, Motion
 from chase_planner.core.world import World
+from chase_planner.errors import ChaseError
 from chase_planner.io.maps import find_map, load_map
 import numpy as np
 from shapely.geometry import box
@@ -99,6 +105,11 @@ MAX_TICKS = 300
 GRID_RESOLUTION = 0.5
 MAX_TICKS_QUICK = 150
 QUICK_METHODS = ('shortest_leap', 'visibility')
+#: the smoke test (``tiny``): one seed, one method, the motions below, runs of at most 40 ticks
+TINY_MOTIONS = ('static', 'random_walk', 'constant_velocity', 'evader')
+MAX_TICKS_TINY = 40
+#: the outcome of a run that a method could not do (the row's ``error`` says why)
+NOT_RUN = 'not run'
 
 
 @dataclass(frozen=True)
@@ -192,14 +203,47 @@ def run_job(job: Job) -> List[Dict[str, Any]]:
                 config = PlannerConfig(method=method, chaser_step=H, intercept=intercept,
                                        grid_resolution=GRID_RESOLUTION)
                 est = oracle(m, config) if arm == 'oracle' else None
-                r = run_sim(world, config, chaser, m, job.max_ticks, estimator=est)
-                rows.append({'world': job.world, 'seed': job.seed, 'method': method,
-                             'motion': motion, 'ratio': k, 'sweep': sweep,
-                             'intercept': arm, 'outcome': r.outcome,
-                             'ticks': r.ticks, 'tick_s': float(sum(r.tick_seconds)),
-                             'n_ticks': len(r.tick_seconds),
-                             'maneuver': sum(t['aim_kind'] == 'maneuver'
-                                             for t in r.trace['ticks'])})
+                row = {'world': job.world, 'seed': job.seed, 'method': method,
+                       'motion': motion, 'ratio': k, 'sweep': sweep, 'intercept': arm}
+                try:
+                    r = run_sim(world, config, chaser, m, job.max_ticks, estimator=est)
+                except (ValueError, ChaseError) as exc:  # the method refuses this world
+                    rows.append(dict(row, outcome=NOT_RUN, error=_why(exc)))
+                    continue
+                rows.append(dict(row, outcome=r.outcome,
+                                 ticks=r.ticks, tick_s=float(sum(r.tick_seconds)),
+                                 n_ticks=len(r.tick_seconds),
+                                 maneuver=sum(t['aim_kind'] == 'maneuver'
+                                              for t in r.trace['ticks'])))
+    return rows
+
+
+def _why(exc: BaseException) -> str:
+    """Return a one-line reason for a run that was not done."""
+    return f'{type(exc).__name__}: {" ".join(str(exc).split()) or "no message"}'
+
+
+def _run_jobs(jobs: List[Job], n: int) -> List[Dict[str, Any]]:
+    """Run ``jobs`` on ``n`` processes; a job whose worker died gives not-run rows."""
+    rows: List[Dict[str, Any]] = []
+    if n > 1 and len(jobs) > 1:
+        with ProcessPoolExecutor(max_workers=n) as pool:
+            futures = {pool.submit(run_job, job): job for job in jobs}
+            for future in as_completed(futures):
+                job = futures[future]
+                try:
+                    rows.extend(future.result())
+                except BrokenProcessPool as exc:  # a worker died (killed, out of memory)
+                    rows += [{'world': job.world, 'seed': job.seed, 'method': m,
+                              'motion': '*', 'ratio': math.nan, 'sweep': False,
+                              'intercept': '*', 'outcome': NOT_RUN,
+                              'error': f'its worker process died ({_why(exc)})'}
+                             for m in job.methods]
+                if job.seed == 0:
+                    _LOG.info('intercept: %s world done', job.world)
+    else:
+        for job in jobs:
+            rows.extend(run_job(job))
     return rows
 
 
@@ -475,7 +519,7 @@ def run_intercept_bench(quick: bool = False, workers: Optional[int] = None,
                         motions: Optional[Sequence[str]] = None,
                         max_ticks: Optional[int] = None,
                         ratios: Sequence[float] = SWEEP_RATIOS,
-                        rollouts: Optional[int] = None) -> Dict[str, Any]:
+                        rollouts: Optional[int] = None, tiny: bool = False) -> Dict[str, Any]:
     """
     Run the interception benchmark.
 
@@ -485,22 +529,21 @@ def run_intercept_bench(quick: bool = False, workers: Optional[int] = None,
     :param ratios: the movers' speed ratios of the sweep, besides :data:`MOVER_RATIO`.
     :param rollouts: seeds of :func:`run_rollouts` (default :data:`ROLLOUT_SEEDS`, quick
         :data:`ROLLOUT_SEEDS_QUICK`; 0: none), run when the evader is among the motions.
+    :param tiny: the smoke test: 1 seed, shortest_leap, :data:`TINY_MOTIONS`, 40 ticks, no
+        sweep, no rollouts (the sizes given explicitly win).
     :returns: ``{'cells', 'pooled', 'overall', 'cost', 'goals', 'sweep', 'seeds', 'runs',
         'sweep_runs', 'max_ticks', ...}`` (``runs``: the main tables' runs).
     """
     t0 = time.perf_counter()
+    if tiny:
+        seeds, methods = seeds or 1, methods or ('shortest_leap',)
+        motions, max_ticks = motions or TINY_MOTIONS, max_ticks or MAX_TICKS_TINY
+        ratios, rollouts = (), 0 if rollouts is None else rollouts
     jobs = suite(quick, seeds, methods, motions, max_ticks, ratios)
     n = workers or _workers()
-    rows: List[Dict[str, Any]] = []
-    if n > 1 and len(jobs) > 1:
-        with ProcessPoolExecutor(max_workers=n) as pool:
-            for job, got in zip(jobs, pool.map(run_job, jobs, chunksize=1)):
-                rows.extend(got)
-                if job.seed == 0:
-                    _LOG.info('intercept: %s world started', job.world)
-    else:
-        for job in jobs:
-            rows.extend(run_job(job))
+    rows = _run_jobs(jobs, n)
+    not_done = [r for r in rows if r['outcome'] == NOT_RUN]
+    rows = [r for r in rows if r['outcome'] != NOT_RUN]   # the statistics are of done runs
     cap = jobs[0].max_ticks
     main = [r for r in rows if not r['sweep']]
     out = aggregate(main, cap)
@@ -511,10 +554,20 @@ def run_intercept_bench(quick: bool = False, workers: Optional[int] = None,
                    (rollouts if rollouts is not None
                     else ROLLOUT_SEEDS_QUICK if quick else ROLLOUT_SEEDS)
                    if 'evader' in jobs[0].motions else 0, n),
+               not_run=_not_run_summary(not_done),
                seconds=time.perf_counter() - t0,
                machine=f'{platform.machine()} {n} worker(s), Python '
                        f'{platform.python_version()}')
     return out
+
+
+def _not_run_summary(rows: List[Dict[str, Any]]) -> List[Dict[str, Any]]:
+    """Return the runs not done, counted per (world, method, motion) with their reasons."""
+    by: Dict[Tuple[str, str, str], List[Dict[str, Any]]] = {}
+    for r in rows:
+        by.setdefault((r['world'], r['method'], r['motion']), []).append(r)
+    return [{'world': w, 'method': m, 'motion': mo, 'runs': len(rs),
+             'why': sorted({r['error'] for r in rs})} for (w, m, mo), rs in sorted(by.items())]
 
 
 def _f(v: float, fmt: str = '.0f') -> str:
@@ -609,4 +662,10 @@ def to_markdown(result: Dict[str, Any]) -> str:
     for method, c in result['cost'].items():
         lines.append(f'| {method} | {_f(c["none"])} | {_f(c["lead"])} | '
                      f'{_f(c["lead"] / c["none"] if c["none"] else math.nan, ".2f")} |')
+    missing = result.get('not_run') or []
+    if missing:
+        lines += ['', 'Runs not done (the method refused the world; left out of every table '
+                  'above):', '', '| world | method | motion | runs | why |', '|---|---|---|---|---|']
+        lines += [f'| {d["world"]} | {d["method"]} | {d["motion"]} | {d["runs"]} | '
+                  f'{"; ".join(d["why"])} |' for d in missing]
     return '\n'.join(lines) + '\n'

@@ -15,9 +15,10 @@
 """
 The method comparison benchmark: every method on the same worlds, seeds and ticks.
 
-Scenario suite: every map in ``config/maps/`` (its scenario member gives the chaser, target and
-target bounds; the enclosure also without the reachability guard, so that the methods' own
-verdicts are measured) and seeded random worlds (:mod:`chase_planner.bench.worlds`), convex and
+Scenario suite: every metric map in ``config/maps/`` (its scenario member gives the chaser,
+target and target bounds; the enclosure also without the reachability guard, so that the methods'
+own verdicts are measured; a geographic map, kilometres wide, is the geo benchmark's) and seeded
+random worlds (:mod:`chase_planner.bench.worlds`), convex and
 concave, 10 to 1,000 overlapping obstacles. Every scenario runs with the same seeds for every
 method; the target walks the paper's random walk (eqs. 1-2).
 
@@ -25,9 +26,15 @@ Per method and scenario: capture rate, ticks to capture (median, p90), chaser pa
 ``visibility``'s on the same seed, unreachability verdicts (correct / wrong / missed), planning
 time per tick (p50, p99, mean) and peak traced memory of one run. Runs are spread over worker
 processes; times are per tick, measured by :func:`chase_planner.core.sim.run_sim`.
+
+A run that a method cannot do (it refuses the world with a ValueError or a package error, such
+as ``dstar_lite``'s grid limit, or the run takes longer than :data:`RUN_SECONDS`) is a row of
+outcome :data:`NOT_RUN` that keeps the reason: the report counts and lists such runs and leaves
+them out of the statistics. Any other exception is a bug and fails the part.
 """
 
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import as_completed, ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
 import logging
 import math
@@ -45,12 +52,14 @@ from chase_planner.core.sim import run_sim
 from chase_planner.core.status import Outcome
 from chase_planner.core.target import make_motion
 from chase_planner.core.world import World
+from chase_planner.errors import ChaseError
 from chase_planner.io.maps import load_map, maps_dir
 import numpy as np
 
 __all__ = ['A', 'CAPTURE', 'COUNTS_FULL', 'COUNTS_QUICK', 'FIGURES', 'GRID', 'H', 'Job',
-           'METHODS', 'PAPER_TABLE1', 'Row', 'SEEDS_FULL', 'SEEDS_QUICK', 'aggregate', 'main',
-           'run_job', 'run_methods_bench', 'suite', 'to_markdown']
+           'METHODS', 'NOT_RUN', 'PAPER_TABLE1', 'Row', 'RUN_SECONDS', 'SEEDS_FULL',
+           'SEEDS_QUICK', 'aggregate', 'main', 'run_job', 'run_methods_bench', 'suite',
+           'to_markdown']
 
 _LOG = logging.getLogger(__name__)
 
@@ -66,11 +75,37 @@ PAPER_TABLE1 = {1: (210, 189), 2: (249, 294), 3: (324, 351), 4: (506, 513), 5: (
                 6: (1220, 1061), 7: (1420, 1568), 8: (1951, 2027)}
 COUNTS_FULL = (10, 30, 100, 300, 1000)
 COUNTS_QUICK = (10, 100)
+COUNTS_TINY = (10,)
+#: the maps of the tiny suite (with the enclosure: its run without the guard)
+TINY_MAPS = ('table1_1', 'enclosure')
 #: seeds per scenario
 SEEDS_FULL = 30
 SEEDS_QUICK = 3
 #: default file name prefix of the figures (the committed ones in docs/ are named so)
 FIGURES = 'bench_methods_'
+#: the outcome of a run that a method could not do (the row's ``error`` says why)
+NOT_RUN = 'not run'
+#: the most wall-clock seconds of one run (a method that takes longer is stopped: not run)
+RUN_SECONDS = 120.0
+
+
+class _TooLong(Exception):
+    """A run went over its wall-clock limit."""
+
+
+class _Deadline:
+    """The per-tick clock of :func:`run_sim` that stops a run over its wall-clock limit."""
+
+    def __init__(self, seconds: float) -> None:
+        self.seconds = seconds
+        self.end = time.perf_counter() + seconds
+
+    def __call__(self) -> float:
+        now = time.perf_counter()
+        if now > self.end:
+            raise _TooLong(f'stopped after the limit of {self.seconds:g} s of wall-clock time '
+                           'per run')
+        return now
 
 
 @dataclass(frozen=True)
@@ -86,6 +121,8 @@ class Job:
     max_ticks: int = 600
     memory: bool = False
     methods: Tuple[str, ...] = METHODS
+    #: the most wall-clock seconds of one run
+    run_seconds: float = RUN_SECONDS
 
 
 @dataclass
@@ -102,6 +139,8 @@ class Row:
     obstacles: int
     times: np.ndarray = field(repr=False)
     peak_mb: Optional[float] = None
+    #: why the run was not done (outcome :data:`NOT_RUN`), '' for a run that was
+    error: str = ''
 
 
 def _load(job: Job):
@@ -122,22 +161,55 @@ def _config(method: str, guard: bool) -> PlannerConfig:
                          reachability_guard=guard, grid_resolution=GRID)
 
 
+def _why(exc: BaseException) -> str:
+    """Return a one-line reason for a run that was not done."""
+    text = ' '.join(str(exc).split()) or 'no message'
+    return text if isinstance(exc, _TooLong) else f'{type(exc).__name__}: {text}'
+
+
+def not_run(job: Job, method: str, why: str, obstacles: int = 0) -> Row:
+    """Return the row of a run of ``method`` on ``job`` that was not done, and why."""
+    return Row(job.scenario, job.seed, method, NOT_RUN, 0, math.nan, True, obstacles,
+               np.zeros(0), error=why)
+
+
+#: what a method may raise to refuse a world (a usage limit): a row, not a failed part
+_REFUSALS = (ValueError, ChaseError, _TooLong)
+
+
 def run_job(job: Job) -> List[Row]:
-    """Run every method of ``job`` on its World; return one row per method."""
-    polys, chaser, target, bounds = _load(job)
-    world = World(polys)
-    reachable = world.same_region(chaser, target)
+    """
+    Run every method of ``job`` on its World; return one row per method.
+
+    A method that refuses the world (ValueError, a package error) or goes over the job's
+    wall-clock limit gives a :data:`NOT_RUN` row with the reason; so does every method when the
+    world itself cannot be made.
+    """
+    try:
+        polys, chaser, target, bounds = _load(job)
+        world = World(polys)
+        reachable = world.same_region(chaser, target)
+    except (*_REFUSALS, RuntimeError) as exc:  # a world the generator could not make
+        why = f'no world: {_why(exc)}'
+        return [not_run(job, m, why) for m in job.methods]
     rows = []
     for method in job.methods:
         # robot radius 0: the target sees the same obstacles as the chaser
         motion = make_motion('random_walk', target, A, world, bounds, job.seed)
-        res = run_sim(world, _config(method, job.guard), chaser, motion, job.max_ticks)
+        try:
+            res = run_sim(world, _config(method, job.guard), chaser, motion, job.max_ticks,
+                          clock=_Deadline(job.run_seconds))
+        except _REFUSALS as exc:
+            rows.append(not_run(job, method, _why(exc), len(polys)))
+            continue
         s = res.summary()
         rows.append(Row(job.scenario, job.seed, method, res.outcome, res.ticks,
                         float(s['chaser_distance']), reachable, len(polys),
                         np.asarray(res.tick_seconds, dtype=np.float64)))
     if job.memory:
         for row in rows:
+            if row.outcome == NOT_RUN:
+                continue
             fresh = World(polys)  # caches (graph, grid) are built inside the traced run
             motion = make_motion('random_walk', target, A, fresh, bounds, job.seed)
             tracemalloc.start()
@@ -149,14 +221,27 @@ def run_job(job: Job) -> List[Row]:
     return rows
 
 
-def suite(quick: bool) -> List[Job]:
-    """Return the jobs of the full or the quick scenario set; the quick one traces no memory."""
-    seeds = range(SEEDS_QUICK if quick else SEEDS_FULL)
+def _metric(path: Path) -> bool:
+    """Return True for a map in metres (a geographic map is the geo benchmark's)."""
+    return load_map(path).geo is None
+
+
+def suite(quick: bool, tiny: bool = False) -> List[Job]:
+    """
+    Return the jobs of the full, the quick or the tiny scenario set.
+
+    The quick and tiny ones trace no memory; the tiny one (a smoke test) is one seed of a few
+    maps and of the smallest random worlds.
+    """
+    quick = quick or tiny
+    seeds = range(1 if tiny else SEEDS_QUICK if quick else SEEDS_FULL)
     jobs: List[Job] = []
-    maps = sorted(maps_dir().glob('*.geojson'))
+    maps = [p for p in sorted(maps_dir().glob('*.geojson')) if _metric(p)]
     for path in maps:
         name = path.stem
         if quick and name.startswith('table1_') and name not in ('table1_1', 'table1_8'):
+            continue
+        if tiny and name not in TINY_MAPS:
             continue
         for s in seeds:
             jobs.append(Job(name, s, map_path=str(path), memory=(s == 0 and not quick)))
@@ -167,7 +252,7 @@ def suite(quick: bool) -> List[Job]:
     for s in seeds:
         jobs.append(Job('enclosed target 30 (no guard)', s, count=30, kind='enclosed',
                         guard=False, max_ticks=300))
-    for count in (COUNTS_QUICK if quick else COUNTS_FULL):
+    for count in (COUNTS_TINY if tiny else COUNTS_QUICK if quick else COUNTS_FULL):
         for kind in ('convex', 'concave'):
             for s in seeds:
                 jobs.append(Job(f'random {kind} {count}', s, count=count, kind=kind,
@@ -188,7 +273,8 @@ def aggregate(rows: List[Row]) -> Dict[str, Any]:
     for r in rows:
         by.setdefault((r.scenario, r.method), []).append(r)
     stats: Dict[str, Dict[str, Any]] = {}
-    for (scen, method), rs in sorted(by.items()):
+    for (scen, method), every in sorted(by.items()):
+        rs = [r for r in every if r.outcome != NOT_RUN]  # the statistics are of done runs
         cap = [r for r in rs if r.outcome == Outcome.CAPTURED]
         ratios = []
         for r in cap:
@@ -216,9 +302,16 @@ def aggregate(rows: List[Row]) -> Dict[str, Any]:
             'tick_ms_mean': float(times.mean()) if len(times) else math.nan,
             'run_ms_median': _pct([float(r.times.sum()) * 1e3 for r in rs], 50),
             'peak_mb': max(peaks) if peaks else math.nan,
-            'obstacles': rs[0].obstacles,
+            'obstacles': max(r.obstacles for r in every),
+            'not_run': len(every) - len(rs),
+            'not_run_why': sorted({r.error for r in every if r.outcome == NOT_RUN}),
         }
     return stats
+
+
+def _ratio(a: float, b: float) -> float:
+    """Return a / b, NaN when b is 0 or either is NaN (a part with runs not done)."""
+    return a / b if b and not (math.isnan(a) or math.isnan(b)) else math.nan
 
 
 def _goals(stats: Dict[str, Dict[str, Any]]) -> List[Dict[str, Any]]:
@@ -228,8 +321,10 @@ def _goals(stats: Dict[str, Dict[str, Any]]) -> List[Dict[str, Any]]:
         if scen not in stats:
             continue
         s = stats[scen]
+        if 'visibility' not in s or 'shortest_leap' not in s:
+            continue
         for q in ('tick_ms_p50', 'tick_ms_mean', 'tick_ms_p99'):
-            ratio = s['visibility'][q] / s['shortest_leap'][q]
+            ratio = _ratio(s['visibility'][q], s['shortest_leap'][q])
             goals.append({'goal': f'visibility <= 3x shortest_leap per tick, {scen}, {q[8:]}',
                           'measured': f'{ratio:.2f}x', 'met': ratio <= 3.0})
     worst: Dict[str, Tuple[float, str]] = {}
@@ -311,22 +406,27 @@ def _findings(stats: Dict[str, Dict[str, Any]]) -> List[str]:
             ratios = [stats[k][m]['path_ratio_median'] for k in keys if m in stats[k]]
             ticks = [stats[k][m]['ticks_median'] / stats[k]['visibility']['ticks_median']
                      for k in keys if m in stats[k] and stats[k][m]['captured']
-                     and stats[k]['visibility']['captured']]
+                     and 'visibility' in stats[k] and stats[k]['visibility']['captured']]
             ratios = [r for r in ratios if not math.isnan(r)]
             if not ratios:
                 continue
-            worst = max(keys, key=lambda k: -1 if math.isnan(stats[k][m]['path_ratio_median'])
+            worst = max((k for k in keys if m in stats[k]),
+                        key=lambda k: -1 if math.isnan(stats[k][m]['path_ratio_median'])
                         else stats[k][m]['path_ratio_median'])
-            cap = [stats[k][m]['capture_rate'] for k in keys if stats[k][m]['reachable_runs']]
+            cap = [stats[k][m]['capture_rate'] for k in keys
+                   if m in stats[k] and stats[k][m]['reachable_runs']]
+            med = float(np.median(ticks)) if ticks else math.nan
             out.append(f'- **{m}**, {label}: path / visibility median of scenario medians '
                        f'{np.median(ratios):.3f} (worst {worst}: '
                        f'{stats[worst][m]["path_ratio_median"]:.3f}); ticks / visibility\'s '
-                       f'{np.median(ticks):.2f} (max {max(ticks):.2f}); lowest capture rate '
-                       f'where reachable {min(cap):.2f}.')
+                       f'{_f(med)} (max {_f(max(ticks, default=math.nan))}); lowest capture '
+                       f'rate where reachable {_f(min(cap, default=math.nan))}.')
     for name in sorted(k for k in stats if 'no guard' in k):
         ng = stats[name]
-        said = [m for m in METHODS if m in ng and ng[m]['verdicts_correct'] == ng[m]['runs']]
-        never = [m for m in METHODS if m in ng and ng[m]['verdicts_correct'] == 0]
+        said = [m for m in METHODS if m in ng and ng[m]['runs']
+                and ng[m]['verdicts_correct'] == ng[m]['runs']]
+        never = [m for m in METHODS if m in ng and ng[m]['runs']
+                 and ng[m]['verdicts_correct'] == 0]
         ticks = ', '.join(f'{m} {ng[m]["verdict_ticks_median"]:.0f}' for m in said)
         out.append(f'- Unreachable target, reachability guard off ({name}): a verdict in every '
                    f'run from {", ".join(said) or "none"} (median tick of the verdict: {ticks});'
@@ -356,7 +456,7 @@ def _overall_lines(stats: Dict[str, Dict[str, Any]]) -> List[str]:
             continue
         runs = sum(s['runs'] for s in ss)
         cap = sum(s['captured'] for s in ss)
-        lines.append(f'| {m} | {cap / runs:.2f} | '
+        lines.append(f'| {m} | {_f(_ratio(cap, runs))} | '
                      f'{_f(float(np.nanmedian([s["ticks_median"] for s in ss])), ".0f")} | '
                      f'{_f(float(np.nanmedian([s["path_ratio_median"] for s in ss])), ".3f")}'
                      f' | {_f(float(np.nanmedian([s["tick_ms_p50"] for s in ss])), ".3f")} | '
@@ -374,7 +474,8 @@ def _table1_lines(stats: Dict[str, Dict[str, Any]]) -> List[str]:
              'visibility ticks |', '|---|---|---|---|---|---|---|---|---|---|---|']
     for k in range(1, 9):
         s = stats.get(f'table1_{k}')
-        if s is None:
+        if s is None or not all(m in s for m in ('shortest_leap', 'iterative_recovery',
+                                                 'visibility')):
             continue
         sl, ir, vi = s['shortest_leap'], s['iterative_recovery'], s['visibility']
         lines.append(f'| {k} | {PAPER_TABLE1[k][0]} | {PAPER_TABLE1[k][1]} | '
@@ -399,12 +500,30 @@ def _scenario_lines(stats: Dict[str, Dict[str, Any]]) -> List[str]:
             if v is None:
                 continue
             verd = (f'{v["verdicts_correct"]}/{v["verdicts_wrong"]}/{v["verdicts_missed"]}')
-            lines.append(f'| {scen} | {m} | {v["captured"]}/{v["runs"]} | '
+            missing = f', **{v["not_run"]} not run**' if v['not_run'] else ''
+            lines.append(f'| {scen} | {m} | {v["captured"]}/{v["runs"]}{missing} | '
                          f'{_f(v["ticks_median"], ".0f")} / {_f(v["ticks_p90"], ".0f")} | '
                          f'{_f(v["path_ratio_median"], ".3f")} | {verd} | '
                          f'{_f(v["tick_ms_p50"], ".3f")} / {_f(v["tick_ms_p99"], ".2f")} | '
                          f'{_f(v["peak_mb"], ".1f")} |')
     return lines
+
+
+def _not_run_lines(stats: Dict[str, Dict[str, Any]]) -> List[str]:
+    """Return the list of the runs that were not done and why (none: no lines)."""
+    lines = []
+    for scen in sorted(stats, key=lambda k: (k.startswith('random'), k)):
+        for m in METHODS:
+            v = stats[scen].get(m)
+            if v is not None and v['not_run']:
+                lines.append(f'| {scen} | {m} | {v["not_run"]} of {v["runs"] + v["not_run"]} '
+                             f'| {"; ".join(v["not_run_why"])} |')
+    if not lines:
+        return []
+    return ['### Runs not done', '',
+            'A method that refuses a world (a usage limit) or runs over the wall-clock limit of '
+            'a run gives no figures for it; the tables above leave these runs out.', '',
+            '| scenario | method | runs not done | why |', '|---|---|---|---|'] + lines + ['']
 
 
 def to_markdown(result: Dict[str, Any]) -> str:
@@ -419,6 +538,7 @@ def to_markdown(result: Dict[str, Any]) -> str:
     lines += [''] + _overall_lines(stats)
     lines += [''] + _table1_lines(stats)
     lines += [''] + _scenario_lines(stats)
+    lines += [''] + _not_run_lines(stats)
     lines += [''] + [f'![{p}]({p})' for p in result['plots']] + ['']
     lines += ['### How to read it', '',
               '- Every method runs on the same World, seeds and target walk; a run ends at '
@@ -466,7 +586,14 @@ def _run_jobs(jobs: List[Job], workers: int) -> List[Row]:
     rows: List[Row] = []
     if workers > 1:
         with ProcessPoolExecutor(max_workers=workers) as pool:
-            for job, got in zip(jobs, pool.map(run_job, jobs, chunksize=1)):
+            futures = {pool.submit(run_job, job): job for job in jobs}
+            for future in as_completed(futures):
+                job = futures[future]
+                try:
+                    got = future.result()
+                except BrokenProcessPool as exc:  # a worker died (killed, out of memory)
+                    why = f'its worker process died ({_why(exc)})'
+                    got = [not_run(job, m, why, job.count) for m in job.methods]
                 rows.extend(got)
                 finished(job)
     else:
@@ -479,7 +606,8 @@ def _run_jobs(jobs: List[Job], workers: int) -> List[Row]:
 def run_methods_bench(quick: bool = False, out_dir: Optional[str] = None,
                       workers: Optional[int] = None, figures: str = FIGURES,
                       report: Optional[str] = None,
-                      command: Optional[str] = None) -> Dict[str, Any]:
+                      command: Optional[str] = None, tiny: bool = False,
+                      jobs: Optional[Sequence[Job]] = None) -> Dict[str, Any]:
     """
     Run the suite; draw the PNG plots (and write a report of its own) to ``out_dir``.
 
@@ -489,10 +617,12 @@ def run_methods_bench(quick: bool = False, out_dir: Optional[str] = None,
     :param figures: file name prefix of the plots.
     :param report: file name in ``out_dir`` of a stand-alone report (None: none).
     :param command: the command line the report names (default ``chase bench --methods``).
+    :param tiny: the smoke-test suite (one seed of a few scenarios, :func:`suite`).
+    :param jobs: run these jobs in place of the suite (a test's own worlds).
     :returns: ``{'stats', 'goals', 'plots', 'seconds', 'machine', 'command', 'seeds'}``.
     """
     t0 = time.perf_counter()
-    jobs = suite(quick)
+    jobs = list(jobs) if jobs is not None else suite(quick, tiny)
     n = workers or _workers()
     # slow jobs first so the pool ends together
     jobs.sort(key=lambda j: -(j.count or 1))
@@ -507,7 +637,7 @@ def run_methods_bench(quick: bool = False, out_dir: Optional[str] = None,
               'machine': f'{platform.machine()} {platform.processor() or ""} '
                          f'{n} worker(s), Python {platform.python_version()}'.replace('  ', ' '),
               'command': command or 'chase bench --methods' + (' --quick' if quick else ''),
-              'seeds': SEEDS_QUICK if quick else SEEDS_FULL}
+              'seeds': len({j.seed for j in jobs})}
     if out_dir is not None and report is not None:
         text = '# Method comparison benchmark\n\n' + to_markdown(result) + '\n'
         (Path(out_dir) / report).write_text(text, encoding='utf-8')

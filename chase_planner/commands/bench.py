@@ -20,6 +20,15 @@ plots beside it) or ``--out -`` (stdout, no plots). Only ``--update-docs`` rewri
 committed report: docs/benchmarks.md, docs/benchmarks-methods.md and the plots in docs/.
 Progress lines (part, scenario, counts) go to stderr; the nodes log at WARN meanwhile
 (``chase -v bench`` leaves their logs alone).
+
+Sizes: the full run (the committed figures), ``--quick`` (under a minute for every part) and
+``--tiny`` (seconds per part: a smoke test of every part, which ``make test`` runs; its figures
+are not measurements). A part that fails does not stop the others: its section says that it
+failed and why, and the report is still written. A run that a method cannot do (a grid too large
+for ``dstar_lite``, a run over its time limit) is a row of its part that says so.
+
+Exit code: 0 when every part completed, 1 when a part failed (its section says why; the other
+parts are in the report), 2 for bad arguments, 130 on Ctrl-C (the finished parts are kept).
 """
 
 import argparse
@@ -32,10 +41,11 @@ from typing import Any, Dict, Iterator, List, Optional
 
 from chase_planner.errors import UsageError
 
-__all__ = ['DEFAULT_OUT', 'HELP', 'PARTS', 'add_arguments', 'command_line', 'docs_dir',
-           'read_sections', 'run']
+__all__ = ['DEFAULT_OUT', 'FAILED', 'HELP', 'PARTS', 'add_arguments', 'command_line',
+           'docs_dir', 'read_sections', 'run']
 
-HELP = 'run the benchmarks; report to ./chase-bench.md (--out FILE or -, --update-docs)'
+HELP = ('run the benchmarks; report to ./chase-bench.md (--out FILE or -, --update-docs); '
+        'exit 1 when a part failed (its section says why)')
 
 #: part -> (module, run function, markdown function)
 PARTS = {
@@ -57,10 +67,12 @@ DOCS_METHODS_REPORT = 'benchmarks-methods.md'
 DOCS_FIGURES = 'bench_methods_'
 
 MARK = '<!-- chase bench: {} -->'
+#: the first line of the section of a part that failed
+FAILED = '**Not measured: the {part} part failed.**'
 HEADER = ('# Benchmarks\n\nWritten by `{command}`{make}; `--core`, `--nodes`, `--recorder`, '
           '`--methods`, `--geo`, `--grids`, `--intercept`, `--fleet` re-run one part and keep the '
           'others, '
-          '`--quick` is a short run, and the line under each part names the command that '
+          '`--quick` is a short run, `--tiny` a smoke test, and the line under each part names the command that '
           'measured it. Compare ratios measured in one run: absolute times drift on these '
           'shared 2-core machines.\n')
 
@@ -69,7 +81,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     """Add the part selectors and the output options."""
     for part in PARTS:
         p.add_argument(f'--{part}', action='store_true', help=f'run the {part} benchmark')
-    p.add_argument('--quick', action='store_true', help='fewer seeds, steps and ticks')
+    size = p.add_mutually_exclusive_group()
+    size.add_argument('--quick', action='store_true',
+                      help='fewer seeds, steps and ticks (every part in under a minute)')
+    size.add_argument('--tiny', action='store_true',
+                      help='the smallest run of every part, a smoke test (make test runs it); '
+                      'its figures are not measurements')
     p.add_argument('--out', default=None, metavar='FILE',
                    help=f'report file (default ./{DEFAULT_OUT}, the method plots beside it); '
                    '- for stdout (no plots)')
@@ -91,6 +108,8 @@ def command_line(args: argparse.Namespace) -> str:
     words += [f'--{p}' for p in PARTS if getattr(args, p, False)]
     if args.quick:
         words.append('--quick')
+    if getattr(args, 'tiny', False):
+        words.append('--tiny')
     if args.out is not None:
         words.append(f'--out {args.out}')
     return ' '.join(words)
@@ -129,6 +148,8 @@ def _part_kwargs(part: str, args: argparse.Namespace, out: Optional[Path],
                  command: str) -> Dict[str, Any]:
     """Return the keyword arguments of a part's run function."""
     kwargs: Dict[str, Any] = {'quick': args.quick}
+    if getattr(args, 'tiny', False):
+        kwargs['tiny'] = True
     if part == 'methods':
         if getattr(args, 'update_docs', False):
             kwargs.update(out_dir=str(out.parent), figures=DOCS_FIGURES,
@@ -181,31 +202,62 @@ def _write(out: Optional[Path], sections: Dict[str, str], header: str) -> None:
     out.write_text(text, encoding='utf-8')
 
 
+def _failed_section(part: str, exc: BaseException) -> str:
+    """Return the report section of a part that raised ``exc``: what failed and why."""
+    why = ' '.join(str(exc).split()) or 'no message'
+    return (f'## {part}\n\n{FAILED.format(part=part)} It stopped with '
+            f'{type(exc).__name__}: {why}\n\nThe other parts are unaffected; '
+            f'`chase -v bench --{part}` re-runs this one with the logs.\n')
+
+
+def _size(args: argparse.Namespace) -> str:
+    if getattr(args, 'tiny', False):
+        return ' tiny'
+    return ' quick' if args.quick else ''
+
+
 def run(args: argparse.Namespace) -> int:
-    """Run the selected parts (all when none is named) and write the report."""
+    """
+    Run the selected parts (all when none is named) and write the report.
+
+    :returns: 0 when every part completed, 1 when one failed (its section says why).
+    """
     chosen = [p for p in PARTS if getattr(args, p)] or list(PARTS)
     out = _report_path(args)
     command = command_line(args)
     make = ' (`make bench-docs`)' if getattr(args, 'update_docs', False) else ''
     header = HEADER.format(command=command, make=make)
     sections = read_sections(out) if out is not None else {}
+    failed = []
     with _Progress():
         for k, (part, mod) in enumerate(_modules(chosen), 1):
             _, fn, md = PARTS[part]
-            print(f'chase bench: {part} ({k}/{len(chosen)}){" quick" if args.quick else ""} ...',
+            print(f'chase bench: {part} ({k}/{len(chosen)}){_size(args)} ...',
                   file=sys.stderr, flush=True)
             started = time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())
             t0 = time.monotonic()
-            result = getattr(mod, fn)(**_part_kwargs(part, args, out, command))
+            try:
+                result = getattr(mod, fn)(**_part_kwargs(part, args, out, command))
+                section = getattr(mod, md)(result)
+            except Exception as exc:  # noqa: B902 (a failed part is reported, never a traceback)
+                section = _failed_section(part, exc)
+                failed.append(part)
+                print(f'chase bench: {part} failed: {type(exc).__name__}: '
+                      f'{" ".join(str(exc).split())}', file=sys.stderr, flush=True)
             seconds = time.monotonic() - t0
-            section = getattr(mod, md)(result)
             sections[part] = (f'{MARK.format(part)}\n{section.rstrip()}\n\n'
                               f'Measured {started} by `{command}` ({seconds:.0f} s).\n')
-            print(f'chase bench: {part} done in {seconds:.0f} s', file=sys.stderr, flush=True)
+            if part not in failed:
+                print(f'chase bench: {part} done in {seconds:.0f} s', file=sys.stderr,
+                      flush=True)
             if out is not None:  # each finished part is kept even if a later one fails
                 _write(out, sections, header)
     if out is None:
         _write(None, sections, header)
     else:
         print(f'wrote {out}', file=sys.stderr)
+    if failed:
+        print(f'chase bench: {len(failed)} part(s) failed: {", ".join(failed)} (see their '
+              'sections)', file=sys.stderr)
+        return 1
     return 0
