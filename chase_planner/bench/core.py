@@ -43,6 +43,8 @@ __all__ = ['PAPER_METHODS', 'run_core_bench', 'to_markdown']
 _LOG = logging.getLogger(__name__)
 
 PAPER_METHODS = ('shortest_leap', 'iterative_recovery')
+#: the generated worlds of a tiny run (a smoke test)
+TINY_SIZES = [100, 1000]
 
 
 def _percentiles(seconds: List[float]) -> Dict[str, float]:
@@ -79,7 +81,11 @@ def _run_generated(n: int, method: str, ticks: int, seeds: int) -> Dict[str, flo
 
 
 def _child(n: int, method: str, ticks: int, seeds: int, q) -> None:
-    out = _run_generated(n, method, ticks, seeds)
+    try:
+        out = _run_generated(n, method, ticks, seeds)
+    except Exception as exc:  # noqa: B902 (sent to the parent, which fails the part with it)
+        q.put({'error': f'{type(exc).__name__}: {" ".join(str(exc).split())}'})
+        return
     out['peak_mb'] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
     q.put(out)
 
@@ -92,18 +98,24 @@ def _in_child(ctx, n: int, method: str, ticks: int, seeds: int) -> Dict[str, flo
     try:
         while True:
             try:
-                return q.get(timeout=1.0)
+                out = q.get(timeout=1.0)
             except queue.Empty:
                 if not p.is_alive():
                     raise RuntimeError(f'the core benchmark process ({n} obstacles, {method}) '
                                        f'died with exit code {p.exitcode}') from None
+                continue
+            if 'error' in out:
+                raise RuntimeError(f'the core benchmark process ({n} obstacles, {method}) '
+                                   f'failed: {out["error"]}')
+            return out
     finally:
         p.join()
 
 
-def _table1_series(quick: bool) -> List[Dict[str, object]]:
+def _table1_series(quick: bool, tiny: bool = False) -> List[Dict[str, object]]:
     """Time both paper methods on the maps table1_1 .. table1_8 (fixed start and target)."""
     table1 = []
+    reps = 1 if tiny else 2 if quick else 10
     for k in range(1, 9):
         _LOG.info('core: table1_%d (%d/8), %s', k, k, ', '.join(PAPER_METHODS))
         md = load_map(find_map(f'table1_{k}'))
@@ -113,7 +125,7 @@ def _table1_series(quick: bool) -> List[Dict[str, object]]:
             config = PlannerConfig(method=method, chaser_step=0.5, capture_radius=0.3)
             secs: List[float] = []
             total = []
-            for rep in range(3 if quick else 10):
+            for rep in range(reps):
                 motion = make_motion('static', md.scenario.target, 0.0, world)
                 t0 = time.perf_counter()
                 res = run_sim(world, config, md.scenario.chaser, motion, 2000)
@@ -125,11 +137,11 @@ def _table1_series(quick: bool) -> List[Dict[str, object]]:
     return table1
 
 
-def _generated_series(quick: bool) -> List[Dict[str, object]]:
+def _generated_series(quick: bool, tiny: bool = False) -> List[Dict[str, object]]:
     """Time both paper methods on generated worlds of growing size, each in its own process."""
-    ticks = 150 if quick else 400
-    seeds = 2 if quick else 5
-    sizes = [100, 1000, 10000] if quick else [100, 1000, 10000, 100000]
+    ticks = 30 if tiny else 100 if quick else 400
+    seeds = 1 if tiny or quick else 5
+    sizes = TINY_SIZES if tiny else [100, 1000, 10000] if quick else [100, 1000, 10000, 100000]
     generated = []
     ctx = mp.get_context('spawn')
     for k, n in enumerate(sizes, 1):
@@ -142,17 +154,23 @@ def _generated_series(quick: bool) -> List[Dict[str, object]]:
     return generated
 
 
-def run_core_bench(quick: bool = False) -> Dict[str, object]:
-    """Measure the core; return the figures (also rendered by :func:`to_markdown`)."""
-    table1 = _table1_series(quick)
-    generated = _generated_series(quick)
+def run_core_bench(quick: bool = False, tiny: bool = False) -> Dict[str, object]:
+    """
+    Measure the core; return the figures (also rendered by :func:`to_markdown`).
+
+    :param quick: fewer repeats, seeds and ticks, worlds up to 10,000 obstacles.
+    :param tiny: a smoke test: one repeat, one seed of 30 ticks on :data:`TINY_SIZES`.
+    """
+    table1 = _table1_series(quick, tiny)
+    generated = _generated_series(quick, tiny)
     p50_8 = {m: table1[-1][m]['p50_us'] for m in PAPER_METHODS}
-    p50_10k = {m: next(r[m]['p50_us'] for r in generated if r['obstacles'] == 10000)
-               for m in PAPER_METHODS}
-    return {'table1': table1, 'generated': generated,
+    # the goal is at 10,000 obstacles; a tiny run compares its largest world
+    big = max((r for r in generated if r['obstacles'] <= 10000), key=lambda r: r['obstacles'])
+    p50_10k = {m: big[m]['p50_us'] for m in PAPER_METHODS}
+    return {'table1': table1, 'generated': generated, 'ratio_size': big['obstacles'],
             'ratio_10k_to_8': {m: p50_10k[m] / p50_8[m] for m in PAPER_METHODS},
             'machine': f'{platform.machine()}, {mp.cpu_count()} cores, '
-                       f'Python {platform.python_version()}', 'quick': quick}
+                       f'Python {platform.python_version()}', 'quick': quick, 'tiny': tiny}
 
 
 def _met(ok: bool) -> str:
@@ -198,7 +216,8 @@ def _goal_lines(r: Dict[str, object]) -> List[str]:
         lines.append(f'| {m}: p50 <= 50 us at 8 obstacles | {p50:.1f} us | {_met(p50 <= 50)} |')
         lines.append(f'| {m}: p99 <= 500 us at 8 obstacles | {p99:.1f} us | '
                      f'{_met(p99 <= 500)} |')
-        lines.append(f'| {m}: p50 at 10,000 <= 5x p50 at 8 | {ratio[m]:.2f}x | '
+        lines.append(f'| {m}: p50 at {r.get("ratio_size", 10000):,} <= 5x p50 at 8 | '
+                     f'{ratio[m]:.2f}x | '
                      f'{_met(ratio[m] <= 5)} |')
     lines += [f'| peak memory < 300 MB at {biggest["obstacles"]:,} obstacles | {peak:.0f} MB | '
               f'{_met(peak < 300)} |', '',

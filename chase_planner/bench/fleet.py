@@ -53,12 +53,17 @@ class FleetPlan:
     rule_ticks: int
     main_rates: Tuple[float, ...] = (500.0, 1000.0, 1500.0)
     main_s: float = 5.0
+    main_warm_up: float = 2.0
 
 
 PLAN_FULL = FleetPlan(chasers=(50, 100, 150, 200, 250, 300, 400, 500), seconds=3.0,
                       warm_up=1.0, sizes=(10, 100, 1000), repeats=5, rule_ticks=200)
-PLAN_QUICK = FleetPlan(chasers=(20, 50), seconds=0.75, warm_up=0.5, sizes=(10, 100, 1000),
-                       repeats=1, rule_ticks=30, main_rates=(1000.0,), main_s=2.0)
+PLAN_QUICK = FleetPlan(chasers=(20, 50), seconds=0.5, warm_up=0.3, sizes=(10, 100, 1000),
+                       repeats=1, rule_ticks=30, main_rates=(1000.0,), main_s=1.0,
+                       main_warm_up=1.0)
+#: a smoke test of the code paths (``chase bench --tiny``): its figures are not measurements
+PLAN_TINY = FleetPlan(chasers=(5,), seconds=0.2, warm_up=0.1, sizes=(10, 100), repeats=1,
+                      rule_ticks=5, main_rates=(200.0,), main_s=0.5, main_warm_up=0.5)
 
 
 def bench_chasers(counts: List[int], rate: float = 50.0, seconds: float = 3.0,
@@ -266,9 +271,9 @@ def bench_planner_main(map_file: str, rates: List[float], seconds: float = 5.0,
             'max_rate_hz': max(good) if good else 0.0}
 
 
-def run_fleet_bench(quick: bool = False, node_logs: bool = False) -> Dict:
-    """Run the fleet benchmarks and return their numbers."""
-    plan = PLAN_QUICK if quick else PLAN_FULL
+def run_fleet_bench(quick: bool = False, node_logs: bool = False, tiny: bool = False) -> Dict:
+    """Run the fleet benchmarks and return their numbers (``tiny``: :data:`PLAN_TINY`)."""
+    plan = PLAN_TINY if tiny else PLAN_QUICK if quick else PLAN_FULL
     with quiet_node_logs(0, quiet=not node_logs):
         from rclpy.logging import LoggingSeverity, set_logger_level
         if not node_logs:
@@ -280,8 +285,8 @@ def run_fleet_bench(quick: bool = False, node_logs: bool = False) -> Dict:
     from chase_planner.bench.worlds import grid_map
     with tempfile.TemporaryDirectory() as tmp:
         map_file = str(grid_map(Path(tmp) / 'grid100.geojson', 100))
-        mains = [bench_planner_main(map_file, list(plan.main_rates), plan.main_s, events)
-                 for events in (False, True)]
+        mains = [bench_planner_main(map_file, list(plan.main_rates), plan.main_s, events,
+                                    plan.main_warm_up) for events in (False, True)]
     _LOG.info('fleet: assignment times %s', plan.sizes)
     assignment = bench_assignment(list(plan.sizes), plan.repeats)
     _LOG.info('fleet: per-tick cost of the fleet rules')

@@ -126,15 +126,15 @@ def bench_gps_chase(seconds: float, rate: float = 50.0) -> Dict:
     return result
 
 
-def run_geo_bench(quick: bool = False) -> Dict:
-    """Run the three measurements (``quick``: fewer samples, a shorter chase)."""
+def run_geo_bench(quick: bool = False, tiny: bool = False) -> Dict:
+    """Run the three measurements (``quick``: fewer samples, a shorter chase; ``tiny``: fewer)."""
     with quiet_node_logs():
         _LOG.info('geo: fix callback')
-        fix = bench_fix_callback(2000 if quick else 20000)
+        fix = bench_fix_callback(200 if tiny else 2000 if quick else 20000)
         _LOG.info('geo: real map load')
-        load = bench_map_load(5 if quick else 30)
+        load = bench_map_load(1 if tiny else 5 if quick else 30)
         _LOG.info('geo: GPS chase at 50 Hz on %s', MAP)
-        chase = bench_gps_chase(3.0 if quick else 15.0)
+        chase = bench_gps_chase(1.0 if tiny else 2.0 if quick else 15.0)
     return {'fix': fix, 'load': load, 'chase': chase, 'quick': quick}
 
 

@@ -90,20 +90,27 @@ def _house_ticks(method: str, seeds: int, ticks: int) -> Dict[str, Any]:
     return out
 
 
-def run_grid_bench(quick: bool = False) -> Dict[str, Any]:
-    """Measure grid conversion and the planner on the house; return the figures."""
+def run_grid_bench(quick: bool = False, tiny: bool = False) -> Dict[str, Any]:
+    """
+    Measure grid conversion and the planner on the house; return the figures.
+
+    :param quick: one conversion each, fewer seeds and ticks.
+    :param tiny: a smoke test: the smaller grid only, one seed of a few ticks.
+    """
+    quick = quick or tiny
     repeats = 1 if quick else 3
     conversions = []
-    for side in SIDES:
+    for side in SIDES[:1] if tiny else SIDES:
         _LOG.info('grids: %d x %d cells, %d run(s)', side, side, repeats)
         conversions.append(_conversion(side, repeats))
-    seeds, ticks = (2, 400) if quick else (5, 1000)
+    seeds, ticks = (1, 50) if tiny else (1, 300) if quick else (5, 1000)
     house, generated = {}, {}
     for method in PAPER_METHODS:
         _LOG.info('grids: planner on the house, %s, %d seeds', method, seeds)
         house[method] = _house_ticks(method, seeds, ticks)
         _LOG.info('grids: planner on a generated world of 1,000 obstacles, %s', method)
-        generated[method] = _run_generated(1000, method, 150 if quick else 400, seeds)
+        generated[method] = _run_generated(1000, method,
+                                           30 if tiny else 100 if quick else 400, seeds)
     md = load_map(find_map('house'))
     return {'conversions': conversions, 'house': house, 'generated': generated,
             'house_polygons': len(md.polygons()),

@@ -98,12 +98,12 @@ SWEEP_MOTIONS = ('constant_velocity', 'patrol')
 #: obstacles of a random world
 RANDOM_COUNT = 20
 SEEDS_FULL = 30
-SEEDS_QUICK = 2
+SEEDS_QUICK = 1
 MAX_TICKS = 300
 #: dstar_lite's cell size here, m (twice the default: with lead its goal runs far ahead and its
 #: grid grows with it; at 0.25 m its runs alone would take most of the bench)
 GRID_RESOLUTION = 0.5
-MAX_TICKS_QUICK = 150
+MAX_TICKS_QUICK = 100
 QUICK_METHODS = ('shortest_leap', 'visibility')
 #: the smoke test (``tiny``): one seed, one method, the motions below, runs of at most 40 ticks
 TINY_MOTIONS = ('static', 'random_walk', 'constant_velocity', 'evader')
@@ -418,7 +418,8 @@ def _workers() -> int:
 #: the rollout chaser against the evader (:func:`rollout_chase`): seeds (full, quick), the
 #: headings of its candidate steps, and how many ticks each rollout looks ahead
 ROLLOUT_SEEDS = 10
-ROLLOUT_SEEDS_QUICK = 1
+#: none in a quick run: one smart rollout alone takes some 8 s of CPU
+ROLLOUT_SEEDS_QUICK = 0
 ROLLOUT_HEADINGS = 16
 ROLLOUT_DEPTH = 15
 
@@ -523,7 +524,8 @@ def run_intercept_bench(quick: bool = False, workers: Optional[int] = None,
     """
     Run the interception benchmark.
 
-    :param quick: 2 seeds, two methods (shortest_leap, visibility), 150 ticks at most.
+    :param quick: 1 seed, two methods (shortest_leap, visibility), 100 ticks at most, the
+        sweep at 0.5x only, no rollouts.
     :param workers: worker processes (default: the CPUs this process may use).
     :param seeds: seeds per world (overrides the size of ``quick``), as the other sizes below.
     :param ratios: the movers' speed ratios of the sweep, besides :data:`MOVER_RATIO`.
@@ -539,6 +541,8 @@ def run_intercept_bench(quick: bool = False, workers: Optional[int] = None,
         seeds, methods = seeds or 1, methods or ('shortest_leap',)
         motions, max_ticks = motions or TINY_MOTIONS, max_ticks or MAX_TICKS_TINY
         ratios, rollouts = (), 0 if rollouts is None else rollouts
+    if quick and ratios == SWEEP_RATIOS:
+        ratios = SWEEP_RATIOS[:1]
     jobs = suite(quick, seeds, methods, motions, max_ticks, ratios)
     n = workers or _workers()
     rows = _run_jobs(jobs, n)

@@ -80,7 +80,7 @@ COUNTS_TINY = (10,)
 TINY_MAPS = ('table1_1', 'enclosure')
 #: seeds per scenario
 SEEDS_FULL = 30
-SEEDS_QUICK = 3
+SEEDS_QUICK = 2
 #: default file name prefix of the figures (the committed ones in docs/ are named so)
 FIGURES = 'bench_methods_'
 #: the outcome of a run that a method could not do (the row's ``error`` says why)
@@ -611,7 +611,7 @@ def run_methods_bench(quick: bool = False, out_dir: Optional[str] = None,
     """
     Run the suite; draw the PNG plots (and write a report of its own) to ``out_dir``.
 
-    :param quick: 3 seeds, 10 and 100 obstacles, two Table 1 maps, no memory tracing.
+    :param quick: 2 seeds, 10 and 100 obstacles, two Table 1 maps, no memory tracing.
     :param out_dir: directory of the plots and ``report`` (None: no files, no plots).
     :param workers: worker processes (default: the CPUs this process may use).
     :param figures: file name prefix of the plots.

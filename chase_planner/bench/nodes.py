@@ -39,7 +39,7 @@ from typing import Callable, Dict, Iterator, List, Optional, Sequence, Tuple
 from chase_planner.bench.worlds import grid_map
 from chase_planner.core.status import Status
 
-__all__ = ['NodePlan', 'PLAN_FULL', 'PLAN_QUICK', 'TICK_TOLERANCE', 'bench_latency',
+__all__ = ['NodePlan', 'PLAN_FULL', 'PLAN_QUICK', 'PLAN_TINY', 'TICK_TOLERANCE', 'bench_latency',
            'bench_pairs', 'bench_tick_rate', 'main', 'quiet_node_logs', 'run_node_bench',
            'to_markdown']
 
@@ -73,9 +73,12 @@ PLAN_FULL = NodePlan(latency_s=10.0, latency_warm_up_s=1.0,
                      pairs=(5, 10, 15, 20, 30, 40, 50, 60, 80, 100, 150, 200),
                      pairs_s=3.0, pairs_warm_up_s=1.0)
 #: a smoke run: every benchmark and executor, short windows, few steps
-PLAN_QUICK = NodePlan(latency_s=1.0, latency_warm_up_s=0.5,
-                      rates=(100.0, 1000.0, 5000.0), rate_s=0.5, rate_warm_up_s=0.25,
-                      pairs=(5, 10), pairs_s=0.75, pairs_warm_up_s=0.5)
+PLAN_QUICK = NodePlan(latency_s=0.75, latency_warm_up_s=0.25,
+                      rates=(100.0, 2000.0), rate_s=0.4, rate_warm_up_s=0.2,
+                      pairs=(5,), pairs_s=0.5, pairs_warm_up_s=0.3)
+#: a smoke test of the code paths (``chase bench --tiny``): its figures are not measurements
+PLAN_TINY = NodePlan(latency_s=0.3, latency_warm_up_s=0.1, rates=(100.0,), rate_s=0.2,
+                     rate_warm_up_s=0.1, pairs=(2,), pairs_s=0.2, pairs_warm_up_s=0.1)
 
 
 def _enough(ticks: int, expected: float) -> bool:
@@ -376,14 +379,15 @@ def bench_pairs(counts: List[int], rate: float = 50.0, seconds: float = 3.0,
             'max_pairs': max(good) if good else 0}
 
 
-def run_node_bench(quick: bool = False, node_logs: bool = False) -> Dict:
+def run_node_bench(quick: bool = False, node_logs: bool = False, tiny: bool = False) -> Dict:
     """
     Run the three node benchmarks and return their numbers.
 
     :param quick: shorter windows and fewer steps (:data:`PLAN_QUICK`, for a smoke run)
     :param node_logs: leave the nodes' loggers at their levels (default: WARN during the runs)
+    :param tiny: the smallest run (:data:`PLAN_TINY`, a smoke test)
     """
-    plan = PLAN_QUICK if quick else PLAN_FULL
+    plan = PLAN_TINY if tiny else PLAN_QUICK if quick else PLAN_FULL
     with quiet_node_logs(max(plan.pairs), quiet=not node_logs):
         with tempfile.TemporaryDirectory() as tmp:
             map_file = grid_map(Path(tmp) / 'grid100.geojson', 100)

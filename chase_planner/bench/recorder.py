@@ -269,15 +269,19 @@ def kill_trials(trials: int = 20, rate: float = 500.0, min_s: float = 1.0,
             'mean_lost': sum(r['lost'] for r in results) / max(1, len(results))}
 
 
-def run_recorder_bench(quick: bool = False) -> Dict[str, Any]:
+def run_recorder_bench(quick: bool = False, tiny: bool = False) -> Dict[str, Any]:
     """
     Measure throughput and SIGKILL losses (the figures of the benchmark report).
 
-    :param quick: one throughput trial at 20,000 msg/s, two short kill trials
+    :param quick: one throughput trial at 20,000 msg/s, one short kill trial
+    :param tiny: a smoke test: 2,000 messages at 2,000 msg/s, one short kill trial
     """
+    if tiny:
+        return {'throughput': throughput(messages=2000, rates=(2000,)),
+                'kill': kill_trials(trials=1, min_s=0.3, max_s=0.5, seed=1)}
     if quick:
         return {'throughput': throughput(messages=20000, rates=(20000,)),
-                'kill': kill_trials(trials=2, min_s=0.5, max_s=1.0, seed=1)}
+                'kill': kill_trials(trials=1, min_s=0.5, max_s=1.0, seed=1)}
     return {'throughput': throughput(), 'kill': kill_trials(seed=1)}
 
 
