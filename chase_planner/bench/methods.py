@@ -381,8 +381,9 @@ def _plots(stats: Dict[str, Dict[str, Any]], rows: List[Row], out_dir: Path,
                     if k.startswith('random') and m in s and s[m]['obstacles'] == c]
             ys.append(float(np.mean(vals)) if vals else np.nan)
         ax.plot(counts, ys, marker='o', label=m)
-    ax.set_xscale('log')
-    ax.set_yscale('log')
+    if counts:   # a suite without random worlds (a test's own) has no line to scale
+        ax.set_xscale('log')
+        ax.set_yscale('log')
     ax.set_xlabel('obstacles (before the union)')
     ax.set_ylabel('planning time per tick, mean (ms)')
     ax.set_title('Time per tick against obstacle count (random worlds)')
