@@ -74,7 +74,14 @@ HEADER = ('# Benchmarks\n\nWritten by `{command}`{make}; `--core`, `--nodes`, `-
           'others, '
           '`--quick` is a short run, `--tiny` a smoke test, and the line under each part names the command that '
           'measured it. Compare ratios measured in one run: absolute times drift on these '
-          'shared 2-core machines.\n')
+          'shared 2-core machines.\n\n'
+          'A part that fails does not stop the others: its section reads "Not measured: the '
+          '... part failed." with the error, and `chase bench` exits 1. A run that a method '
+          'cannot do (it refuses the world, as `dstar_lite` refuses a grid of more than '
+          '4,000,000 cells, or it goes over the wall-clock limit of a run) is left out of its '
+          "part's statistics and counted: the method's capture cell reads `1/1, **2 not run**` "
+          '(one capture in the one run done, two runs not done), and a table "Runs not done" '
+          'gives the scenario, the method, the count and the reason.\n')
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -83,7 +90,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         p.add_argument(f'--{part}', action='store_true', help=f'run the {part} benchmark')
     size = p.add_mutually_exclusive_group()
     size.add_argument('--quick', action='store_true',
-                      help='fewer seeds, steps and ticks (every part in under a minute)')
+                      help='fewer seeds, steps and ticks (the whole run in about a minute)')
     size.add_argument('--tiny', action='store_true',
                       help='the smallest run of every part, a smoke test (make test runs it); '
                       'its figures are not measurements')
