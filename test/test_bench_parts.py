@@ -68,7 +68,8 @@ def test_every_part_runs_tiny_to_a_complete_report(tmp_path, domain):
     report = out.read_text()
     assert report.startswith('# Benchmarks')
     titles = {'core': '## Planning core', 'nodes': '## Nodes', 'recorder': '## Recorder',
-              'methods': '## Methods', 'geo': '## GPS and geographic maps', 'grids': '## Occupancy grids',
+              'methods': '## Methods', 'geo': '## GPS and geographic maps',
+              'grids': '## Occupancy grids',
               'intercept': '## Interception', 'fleet': '## Fleets'}
     for part, section in _sections(report).items():
         heading = section.splitlines()[1]
@@ -91,7 +92,7 @@ def test_tiny_and_quick_are_sizes_of_one_run(capsys):
 
 
 def test_every_map_of_the_method_suite_fits_the_dstar_lite_grid():
-    """The regression of issue 20: the geographic Boston map (13 x 11 km) was in the suite."""
+    """The geographic Boston map (13 x 11 km) had joined the suite and ended it in a ValueError."""
     maps = {j.map_path for j in bench_methods.suite(quick=False) if j.map_path}
     assert maps, 'the suite has maps'
     geographic = [p for p in sorted(maps_dir().glob('*.geojson')) if load_map(p).geo]

@@ -669,7 +669,8 @@ def to_markdown(result: Dict[str, Any]) -> str:
     missing = result.get('not_run') or []
     if missing:
         lines += ['', 'Runs not done (the method refused the world; left out of every table '
-                  'above):', '', '| world | method | motion | runs | why |', '|---|---|---|---|---|']
+                  'above):', '', '| world | method | motion | runs | why |',
+                  '|---|---|---|---|---|']
         lines += [f'| {d["world"]} | {d["method"]} | {d["motion"]} | {d["runs"]} | '
                   f'{"; ".join(d["why"])} |' for d in missing]
     return '\n'.join(lines) + '\n'
