@@ -75,9 +75,10 @@ def test_every_part_runs_tiny_to_a_complete_report(tmp_path, domain):
         heading = section.splitlines()[1]
         assert heading.startswith(titles[part]), (part, heading)
         assert 'Not measured' not in section and '| nan' not in section, part
+        # every tiny run is one that its method can do
+        assert 'Runs not done' not in section and 'not run**' not in section, part
         assert f'by `chase bench --tiny --out {out}` (' in section
         assert f'chase bench: {part} done in' in proc.stderr
-    assert 'Runs not done' not in report    # every tiny run is one the methods can do
     assert sorted(p.name for p in tmp_path.iterdir()) == [
         'r-methods-ticks.png', 'r-methods-time_vs_obstacles.png', 'r.md']
     assert _snapshot(REPO / 'docs') == docs
