@@ -43,8 +43,6 @@ kept as a row of outcome :data:`NOT_RUN` with its reason: the report lists such 
 statistics leave them out. ``tiny`` (``chase bench --tiny``) is a smoke test of the code path.
 """
 
-from concurrent.futures import as_completed, ProcessPoolExecutor
-from concurrent.futures.process import BrokenProcessPool
 import copy
 from dataclasses import dataclass
 import logging
@@ -54,6 +52,7 @@ import platform
 import time
 from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
 
+from chase_planner.bench.pool import run_pool
 from chase_planner.bench.worlds import random_scenario
 from chase_planner.core.avoidance.visibility import shortest_length, shortest_path
 from chase_planner.core.estimate import Estimate, Tracker
@@ -226,21 +225,17 @@ def _why(exc: BaseException) -> str:
 def _run_jobs(jobs: List[Job], n: int) -> List[Dict[str, Any]]:
     """Run ``jobs`` on ``n`` processes; a job whose worker died gives not-run rows."""
     rows: List[Dict[str, Any]] = []
+
+    def died(job: Job, exc: BaseException) -> List[Dict[str, Any]]:
+        return [{'world': job.world, 'seed': job.seed, 'method': m, 'motion': '*',
+                 'ratio': math.nan, 'sweep': False, 'intercept': '*', 'outcome': NOT_RUN,
+                 'error': f'its worker process died ({_why(exc)})'} for m in job.methods]
+
     if n > 1 and len(jobs) > 1:
-        with ProcessPoolExecutor(max_workers=n) as pool:
-            futures = {pool.submit(run_job, job): job for job in jobs}
-            for future in as_completed(futures):
-                job = futures[future]
-                try:
-                    rows.extend(future.result())
-                except BrokenProcessPool as exc:  # a worker died (killed, out of memory)
-                    rows += [{'world': job.world, 'seed': job.seed, 'method': m,
-                              'motion': '*', 'ratio': math.nan, 'sweep': False,
-                              'intercept': '*', 'outcome': NOT_RUN,
-                              'error': f'its worker process died ({_why(exc)})'}
-                             for m in job.methods]
-                if job.seed == 0:
-                    _LOG.info('intercept: %s world done', job.world)
+        for job, got in run_pool(run_job, jobs, n, died):
+            rows.extend(got)
+            if job.seed == 0:
+                _LOG.info('intercept: %s world done', job.world)
     else:
         for job in jobs:
             rows.extend(run_job(job))
@@ -505,8 +500,11 @@ def run_rollouts(seeds: int, workers: int = 1) -> Dict[str, Any]:
     if seeds <= 0:
         return {}
     if workers > 1 and seeds > 1:
-        with ProcessPoolExecutor(max_workers=workers) as pool:
-            pairs = list(pool.map(_rollout_pair, range(seeds)))
+        def died(seed: int, exc: BaseException) -> Tuple[int, int]:
+            raise exc        # no figure without every seed: the part fails and says why
+
+        done = dict(run_pool(_rollout_pair, range(seeds), workers, died))
+        pairs = [done[s] for s in range(seeds)]
     else:
         pairs = [_rollout_pair(s) for s in range(seeds)]
     pursuit, rollout = [p[0] for p in pairs], [p[1] for p in pairs]

@@ -33,8 +33,6 @@ outcome :data:`NOT_RUN` that keeps the reason: the report counts and lists such 
 them out of the statistics. Any other exception is a bug and fails the part.
 """
 
-from concurrent.futures import as_completed, ProcessPoolExecutor
-from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
 import logging
 import math
@@ -46,6 +44,7 @@ import time
 import tracemalloc
 from typing import Any, Dict, List, Optional, Sequence, Tuple
 
+from chase_planner.bench.pool import run_pool
 from chase_planner.bench.worlds import enclosed_scenario, random_scenario
 from chase_planner.core.pursuit import PlannerConfig
 from chase_planner.core.sim import run_sim
@@ -585,18 +584,15 @@ def _run_jobs(jobs: List[Job], workers: int) -> List[Row]:
                       len(job.methods))
 
     rows: List[Row] = []
+
+    def died(job: Job, exc: BaseException) -> List[Row]:
+        why = f'its worker process died ({_why(exc)})'
+        return [not_run(job, m, why, job.count) for m in job.methods]
+
     if workers > 1:
-        with ProcessPoolExecutor(max_workers=workers) as pool:
-            futures = {pool.submit(run_job, job): job for job in jobs}
-            for future in as_completed(futures):
-                job = futures[future]
-                try:
-                    got = future.result()
-                except BrokenProcessPool as exc:  # a worker died (killed, out of memory)
-                    why = f'its worker process died ({_why(exc)})'
-                    got = [not_run(job, m, why, job.count) for m in job.methods]
-                rows.extend(got)
-                finished(job)
+        for job, got in run_pool(run_job, jobs, workers, died):
+            rows.extend(got)
+            finished(job)
     else:
         for job in jobs:
             rows.extend(run_job(job))
