@@ -214,3 +214,36 @@ def test_a_part_that_fails_is_a_section_that_says_why(failing_part, tmp_path, ca
     assert bench.FAILED.format(part='core') in core
     assert 'ValueError: a grid of 1 x 2 cells' in core and 'Measured ' in core
     assert '## nodes section\n\nn1' in report
+
+
+_REAL_RUN_JOB = bench_methods.run_job
+
+
+def _dying_job(job):
+    """Run a job in a worker; the job 'dies' ends its worker process as a kill would."""
+    if job.scenario == 'dies':
+        os._exit(9)
+    return _REAL_RUN_JOB(job)
+
+
+def test_a_worker_that_dies_gives_runs_not_done_and_the_part_completes(monkeypatch):
+    monkeypatch.setattr(bench_methods, 'run_job', _dying_job)   # the workers are forked
+    path = str(maps_dir() / 'table1_1.geojson')
+    jobs = [bench_methods.Job('dies', 0, map_path=path),
+            bench_methods.Job('table1_1', 0, map_path=path)]
+    res = bench_methods.run_methods_bench(workers=2, jobs=jobs)
+    dies = res['stats']['dies']
+    assert all(dies[m]['not_run'] == 1 for m in bench_methods.METHODS)
+    assert all('its worker process died (BrokenProcessPool' in dies[m]['not_run_why'][0]
+               for m in bench_methods.METHODS)
+    assert '| dies | bug0 | 1 of 1 | its worker process died' in bench_methods.to_markdown(res)
+
+
+def _fails(x):
+    raise TypeError(f'a bug in job {x}')
+
+
+def test_a_job_that_raises_fails_its_part_in_this_process():
+    from chase_planner.bench.pool import run_pool
+    with pytest.raises(TypeError, match='a bug in job'):
+        list(run_pool(_fails, [1, 2], 2, lambda job, exc: None))
