@@ -87,8 +87,9 @@ def test_every_part_runs_tiny_to_a_complete_report(tmp_path, domain):
 def test_tiny_and_quick_are_sizes_of_one_run(capsys):
     assert cli.main(['bench', '--tiny', '--quick']) == 2
     assert 'not allowed with' in capsys.readouterr().err
-    text = subprocess.run([sys.executable, '-m', 'chase_planner.cli', 'bench', '--help'],
-                          capture_output=True, text=True, timeout=60).stdout
+    with pytest.raises(SystemExit):
+        cli.main(['bench', '--help'])
+    text = capsys.readouterr().out
     assert '--tiny' in text and 'exit 1 when a part failed' in ' '.join(text.split())
 
 
@@ -212,7 +213,8 @@ def test_a_part_that_fails_is_a_section_that_says_why(failing_part, tmp_path, ca
     core = report[report.index(bench.MARK.format('core')):report.index(bench.MARK.format(
         'nodes'))]
     assert bench.FAILED.format(part='core') in core
-    assert 'ValueError: a grid of 1 x 2 cells' in core and 'Measured ' in core
+    assert 'ValueError: a grid of 1 x 2 cells' in core and 'Tried ' in core
+    assert 'Measured ' not in core
     assert '## nodes section\n\nn1' in report
 
 

@@ -251,8 +251,9 @@ def run(args: argparse.Namespace) -> int:
                 print(f'chase bench: {part} failed: {type(exc).__name__}: '
                       f'{" ".join(str(exc).split())}', file=sys.stderr, flush=True)
             seconds = time.monotonic() - t0
+            verb = 'Tried' if part in failed else 'Measured'
             sections[part] = (f'{MARK.format(part)}\n{section.rstrip()}\n\n'
-                              f'Measured {started} by `{command}` ({seconds:.0f} s).\n')
+                              f'{verb} {started} by `{command}` ({seconds:.0f} s).\n')
             if part not in failed:
                 print(f'chase bench: {part} done in {seconds:.0f} s', file=sys.stderr,
                       flush=True)
