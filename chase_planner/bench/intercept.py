@@ -197,14 +197,14 @@ def run_job(job: Job) -> List[Dict[str, Any]]:
         for motion, k, sweep in runs:
             bounds = walk_bounds if motion in WALKS else mover_bounds
             for arm in ARMS:
-                m = make_motion(motion, target, k * H, world, bounds, job.seed)
                 intercept = 'lead' if arm == 'oracle' else arm
-                config = PlannerConfig(method=method, chaser_step=H, intercept=intercept,
-                                       grid_resolution=GRID_RESOLUTION)
-                est = oracle(m, config) if arm == 'oracle' else None
                 row = {'world': job.world, 'seed': job.seed, 'method': method,
                        'motion': motion, 'ratio': k, 'sweep': sweep, 'intercept': arm}
                 try:
+                    m = make_motion(motion, target, k * H, world, bounds, job.seed)
+                    config = PlannerConfig(method=method, chaser_step=H, intercept=intercept,
+                                           grid_resolution=GRID_RESOLUTION)
+                    est = oracle(m, config) if arm == 'oracle' else None
                     r = run_sim(world, config, chaser, m, job.max_ticks, estimator=est)
                 except (ValueError, ChaseError) as exc:  # the method refuses this world
                     rows.append(dict(row, outcome=NOT_RUN, error=_why(exc)))

@@ -193,9 +193,9 @@ def run_job(job: Job) -> List[Row]:
         return [not_run(job, m, why) for m in job.methods]
     rows = []
     for method in job.methods:
-        # robot radius 0: the target sees the same obstacles as the chaser
-        motion = make_motion('random_walk', target, A, world, bounds, job.seed)
         try:
+            # robot radius 0: the target sees the same obstacles as the chaser
+            motion = make_motion('random_walk', target, A, world, bounds, job.seed)
             res = run_sim(world, _config(method, job.guard), chaser, motion, job.max_ticks,
                           clock=_Deadline(job.run_seconds))
         except _REFUSALS as exc:
