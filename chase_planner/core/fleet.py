@@ -45,7 +45,7 @@ from chase_planner.core.world import World
 import numpy as np
 
 __all__ = ['Fleet', 'FleetSimResult', 'FleetTick', 'run_fleet_sim', 'separate', 'sidestep',
-           'SEPARATION_FLAG', 'spread_starts', 'step_target', 'FleetAssigner']
+           'SEPARATION_FLAG', 'spread_starts', 'step_target', 'FleetAssigner', 'Heartbeats']
 
 _LOG = logging.getLogger(__name__)
 
@@ -432,6 +432,63 @@ def spread_starts(world: World, given: Sequence[Point], count: int,
     return out
 
 
+class Heartbeats:
+    """
+    Who was last heard when, and who has gone silent (docs/design.md section 14.8).
+
+    Time is passed in (seconds on any one clock). A key heard at t is alive while
+    ``now - t <= timeout`` and lost once ``now - t > timeout``; :meth:`expire` reports each loss
+    once, and :meth:`heard` tells when a lost key is heard again. A key never heard is neither
+    alive nor lost: it has not joined yet.
+
+    :param timeout: the silence after which a key is lost, s (> 0; math.inf: never)
+    """
+
+    def __init__(self, timeout: float) -> None:
+        if not (timeout > 0.0):
+            raise ValueError(f'a heartbeat timeout must be > 0, got {timeout!r}')
+        self.timeout = float(timeout)
+        self._last: Dict[int, float] = {}
+        self._lost: set = set()
+
+    def heard(self, key: int, now: float) -> bool:
+        """
+        Record that ``key`` was heard at ``now``; return True when it had been lost (a rejoin).
+
+        :param key: who (a chaser index, or 0 for the one assigner)
+        :param now: the time it was heard, s
+        """
+        last = self._last.get(key)
+        if last is None or now > last:
+            self._last[key] = float(now)
+        if key in self._lost:
+            self._lost.discard(key)
+            return True
+        return False
+
+    def expire(self, now: float) -> Tuple[int, ...]:
+        """Return the keys that went silent since the last call (each loss once), sorted."""
+        gone = tuple(sorted(k for k, t in self._last.items()
+                            if k not in self._lost and now - t > self.timeout))
+        self._lost.update(gone)
+        return gone
+
+    def alive(self, key: int, now: float) -> bool:
+        """Return True when ``key`` was heard within the timeout before ``now``."""
+        last = self._last.get(key)
+        return last is not None and now - last <= self.timeout
+
+    def silence(self, key: int, now: float) -> float:
+        """Return how long ``key`` has not been heard at ``now``, s (math.inf: never heard)."""
+        last = self._last.get(key)
+        return math.inf if last is None else now - last
+
+    @property
+    def lost(self) -> Tuple[int, ...]:
+        """Return the keys lost and not heard since, sorted."""
+        return tuple(sorted(self._lost))
+
+
 class FleetAssigner:
     """
     The single assigner of a fleet spread over processes: positions in, assignment out.
@@ -441,19 +498,33 @@ class FleetAssigner:
     from change, with the hysteresis of :class:`~chase_planner.core.assign.Assigner`. A chaser
     not heard from yet (position None) gets no target.
 
+    With time passed in (docs/design.md section 14.8): a chaser of another process that
+    :meth:`heard` has not reported for more than ``lost_after`` seconds is lost, gets no target
+    and its target goes to the survivors at once; heard again, it gets a target only from the
+    next solution. No solution is made before ``wait`` seconds after the first update (a new
+    assigner first lets every member hear it, or hold, and hears every live chaser).
+
     :param margin: hysteresis margin
     :param spare: spare chasers join the nearest chase or hold
     :param assign_every: updates between two solutions
     :param cost: pair cost (default path length over speed)
+    :param lost_after: the silence after which a chaser is lost, s (math.inf: never)
+    :param wait: the time from the first update to the first solution, s
     """
 
     def __init__(self, margin: float = 0.1, spare: Spare = Spare.JOIN, assign_every: int = 1,
-                 cost: Optional[CostFn] = None) -> None:
+                 cost: Optional[CostFn] = None, lost_after: float = math.inf,
+                 wait: float = 0.0) -> None:
         self.assigner = Assigner(margin, spare)
         self.assign_every = int(assign_every)
         self.cost_fn = cost
         self.done: List[bool] = []
         self.current: Optional[Assignment] = None
+        self.heartbeats = Heartbeats(lost_after)
+        self.wait = float(wait)
+        #: the chasers lost at the last :meth:`update` (each loss is reported once)
+        self.newly_lost: Tuple[int, ...] = ()
+        self._born: Optional[float] = None
         self._since = 0
         self._key: Optional[Tuple[Tuple[bool, ...], Tuple[bool, ...]]] = None
 
@@ -463,8 +534,22 @@ class FleetAssigner:
             self.done += [False] * (target + 1 - len(self.done))
         self.done[target] = True
 
+    def heard(self, chaser: int, now: float) -> bool:
+        """
+        Record a message of ``chaser`` (another process's) at ``now``; True when it rejoins.
+
+        A rejoining chaser was lost: it gets a target only from the next solution.
+        """
+        return self.heartbeats.heard(chaser, now)
+
+    @property
+    def lost(self) -> Tuple[int, ...]:
+        """Return the chasers lost and not heard since."""
+        return self.heartbeats.lost
+
     def update(self, world: World, positions: Sequence[Optional[Point]], speed: float,
-               targets: Sequence[Optional[Point]]) -> Optional[Assignment]:
+               targets: Sequence[Optional[Point]],
+               now: Optional[float] = None) -> Optional[Assignment]:
         """
         Return a new assignment when one is due, else None (the current one stands).
 
@@ -472,7 +557,17 @@ class FleetAssigner:
         :param positions: every chaser of the fleet, in fleet order (None: not heard from)
         :param speed: the chasers' step per tick h
         :param targets: every target (None: lost or removed)
+        :param now: the time of this update, s; None: no chaser is ever lost and no wait
         """
+        self.newly_lost = ()
+        if now is not None:
+            if self._born is None:
+                self._born = float(now)
+            self.newly_lost = self.heartbeats.expire(now)
+            gone = set(self.heartbeats.lost)
+            positions = [None if i in gone else q for i, q in enumerate(positions)]
+            if now - self._born < self.wait:
+                return None
         if len(self.done) < len(targets):
             self.done += [False] * (len(targets) - len(self.done))
         live = [t if t is not None and not self.done[j] else None for j, t in enumerate(targets)]

@@ -684,6 +684,11 @@ ASSIGN_EVERY = Spec('assign_every', 5, 'ticks between assignments (also at once 
 FLEET_SIM_SPECS: Tuple[Spec, ...] = (CHASERS, TARGETS, SPARE, ASSIGN_MARGIN, ASSIGN_EVERY)
 
 
+#: the least heartbeat_timeout, in tick periods: a member holds after half of it, and the
+#: assigner's heartbeat goes out on its ticks (docs/design.md section 14.8)
+HEARTBEAT_TICKS = 10
+
+
 def _check_fleet(self: Any) -> None:
     _check_frame(self)
     for name in ('chaser_starts', 'target_starts'):
@@ -695,6 +700,10 @@ def _check_fleet(self: Any) -> None:
     if len(b) != 4 or not (b[0] < b[2] and b[1] < b[3]):
         s = spec_of(self.SPECS, 'bounds')
         raise s.error(b, s.constraints)
+    if self.heartbeat_timeout * self.tick_rate < HEARTBEAT_TICKS:
+        s = spec_of(self.SPECS, 'heartbeat_timeout')
+        raise s.error(self.heartbeat_timeout, f'must be at least {HEARTBEAT_TICKS} tick periods '
+                      f'({HEARTBEAT_TICKS} / tick_rate = {HEARTBEAT_TICKS / self.tick_rate:g} s)')
     if self.role == 'assigner' and self.fleet_chasers and (
             self.fleet_chasers < self.first_chaser + self.chasers):
         s = spec_of(self.SPECS, 'fleet_chasers')
@@ -721,6 +730,11 @@ FLEET_SPECS: Tuple[Spec, ...] = (
          "heard on chaser_<k>/chaser/cmd_pose (0: only this process's)", lo=0, hi=1000000,
          read_only=True),
     SPARE, ASSIGN_MARGIN, ASSIGN_EVERY,
+    Spec('heartbeat_timeout', 2.0, 'assigner: a chaser of another process not heard on its '
+         'cmd_pose for this long is lost and its target reassigned; member: with no '
+         'fleet/assignment heard for half of it, every chaser holds (the same value in every '
+         'process of a fleet)', 's', 0.0, 3600.0, lo_open=True, read_only=True,
+         constraints='at least 10 tick periods (10 / tick_rate)'),
     Spec('chaser_starts', (0.0, 0.0), 'starts of the first chasers [x0, y0, x1, y1, ...]; '
          'the others start at seeded random free points within bounds', 'm', -BIG, BIG,
          read_only=True, constraints='[x0, y0, x1, y1, ...]'),
