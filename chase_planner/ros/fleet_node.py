@@ -22,14 +22,18 @@ robot has its own namespace, ``chaser_<k>/`` with the planner's ``chaser/cmd_pos
 ticks every chaser (and moves every emulated target), so a chaser costs what the core's tick
 costs, not a timer and callbacks of its own. Across processes one fleet node has the role
 ``assigner`` and assigns every chaser of the fleet (the others heard on their cmd_pose); the
-``member`` nodes follow its assignment, so a target never has two owners.
+``member`` nodes follow its assignment, so a target never has two owners. Heartbeats keep it
+safe when a process dies (docs/design.md section 14.8): the assigner declares a chaser it has
+not heard on its cmd_pose for ``heartbeat_timeout`` lost and reassigns its target; it republishes
+its assignment at least every tenth of that, and a member that has heard none for half of it
+holds every chaser.
 """
 
 import sys
 import time
 from typing import Dict, List, Optional, Sequence
 
-from chase_planner.core.fleet import Fleet, FleetAssigner, spread_starts, step_target
+from chase_planner.core.fleet import Fleet, FleetAssigner, Heartbeats, spread_starts, step_target
 from chase_planner.core.geometry import Point
 from chase_planner.core.motions import make_motion
 from chase_planner.core.params import FLEET_SPECS, FleetParams, Spare
@@ -41,6 +45,7 @@ from chase_planner.ros import conversions as conv
 from chase_planner.ros import qos
 from chase_planner.ros.params import load_map_param, ParamError, ParameterSet
 from chase_planner.ros.spin import spin_node
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Path
 from rclpy.event_handler import PublisherEventCallbacks
@@ -59,6 +64,11 @@ ASSIGNMENT_QOS = qos.STATUS_QOS
 CAPTURED_TOPIC = 'fleet/captured'
 #: a tick that comes later than this many periods after the previous one counts as late
 LATE_FACTOR = 1.5
+#: the assigner republishes an unchanged assignment (its heartbeat) after this fraction of
+#: heartbeat_timeout; a member holds after half of heartbeat_timeout without one
+HEARTBEAT_FRACTION = 0.1
+#: diagnostics period, s
+DIAGNOSTICS_PERIOD = 1.0
 
 
 def _quiet() -> PublisherEventCallbacks:
@@ -138,8 +148,17 @@ class FleetNode(Node):
             raise
         self._size = max(p.fleet_chasers, p.first_chaser + p.chasers)
         self._own = list(range(p.first_chaser, p.first_chaser + p.chasers))
-        self._assigner = (FleetAssigner(p.assign_margin, Spare(p.spare), p.assign_every)
+        # a new assigner with chasers in other processes decides first heartbeat_timeout after
+        # its start: by then every member has heard its empty assignment or holds (half of
+        # it), and every live chaser has been heard (docs/design.md section 14.8)
+        remote = self._size > len(self._own)
+        self._assigner = (FleetAssigner(p.assign_margin, Spare(p.spare), p.assign_every,
+                                        lost_after=p.heartbeat_timeout,
+                                        wait=p.heartbeat_timeout if remote else 0.0)
                           if p.role == 'assigner' else None)
+        #: a member's lease: the assigner's assignment heard within half of heartbeat_timeout
+        self._lease = Heartbeats(0.5 * p.heartbeat_timeout)
+        self._published_at: Optional[float] = None
         self._chased: List[Optional[int]] = [None] * self._size
         self._owned: List[Optional[int]] = [None] * self._size
         self._given: Optional[List[Optional[int]]] = None       # a member's rows
@@ -152,7 +171,8 @@ class FleetNode(Node):
         self._target_yaw = [0.0] * p.targets
         self._last: List[Optional[TickResult]] = [None] * p.chasers
         self.counts = {'ticks': 0, 'late_ticks': 0, 'tick_errors': 0, 'reassignments': 0,
-                       'rejected_targets': 0, 'rejected_assignments': 0}
+                       'rejected_targets': 0, 'rejected_assignments': 0, 'lost_chasers': 0,
+                       'rejoined_chasers': 0, 'assigner_silences': 0}
         self.tick_times: List[float] = []
         self._last_tick_wall: Optional[float] = None
         self._path_writer = conv.PathWriter()
@@ -191,12 +211,16 @@ class FleetNode(Node):
             self._assign_pub = self.create_publisher(Int32MultiArray, ASSIGNMENT_TOPIC,
                                                      ASSIGNMENT_QOS)
             self._assign_pub.publish(assignment_msg(self._chased, self._owned))
+            self._published_at = self._seconds()
         else:
             self.create_subscription(Int32MultiArray, ASSIGNMENT_TOPIC, self._on_assignment,
                                      ASSIGNMENT_QOS)
         for i in range(p.chasers):
             self._set_status(i, Status.IDLE.value)
         self._timer = self.create_timer(1.0 / p.tick_rate, self._on_tick)
+        self._diag_pub = self.create_publisher(DiagnosticArray, 'diagnostics',
+                                               qos.DIAGNOSTICS_QOS)
+        self.create_timer(DIAGNOSTICS_PERIOD, self._publish_diagnostics)
         self.get_logger().info(
             f'fleet {p.role}: chasers {self._own[0]}..{self._own[-1]} of {self._size}, '
             f'{p.targets} target(s) ({"emulated" if p.emulate_targets else "subscribed"}), '
@@ -230,6 +254,16 @@ class FleetNode(Node):
         return list(self._captured)
 
     @property
+    def lost_chasers(self) -> List[int]:
+        """Return the chasers the assigner has lost and not heard since (a member: none)."""
+        return list(self._assigner.lost) if self._assigner is not None else []
+
+    @property
+    def holding(self) -> bool:
+        """Return True for a member whose assigner is silent (or not heard yet): it holds."""
+        return self._assigner is None and not self._lease.alive(0, self._seconds())
+
+    @property
     def target_positions(self) -> List[Optional[Point]]:
         """Return the targets as this node last sensed them."""
         return list(self._targets)
@@ -260,11 +294,19 @@ class FleetNode(Node):
 
     # --- inputs ---------------------------------------------------------------------------
 
+    def _seconds(self) -> float:
+        """Return the node clock's time, s (the heartbeats' clock)."""
+        return self.get_clock().now().nanoseconds * 1e-9
+
     def _on_remote(self, k: int, msg: PoseStamped) -> None:
         try:
             self._remote[k] = conv.point_from_pose(msg, self.params.frame_id, 'chaser pose')
         except conv.BadInput:
-            pass
+            return
+        if self._assigner is not None and self._assigner.heard(k, self._seconds()):
+            self.counts['rejoined_chasers'] += 1
+            self.get_logger().info(f'chaser {k} is heard again: it gets a target from the next '
+                                   'assignment')
 
     def _on_captured(self, msg: Int32MultiArray) -> None:
         for j in msg.data:
@@ -298,6 +340,8 @@ class FleetNode(Node):
             owned = tuple(owned) + (None,) * (self._size - len(owned))
         self._chased, self._owned = list(chased), list(owned)
         self._given = [chased[k] for k in self._own]
+        if self._lease.heard(0, self._seconds()):
+            self.get_logger().info('the assigner is heard again: following its assignment')
 
     # --- the tick -------------------------------------------------------------------------
 
@@ -338,16 +382,38 @@ class FleetNode(Node):
         if self._assigner is not None:
             positions = [own[k - p.first_chaser] if k in self._own else self._remote.get(k)
                          for k in range(self._size)]
-            new = self._assigner.update(self._world, positions, p.chaser_step, chase)
+            seconds = now.nanoseconds * 1e-9
+            new = self._assigner.update(self._world, positions, p.chaser_step, chase, seconds)
+            for k in self._assigner.newly_lost:
+                self.counts['lost_chasers'] += 1
+                owned = self._owned[k] if k < len(self._owned) else None
+                self.get_logger().warning(
+                    f'chaser {k} not heard for more than heartbeat_timeout = '
+                    f'{p.heartbeat_timeout:g} s: lost; '
+                    + ('it owned nothing' if owned is None else
+                       f'its target {owned} goes to the surviving chasers'))
+            due = (self._published_at is None or seconds - self._published_at
+                   >= HEARTBEAT_FRACTION * p.heartbeat_timeout)
             if new is not None:
                 if list(new.owners) != self._owned:
                     self.counts['reassignments'] += 1
                 if list(new.targets) != self._chased or list(new.owners) != self._owned:
                     self._chased, self._owned = list(new.targets), list(new.owners)
-                    self._assign_pub.publish(assignment_msg(self._chased, self._owned))
+                    due = True
+            if due:       # a change, or the heartbeat: the same assignment again
+                self._assign_pub.publish(assignment_msg(self._chased, self._owned))
+                self._published_at = seconds
             given = [self._chased[k] for k in self._own]
         else:
-            given = self._given or [None] * p.chasers
+            seconds = now.nanoseconds * 1e-9
+            if self._lease.expire(seconds):
+                self.counts['assigner_silences'] += 1
+                self.get_logger().warning(
+                    f'no fleet/assignment for more than half of heartbeat_timeout '
+                    f'({0.5 * p.heartbeat_timeout:g} s): the assigner is silent; every chaser '
+                    'holds until it is heard again')
+            held = self._given is None or not self._lease.alive(0, seconds)
+            given = [None] * p.chasers if held else self._given
         others = [q for k, q in self._remote.items()]
         ft = self._fleet.tick(chase, assignment=given, others=others)
         for i, r in enumerate(ft.results):
@@ -367,6 +433,24 @@ class FleetNode(Node):
             self._target_yaw[j] = conv.heading((before, m.position), self._target_yaw[j])
             self._target_pub[j].publish(conv.fill_pose_stamped(
                 self._cmd_msg, m.position, self._target_yaw[j], p.frame_id, stamp))
+
+    def _publish_diagnostics(self) -> None:
+        p = self.params
+        level = DiagnosticStatus.OK
+        message = 'following' if self._assigner is None else 'assigning'
+        lost = self.lost_chasers
+        if lost:
+            level, message = DiagnosticStatus.WARN, f'lost chasers {lost}'
+        elif self._assigner is None and self._given is not None and self.holding:
+            level, message = DiagnosticStatus.WARN, 'the assigner is silent: holding'
+        values = {'role': p.role, 'chasers': f'{self._own[0]}..{self._own[-1]}',
+                  'fleet_chasers': self._size, 'heartbeat_timeout': p.heartbeat_timeout,
+                  'lost': ','.join(str(k) for k in lost), 'holding': self.holding,
+                  'captured': int(sum(self._captured))}
+        values.update(self.counts)
+        self._diag_pub.publish(conv.diagnostics_msg(
+            f'{self.get_fully_qualified_name()}: fleet', level, message, values,
+            self.get_clock().now().to_msg()))
 
     def _publish(self, i: int, r: TickResult, stamp) -> None:
         frame = self.params.frame_id
