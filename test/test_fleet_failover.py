@@ -48,7 +48,7 @@ TIMEOUT = 1.0
 COMMON = ['targets:=4', 'fleet_chasers:=4', 'chasers:=2', 'tick_rate:=20.0',
           'chaser_speed:=2.0', 'robot_radius:=0.2', 'spare:=hold', 'assign_every:=4',
           f'heartbeat_timeout:={TIMEOUT}', 'motion:=static',
-          'map_file:=config/maps/single_obstacle.geojson', 'bounds:=[-20.0, -10.0, 30.0, 30.0]']
+          'map_file:=config/maps/single_obstacle.geojson', 'bounds:=[-30.0, -10.0, 40.0, 30.0]']
 
 
 def _start(role: str, first: int, starts: str, emulate: bool, targets: str) -> subprocess.Popen:
@@ -130,11 +130,12 @@ def context(host_context):
     return host_context
 
 
-# chaser 0 captures target 0 at once and is then spare; chaser 1 has a long way to target 1;
-# the member's chasers 2 and 3 a long way to targets 2 and 3
-MEMBER_STARTS = '[10.0, 10.0, 10.0, 12.0]'
+# chaser 0 captures target 0 at once and is then spare; chaser 1 has 10 s to target 1, the
+# member's chasers 5 s to targets 2 and 3, and chaser 0 some 14 s from target 0 to them: one
+# orphan waits long enough for a restarted member (a slow start on a busy machine) to rejoin
+MEMBER_STARTS = '[20.0, 10.0, 20.0, 12.0]'
 ASSIGNER_STARTS = '[0.0, 4.0, 0.0, 6.0]'
-TARGETS = '[1.5, 4.0, -10.0, 6.0, 20.0, 10.0, 20.0, 12.0]'
+TARGETS = '[1.5, 4.0, -20.0, 6.0, 30.0, 10.0, 30.0, 12.0]'
 
 
 def test_a_killed_member_is_dropped_its_targets_reassigned_and_a_restart_rejoins(context):
@@ -181,7 +182,7 @@ def test_a_killed_member_is_dropped_its_targets_reassigned_and_a_restart_rejoins
 def test_a_killed_assigner_makes_the_members_hold_and_a_restarted_one_makes_no_two_owners(
         context):
     probe = _Probe(context)
-    targets = '[10.0, 4.0, 10.0, 6.0, 20.0, 10.0, 20.0, 12.0]'
+    targets = '[10.0, 4.0, 10.0, 6.0, 30.0, 10.0, 30.0, 12.0]'
     member = _start('member', 2, MEMBER_STARTS, True, targets)        # it moves the targets
     assigner = _start('assigner', 0, ASSIGNER_STARTS, False, targets)
     again = None
