@@ -152,6 +152,7 @@ class FleetNode(Node):
         # its start: by then every member has heard its empty assignment or holds (half of
         # it), and every live chaser has been heard (docs/design.md section 14.8)
         remote = self._size > len(self._own)
+        self._has_members = remote
         self._assigner = (FleetAssigner(p.assign_margin, Spare(p.spare), p.assign_every,
                                         lost_after=p.heartbeat_timeout,
                                         wait=p.heartbeat_timeout if remote else 0.0)
@@ -391,16 +392,18 @@ class FleetNode(Node):
                     f'chaser {k} not heard for more than heartbeat_timeout = '
                     f'{p.heartbeat_timeout:g} s: lost; '
                     + ('it owned nothing' if owned is None else
-                       f'its target {owned} goes to the surviving chasers'))
-            due = (self._published_at is None or seconds - self._published_at
-                   >= HEARTBEAT_FRACTION * p.heartbeat_timeout)
+                       f'its target {owned} is free for the surviving chasers'))
+            # the heartbeat, for the members (a fleet of one process has none)
+            last = self._published_at
+            due = self._has_members and (
+                last is None or seconds - last >= HEARTBEAT_FRACTION * p.heartbeat_timeout)
             if new is not None:
                 if list(new.owners) != self._owned:
                     self.counts['reassignments'] += 1
                 if list(new.targets) != self._chased or list(new.owners) != self._owned:
                     self._chased, self._owned = list(new.targets), list(new.owners)
                     due = True
-            if due:       # a change, or the heartbeat: the same assignment again
+            if due:       # a change, or the heartbeat (the same assignment again)
                 self._assign_pub.publish(assignment_msg(self._chased, self._owned))
                 self._published_at = seconds
             given = [self._chased[k] for k in self._own]
