@@ -50,7 +50,9 @@ def context(host_context):
 # own could capture everything (at 4 m/s that raced discovery on a busy machine)
 COMMON = ['targets:=3', 'fleet_chasers:=4', 'chasers:=2', 'tick_rate:=20.0',
           'chaser_speed:=1.0', 'robot_radius:=0.2', 'spare:=hold', 'assign_every:=4',
-          'map_file:=config/maps/single_obstacle.geojson']
+          'map_file:=config/maps/single_obstacle.geojson',
+          # the assigner's first decision waits this long (docs/design.md section 14.8)
+          'heartbeat_timeout:=1.0']
 
 
 def _start(role: str, first: int, starts: str, emulate: bool) -> subprocess.Popen:
