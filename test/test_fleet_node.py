@@ -146,3 +146,56 @@ def test_emulated_targets_move_with_purpose_in_free_space(context, executor, mot
     inner = load_map('config/maps/single_obstacle.geojson').polygons()
     assert not [p for p in pts if any(o.contains(SPoint(p)) for o in inner)]
     assert len(set(pts)) > 5                      # it moves
+
+
+def test_a_member_holds_while_the_assigner_is_silent_and_follows_it_again(context, executor):
+    # docs/design.md section 14.8: the probe plays the assigner (its heartbeat every 50 ms)
+    from chase_planner.ros.fleet_node import assignment_msg
+    member = _fleet(context, role='member', chasers=1, first_chaser=1, fleet_chasers=2,
+                    targets=1, chaser_starts=[0.0, 8.0], target_starts=[14.0, 8.0],
+                    motion='static', chaser_speed=1.0, heartbeat_timeout=1.0)
+    probe = Node('probe', context=context)
+    pub = probe.create_publisher(Int32MultiArray, 'fleet/assignment', ASSIGNMENT_QOS)
+    beat = probe.create_timer(0.05, lambda: pub.publish(assignment_msg([None, 0], [None, 0])))
+    executor.add_node(member)
+    executor.add_node(probe)
+    assert spin_until(executor, lambda: member.statuses == ['CHASING'] and not member.holding)
+    beat.cancel()
+    assert spin_until(executor, lambda: member.statuses == ['IDLE'])
+    assert member.holding and member.counts['assigner_silences'] == 1
+    held = member.fleet.positions
+    n = member.counts['ticks']
+    assert spin_until(executor, lambda: member.counts['ticks'] >= n + 10)
+    assert member.fleet.positions == held                  # it stands still
+    assert member.counts['assigner_silences'] == 1         # one silence, logged once
+    beat.reset()
+    assert spin_until(executor, lambda: member.statuses == ['CHASING'] and not member.holding)
+    assert member.counts['assigner_silences'] == 1
+
+
+def test_the_assigner_drops_a_silent_chaser_and_takes_it_back_when_heard_again(
+        context, executor):
+    # docs/design.md section 14.8: the probe plays a member's chaser 1, next to the target
+    fleet = _fleet(context, chasers=1, fleet_chasers=2, targets=1, chaser_starts=[0.0, 8.0],
+                   target_starts=[14.0, 8.0], motion='static', chaser_speed=1.0,
+                   heartbeat_timeout=1.0)
+    probe = Node('probe', context=context)
+    assignments = Collector(probe, Int32MultiArray, 'fleet/assignment', ASSIGNMENT_QOS)
+    pub = probe.create_publisher(PoseStamped, 'chaser_1/chaser/cmd_pose', qos.CMD_QOS)
+    pose = PoseStamped()
+    pose.header.frame_id = 'map'
+    pose.pose.position.x, pose.pose.position.y, pose.pose.orientation.w = 13.0, 8.0, 1.0
+    beat = probe.create_timer(0.05, lambda: pub.publish(pose))
+    executor.add_node(fleet)
+    executor.add_node(probe)
+    assert spin_until(executor, lambda: fleet.assignment == [None, 0])
+    beat.cancel()
+    assert spin_until(executor, lambda: fleet.assignment == [0, None])   # chaser 0 takes it
+    assert fleet.lost_chasers == [1] and fleet.counts['lost_chasers'] == 1
+    beat.reset()
+    assert spin_until(executor, lambda: fleet.assignment == [None, 0])   # the next decision
+    assert fleet.lost_chasers == [] and fleet.counts['rejoined_chasers'] == 1
+    assert fleet.counts['lost_chasers'] == 1
+    for msg in assignments.msgs:
+        owned = [j for j in assignment_of(msg)[1] if j is not None]
+        assert len(owned) == len(set(owned))
