@@ -50,7 +50,9 @@ def context(host_context):
 # own could capture everything (at 4 m/s that raced discovery on a busy machine)
 COMMON = ['targets:=3', 'fleet_chasers:=4', 'chasers:=2', 'tick_rate:=20.0',
           'chaser_speed:=1.0', 'robot_radius:=0.2', 'spare:=hold', 'assign_every:=4',
-          'map_file:=config/maps/single_obstacle.geojson']
+          'map_file:=config/maps/single_obstacle.geojson',
+          # the assigner's first decision waits this long (docs/design.md section 14.8)
+          'heartbeat_timeout:=1.0']
 
 
 def _start(role: str, first: int, starts: str, emulate: bool) -> subprocess.Popen:
@@ -134,7 +136,8 @@ def test_planner_main_with_the_events_executor_commands_and_stops_cleanly(contex
     target.pose.position.x, target.pose.orientation.w = 5.0, 1.0
     node.create_timer(0.05, lambda: pub.publish(target))
     proc = subprocess.Popen([sys.executable, '-m', 'chase_planner.ros.planner_node',
-                             '--ros-args', '-p', 'tick_rate:=200.0'], env=dict(os.environ),
+                             '--ros-args', '-p', 'tick_rate:=200.0', '-p',
+                             'wait_for_obstacles:=false'], env=dict(os.environ),
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
         moved = spin_until(ex, lambda: any(m.pose.position.x > 0.5 for m in cmds), timeout=30)
