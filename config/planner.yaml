@@ -33,6 +33,10 @@
     measurement_noise: 0.1       # m, standard deviation of a target pose
     process_noise: 1.0           # m/s^2, the target's white acceleration
     gate: 13.8                   # chi-square (2 dof) gate of the target filter
+    # before the map (docs/design.md section 17): hold (WAITING_FOR_MAP) until the obstacles
+    # topic has given a set and it is built; the default is true with map_file '', else false
+    wait_for_obstacles: true
+    obstacles_timeout: 0.0       # s, then plan with what there is (0: wait for ever)
     # the body and cmd_vel (docs/design.md section 18); chaser_speed is the largest speed
     kinematics: holonomic        # holonomic | diff_drive | ackermann
     max_angular_speed: 2.0       # rad/s
