@@ -134,7 +134,9 @@ def test_emulated_targets_move_with_purpose_in_free_space(context, executor, mot
     fleet = _fleet(context, motion=motion, chasers=1, targets=1, chaser_starts=[0.0, 0.0],
                    target_starts=[14.0, 6.0], chaser_speed=1.0)
     probe = Node('probe', context=context)
-    poses = Collector(probe, PoseStamped, 'target_0/target/pose', qos.TARGET_SUB_QOS)
+    # reliable and deep, so that a busy machine queues the poses instead of dropping one (a
+    # dropped pose made two ticks look like one step over a)
+    poses = Collector(probe, PoseStamped, 'target_0/target/pose', 1000)
     executor.add_node(fleet)
     executor.add_node(probe)
     assert spin_until(executor, lambda: len(poses) >= 40, timeout=30.0)
