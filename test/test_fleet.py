@@ -24,7 +24,8 @@ chasers' free region (the oracle's exact free regions) must be captured within a
 import json
 import math
 
-from chase_planner.bench.reliability import _Checker, FreeRegions, KINDS, random_world
+from chase_planner.bench.reliability import FreeRegions, KINDS, random_world
+from chase_planner.bench.reliability.sweeps import _Checker
 from chase_planner.core.assign import path_time
 from chase_planner.core.fleet import Fleet, run_fleet_sim, separate, spread_starts
 from chase_planner.core.geometry import dist, polyline_length

@@ -21,6 +21,7 @@ here is timed: the planner's tick gaps under a flood of polygons are a benchmark
 
 from chase_planner import cli
 from chase_planner.bench import reliability as rel
+from chase_planner.bench.reliability.fuzzers import _refusal
 import pytest
 from shapely.geometry import box
 
@@ -118,10 +119,10 @@ def test_damaged_bags():
 
 def test_a_refusal_of_many_lines_is_counted():
     counts = rel.FuzzCounts()
-    rel._refusal(counts, 'x', lambda: (_ for _ in ()).throw(ValueError('a\nb')), (ValueError,))
-    rel._refusal(counts, 'x', lambda: (_ for _ in ()).throw(ValueError('x' * 301)),
-                 (ValueError,))
-    rel._refusal(counts, 'x', lambda: (_ for _ in ()).throw(TypeError('t')), (ValueError,))
+    _refusal(counts, 'x', lambda: (_ for _ in ()).throw(ValueError('a\nb')), (ValueError,))
+    _refusal(counts, 'x', lambda: (_ for _ in ()).throw(ValueError('x' * 301)),
+             (ValueError,))
+    _refusal(counts, 'x', lambda: (_ for _ in ()).throw(TypeError('t')), (ValueError,))
     assert counts.violations == 3 and counts.tracebacks == 1 and counts.refused == 0
 
 

@@ -17,13 +17,17 @@
 
 The report goes to ``--out FILE`` (default ``./chase-reliability.md``) or ``-`` (stdout); only
 ``--update-docs`` rewrites the committed docs/reliability.md. ``--sweep``, ``--fuzz`` and
-``--nodes`` run one part (default all); ``--quick`` is a short run. The exit code is 0 whether
-or not a goal is met: the report says which are.
+``--nodes`` run one part (default all three); ``--quick`` is a short run. ``--soak MINUTES``
+runs the soak (only when asked), plots it next to the report (``<report>-soak.png``) and
+keeps the output of its processes there (``<report>-soak-logs/``); a
+soak's figures go into docs/reliability.md by hand, so it takes no ``--update-docs``. The exit
+code is 0 whether or not a goal is met: the report says which are.
 """
 
 import argparse
 import json
 import logging
+import math
 from pathlib import Path
 import sys
 import time
@@ -35,6 +39,8 @@ __all__ = ['DEFAULT_OUT', 'DOCS_REPORT', 'HELP', 'add_arguments', 'run']
 
 HELP = 'run the reliability suite; report to ./chase-reliability.md (--out, --update-docs)'
 PARTS = ('sweep', 'fuzz', 'nodes')
+#: the longest soak, minutes (a day)
+MAX_SOAK = 1440.0
 DEFAULT_OUT = 'chase-reliability.md'
 DOCS_REPORT = 'reliability.md'
 HEADER = ('# Reliability\n\nWritten by `{command}`{make}: seeded, so the same command gives '
@@ -46,6 +52,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     """Add the part selectors and the output options."""
     for part in PARTS:
         p.add_argument(f'--{part}', action='store_true', help=f'run the {part} part')
+    p.add_argument('--soak', type=float, default=None, metavar='MINUTES',
+                   help='run the soak for MINUTES: the four nodes and a fleet of 50 at 50 Hz; '
+                   'RSS, tick periods, counters and errors, plotted to <report>-soak.png')
     p.add_argument('--quick', action='store_true', help='small sizes (about a minute)')
     p.add_argument('--seed', type=int, default=0, help='seed of every part (default 0)')
     p.add_argument('--out', default=None, metavar='FILE',
@@ -60,6 +69,12 @@ def run(args: argparse.Namespace) -> int:
     from chase_planner.bench.reliability import run_reliability, to_markdown
     if args.update_docs and args.out is not None:
         raise UsageError('--update-docs writes docs/; it takes no --out')
+    soak = getattr(args, 'soak', None)
+    if soak is not None and not (math.isfinite(soak) and 0.0 < soak <= MAX_SOAK):
+        raise UsageError(f'--soak: {soak:g} minutes is not in (0, {MAX_SOAK:g}]')
+    if soak is not None and args.update_docs:
+        raise UsageError('--soak takes no --update-docs: a soak goes into docs/reliability.md '
+                         'by hand (section Soak); write it with --out')
     if args.update_docs:
         out = docs_dir() / DOCS_REPORT
         if not docs_dir().is_dir():
@@ -67,10 +82,16 @@ def run(args: argparse.Namespace) -> int:
     else:
         name = args.out if args.out is not None else DEFAULT_OUT
         out = None if name == '-' else Path(name)
-    parts = [p for p in PARTS if getattr(args, p)] or list(PARTS)
+    parts = [p for p in PARTS if getattr(args, p)] or ([] if soak is not None else list(PARTS))
     words = ['chase reliability'] + (['--update-docs'] if args.update_docs else []) + [
         f'--{p}' for p in parts if len(parts) < len(PARTS)] + (
+        [f'--soak {soak:g}'] if soak is not None else []) + (
         ['--quick'] if args.quick else []) + ([f'--seed {args.seed}'] if args.seed else [])
+    plot = logs = None
+    if soak is not None:
+        parts.append('soak')
+        stem = str(Path(DEFAULT_OUT if out is None else out).with_suffix(''))
+        plot, logs = f'{stem}-soak.png', f'{stem}-soak-logs'
     command = ' '.join(words)
     logger = logging.getLogger('chase_planner.bench')
     handler = logging.StreamHandler(sys.stderr)
@@ -83,7 +104,8 @@ def run(args: argparse.Namespace) -> int:
         started = time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())
         t0 = time.monotonic()
         result = run_reliability(quick=args.quick, parts=parts, seed=args.seed,
-                                 main=getattr(args, 'chase_main', None))
+                                 main=getattr(args, 'chase_main', None),
+                                 soak_minutes=soak or 0.0, plot=plot, soak_logs=logs)
         seconds = time.monotonic() - t0
     finally:
         logger.removeHandler(handler)
