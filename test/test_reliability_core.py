@@ -454,7 +454,7 @@ def test_bad_points_are_one_short_error(bad):
             call(bad)
         text = str(info.value)
         assert '\n' not in text and len(text) <= 300, text
-    assert p.position == (0.0, 0.0)
+    assert p.position == (0.0, 0.0) and p.ticks == 0       # a refused target is no tick
 
 
 @pytest.mark.parametrize('good, expected', [
@@ -466,6 +466,18 @@ def test_good_points_are_taken(good, expected):
     assert checked_point(good) == expected
     r = Pursuer(World(), config('shortest_leap'), start=(0.0, 0.0)).tick(good)
     assert r.target == expected and type(r.target[0]) is float
+
+
+def test_a_refused_target_is_not_counted_as_a_tick():
+    """ticks counts the ticks run: no target (None) is one, a refused target is none."""
+    p = Pursuer(World(), config('shortest_leap'), start=(0.0, 0.0))
+    p.tick(None)
+    for bad in ((math.nan, 0.0), (0.0, math.inf), (2e6, 0.0), '12'):
+        with pytest.raises(ValueError):
+            p.tick(bad)
+    assert p.ticks == 1
+    p.tick((3.0, 0.0))
+    assert p.ticks == 2 and p.position != (0.0, 0.0)
 
 
 def test_target_string_is_not_planned_towards():

@@ -73,6 +73,9 @@ class Pursuer:
     :param world: the obstacles.
     :param config: planning parameters.
     :param start: the chaser's start position (must be outside every obstacle interior).
+
+    ``ticks`` counts the ticks run, one with no target (None) included; a tick that refuses its
+    target (a ValueError: not a point, not finite, out of range) changes nothing and is none.
     """
 
     def __init__(self, world: World, config: PlannerConfig, start: Point) -> None:
@@ -170,10 +173,11 @@ class Pursuer:
         With ``intercept: lead`` and an estimate (the target filter's, at this tick's time) the
         aim is the intercept point instead (docs/design.md section 13); the rules are the same.
         """
-        self.ticks += 1
         if target is None:
+            self.ticks += 1
             return self._hold(Status.TARGET_LOST if self._seen_target else Status.IDLE)
-        t = checked_point(target, 'target')
+        t = checked_point(target, 'target')     # a refused target is no tick: nothing changes
+        self.ticks += 1
         self._seen_target = True
         c = self._position
         inside_c = self._world.obstacle_at(c)

@@ -202,6 +202,8 @@ def fuzz_targets(count: int, seed: int = 0) -> Dict[str, Any]:
             continue
         if pursuer.position != before:
             counts.violation(f'{_shown(value)}: refused but the position moved')
+        if pursuer.ticks != twin.ticks:
+            counts.violation(f'{_shown(value)}: refused but counted as a tick')
         good = (float(rng.uniform(4, 8)), float(rng.uniform(-3, 3)))
         a, b = pursuer.tick(good), twin.tick(good)
         if (a.position, a.status, a.moved) != (b.position, b.status, b.moved):
