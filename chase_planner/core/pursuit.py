@@ -75,7 +75,8 @@ class Pursuer:
     :param start: the chaser's start position (must be outside every obstacle interior).
 
     ``ticks`` counts the ticks run, one with no target (None) included; a tick that refuses its
-    target (a ValueError: not a point, not finite, out of range) changes nothing and is none.
+    target (a ValueError: not a point, not finite, out of range) changes nothing and is not
+    counted.
     """
 
     def __init__(self, world: World, config: PlannerConfig, start: Point) -> None:
@@ -173,11 +174,14 @@ class Pursuer:
         With ``intercept: lead`` and an estimate (the target filter's, at this tick's time) the
         aim is the intercept point instead (docs/design.md section 13); the rules are the same.
         """
+        r = self._tick(target, estimate)
+        self.ticks += 1                 # a refused target (ValueError) is no tick
+        return r
+
+    def _tick(self, target: Optional[Point], estimate: Optional[Estimate]) -> TickResult:
         if target is None:
-            self.ticks += 1
             return self._hold(Status.TARGET_LOST if self._seen_target else Status.IDLE)
-        t = checked_point(target, 'target')     # a refused target is no tick: nothing changes
-        self.ticks += 1
+        t = checked_point(target, 'target')
         self._seen_target = True
         c = self._position
         inside_c = self._world.obstacle_at(c)
