@@ -91,6 +91,11 @@ def _main(argv: List[str], capsys) -> Tuple[int, str, str]:
     return code, captured.out, captured.err
 
 
+def _strict(word: str) -> None:
+    """Refuse what strict JSON parsers refuse (json.loads takes Infinity and NaN otherwise)."""
+    raise ValueError(f'{word} is not JSON')
+
+
 def _one_error_line(err: str) -> str:
     lines = err.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith('error: '), err
@@ -232,9 +237,9 @@ def test_a_recorded_command_that_is_no_position_deviates(tmp_path, capsys, x):
         w.write(out[m.topic], m.timestamp, data)
     w.close()
     code, out, err = _main(['replay', str(bag)], capsys)
-    line = json.loads(out)
+    line = json.loads(out, parse_constant=_strict)      # strict JSON: no Infinity, no NaN
     assert code == 1 and line['reproduced'] is False and 'Traceback' not in err
-    assert line['max_deviation'] == float('inf') and line['at_tick'] == 1
+    assert line['max_deviation'] is None and line['at_tick'] == 1      # null: infinite
     assert line['resynced_ticks'] == []
     assert any(n.startswith('tick(s) 1, 5: the recorded cmd_pose is not a usable position')
                for n in line['notes'])

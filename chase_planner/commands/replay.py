@@ -576,7 +576,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
     :param parser: the subcommand's parser
     """
-    parser.add_argument('bag', help='a bag directory recorded with the planner running')
+    parser.add_argument('bag', help='a bag directory recorded with the planner running; prints '
+                        'one JSON line (strict JSON: max_deviation is null when a recorded '
+                        'cmd_pose is no position, an infinite deviation)')
     parser.add_argument('--tolerance', type=float, default=TOLERANCE,
                         help=f'largest allowed deviation per tick, m (default {TOLERANCE:g})')
 
@@ -585,6 +587,9 @@ def run(args: argparse.Namespace) -> int:
     """
     Replay and print one JSON line; exit 1 when a tick deviates beyond the tolerance.
 
+    The line is strict JSON: an infinite deviation (a recorded command that is no position) is
+    ``"max_deviation": null``, not the ``Infinity`` that strict parsers refuse.
+
     :param args: the parsed arguments
     :return: 0 reproduced, 1 deviation beyond the tolerance
     """
@@ -592,9 +597,10 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError(f'--tolerance {args.tolerance}: must be a finite number >= 0')
     r = replay_bag(args.bag, args.tolerance)
     ok = r.max_deviation <= args.tolerance
+    worst = r.max_deviation if math.isfinite(r.max_deviation) else None
     print(json.dumps({'bag': str(args.bag), 'method': r.method, 'ticks': r.ticks,
-                      'max_deviation': r.max_deviation, 'at_tick': r.at_tick,
+                      'max_deviation': worst, 'at_tick': r.at_tick,
                       'tolerance': args.tolerance, 'reproduced': ok,
                       'older_target_ticks': r.older_target,
-                      'resynced_ticks': list(r.resynced), 'notes': r.notes}))
+                      'resynced_ticks': list(r.resynced), 'notes': r.notes}, allow_nan=False))
     return 0 if ok else 1
