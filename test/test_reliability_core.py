@@ -469,7 +469,7 @@ def test_good_points_are_taken(good, expected):
 
 
 def test_a_refused_target_is_not_counted_as_a_tick():
-    """ticks counts the ticks run: no target (None) is one, a refused target is none."""
+    """Pursuer.ticks counts the ticks run: no target (None) is one, a refused target none."""
     p = Pursuer(World(), config('shortest_leap'), start=(0.0, 0.0))
     p.tick(None)
     for bad in ((math.nan, 0.0), (0.0, math.inf), (2e6, 0.0), '12'):

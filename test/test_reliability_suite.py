@@ -19,8 +19,11 @@ The reliability suite (chase_planner.bench.reliability) at a small size: zero vi
 here is timed: the planner's tick gaps under a flood of polygons are a benchmark figure.
 """
 
+import json
+
 from chase_planner import cli
 from chase_planner.bench import reliability as rel
+from chase_planner.bench.reliability import soak
 from chase_planner.bench.reliability.fuzzers import _refusal
 import pytest
 from shapely.geometry import box
@@ -150,3 +153,50 @@ def test_report_names_every_goal():
     r = rel.run_reliability(quick=True, parts=('sweep',), workers=1)
     text = rel.to_markdown(r)
     assert '0 false verdicts with the guard on' in text and '**not met**' not in text
+
+
+# --- the soak ----------------------------------------------------------------------------------
+
+def test_soak_periods_find_the_gap_in_the_stamps():
+    stamps = [k / 50.0 for k in range(100)] + [100 / 50.0 + 0.08 + k / 50.0 for k in range(50)]
+    p = soak._periods(stamps, 50.0)
+    assert p['messages'] == 150 and p['p50_ms'] == pytest.approx(20.0)
+    assert p['max_gap_periods'] == pytest.approx(5.0) and p['gaps_over_goal'] == 1
+    assert p['late'] == 1
+
+
+def test_a_tiny_soak_reports_every_process_and_plots(tmp_path):
+    """A few seconds of the soak through ``chase reliability --soak``: rows, figures, plot."""
+    out, raw = tmp_path / 'soak.md', tmp_path / 'soak.json'
+    assert cli.main(['reliability', '--soak', '0.05', '--out', str(out), '--json', str(raw)]) == 0
+    text = out.read_text(encoding='utf-8')
+    r = json.loads(raw.read_text(encoding='utf-8'))['soak']
+    assert 'error' not in r, r
+    assert '## Soak (issue item 5)' in text and 'soak: 0 errors' in text
+    for name in soak.NODES:
+        p = r['processes'][name]
+        assert f'| {name} | ' in text and p['rss_end_mb'] > 0.0 and p['exit_code'] is not None
+        assert isinstance(p['errors'], int)
+    for name in ('planner', 'fleet', 'target_emulator'):
+        assert r['ticks'][name]['messages'] > 1 and r['ticks'][name]['p99_ms'] > 0.0
+    assert r['captures'] == 0 and r['min_distance_m'] > 1.0      # the chase is never won
+    assert r['planner_counters']['ticks'] > 0 and r['commands_in_bag'] is not None
+    plot = tmp_path / 'soak-soak.png'
+    assert plot.read_bytes()[:8] == b'\x89PNG\r\n\x1a\n' and 'soak-soak.png' in text
+    assert (tmp_path / 'soak-soak-logs' / 'planner.log').is_file()
+
+
+@pytest.mark.parametrize('argv', [['--soak', '0'], ['--soak', 'nan'], ['--soak', '-1'],
+                                  ['--soak', '5', '--update-docs'], ['--soak', '1e9']])
+def test_a_bad_soak_is_one_line(argv, capsys):
+    assert cli.main(['reliability', *argv]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and err.startswith('error: ') and '--soak' in err
+
+
+def test_update_docs_keeps_the_soak_section():
+    """--update-docs rewrites the counts, not the soak written into the report by hand."""
+    from chase_planner.commands.reliability import kept_soak, SOAK_HEADING
+    old = f'# Reliability\n\n## Goals\n\nx\n\nMeasured then.\n\n{SOAK_HEADING}\n\nRSS 1 MB.\n'
+    assert kept_soak(old) == f'\n{SOAK_HEADING}\n\nRSS 1 MB.\n'
+    assert kept_soak('# Reliability\n\n## Goals\n\nx\n') == ''

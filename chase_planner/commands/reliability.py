@@ -20,8 +20,9 @@ The report goes to ``--out FILE`` (default ``./chase-reliability.md``) or ``-`` 
 ``--nodes`` run one part (default all three); ``--quick`` is a short run. ``--soak MINUTES``
 runs the soak (only when asked), plots it next to the report (``<report>-soak.png``) and
 keeps the output of its processes there (``<report>-soak-logs/``); a
-soak's figures go into docs/reliability.md by hand, so it takes no ``--update-docs``. The exit
-code is 0 whether or not a goal is met: the report says which are.
+soak's figures go into docs/reliability.md by hand, so it takes no ``--update-docs``, and
+``--update-docs`` keeps that file's soak section (the end of the file, from its heading). The
+exit code is 0 whether or not a goal is met: the report says which are.
 """
 
 import argparse
@@ -35,7 +36,7 @@ import time
 from chase_planner.commands.bench import docs_dir
 from chase_planner.errors import UsageError
 
-__all__ = ['DEFAULT_OUT', 'DOCS_REPORT', 'HELP', 'add_arguments', 'run']
+__all__ = ['DEFAULT_OUT', 'DOCS_REPORT', 'HELP', 'SOAK_HEADING', 'add_arguments', 'kept_soak', 'run']
 
 HELP = 'run the reliability suite; report to ./chase-reliability.md (--out, --update-docs)'
 PARTS = ('sweep', 'fuzz', 'nodes')
@@ -43,6 +44,8 @@ PARTS = ('sweep', 'fuzz', 'nodes')
 MAX_SOAK = 1440.0
 DEFAULT_OUT = 'chase-reliability.md'
 DOCS_REPORT = 'reliability.md'
+#: the heading of the soak's section; docs/reliability.md has it last, written by hand
+SOAK_HEADING = '## Soak (issue item 5)'
 HEADER = ('# Reliability\n\nWritten by `{command}`{make}: seeded, so the same command gives '
           'the same counts (times and memory vary). The goals are those of the reliability '
           'issue; the test-size run is test/test_reliability_suite.py.\n\n')
@@ -62,6 +65,16 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument('--json', default=None, metavar='FILE', help='also write the raw counts')
     p.add_argument('--update-docs', action='store_true',
                    help=f'rewrite the committed docs/{DOCS_REPORT}')
+
+
+def kept_soak(old: str) -> str:
+    """
+    Return the soak section of a committed report: from its heading to the end ('' if none).
+
+    :param old: the text of docs/reliability.md as it is
+    """
+    at = old.find('\n' + SOAK_HEADING + '\n')
+    return '' if at < 0 else old[at:]
 
 
 def run(args: argparse.Namespace) -> int:
@@ -115,6 +128,8 @@ def run(args: argparse.Namespace) -> int:
             + f'\nMeasured {started} by `{command}` ({seconds:.0f} s).\n')
     if args.json:
         Path(args.json).write_text(json.dumps(result, indent=1, default=str), encoding='utf-8')
+    if args.update_docs and out.is_file():
+        text += kept_soak(out.read_text(encoding='utf-8'))
     if out is None:
         sys.stdout.write(text)
         return 0

@@ -45,7 +45,7 @@ SIZES = {
               'flood_points': 20000},
 }
 
-#: every part, in the order of the report; the start/signal loop of issue 20 item 1
+#: every part, in the order of the report; the start/signal loop (Ctrl-C at any moment)
 #: (``signals``, bench/signal_cycles.py) is to take its place after ``nodes``
 PARTS = ('sweep', 'fuzz', 'nodes', 'soak')
 #: the parts run when none is chosen (the soak runs only when asked, for its minutes)

@@ -61,7 +61,7 @@ _LOG = logging.getLogger(__name__)
 NODES = {'planner': 'planner_node', 'target_emulator': 'target_emulator_node',
          'obstacle_map': 'obstacle_map_node', 'recorder': 'recorder_node',
          'fleet': 'fleet_node'}
-#: the goals of issue 20 item 5: RSS growth after the first minute, MB; largest tick gap
+#: the goals of the soak: RSS growth after the first minute, MB; largest tick gap, periods
 GOAL_RSS_MB = 10.0
 GOAL_GAP_PERIODS = 3.0
 #: RSS growth is counted from this long after the start (or a quarter of a shorter soak), s
