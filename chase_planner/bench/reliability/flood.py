@@ -56,7 +56,7 @@ def ros_value(value: Any) -> str:
 
 
 def start_node(module: str, params: Dict[str, Any], log_level: str = 'error',
-               output: Optional[IO] = None) -> subprocess.Popen:
+               output: Optional[IO] = None, namespace: str = '') -> subprocess.Popen:
     """
     Start ``chase_planner.ros.<module>`` (its ``main``, as the executable) in its own process.
 
@@ -64,8 +64,11 @@ def start_node(module: str, params: Dict[str, Any], log_level: str = 'error',
     :param params: parameter overrides, ``-p name:=value``
     :param log_level: the node's ``--log-level``
     :param output: a file for its stdout and stderr (None: discarded)
+    :param namespace: the node's namespace (``-r __ns:=``; empty: none)
     """
     words = [w for name, value in params.items() for w in ('-p', f'{name}:={ros_value(value)}')]
+    if namespace:
+        words += ['-r', f'__ns:={namespace}']
     sink = subprocess.DEVNULL if output is None else output
     return subprocess.Popen(
         [sys.executable, '-m', f'chase_planner.ros.{module}', '--ros-args', *words,

@@ -192,14 +192,14 @@ class _StartError(RuntimeError):
 class _Listener:
     """The soak's own node: the stamps, statuses, distances and diagnostics it hears."""
 
-    def __init__(self, ctx: Any) -> None:
+    def __init__(self, ctx: Any, namespace: str) -> None:
         import rclpy
         from diagnostic_msgs.msg import DiagnosticArray
         from geometry_msgs.msg import PoseStamped
         from rclpy.executors import SingleThreadedExecutor
         from std_msgs.msg import Float64, String
         from chase_planner.ros import qos
-        self.node = rclpy.create_node('reliability_soak', context=ctx)
+        self.node = rclpy.create_node('reliability_soak', context=ctx, namespace=namespace)
         self.ex = SingleThreadedExecutor(context=ctx)
         self.ex.add_node(self.node)
         self.stamps: Dict[str, List[float]] = {'planner': [], 'fleet': [], 'target_emulator': []}
@@ -317,15 +317,18 @@ def _soak(tmp: str, seconds: float, seed: int, rate: float, fleet: int,
     procs: Dict[str, Any] = {}
     files = {name: open(path, 'w', encoding='utf-8') for name, path in logs.items()}
     codes: Dict[str, Optional[int]] = {}
+    # a namespace of its own: a test of another run on the same domain id cannot mix in
+    namespace = f'/soak_{os.getpid()}'
     ctx = Context()
     rclpy.init(context=ctx)
-    listener = _Listener(ctx)
+    listener = _Listener(ctx, namespace)
     rss: Dict[str, List[float]] = {name: [] for name in NODES}
     times: List[float] = []
     series: List[Dict[str, Any]] = []
     try:
         for name in ('recorder', 'obstacle_map', 'target_emulator', 'planner', 'fleet'):
-            procs[name] = start_node(NODES[name], params[name], 'info', files[name])
+            procs[name] = start_node(NODES[name], params[name], 'info', files[name],
+                                     namespace)
         _LOG.info('soak: %s started; waiting for every node to tick', ', '.join(procs))
         deadline = time.monotonic() + start_timeout
         while not (all(listener.stamps.values())
@@ -368,15 +371,15 @@ def _soak(tmp: str, seconds: float, seed: int, rate: float, fleet: int,
         rclpy.try_shutdown(context=ctx)
         for f in files.values():
             f.close()
-    return _figures(listener, first_diag, (t0, t1), times, rss, series, codes, logs, bag, rate,
-                    seconds, fleet)
+    return _figures(listener, first_diag, (t0, t1), times, rss, series, codes, logs, bag,
+                    f'{namespace}/chaser/cmd_pose', rate, seconds, fleet)
 
 
 def _figures(listener: _Listener, first_diag: Tuple[Optional[float], Optional[int]],
              span: Tuple[float, float], times: List[float],
              rss: Dict[str, List[float]], series: List[Dict[str, Any]],
-             codes: Dict[str, Optional[int]], logs: Dict[str, str], bag: str, rate: float,
-             seconds: float, fleet: int) -> Dict[str, Any]:
+             codes: Dict[str, Optional[int]], logs: Dict[str, str], bag: str, topic: str,
+             rate: float, seconds: float, fleet: int) -> Dict[str, Any]:
     """Return the soak's figures from what was heard and sampled."""
     warm = min(WARM_S, seconds / 4.0)
     procs = {}
@@ -407,7 +410,7 @@ def _figures(listener: _Listener, first_diag: Tuple[Optional[float], Optional[in
         planner_ticks = ticks1 - ticks0
         received = sum(1 for s in listener.stamps['planner'] if at0 + 1e-6 < s <= at1 + 1e-6)
     diag = listener.diag
-    in_bag = _bag_stamps(bag, '/chaser/cmd_pose')
+    in_bag = _bag_stamps(bag, topic)
     return {
         'seconds': seconds, 'measured_s': times[-1] if times else 0.0, 'rate': rate,
         'fleet_chasers': fleet, 'warm_s': warm, 'processes': procs, 'ticks': ticks,
