@@ -36,7 +36,8 @@ import time
 from chase_planner.commands.bench import docs_dir
 from chase_planner.errors import UsageError
 
-__all__ = ['DEFAULT_OUT', 'DOCS_REPORT', 'HELP', 'SOAK_HEADING', 'add_arguments', 'kept_soak', 'run']
+__all__ = ['DEFAULT_OUT', 'DOCS_REPORT', 'HELP', 'SOAK_HEADING', 'add_arguments', 'kept_soak',
+           'run']
 
 HELP = 'run the reliability suite; report to ./chase-reliability.md (--out, --update-docs)'
 PARTS = ('sweep', 'fuzz', 'nodes')
