@@ -10,6 +10,8 @@
 #   make reliability            the reliability suite at full size (about 15 min), report in
 #                               ./chase-reliability.md (RELIABILITY_ARGS=--quick; --update-docs
 #                               rewrites the committed docs/reliability.md)
+#                               (RELIABILITY_ARGS='--soak 30': the soak alone, 30 min, plot in
+#                               ./chase-reliability-soak.png)
 #   make setup                  only the set-up
 #   make clean                  remove .venv and its set-up files
 #
