@@ -200,3 +200,10 @@ def test_update_docs_keeps_the_soak_section():
     old = f'# Reliability\n\n## Goals\n\nx\n\nMeasured then.\n\n{SOAK_HEADING}\n\nRSS 1 MB.\n'
     assert kept_soak(old) == f'\n{SOAK_HEADING}\n\nRSS 1 MB.\n'
     assert kept_soak('# Reliability\n\n## Goals\n\nx\n') == ''
+
+
+def test_a_soak_that_could_not_start_is_a_goal_not_met():
+    r = rel.to_markdown({'soak': {'error': 'planner exited during the start-up', 'seconds': 6.0,
+                                  'logs': 'x-soak-logs'}})
+    assert '| soak: RSS, tick gaps, errors | not run: planner exited during the start-up: ' \
+           '**not met** |' in r and 'x-soak-logs' in r

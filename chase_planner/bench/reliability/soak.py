@@ -275,7 +275,7 @@ def run_soak(seconds: float, plot: Optional[str] = None, seed: int = 0, rate: fl
             os.environ['ROS_LOG_DIR'] = os.path.join(tmp, 'ros-log')
             out = _soak(tmp, seconds, seed, rate, fleet, start_timeout)
     except _StartError as exc:
-        return {'error': str(exc), 'seconds': seconds}
+        out = {'error': str(exc), 'seconds': seconds}
     finally:
         if logs is not None:
             os.makedirs(logs, exist_ok=True)
@@ -287,7 +287,7 @@ def run_soak(seconds: float, plot: Optional[str] = None, seed: int = 0, rate: fl
         else:
             os.environ['ROS_LOG_DIR'] = saved
         shutil.rmtree(tmp, ignore_errors=True)
-    if plot is not None:
+    if plot is not None and 'error' not in out:
         plot_soak(out, plot)
         out['plot'] = plot
     if logs is not None:
@@ -500,7 +500,8 @@ def goals(s: Dict[str, Any]) -> List[Tuple[str, str]]:
 def section(s: Dict[str, Any]) -> List[str]:
     """Return the soak's section of the report (markdown lines, a blank line first)."""
     if 'error' in s:
-        return ['', '## Soak (issue item 5)', '', f'Not run: {s["error"]}.']
+        logs = f' Each process\'s output: `{s["logs"]}`.' if s.get('logs') else ''
+        return ['', '## Soak (issue item 5)', '', f'Not run: {s["error"]}.{logs}']
     lines = ['', '## Soak (issue item 5)', '',
              f'The four nodes and a fleet of {s["fleet_chasers"]} chasers, each its own process, '
              f'for {s["measured_s"] / 60.0:.1f} min at {s["rate"]:g} Hz once all of them tick '
