@@ -22,13 +22,16 @@ traceback, exit code 0, the recorder's bag readable, the planner's last command 
 """
 
 import ast
+import copy
 import os
 from pathlib import Path
 import signal
 import subprocess
 import sys
 
-from chase_planner.bench.signal_cycles import ALL, run_signal_cycles, to_markdown
+from chase_planner.bench.reliability.report import met
+from chase_planner.bench.reliability.signals import ALL, goals, run_signal_cycles
+from chase_planner.bench.reliability.signals import section, to_markdown
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -67,6 +70,13 @@ def test_signal_at_each_stage_of_start_up_stops_cleanly(name):
         assert c['holds']['not_hold'] == 0, report
         assert c['holds']['hold'] >= 2, report
     assert set(DELAYS) == set(ALL)
+    # the rows chase reliability --signals reports: met, and not met once a cycle failed
+    rows = goals(r)
+    assert rows and all(res.endswith(met(True)) for _, res in rows), rows
+    assert section(r)[1] == '## Signals at any moment of start-up (item 1)'
+    failed = copy.deepcopy(r)
+    failed['executables'][name]['failures'].append('SIGINT, SIGINT default, delay 0.1 s: hang')
+    assert goals(failed)[0][1].endswith(met(False))
 
 
 def test_console_scripts_start_at_the_entry_module():

@@ -74,6 +74,10 @@ class Pursuer:
     :param world: the obstacles.
     :param config: planning parameters.
     :param start: the chaser's start position (must be outside every obstacle interior).
+
+    ``ticks`` counts the ticks run, one with no target (None) included; a tick that refuses its
+    target (a ValueError: not a point, not finite, out of range) changes nothing and is not
+    counted.
     """
 
     def __init__(self, world: World, config: PlannerConfig, start: Point) -> None:
@@ -203,7 +207,11 @@ class Pursuer:
         With ``intercept: lead`` and an estimate (the target filter's, at this tick's time) the
         aim is the intercept point instead (docs/design.md section 13); the rules are the same.
         """
-        self.ticks += 1
+        r = self._tick(target, estimate)
+        self.ticks += 1                 # a refused target (ValueError) is no tick
+        return r
+
+    def _tick(self, target: Optional[Point], estimate: Optional[Estimate]) -> TickResult:
         t = None if target is None else checked_point(target, 'target')
         if t is not None:
             self._seen_target = True

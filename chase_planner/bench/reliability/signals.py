@@ -38,6 +38,7 @@ import time
 from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 from chase_planner.bench.recorder import _Env
+from chase_planner.bench.reliability.report import met
 from chase_planner.io.bag import BagError, read_messages
 from chase_planner.io.maps import find_map, load_map
 
@@ -509,3 +510,44 @@ def to_markdown(result: Dict[str, Any]) -> str:
                       + (f' (and {len(c["failures"]) - 20} more)' if len(c['failures']) > 20
                          else '')]
     return '\n'.join(lines) + '\n'
+
+
+def goals(r: Dict[str, Any]) -> List[Tuple[str, str]]:
+    """
+    Return the signal part's rows of the goals table: (goal, result).
+
+    The goal is judged on the cycles signalled after the package's handlers were in; those
+    signalled during the interpreter's own start-up are counted beside it (docs/design.md
+    section 16 says why no package code can answer them).
+    """
+    ex = r['executables'].values()
+    cycles = sum(c['cycles'] for c in ex)
+    early = sum(c['early']['cycles'] for c in ex)
+    late_failures = sum(len(c['failures']) - c['early']['failures'] for c in ex)
+    early_failures = sum(c['early']['failures'] for c in ex)
+    hangs = sum(c['hangs'] for c in ex)
+    tracebacks = sum(c['tracebacks'] for c in ex)
+    rows = [('start/SIGINT and start/SIGTERM at any moment: 0 hangs, 0 tracebacks, exit 0 '
+             '(signalled after the handlers were in)',
+             f'{late_failures} failure(s) in {cycles - early} cycle(s); all cycles: {hangs} '
+             f'hang(s), {tracebacks} traceback(s); signalled during the start-up of the '
+             f'interpreter: {early} cycle(s), {early_failures} of them failed: '
+             f'{met(late_failures == 0)}')]
+    if 'recorder' in r['executables']:
+        b = r['executables']['recorder']['bags']
+        rows.append(('every bag of the recorder readable',
+                     f'{b["readable"]} readable, {b["unreadable"]} unreadable, {b["none"]} '
+                     f'not yet created: {met(b["unreadable"] == 0)}'))
+    if 'planner' in r['executables']:
+        h = r['executables']['planner']['holds']
+        rows.append(('the last cmd_pose of the planner a hold',
+                     f'{h["hold"]} holds, {h["not_hold"]} not, {h["fewer_than_2"]} with fewer '
+                     f'than 2 commands: {met(h["not_hold"] == 0)}'))
+    return rows
+
+
+def section(r: Dict[str, Any]) -> List[str]:
+    """Return the signal part's section of the report (markdown lines, a blank line first)."""
+    return ['', '## Signals at any moment of start-up (item 1)', '',
+            to_markdown(r).rstrip('\n'), '',
+            f'{r["seconds"]:.0f} s.']
