@@ -120,6 +120,18 @@ def test_brake_stops_on_the_same_arc_within_its_distance(lim, pv, pw):
     assert travelled <= braking_distance(prev, lim) + 1e-9
 
 
+@pytest.mark.parametrize('v', [2.2e-309, -5e-324, 1e-12])
+def test_brake_of_a_creeping_turn_is_finite(v):
+    """A speed so small that w / v overflows brakes as a turn on the spot (found by hypothesis)."""
+    lim = Limits('diff_drive')
+    prev = Command(v, 1.0)
+    nxt = brake(prev, lim, 0.1)
+    assert math.isfinite(nxt.v) and math.isfinite(nxt.w)
+    assert within(nxt, prev, lim, 0.1)
+    assert nxt.v == 0.0 and 0.0 <= nxt.w < 1.0
+    assert braking_distance(prev, lim) == 0.0
+
+
 def test_limits_from_the_parameter_table():
     """Limits.of reads the table's body parameters; chaser_speed is the largest speed."""
     body = P.BodyParams(kinematics='ackermann', wheelbase=0.4, max_steering_angle=0.5)

@@ -224,6 +224,11 @@ def within(cmd: Command, previous: Command, limits: Limits, dt: float,
     return ok
 
 
+#: a forward speed below this is braked as a turn on the spot (m/s): it travels under 1e-10 m a
+#: tick, and w / v of such a speed can overflow (hypothesis found v = 2.2e-309 with w = 1)
+CREEP = 1e-9
+
+
 def _brake_rate(cmd: Command, limits: Limits) -> float:
     """Return the deceleration that keeps the curvature within both accelerations, m/s^2."""
     k = abs(cmd.curvature)
@@ -241,7 +246,8 @@ def brake(previous: Command, limits: Limits, dt: float) -> Command:
     """
     if limits.holonomic:
         return Command()
-    if previous.v == 0.0:
+    if abs(previous.v) < CREEP:
+        # turning on the spot, or as good as (a speed so small that w / v overflows)
         dw = limits.max_angular_accel * dt
         return Command(0.0, math.copysign(max(0.0, abs(previous.w) - dw), previous.w))
     k = previous.curvature
@@ -257,7 +263,7 @@ def braking_distance(cmd: Command, limits: Limits) -> float:
     v^2 / (2 a) with a the deceleration of :func:`brake`; the commands :func:`brake` gives, held
     a tick each, travel less than that (each tick's speed is below the continuous ramp's).
     """
-    if limits.holonomic or cmd.v == 0.0:
+    if limits.holonomic or abs(cmd.v) < CREEP:
         return 0.0
     return cmd.v * cmd.v / (2.0 * _brake_rate(cmd, limits))
 
