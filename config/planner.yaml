@@ -53,3 +53,4 @@
     odom_feedback: false         # true: the chaser's pose comes from odom
     odom_origin: [0.0, 0.0, 0.0]  # the odom frame's pose in frame_id [x, y, yaw]
     odom_timeout: 0.5            # s, older odometry stops the body
+    odom_frame: odom             # the frame of the odometry (frame_id: already in the map)

@@ -483,6 +483,10 @@ def _check_odom_origin(obj: Any) -> None:
     o = obj.odom_origin
     if len(o) != 3 or not all(math.isfinite(v) for v in o) or max(abs(o[0]), abs(o[1])) > BIG:
         raise s.error(o, s.constraints)
+    frame = obj.odom_frame
+    if not frame or any(c.isspace() for c in frame) or frame.startswith('/'):
+        raise spec_of(obj.SPECS, 'odom_frame').error(
+            frame, 'must be a non-empty frame name without spaces or a leading slash')
 
 
 #: the planner node's velocity commands and odometry (docs/design.md section 18)
@@ -496,6 +500,9 @@ CMD_VEL_SPECS: Tuple[Spec, ...] = (
          constraints='[x, y, yaw], finite, |x|, |y| <= 1e6'),
     Spec('odom_timeout', 0.5, 'odom_feedback: odometry older than this stops the body (a zero '
          'command)', 's', 1e-3, 3600.0),
+    Spec('odom_frame', 'odom', "odom_feedback: the frame odometry must be in (its header's "
+         'frame_id); odom_origin places it in frame_id', read_only=True,
+         constraints='a frame name without spaces or leading slash'),
 )
 
 

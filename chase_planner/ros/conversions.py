@@ -29,7 +29,7 @@ from chase_planner.core.obstacles import ObstacleError, ObstacleStore
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import (Point as PointMsg, Point32, PolygonInstanceStamped, Pose,
                                PoseStamped, Quaternion)
-from nav_msgs.msg import Path
+from nav_msgs.msg import Odometry, Path
 import numpy as np
 from rclpy.serialization import deserialize_message
 from shapely.geometry import Polygon
@@ -109,6 +109,48 @@ def point_from_pose(msg: PoseStamped, frame_id: str, what: str = 'pose') -> Poin
     if math.sqrt(q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w) < MIN_QUATERNION_NORM:
         raise BadInput('quaternion', f'{what} with a zero quaternion dropped')
     return (float(p.x), float(p.y))
+
+
+#: the frame of a body-frame ``cmd_vel`` (REP 105's base_link, as Nav2's robot_base_frame)
+BASE_FRAME = 'base_link'
+
+
+def odometry_pose(msg: Odometry, frame_id: str, what: str = 'odometry'
+                  ) -> Tuple[float, float, float, float, float]:
+    """
+    Return (x, y, yaw, v, w) of an odometry message in its own frame after checking it.
+
+    v is the twist's linear x and w its angular z (the child frame's, the body's).
+
+    :param msg: the odometry
+    :param frame_id: the frame it must be in (``odom_frame``)
+    :param what: what the message is, for the log line
+    :raises BadInput: as :func:`point_from_pose` (another frame, non-finite, out of range, zero
+        quaternion), and a non-finite twist (kind ``nonfinite``)
+    """
+    pose_msg = PoseStamped(header=msg.header, pose=msg.pose.pose)
+    x, y = point_from_pose(pose_msg, frame_id, what)
+    t = msg.twist.twist
+    twist = (t.linear.x, t.linear.y, t.linear.z, t.angular.x, t.angular.y, t.angular.z)
+    if not all(math.isfinite(v) for v in twist):
+        raise BadInput('nonfinite', f'{what} with a non-finite twist dropped: {twist}')
+    return (x, y, quaternion_to_yaw(msg.pose.pose.orientation), float(t.linear.x),
+            float(t.angular.z))
+
+
+def fill_twist(msg: Any, v: float, vy: float, w: float) -> Any:
+    """
+    Fill a Twist (or a TwistStamped's twist) with a planar command and return the message.
+
+    :param msg: geometry_msgs Twist or TwistStamped
+    :param v: linear.x, m/s
+    :param vy: linear.y, m/s
+    :param w: angular.z, rad/s
+    """
+    twist = msg.twist if hasattr(msg, 'twist') else msg
+    twist.linear.x, twist.linear.y, twist.linear.z = float(v), float(vy), 0.0
+    twist.angular.x, twist.angular.y, twist.angular.z = 0.0, 0.0, float(w)
+    return msg
 
 
 def pose(point: Sequence[float], yaw: float) -> Pose:

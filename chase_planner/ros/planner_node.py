@@ -18,6 +18,8 @@ The planner node: senses the target every tick, runs one core tick, publishes th
 A thin node: it converts messages, calls :class:`chase_planner.core.pursuit.Pursuer` and
 publishes. Topics, QoS and parameters are those of docs/design.md section 5. With ``map_file``,
 the map's scenario member gives the default start (explicit ``start_x`` / ``start_y`` win).
+The body's ``cmd_vel``, ``odom`` and the zero command are :class:`chase_planner.core.drive.Drive`'s
+(docs/design.md section 18.5).
 """
 
 from collections import deque
@@ -26,6 +28,7 @@ import sys
 import time
 from typing import Any, Dict, List, Optional, Tuple
 
+from chase_planner.core.drive import Drive, DriveTick, odom_to_frame
 from chase_planner.core.estimate import Tracker
 from chase_planner.core.geo import SensedTarget
 from chase_planner.core.geometry import Point
@@ -44,7 +47,7 @@ from chase_planner.ros.params_topic import make_params_publisher
 from chase_planner.ros.spin import spin_node
 from chase_planner.ros.world_builder import WorldBuilder
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
-from geometry_msgs.msg import PolygonInstanceStamped, PoseStamped
+from geometry_msgs.msg import PolygonInstanceStamped, PoseStamped, Twist, TwistStamped
 from nav_msgs.msg import Odometry, Path
 from rclpy.duration import Duration
 from rclpy.node import Node
@@ -69,6 +72,9 @@ FIRST = ('map_file', 'map_crs', 'datum_latitude', 'datum_longitude')
 OBSTACLES_QUIET = 0.5
 #: how often the planner says that it is still waiting for its obstacles, s
 WAITING_LOG_PERIOD = 5.0
+#: the zero-command reasons that make the diagnostics WARN (docs/design.md section 18.5)
+WARN_ZERO_REASONS = ('no_safe_command', 'no_odom', 'odom_timeout', 'bad_odom', 'bad_pose',
+                     'tick_error')
 
 
 class PlannerNode(Node):
@@ -95,8 +101,10 @@ class PlannerNode(Node):
             self._world_version = 0           # grows with every World swapped in
             self._ids: Tuple[int, ...] = ()
             map_size = len(store)
+            self._drive = Drive(self._world, p.body, p.chaser_speed, p.tick_rate, p.start)
             try:
-                self._pursuer = Pursuer(self._world, p.config, start=p.start)
+                self._pursuer = Pursuer(self._drive.plan_world(self._world), p.config,
+                                        start=p.start)
             except ValueError as exc:
                 raise ParamError(f"parameters 'start_x', 'start_y' = {p.start}: {exc}") from None
         except BaseException:
@@ -107,7 +115,14 @@ class PlannerNode(Node):
         self._target: Optional[Point] = None
         self._sensed: Optional[SensedTarget] = None
         self._target_time: Optional[Time] = None
-        self._feedback: Optional[Point] = None
+        self._feedback: Optional[Tuple[float, float, Optional[float]]] = None  # x, y, yaw
+        # odometry (docs/design.md section 18.5): the last good one's stamp, a bad one since
+        self._odom_stamp: Optional[Time] = None
+        self._odom_twist = (0.0, 0.0)
+        self._bad_feedback = ''         # 'bad_odom' / 'bad_pose' until a good message comes
+        self._drive_tick: Optional[DriveTick] = None
+        self._zero_counts: Dict[str, int] = {}
+        self._vel_published = False
         self._have_feedback = False
         self._yaw = 0.0
         self._status: Optional[str] = None
@@ -119,6 +134,9 @@ class PlannerNode(Node):
             'rejected_obstacles',
             'repaired_obstacles', 'rejected_chaser_pose',
             'rejected_target_no_fix', 'rejected_chaser_fix',
+            # odometry (docs/design.md section 18.5)
+            'rejected_odom_nonfinite', 'rejected_odom_range', 'rejected_odom_quaternion',
+            'rejected_odom_frame', 'rejected_odom_future', 'zero_commands',
             # before the map (docs/design.md section 17)
             'obstacle_messages', 'waiting_ticks')}
         # waiting for the obstacles (docs/design.md section 17)
@@ -143,6 +161,9 @@ class PlannerNode(Node):
         self._path_writer = conv.PathWriter()
         self._cmd_pub = self.create_publisher(PoseStamped, 'chaser/cmd_pose', qos.CMD_QOS)
         self._path_pub = self.create_publisher(Path, 'chaser/path', qos.PATH_QOS)
+        # the body's velocity command (docs/design.md section 18.5)
+        self._twist_type = TwistStamped if p.cmd_vel_stamped else Twist
+        self._vel_pub = self.create_publisher(self._twist_type, 'cmd_vel', qos.CMD_VEL_QOS)
         self._status_pub = self.create_publisher(String, 'chase/status', qos.STATUS_QOS)
         self._diag_pub = self.create_publisher(DiagnosticArray, 'diagnostics',
                                                qos.DIAGNOSTICS_QOS)
@@ -174,13 +195,15 @@ class PlannerNode(Node):
         if p.pose_feedback:
             self.create_subscription(PoseStamped, 'chaser/pose', self._on_chaser_pose,
                                      qos.CHASER_POSE_SUB_QOS)
+        if p.odom_feedback:
+            self.create_subscription(Odometry, 'odom', self._on_odom, qos.ODOM_SUB_QOS)
         self._tick_timer = self.create_timer(1.0 / p.tick_rate, self._on_tick)
         self.create_timer(DIAGNOSTICS_PERIOD, self._publish_diagnostics)
         self._set_status(Status.WAITING_FOR_MAP.value if p.wait_for_obstacles
                          else Status.IDLE.value)
         self.get_logger().info(
             f'planning with {p.method} at {p.tick_rate:g} Hz, step {p.chaser_step:g} m, from '
-            f'{p.start}, {map_size} map obstacle(s), frame {p.frame_id!r}')
+            f'{p.start}, {map_size} map obstacle(s), frame {p.frame_id!r}, body {p.kinematics}')
 
     # --- state the tests and tools read ---------------------------------------------------
 
@@ -193,6 +216,16 @@ class PlannerNode(Node):
     def pursuer(self) -> Pursuer:
         """Return the core state machine this node drives."""
         return self._pursuer
+
+    @property
+    def drive(self) -> Drive:
+        """Return the body: its state, trail and controller (docs/design.md section 18.5)."""
+        return self._drive
+
+    @property
+    def last_drive(self) -> Optional[DriveTick]:
+        """Return the last published velocity command and its zero reason (None before)."""
+        return self._drive_tick
 
     @property
     def world(self) -> World:
@@ -273,6 +306,9 @@ class PlannerNode(Node):
             self._pursuer.set_config(new.config)
         self._tracker.configure(new.measurement_noise, new.process_noise, new.gate,
                                 new.target_timeout)
+        if (new.body, new.chaser_speed, new.tick_rate) != (old.body, old.chaser_speed,
+                                                           old.tick_rate):
+            self._drive.configure(self._world, new.body, new.chaser_speed, new.tick_rate)
         if new.tick_rate != old.tick_rate:
             self.destroy_timer(self._tick_timer)
             self._tick_timer = self.create_timer(1.0 / new.tick_rate, self._on_tick)
@@ -306,21 +342,48 @@ class PlannerNode(Node):
                               None if cov is None else ((cov[0], cov[1]), (cov[2], cov[3])))
 
     def _on_chaser_point(self, point: Point) -> None:
-        self._feedback = point
+        self._feedback = (point[0], point[1], None)
         self._have_feedback = True
+        self._bad_feedback = ''
 
     def _reject_chaser_fix(self, exc: conv.BadInput) -> None:
         self._counts['rejected_chaser_fix'] += 1
+        self._bad_feedback = 'bad_pose'
         self.get_logger().warning(str(exc), throttle_duration_sec=1.0)
 
     def _on_chaser_pose(self, msg: PoseStamped) -> None:
         try:
-            self._feedback = conv.point_from_pose(msg, self.params.frame_id, 'chaser pose')
+            x, y = conv.point_from_pose(msg, self.params.frame_id, 'chaser pose')
         except conv.BadInput as exc:
             self._counts['rejected_chaser_pose'] += 1
+            self._bad_feedback = 'bad_pose'
             self.get_logger().warning(str(exc), throttle_duration_sec=1.0)
             return
+        self._feedback = (x, y, None)
         self._have_feedback = True
+        self._bad_feedback = ''
+
+    def _on_odom(self, msg: Odometry) -> None:
+        """Take the chaser's pose from odometry, placed in frame_id by ``odom_origin``."""
+        p = self.params
+        try:
+            x, y, yaw, v, w = conv.odometry_pose(msg, p.odom_frame)
+            stamp = Time.from_msg(msg.header.stamp, clock_type=self.get_clock().clock_type)
+            ahead = (stamp - self.get_clock().now()).nanoseconds * 1e-9
+            if ahead > p.odom_timeout:
+                raise conv.BadInput('future', f'odometry stamped {ahead:.3f} s in the future '
+                                    f'(more than odom_timeout {p.odom_timeout:g} s) dropped')
+        except conv.BadInput as exc:
+            self._counts[f'rejected_odom_{exc.kind}'] += 1
+            self._bad_feedback = 'bad_odom'
+            self.get_logger().warning(f'{exc}; the command is zero until good odometry comes',
+                                      throttle_duration_sec=1.0)
+            return
+        self._feedback = odom_to_frame(p.odom_origin, x, y, yaw)
+        self._odom_stamp = stamp
+        self._odom_twist = (v, w)
+        self._have_feedback = True
+        self._bad_feedback = ''
 
     def _on_obstacle(self, data: bytes) -> None:
         try:
@@ -351,7 +414,8 @@ class PlannerNode(Node):
                 event.log(self.get_logger())
             self._ids = update.ids
             if update.world is not None:
-                self._pursuer.set_world(update.world)
+                self._pursuer.set_world(self._drive.plan_world(update.world))
+                self._drive.set_world(update.world)
                 self._world = update.world
                 self._world_version += 1
                 self._obstacle_markers.show(self.params.frame_id, update.world.obstacles)
@@ -379,24 +443,40 @@ class PlannerNode(Node):
         self._last_tick_wall = start
         now = self.get_clock().now()
         stamp = now.to_msg()
-        if self.params.pose_feedback and not self._have_feedback:
-            self.get_logger().info('waiting for chaser/pose before planning',
+        p = self.params
+        if (p.pose_feedback or p.odom_feedback) and not self._have_feedback:
+            what = ' or '.join(t for t, on in (('chaser/pose', p.pose_feedback),
+                                               ('odom', p.odom_feedback)) if on)
+            self.get_logger().info(f'waiting for {what} before planning',
                                    throttle_duration_sec=5.0)
+            self._publish_vel(self._drive.zero('no_odom' if p.odom_feedback else 'no_pose'),
+                              stamp)
             return
         self._counts['ticks'] += 1
         try:
             self._update_world()
             if self._feedback is not None:
-                feedback, self._feedback = self._feedback, None
-                self._pursuer.set_position(feedback)
+                (x, y, yaw), self._feedback = self._feedback, None
+                if self._drive.holonomic:
+                    self._pursuer.set_position((x, y))
+                self._drive.observe(x, y, yaw)
             target = self._fresh_target(now)
             estimate = self._tracker.at(now.nanoseconds * 1e-9) if target is not None else None
-            if self._waiting(now):
+            unsafe = self._unsafe_input(now)
+            if unsafe:
+                # docs/design.md section 18.5: the body's pose is not known: zero, and hold
+                self._publish_hold(stamp)
+                self._publish_vel(self._drive.zero(unsafe), stamp)
+            elif self._waiting(now):
                 # docs/design.md section 17: no move before the obstacles are known
                 self._counts['waiting_ticks'] += 1
-                self._publish(self._pursuer.wait(target), stamp)
-            else:
-                self._publish(self._pursuer.tick(target, estimate), stamp)
+                self._publish(self._pursuer.wait(target), stamp, target)
+            elif self._drive.wants_plan(self._last):
+                r = self._pursuer.tick(target, estimate)
+                self._drive.planned(r)
+                self._publish(r, stamp, target)
+            else:            # the body is a lookahead behind its trail: the plan waits for it
+                self._publish(self._last, stamp, target)
             self._publish_estimate(estimate, stamp)
         except Exception as exc:  # noqa: B902  (a failing tick must not stop the node)
             if not self.context.ok():
@@ -405,7 +485,33 @@ class PlannerNode(Node):
             self.get_logger().error(f'tick failed, holding position: {exc!r}',
                                     throttle_duration_sec=1.0)
             self._publish_hold(stamp)
+            self._publish_vel(self._drive.zero('tick_error'), stamp)
         self._tick_times.append(time.perf_counter() - start)
+
+    def _unsafe_input(self, now: Time) -> str:
+        """Return why the body's pose cannot be trusted this tick ('' when it can)."""
+        p = self.params
+        if self._bad_feedback:
+            return self._bad_feedback
+        if p.odom_feedback and self._odom_stamp is not None and (
+                (now - self._odom_stamp).nanoseconds * 1e-9 > p.odom_timeout):
+            return 'odom_timeout'
+        return ''
+
+    def _publish_vel(self, d: DriveTick, stamp) -> None:
+        """Publish ``cmd_vel`` (docs/design.md section 18.5) and count a zero command."""
+        self._drive_tick = d
+        if d.zero_reason:
+            self._counts['zero_commands'] += 1
+            self._zero_counts[d.zero_reason] = self._zero_counts.get(d.zero_reason, 0) + 1
+        c = d.command
+        msg = conv.fill_twist(self._twist_type(), c.v, c.vy, c.w)
+        if self._twist_type is TwistStamped:
+            msg.header.stamp = stamp
+            holonomic_map = self._drive.holonomic and not self._drive.heading_known
+            msg.header.frame_id = self.params.frame_id if holonomic_map else conv.BASE_FRAME
+        self._vel_pub.publish(msg)
+        self._vel_published = True
 
     def _waiting_words(self) -> str:
         p = self.params
@@ -462,25 +568,34 @@ class PlannerNode(Node):
 
     def hold_at_stop(self, timeout: float = HOLD_ACK_TIMEOUT) -> bool:
         """
-        Publish one hold at shutdown: the chaser's position as its last command.
+        Publish one hold at shutdown: the chaser's position, and a zero ``cmd_vel``.
 
-        Only once a command has been published (a planner that never commanded, e.g. waiting
-        for ``chaser/pose``, has no position to hold). Waits up to ``timeout`` seconds for the
-        reliable subscribers of ``chaser/cmd_pose`` to acknowledge it.
+        The position only once a command has been published (a planner that never commanded,
+        e.g. waiting for ``chaser/pose``, has no position to hold); the zero ``cmd_vel`` once
+        any ``cmd_vel`` was published (docs/design.md section 18.5). Waits up to ``timeout``
+        seconds for the reliable subscribers of ``chaser/cmd_pose`` and of ``cmd_vel`` to
+        acknowledge them.
 
         :param timeout: bound of the wait for acknowledgements, seconds
         :return: True when a hold was published
         """
-        if not self._commanded:
+        if not self._commanded and not self._vel_published:
             return False
-        self._publish_hold(self.get_clock().now().to_msg())
-        self._cmd_pub.wait_for_all_acked(Duration(seconds=timeout))
+        stamp = self.get_clock().now().to_msg()
+        if self._commanded:
+            self._publish_hold(stamp)
+        self._publish_vel(self._drive.zero('shutdown'), stamp)
+        if self._commanded:
+            self._cmd_pub.wait_for_all_acked(Duration(seconds=timeout))
+        self._vel_pub.wait_for_all_acked(Duration(seconds=timeout))
         return True
 
-    def _publish(self, r: TickResult, stamp) -> None:
+    def _publish(self, r: TickResult, stamp, target: Optional[Point] = None) -> None:
         frame = self.params.frame_id
         self._log_exit(self._last, r)
         self._last = r
+        d = self._drive.tick(r, target, self.params.capture_radius)
+        self._publish_vel(d, stamp)
         self._commanded = True
         self._yaw = conv.heading(r.moved, self._yaw)
         self._cmd_pub.publish(conv.fill_pose_stamped(self._cmd_msg, r.position, self._yaw, frame,
@@ -488,7 +603,7 @@ class PlannerNode(Node):
         self._gps.publish_cmd(r.position, stamp, frame)
         if self._path_pub.get_subscription_count() > 0:  # only viewers and recorders need it
             self._path_pub.publish(self._path_writer.write(r.path, frame, stamp, self._yaw))
-        self._set_status(str(r.status))
+        self._set_status(str(d.status if d.status is not None else r.status))
         if r.target is not None and self._distance_pub.get_subscription_count() > 0:
             self._distance_pub.publish(Float64(data=math.dist(r.position, r.target)))
         if len(r.moved) > 1:
@@ -559,6 +674,10 @@ class PlannerNode(Node):
                 r is not None and r.target_in_obstacle) or (
                 'grid_no_path' in flags or 'no_path' in flags) or self._timed_out:
             level = DiagnosticStatus.WARN
+        d = self._drive_tick
+        zero = d.zero_reason if d is not None else ''
+        if zero in WARN_ZERO_REASONS:
+            level = DiagnosticStatus.WARN
         values = {
             'method': self.params.method,
             'status': status,
@@ -583,7 +702,19 @@ class PlannerNode(Node):
             'obstacles_timed_out': self._timed_out,
             'chaser_exits': self._pursuer.exits,
             'chaser_exit_ticks': self._pursuer.exit_ticks,
+            # the body and cmd_vel (docs/design.md section 18.5)
+            'kinematics': self.params.kinematics,
+            'cmd_vel_zero_reason': zero,
+            'cmd_vel_zero': bool(d is not None and d.command.is_zero),
+            'cmd_vel_mode': d.mode if d is not None else '',
+            'cmd_vel': (','.join(f'{v:.4f}' for v in d.command.as_list()) if d is not None
+                        else ''),
+            'cmd_vel_stops': self._drive.stops,
+            'odom_age': (f'{(self.get_clock().now() - self._odom_stamp).nanoseconds * 1e-9:.3f}'
+                         if self._odom_stamp is not None else ''),
+            'odom_speed': f'{self._odom_twist[0]:.4f},{self._odom_twist[1]:.4f}',
         }
+        values.update({f'zero_commands_{k}': n for k, n in sorted(self._zero_counts.items())})
         values.update(self._counts)
         if times:
             values['tick_time_mean_ms'] = 1e3 * sum(times) / len(times)

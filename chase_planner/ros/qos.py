@@ -61,6 +61,10 @@ STATUS_QOS = _profile(1, latched=True)
 #: ``chaser/cmd_pose``, ``chaser/path``, ``diagnostics``, ``chase/markers``
 CMD_QOS = _profile(10)
 PATH_QOS = _profile(10)
+#: cmd_vel: reliable, volatile, depth 10 (Nav2's controller publishes it so; docs/design.md 18.5)
+CMD_VEL_QOS = _profile(10)
+#: odom: best effort, depth 1 (matches any publisher; only the newest counts)
+ODOM_SUB_QOS = _profile(1, reliable=False)
 DIAGNOSTICS_QOS = _profile(10)
 MARKERS_QOS = _profile(10)
 #: ``chase/obstacle_markers``: latched, so a viewer that joins late gets the obstacles at once
@@ -82,6 +86,8 @@ TOPIC_QOS: Dict[str, QoSProfile] = {
     'chaser/pose': TARGET_PUB_QOS,
     'chaser/cmd_pose': CMD_QOS,
     'chaser/path': PATH_QOS,
+    'cmd_vel': CMD_VEL_QOS,
+    'odom': TARGET_PUB_QOS,
     'chase/status': STATUS_QOS,
     'diagnostics': DIAGNOSTICS_QOS,
     'chase/markers': MARKERS_QOS,
