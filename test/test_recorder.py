@@ -26,7 +26,9 @@ from chase_planner.ros.qos import TOPIC_QOS  # noqa: E402
 from chase_planner.ros.recorder_node import KNOWN_TOPICS, RecorderNode  # noqa: E402
 from chase_planner.ros.recorder_node import subscription_qos  # noqa: E402
 from geometry_msgs.msg import Point32, PolygonInstanceStamped, PoseStamped  # noqa: E402
+from geometry_msgs.msg import TwistStamped  # noqa: E402
 from mcap.reader import make_reader  # noqa: E402
+from nav_msgs.msg import Odometry  # noqa: E402
 import pytest  # noqa: E402
 import rclpy  # noqa: E402
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
@@ -79,20 +81,34 @@ def test_round_trip(context, tmp_path):
     ex.add_node(pub_node)
     target = pub_node.create_publisher(PoseStamped, 'target/pose', RELIABLE)
     cmd = pub_node.create_publisher(PoseStamped, 'chaser/cmd_pose', RELIABLE)
+    # the body's topics (docs/design.md section 18.5)
+    vel = pub_node.create_publisher(TwistStamped, 'cmd_vel', RELIABLE)
+    odom = pub_node.create_publisher(Odometry, 'odom', RELIABLE)
     assert spin_until(ex, lambda: target.get_subscription_count() == 1
                       and cmd.get_subscription_count() == 1
+                      and vel.get_subscription_count() == 1
+                      and odom.get_subscription_count() == 1
                       and rec.counts['/robot/obstacles'] == 5
                       and rec.counts['/robot/chase/status'] == 1)
     sent_target = [_pose(i) for i in range(200)]
     sent_cmd = [_pose(1000 + i) for i in range(50)]
+    sent_vel = [TwistStamped() for _ in range(10)]
+    sent_odom = [Odometry() for _ in range(10)]
+    for i, (v, o) in enumerate(zip(sent_vel, sent_odom)):
+        v.twist.linear.x, v.twist.angular.z = 0.1 * i, -0.05 * i
+        o.header.frame_id, o.pose.pose.position.x = 'odom', float(i)
     for i, m in enumerate(sent_target):
         target.publish(m)
         if i % 4 == 0:
             cmd.publish(sent_cmd[i // 4])
+        if i % 20 == 0:
+            vel.publish(sent_vel[i // 20])
+            odom.publish(sent_odom[i // 20])
         ex.spin_once(timeout_sec=0)
     status.publish(String(data='CHASING'))
     assert spin_until(ex, lambda: rec.counts['/robot/target/pose'] == 200
                       and rec.counts['/robot/chaser/cmd_pose'] == 50
+                      and rec.counts['/robot/cmd_vel'] == 10 and rec.counts['/robot/odom'] == 10
                       and rec.counts['/robot/chase/status'] == 2)
     hashes = {t: str(pub_node.get_publishers_info_by_topic(t)[0].topic_type_hash)
               for t in ('/robot/target/pose', '/robot/obstacles', '/robot/chase/status')}
@@ -104,6 +120,8 @@ def test_round_trip(context, tmp_path):
         '/robot/chase/status': [serialize_message(String(data=w)) for w in ('IDLE', 'CHASING')],
         '/robot/target/pose': [serialize_message(m) for m in sent_target],
         '/robot/chaser/cmd_pose': [serialize_message(m) for m in sent_cmd],
+        '/robot/cmd_vel': [serialize_message(m) for m in sent_vel],
+        '/robot/odom': [serialize_message(m) for m in sent_odom],
     }
     # rosbags' Reader: bytes as sent, in order per topic, type and type hash
     got = {}
@@ -113,6 +131,8 @@ def test_round_trip(context, tmp_path):
     conns = bag_topics(out)
     assert conns['/robot/target/pose'].msgtype == 'geometry_msgs/msg/PoseStamped'
     assert conns['/robot/obstacles'].msgtype == 'geometry_msgs/msg/PolygonInstanceStamped'
+    assert conns['/robot/cmd_vel'].msgtype == 'geometry_msgs/msg/TwistStamped'
+    assert conns['/robot/odom'].msgtype == 'nav_msgs/msg/Odometry'
     for topic, digest in hashes.items():
         assert conns[topic].digest == digest
     qos = {t: c.ext.offered_qos_profiles for t, c in conns.items()}
@@ -142,7 +162,12 @@ def test_default_topics_are_the_fixed_topics():
         'chase/status', 'diagnostics', 'chase/markers', 'chase/params',
         'chase/obstacle_markers', 'chase/distance',
         'target/fix', 'chaser/fix', 'chaser/cmd_fix', 'map/datum',
-        'target/estimate', 'target/predicted'}
+        'target/estimate', 'target/predicted', 'cmd_vel', 'odom'}
+    assert KNOWN_TOPICS['cmd_vel'] == 'geometry_msgs/msg/TwistStamped'
+    assert KNOWN_TOPICS['odom'] == 'nav_msgs/msg/Odometry'
+    # a robot's odometry may be published best effort
+    assert subscription_qos('odom').reliability == ReliabilityPolicy.BEST_EFFORT
+    assert subscription_qos('cmd_vel').reliability == ReliabilityPolicy.RELIABLE
     assert {t for t in KNOWN_TOPICS if KNOWN_TOPICS[t] == 'sensor_msgs/msg/NavSatFix'} == {
         'target/fix', 'chaser/fix', 'chaser/cmd_fix', 'map/datum'}
     # map/datum is latched like chase/params: a recorder started late still gets the datum

@@ -746,6 +746,9 @@ CHASE_TOPICS: Dict[str, str] = {
     # the target filter (docs/design.md section 13)
     'target/estimate': 'nav_msgs/msg/Odometry',
     'target/predicted': 'nav_msgs/msg/Path',
+    # the body (docs/design.md section 18.5): the default TwistStamped (cmd_vel_stamped true)
+    'cmd_vel': 'geometry_msgs/msg/TwistStamped',
+    'odom': 'nav_msgs/msg/Odometry',
 }
 
 

@@ -49,8 +49,8 @@ KNOWN_TOPICS: Dict[str, str] = CHASE_TOPICS
 #: topics published reliable + transient local (latched)
 LATCHED_TOPICS = ('obstacles', 'chase/status', 'chase/params', 'chase/obstacle_markers',
                   'map/datum')
-#: topics that may come from a best-effort publisher (a robot's own pose or GPS receiver)
-BEST_EFFORT_TOPICS = ('chaser/pose', 'chaser/fix')
+#: topics that may come from a best-effort publisher (a robot's own pose, GPS, odometry)
+BEST_EFFORT_TOPICS = ('chaser/pose', 'chaser/fix', 'odom')
 #: history depth of every recorder subscription
 DEPTH = 10000
 #: messages taken from one subscription per callback
