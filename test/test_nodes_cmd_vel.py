@@ -46,8 +46,8 @@ PENDULUM = ROOT / 'config' / 'maps' / 'pendulum.geojson'
 #: the odom frame's pose in the map, as a robot whose odometry started elsewhere
 ORIGIN = (1.0, -2.0, 0.5)
 #: a quick body (the chase takes a few hundred ticks)
-FAST = dict(chaser_speed=4.0, tick_rate=40.0, max_angular_speed=8.0, max_linear_accel=16.0,
-            max_angular_accel=32.0, lookahead_time=0.5)
+FAST = {'chaser_speed': 4.0, 'tick_rate': 40.0, 'max_angular_speed': 8.0,
+        'max_linear_accel': 16.0, 'max_angular_accel': 32.0, 'lookahead_time': 0.5}
 #: the tick of FAST, s
 DT = 1.0 / FAST['tick_rate']
 
