@@ -94,9 +94,12 @@ def test_round_trip(context, tmp_path):
     sent_cmd = [_pose(1000 + i) for i in range(50)]
     sent_vel = [TwistStamped() for _ in range(10)]
     sent_odom = [Odometry() for _ in range(10)]
+    # frame names whose CDR ends 8-byte aligned: no padding bytes, which are not zeroed
     for i, (v, o) in enumerate(zip(sent_vel, sent_odom)):
+        v.header.frame_id = 'b_l'
         v.twist.linear.x, v.twist.angular.z = 0.1 * i, -0.05 * i
-        o.header.frame_id, o.pose.pose.position.x = 'odom', float(i)
+        o.header.frame_id, o.child_frame_id = 'odom_00', 'base_00'
+        o.pose.pose.position.x = float(i)
     for i, m in enumerate(sent_target):
         target.publish(m)
         if i % 4 == 0:
