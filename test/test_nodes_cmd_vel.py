@@ -22,6 +22,7 @@ In-process, a fresh Context per test. The plant is our own: a test node that hol
 import math
 import os
 from pathlib import Path as FsPath
+import signal
 import subprocess
 import sys
 
@@ -37,7 +38,8 @@ from nav_msgs.msg import Odometry
 import pytest
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from ros_helpers import Collector, overrides, pose_msg, spin_until
+from ros_helpers import (Collector, make_executor, overrides, pose_msg, shutdown_executor,
+                         spin_until)
 from shapely.geometry import Point as ShapelyPoint
 from std_msgs.msg import String
 
@@ -363,3 +365,34 @@ def test_limits_out_of_range_at_start_exit_2(arg):
     assert 'Traceback' not in proc.stderr
     lines = [ln for ln in proc.stderr.splitlines() if arg.split(':=')[0] in ln]
     assert len(lines) == 1 and 'must be in (0, ' in lines[0]
+
+
+def test_sigint_of_a_planner_process_ends_with_a_zero_command(host_context):
+    """The planner as ``ros2 run`` starts it (its console script), stopped by SIGINT driving."""
+    executor = make_executor(host_context)
+    probe = Node('probe', context=host_context)
+    executor.add_node(probe)
+    vel = Collector(probe, TwistStamped, 'cmd_vel', qos.CMD_VEL_QOS)
+    target = probe.create_publisher(PoseStamped, 'target/pose', qos.TARGET_PUB_QOS)
+    probe.create_timer(0.02, lambda: target.publish(pose_msg(20.0, 0.0)))
+    script = os.path.join(os.path.dirname(sys.executable), 'planner')
+    proc = subprocess.Popen([script, '--ros-args', '-p', 'kinematics:=diff_drive', '-p',
+                             'tick_rate:=20.0', '-p', 'wait_for_obstacles:=false'],
+                            stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True)
+    try:
+        assert spin_until(executor, lambda: any(m.twist.linear.x > 0.2 for m in vel),
+                          timeout=60.0)
+        proc.send_signal(signal.SIGINT)
+        assert spin_until(executor, lambda: proc.poll() is not None, timeout=30.0)
+        # the zero was acknowledged before the process ended (reliable, waited for)
+        last = vel.msgs[-1].twist
+        assert (last.linear.x, last.linear.y, last.angular.z) == (0.0, 0.0, 0.0)
+        assert vel.msgs[-2].twist.linear.x > 0.0       # it was driving up to the signal
+        out = proc.communicate(timeout=15)[0]
+        assert proc.returncode == 0 and 'Traceback' not in out
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate(timeout=15)
+        shutdown_executor(executor)
