@@ -309,6 +309,8 @@ class PlannerNode(Node):
         if (new.body, new.chaser_speed, new.tick_rate) != (old.body, old.chaser_speed,
                                                            old.tick_rate):
             self._drive.configure(self._world, new.body, new.chaser_speed, new.tick_rate)
+            if new.track_margin != old.track_margin:
+                self._pursuer.set_world(self._drive.plan_world(self._world))
         if new.tick_rate != old.tick_rate:
             self.destroy_timer(self._tick_timer)
             self._tick_timer = self.create_timer(1.0 / new.tick_rate, self._on_tick)
@@ -730,8 +732,8 @@ def main(args: Optional[List[str]] = None) -> int:
 
     It spins with the EventsExecutor: ``rclpy.spin``'s executor rebuilds its wait set every
     wake-up and misses more ticks at every rate from 500 Hz on (docs/design.md section 14.6,
-    ``chase bench --fleet``). Stopped by SIGINT or SIGTERM, its last command is a hold
-    (docs/design.md section 16).
+    ``chase bench --fleet``). Stopped by SIGINT or SIGTERM, its last command is a hold and a
+    zero ``cmd_vel`` (docs/design.md sections 16 and 18.5).
     """
     return spin_node(PlannerNode, 'planner', args, events=True,
                      on_stop=lambda node, executor: node.hold_at_stop())
