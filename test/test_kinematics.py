@@ -132,6 +132,14 @@ def test_brake_of_a_creeping_turn_is_finite(v):
     assert braking_distance(prev, lim) == 0.0
 
 
+def test_a_creeping_car_stands_within_its_steering_limit():
+    """A subnormal speed rounded v tan(max) / L past the steering limit (found by hypothesis)."""
+    lim = Limits('ackermann', max_steering_angle=1.0, wheelbase=1.0)
+    got = clamp(Command(5e-324, 1.0), Command(), lim, 0.02)
+    assert within(got, Command(), lim, 0.02)
+    assert (got.v, got.w) == (0.0, 0.0)
+
+
 def test_limits_from_the_parameter_table():
     """Limits.of reads the table's body parameters; chaser_speed is the largest speed."""
     body = P.BodyParams(kinematics='ackermann', wheelbase=0.4, max_steering_angle=0.5)

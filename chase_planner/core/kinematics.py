@@ -176,6 +176,13 @@ def _window(value: float, previous: float, step: float, lo: float, hi: float) ->
     return min(max(value, a), b)
 
 
+#: a forward speed below this is no motion (m/s): it travels under 1e-10 m a tick, and w / v of
+#: such a speed overflows or rounds past the steering limit (hypothesis found v = 2.2e-309 with
+#: w = 1, and an Ackermann w of 1e-323 at v = 5e-324); clamp gives it no speed, brake treats it
+#: as a turn on the spot
+CREEP = 1e-9
+
+
 def clamp(cmd: Command, previous: Command, limits: Limits, dt: float) -> Command:
     """
     Return the command nearest ``cmd`` that a body moving with ``previous`` can take next.
@@ -205,6 +212,8 @@ def clamp(cmd: Command, previous: Command, limits: Limits, dt: float) -> Command
             # |previous.v| k >= |previous.w| >= need: need / k on previous.v's side is within
             # the acceleration window (between v and previous.v)
             v = math.copysign(need / k, previous.v)
+        elif need == 0.0 and abs(v) < CREEP:   # a car that creeps does not turn: it stands
+            v = 0.0
         w_lo, w_hi = max(w_lo, -abs(v) * k), min(w_hi, abs(v) * k)
     w = min(max(cmd.w, w_lo), w_hi) if w_lo <= w_hi else (w_lo + w_hi) / 2.0
     return Command(v, w, 0.0)
@@ -222,11 +231,6 @@ def within(cmd: Command, previous: Command, limits: Limits, dt: float,
     if ok and limits.ackermann:
         ok = abs(cmd.w) <= abs(cmd.v) * limits.max_curvature + tol
     return ok
-
-
-#: a forward speed below this is braked as a turn on the spot (m/s): it travels under 1e-10 m a
-#: tick, and w / v of such a speed can overflow (hypothesis found v = 2.2e-309 with w = 1)
-CREEP = 1e-9
 
 
 def _brake_rate(cmd: Command, limits: Limits) -> float:
