@@ -19,6 +19,8 @@ Generic on purpose (the node tests and the recorder tests share it): nothing her
 package's topics. Never sleep in a test; spin the executor until a predicate holds.
 """
 
+import signal
+import subprocess
 import time
 from typing import Any, Callable, Iterator, List, Optional, Sequence, Tuple
 
@@ -139,6 +141,22 @@ def wait_for_publishers(executor: Executor, subscription: Any, count: int = 1,
                         timeout: float = DEFAULT_TIMEOUT) -> bool:
     """Spin until ``subscription`` has matched ``count`` publishers (discovery)."""
     return spin_until(executor, lambda: subscription.get_publisher_count() >= count, timeout)
+
+
+def stop_process(proc: subprocess.Popen, timeout: float = 10.0) -> str:
+    """
+    Stop a node process as Ctrl-C does (SIGINT; SIGKILL after ``timeout``); return its output.
+
+    :param proc: a process started with ``stdout=PIPE`` (text)
+    :param timeout: seconds it may take to stop
+    """
+    if proc.poll() is None:
+        proc.send_signal(signal.SIGINT)
+        try:
+            return proc.communicate(timeout=timeout)[0]
+        except subprocess.TimeoutExpired:
+            proc.kill()
+    return proc.communicate(timeout=timeout)[0]
 
 
 def overrides(**values: Any) -> list:

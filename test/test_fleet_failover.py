@@ -37,7 +37,7 @@ from geometry_msgs.msg import PoseStamped
 import pytest
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
-from ros_helpers import spin_until
+from ros_helpers import spin_until, stop_process
 from std_msgs.msg import Int32MultiArray, String
 
 #: bound of each wait, seconds (never reached when all is well)
@@ -59,16 +59,6 @@ def _start(role: str, first: int, starts: str, emulate: bool, targets: str) -> s
         cmd += ['-p', w]
     return subprocess.Popen(cmd, env=dict(os.environ), stdout=subprocess.PIPE,
                             stderr=subprocess.STDOUT, text=True)
-
-
-def _stop(proc: subprocess.Popen) -> str:
-    if proc.poll() is None:
-        proc.send_signal(signal.SIGINT)
-        try:
-            return proc.communicate(timeout=10)[0]
-        except subprocess.TimeoutExpired:
-            proc.kill()
-    return proc.communicate(timeout=10)[0]
 
 
 def _kill(proc: subprocess.Popen) -> str:
@@ -172,8 +162,9 @@ def test_a_killed_member_is_dropped_its_targets_reassigned_and_a_restart_rejoins
                            == '2'), probe.diags
         assert probe.diags['assigner']['lost'] == ''
     finally:
-        out += _stop(assigner) + (_stop(again) if again is not None else '') + (
-            _stop(member) if member.poll() is None else '')
+        out += stop_process(assigner) + (
+            stop_process(again) if again is not None else '') + (
+            stop_process(member) if member.poll() is None else '')
         probe.close()
     _owners_unique(probe.seen)
     assert 'chaser 2 not heard for more than heartbeat_timeout' in out, out[-3000:]
@@ -209,7 +200,7 @@ def test_a_killed_assigner_makes_the_members_hold_and_a_restarted_one_makes_no_t
         assert probe.until(lambda: probe.captured == {0, 1, 2, 3}), (probe.captured,
                                                                      probe.seen[-3:])
     finally:
-        out += _stop(member) + (_stop(again) if again is not None else '')
+        out += stop_process(member) + (stop_process(again) if again is not None else '')
         probe.close()
     _owners_unique(probe.seen)
     assert 'the assigner is silent' in out, out[-3000:]

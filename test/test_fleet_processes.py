@@ -32,7 +32,7 @@ from chase_planner.ros.fleet_node import assignment_of, ASSIGNMENT_QOS
 import pytest
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
-from ros_helpers import spin_until
+from ros_helpers import spin_until, stop_process
 from std_msgs.msg import Int32MultiArray, String
 
 #: the whole test's bound, seconds
@@ -67,16 +67,6 @@ def _start(role: str, first: int, starts: str, emulate: bool) -> subprocess.Pope
                             stderr=subprocess.STDOUT, text=True)
 
 
-def _stop(proc: subprocess.Popen) -> str:
-    if proc.poll() is None:
-        proc.send_signal(signal.SIGINT)
-        try:
-            return proc.communicate(timeout=10)[0]
-        except subprocess.TimeoutExpired:
-            proc.kill()
-    return proc.communicate(timeout=10)[0]
-
-
 def test_two_fleet_processes_capture_every_target_without_two_owners(context):
     node = rclpy.create_node('probe', context=context)
     ex = SingleThreadedExecutor(context=context)
@@ -104,7 +94,7 @@ def test_two_fleet_processes_capture_every_target_without_two_owners(context):
         # the assigner learns the last capture, then assigns nothing
         spin_until(ex, lambda: seen and seen[-1] == ((None,) * 4, (None,) * 4), timeout=10)
     finally:
-        out = _stop(assigner) + _stop(member)
+        out = stop_process(assigner) + stop_process(member)
         ex.remove_node(node)
         node.destroy_node()
         ex.shutdown()

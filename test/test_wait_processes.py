@@ -28,7 +28,6 @@ three at a time, each in its own namespace.
 import json
 import math
 import os
-import signal
 import subprocess
 import sys
 import time
@@ -40,7 +39,7 @@ from geometry_msgs.msg import PolygonInstanceStamped, PoseStamped
 import pytest
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
-from ros_helpers import spin_until
+from ros_helpers import spin_until, stop_process
 from shapely.geometry import mapping, Point as SPoint
 from shapely.ops import unary_union
 from std_msgs.msg import String
@@ -90,16 +89,6 @@ def _start(module, ns, params):
         cmd += ['-p', f'{name}:={value}']
     return subprocess.Popen(cmd, env=dict(os.environ), stdout=subprocess.PIPE,
                             stderr=subprocess.STDOUT, text=True)
-
-
-def _stop(proc):
-    if proc.poll() is None:
-        proc.send_signal(signal.SIGINT)
-        try:
-            return proc.communicate(timeout=15)[0]
-        except subprocess.TimeoutExpired:
-            proc.kill()
-    return proc.communicate(timeout=15)[0]
 
 
 def _real(v):
@@ -159,7 +148,7 @@ class Run:
 
     def stop(self):
         for name, proc in self.procs.items():
-            self.out[name] = _stop(proc)
+            self.out[name] = stop_process(proc, 15.0)
 
     def check(self):
         """Assert what the user relies on; return the number of commands."""
