@@ -159,6 +159,28 @@ def stop_process(proc: subprocess.Popen, timeout: float = 10.0) -> str:
     return proc.communicate(timeout=timeout)[0]
 
 
+def slow_world_builds(monkeypatch: Any, limit: float = 20.0) -> Tuple[Any, Any]:
+    """
+    Make the World builder thread's builds wait for a gate; return (started, gate) events.
+
+    :param monkeypatch: pytest's monkeypatch fixture (the patch ends with the test)
+    :param limit: seconds a build waits for the gate at most
+    """
+    import threading
+
+    from chase_planner.ros import world_builder
+    started, gate = threading.Event(), threading.Event()
+    real = world_builder.World
+
+    def slow_world(polygons, radius):
+        started.set()
+        gate.wait(limit)
+        return real(polygons, radius)
+
+    monkeypatch.setattr(world_builder, 'World', slow_world)
+    return started, gate
+
+
 def overrides(**values: Any) -> list:
     """Return ``parameter_overrides`` for a node from keyword arguments."""
     from rclpy.parameter import Parameter

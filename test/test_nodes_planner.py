@@ -16,7 +16,6 @@
 
 import math
 from pathlib import Path as FsPath
-import threading
 
 from chase_planner.core.geometry import dist, step_towards
 from chase_planner.core.pursuit import Pursuer
@@ -30,8 +29,8 @@ from nav_msgs.msg import Path
 import pytest
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from ros_helpers import (Collector, obstacle_msg, overrides, pose_msg, spin_for,
-                         spin_until)
+from ros_helpers import (Collector, obstacle_msg, overrides, pose_msg, slow_world_builds,
+                         spin_for, spin_until)
 from shapely.geometry import box
 from shapely.ops import unary_union
 from std_msgs.msg import String
@@ -378,16 +377,7 @@ def test_exception_while_publishing_is_caught(probe, monkeypatch):
 
 def test_ticks_go_on_while_the_new_world_is_built(probe, monkeypatch):
     """Obstacles are checked and built off the tick path; the World swaps in when ready."""
-    from chase_planner.ros import world_builder
-    started, gate = threading.Event(), threading.Event()
-    real = world_builder.World
-
-    def slow_world(polygons, radius):
-        started.set()
-        gate.wait(20.0)
-        return real(polygons, radius)
-
-    monkeypatch.setattr(world_builder, 'World', slow_world)
+    started, gate = slow_world_builds(monkeypatch)
     planner = probe.planner(tick_rate=50.0)
     probe.obstacle_pub.publish(obstacle_msg(1, [(10, -1), (12, -1), (12, 1), (10, 1)]))
     assert probe.spin_until(started.is_set)

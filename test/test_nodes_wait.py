@@ -23,7 +23,6 @@ built, the timeout (and the way out of an obstacle it then drove into), a run-ti
 
 import json
 import math
-import threading
 
 from chase_planner.ros import qos
 from chase_planner.ros.obstacle_map_node import ObstacleMapNode
@@ -34,7 +33,8 @@ from geometry_msgs.msg import PoseStamped
 import pytest
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from ros_helpers import Collector, obstacle_msg, overrides, spin_for, spin_until
+from ros_helpers import Collector, obstacle_msg, overrides, slow_world_builds, spin_for
+from ros_helpers import spin_until
 from shapely.geometry import box, mapping, Point as SPoint
 from shapely.ops import unary_union
 from std_msgs.msg import String
@@ -152,16 +152,7 @@ def test_waiting_is_reported_in_diagnostics_and_on_the_status_marker(context, ex
 
 def test_the_hold_lasts_while_the_set_is_still_being_built(context, executor, monkeypatch):
     """The set came over DDS but the World builder has not finished: still no move."""
-    from chase_planner.ros import world_builder
-    started, gate = threading.Event(), threading.Event()
-    real = world_builder.World
-
-    def slow_world(polygons, radius):
-        started.set()
-        gate.wait(20.0)
-        return real(polygons, radius)
-
-    monkeypatch.setattr(world_builder, 'World', slow_world)
+    started, gate = slow_world_builds(monkeypatch)
     rig = Rig(context, executor)
     pub = rig.probe.create_publisher(type(obstacle_msg(0, [])), 'obstacles',
                                      qos.obstacles_qos())
