@@ -27,7 +27,7 @@ from typing import Optional, Sequence
 
 from chase_planner.core.controller import Control, Controller, holonomic_command, Trail
 from chase_planner.core.geometry import dist, Point
-from chase_planner.core.kinematics import BodyState, Command, integrate, Limits
+from chase_planner.core.kinematics import BodyState, Command, integrate, Limits, plan_margin
 from chase_planner.core.params import BodyParams
 from chase_planner.core.pursuit import TickResult
 from chase_planner.core.sim import tracking_path
@@ -127,10 +127,11 @@ class Drive:
         self.trail.lag = chaser_speed * body.lookahead_time
 
     def plan_world(self, world: World) -> World:
-        """Return the World the method plans in: grown by ``track_margin`` off holonomic."""
-        if self.holonomic or self.body.track_margin <= 0.0 or world.empty:
+        """Return the World the method plans in: grown by :func:`plan_margin` off holonomic."""
+        margin = plan_margin(self.body)
+        if margin <= 0.0 or world.empty:
             return world
-        return World(world.obstacles, robot_radius=self.body.track_margin)
+        return World(world.obstacles, robot_radius=margin)
 
     def set_world(self, world: World) -> None:
         """Check the body's commands against new obstacles (inflated by the robot radius)."""

@@ -37,7 +37,7 @@ from chase_planner.core.params import Kinematics
 import numpy as np
 
 __all__ = ['BodyState', 'braking_distance', 'brake', 'clamp', 'Command', 'integrate',
-           'Limits', 'poses_along', 'steering_angle', 'within']
+           'Limits', 'plan_margin', 'poses_along', 'steering_angle', 'within']
 
 #: slack of the limit checks (rounding of the clamps)
 TOL = 1e-9
@@ -161,6 +161,27 @@ class Limits:
         """Return the lowest forward speed allowed (-max_speed with reversing, else 0)."""
         reverse = self.allow_reverse and self.ackermann
         return -self.max_speed if reverse else 0.0
+
+
+def plan_margin(body: Any) -> float:
+    """
+    Return how much more than ``robot_radius`` the method's obstacles are grown for a body, m.
+
+    ``track_margin`` for diff_drive; for ackermann at least the smallest turning radius,
+    wheelbase / tan(max_steering_angle) (docs/design.md section 18.6): the point chaser's
+    trail then rounds every convex corner at that radius or more and meets a wall head-on that
+    far off it, so the car can drive the trail instead of cutting into the corner. 0 for a
+    holonomic body (it moves as planned).
+
+    :param body: a ``BodyParams`` (or a planner's parameters).
+    """
+    kind = str(body.kinematics)
+    if kind == Kinematics.HOLONOMIC.value:
+        return 0.0
+    margin = float(body.track_margin)
+    if kind == Kinematics.ACKERMANN.value:
+        margin = max(margin, float(body.wheelbase) / math.tan(float(body.max_steering_angle)))
+    return margin
 
 
 def steering_angle(cmd: Command, wheelbase: float) -> float:

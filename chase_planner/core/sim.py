@@ -22,7 +22,7 @@ from typing import Any, Callable, Dict, List, Optional
 from chase_planner.core.controller import Controller, holonomic_command, Trail
 from chase_planner.core.estimate import Estimate, Tracker
 from chase_planner.core.geometry import dist, Point, polyline_length
-from chase_planner.core.kinematics import BodyState, integrate
+from chase_planner.core.kinematics import BodyState, integrate, plan_margin
 from chase_planner.core.params import BodyParams, Intercept
 from chase_planner.core.pursuit import PlannerConfig, Pursuer
 from chase_planner.core.status import Outcome, Status, VERDICTS
@@ -192,9 +192,10 @@ def run_body_sim(world: World, config: PlannerConfig, chaser: Point, motion: Mot
     eps = config.capture_radius
     ctl = Controller.of(world, body, config.chaser_speed, config.tick_rate)
     pursuer = Pursuer(world, config, chaser)
-    if body.track_margin > 0.0 and not world.empty:
+    margin = plan_margin(body)
+    if margin > 0.0 and not world.empty:
         # a start within the margin walks out of it (chaser_in_obstacle), as after a new map
-        pursuer.set_world(World(world.obstacles, robot_radius=body.track_margin))
+        pursuer.set_world(World(world.obstacles, robot_radius=margin))
     state = BodyState(pursuer.position[0], pursuer.position[1], yaw)
     trail = Trail(pursuer.position, config.chaser_speed * body.lookahead_time)
     ticks = [trace_tick(0, motion.position, state.position, Status.IDLE, [state.position],

@@ -33,6 +33,7 @@ from chase_planner.core.estimate import Tracker
 from chase_planner.core.geo import SensedTarget
 from chase_planner.core.geometry import Point
 from chase_planner.core.grid import vertex_count
+from chase_planner.core.kinematics import plan_margin
 from chase_planner.core.obstacles import ObstacleStore
 from chase_planner.core.params import (chaser_defaults, PLANNER_SPECS, PlannerParams, TargetSource,
                                        wait_defaults)
@@ -309,7 +310,7 @@ class PlannerNode(Node):
         if (new.body, new.chaser_speed, new.tick_rate) != (old.body, old.chaser_speed,
                                                            old.tick_rate):
             self._drive.configure(self._world, new.body, new.chaser_speed, new.tick_rate)
-            if new.track_margin != old.track_margin:
+            if plan_margin(new.body) != plan_margin(old.body):
                 self._pursuer.set_world(self._drive.plan_world(self._world))
         if new.tick_rate != old.tick_rate:
             self.destroy_timer(self._tick_timer)
