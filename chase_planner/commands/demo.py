@@ -45,6 +45,8 @@ DEFAULT_MAP = 'pendulum.geojson'
 CHASER_STEP = 0.5
 TARGET_STEP = 0.25
 BASE_RATE = 10.0
+#: a diff_drive or ackermann chaser's step per tick at the default rate (1 m/s)
+BODY_STEP = 0.1
 #: where the target starts on a map whose scenario names no target
 DEFAULT_TARGET = (10.0, 10.0)
 #: a geographic map's steps per tick are this many times larger (a boat in a harbour: h = 10 m)
@@ -87,6 +89,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help='bag directory to create (default bags/demo-<map>-<method>-<UTC>)')
     parser.add_argument('--no-reachability-guard', action='store_true',
                         help="the paper's behaviour: no free-space reachability check")
+    k = params.KINEMATICS
+    parser.add_argument('--kinematics', default=k.default, choices=k.choices, metavar='BODY',
+                        help=f'{k.description}: {", ".join(k.choices)} (default {k.default}); '
+                        'a diff_drive or ackermann chaser drives a plant of its own through '
+                        'cmd_vel and odom, at 1 m/s')
     parser.add_argument('--quiet', action='store_true', help='no progress lines')
     live.add_live_arguments(parser, paced=False)
 
@@ -110,7 +117,7 @@ def _node_logs_at_warn(on: bool) -> Iterator[None]:
     """Keep the nodes' INFO lines out of the progress lines (warnings still show)."""
     import rclpy
     from rclpy.logging import LoggingSeverity
-    names = ('recorder', 'planner', 'obstacle_map', 'target_emulator')
+    names = ('recorder', 'planner', 'obstacle_map', 'target_emulator', 'body_plant')
     if on:
         for name in names:
             rclpy.logging.set_logger_level(name, LoggingSeverity.WARN)
@@ -170,8 +177,13 @@ class _Graph:
 
 
 def _start(g: _Graph, map_file: Path, method: str, seed: int, rate: float, output: str,
-           reachability_guard: bool) -> Tuple[Any, Any]:
-    """Start recorder, planner and map; once both hold the obstacles, the target. Return them."""
+           reachability_guard: bool, kinematics: str = 'holonomic') -> Tuple[Any, Any]:
+    """
+    Start recorder, planner and map; once both hold the obstacles, the target. Return them.
+
+    A diff_drive or ackermann chaser (``kinematics``) gets the body plant too, and the planner
+    its ``odom`` (docs/design.md section 18.7).
+    """
     from chase_planner.io.maps import load_map
     from chase_planner.ros.obstacle_map_node import ObstacleMapNode
     from chase_planner.ros.planner_node import PlannerNode
@@ -184,12 +196,23 @@ def _start(g: _Graph, map_file: Path, method: str, seed: int, rate: float, outpu
     geo: Dict[str, Any] = {} if md.geo is None else {
         'datum_latitude': md.geo.frame.latitude, 'datum_longitude': md.geo.frame.longitude}
     scale = 1.0 if md.geo is None else GEO_SCALE
+    body: Dict[str, Any] = {}
+    if kinematics != params.Kinematics.HOLONOMIC.value:
+        # a robot base's speed, not the paper's h per tick: 1 m/s, the target half as fast
+        scale *= BODY_STEP / CHASER_STEP
+        body = {'kinematics': kinematics, 'odom_feedback': True}
     g.recorder = g.add(RecorderNode, output=str(output))
     planner = g.add(PlannerNode, method=method, reachability_guard=bool(reachability_guard),
                     tick_rate=rate, chaser_speed=CHASER_STEP * scale * rate,
                     target_timeout=max(0.05, 10.0 / rate),
-                    **params.chaser_defaults(scenario.chaser), **geo,
+                    **params.chaser_defaults(scenario.chaser), **geo, **body,
                     **({'target_source': 'fix'} if geo else {}))
+    if body:
+        from chase_planner.ros.body_plant import BodyPlantNode
+        start = planner.pursuer.position
+        plant = BodyPlantNode((start[0], start[1], 0.0), 1.0 / rate, context=g.context)
+        g.nodes.append(plant)
+        g.executor.add_node(plant)
     published = set(g.add(ObstacleMapNode, map_file=str(map_file), **geo).published)
     pieces = len(published)
     if not g.spin_until(lambda: g.recorder.counts['/obstacles'] >= pieces
@@ -212,6 +235,12 @@ def _start(g: _Graph, map_file: Path, method: str, seed: int, rate: float, outpu
     return planner, emulator
 
 
+def _chaser(planner: Any) -> Tuple[float, float]:
+    """Return where the chaser is: the body's position, or the holonomic point's."""
+    drive = planner.drive
+    return drive.state.position if not drive.holonomic else planner.pursuer.position
+
+
 def _chase(g: _Graph, planner: Any, emulator: Any, time_limit: float,
            say: Callable[[str], None], view: Optional[Any] = None) -> Outcome:
     """Spin until a verdict or the time limit, with a progress line every 0.5 s."""
@@ -228,7 +257,7 @@ def _chase(g: _Graph, planner: Any, emulator: Any, time_limit: float,
         now = time.monotonic()
         if now - last_line >= 0.5 or status in VERDICTS:
             last_line = now
-            d = math.dist(planner.pursuer.position, emulator.position)
+            d = math.dist(_chaser(planner), emulator.position)
             say(f'tick {planner.counts["ticks"]:5d}  distance {d:7.2f} m  {status}')
         if status in VERDICTS:
             return Outcome.of(status)
@@ -238,7 +267,8 @@ def _chase(g: _Graph, planner: Any, emulator: Any, time_limit: float,
 def run_demo(map_file: Path, method: str = 'shortest_leap', seed: int = 0,
              speed_up: float = 1.0, time_limit: float = 60.0, output: Optional[str] = None,
              progress: Any = print, context: Any = None,
-             reachability_guard: bool = True, view: Optional[Any] = None) -> Dict[str, Any]:
+             reachability_guard: bool = True, view: Optional[Any] = None,
+             kinematics: str = 'holonomic') -> Dict[str, Any]:
     """
     Run the four nodes on one executor and return a summary.
 
@@ -253,6 +283,7 @@ def run_demo(map_file: Path, method: str = 'shortest_leap', seed: int = 0,
     :param reachability_guard: the planner's ``reachability_guard`` parameter
     :param view: a :class:`chase_planner.io.live.LiveView` that is shown every tick (None: no
         live view)
+    :param kinematics: the chaser's body (``holonomic``, ``diff_drive``, ``ackermann``)
     :return: outcome, ticks, bag, png, final distance, wall time
     """
     from chase_planner.plotting import plot_bag
@@ -263,18 +294,20 @@ def run_demo(map_file: Path, method: str = 'shortest_leap', seed: int = 0,
     say = progress or (lambda line: None)
     t_start = time.monotonic()
     with _node_logs_at_warn(progress is not None), _Graph(context) as g:
-        planner, emulator = _start(g, map_file, method, seed, rate, output, reachability_guard)
-        say(f'demo: {map_file.stem}, {method}, seed {seed}, {rate:g} ticks/s, '
+        planner, emulator = _start(g, map_file, method, seed, rate, output, reachability_guard,
+                                   kinematics)
+        body = '' if kinematics == params.Kinematics.HOLONOMIC.value else f', {kinematics}'
+        say(f'demo: {map_file.stem}, {method}{body}, seed {seed}, {rate:g} ticks/s, '
             f'recording to {output}')
         if view is not None:
             view.show_obstacles(planner.world.obstacles)
         outcome = _chase(g, planner, emulator, time_limit, say, view)
         g.spin_until(lambda: False, 0.3)  # the last messages reach the recorder
         ticks = g.recorder.counts.get('/chaser/cmd_pose', 0)
-        distance = math.dist(planner.pursuer.position, emulator.position)
+        distance = math.dist(_chaser(planner), emulator.position)
         datum = planner.datum
     png = str(Path(output)) + '.png'
-    title = f'{map_file.stem}: {method}, seed {seed}'
+    title = f'{map_file.stem}: {method}{body}, seed {seed}'
     if datum is not None:
         title += f', datum {datum.latitude:.5f}, {datum.longitude:.5f}'
     trace = plot_bag(str(output), png, title=title)
@@ -306,7 +339,8 @@ def run(args: argparse.Namespace) -> int:
     try:
         s = run_demo(map_file, args.method, args.seed, args.speed_up, limit,
                      args.output, None if args.quiet else print,
-                     reachability_guard=not args.no_reachability_guard, view=view)
+                     reachability_guard=not args.no_reachability_guard, view=view,
+                     kinematics=args.kinematics)
         if view is not None:
             time.sleep(args.live_hold)   # the clients' queues drain before the server stops
     finally:

@@ -51,7 +51,9 @@ logger = logging.getLogger(__name__)
 RUN_TOPICS = ('chaser/cmd_pose', 'target/pose', 'chase/status', 'obstacles', 'chaser/path',
               'chase/params', 'diagnostics',
               # the Earth (docs/design.md section 11)
-              'target/fix', 'map/datum')
+              'target/fix', 'map/datum',
+              # the body (docs/design.md section 18)
+              'odom')
 #: the type of each chase topic, as the planner publishes it
 RUN_TYPES = {
     'chaser/cmd_pose': 'geometry_msgs/msg/PoseStamped',
@@ -63,6 +65,7 @@ RUN_TYPES = {
     'diagnostics': 'diagnostic_msgs/msg/DiagnosticArray',
     'target/fix': 'sensor_msgs/msg/NavSatFix',
     'map/datum': 'sensor_msgs/msg/NavSatFix',
+    'odom': 'nav_msgs/msg/Odometry',
 }
 
 
@@ -138,6 +141,7 @@ class Run:
     :param skipped: messages left out because they do not decode
     :param fixes: ``target/fix``, value (longitude, latitude) as recorded (unchecked)
     :param datum: the first ``map/datum``, (latitude, longitude), or None
+    :param odom: ``odom``, value (x, y, yaw) in the odom frame
     """
 
     params: Optional[Dict[str, Any]]
@@ -152,6 +156,7 @@ class Run:
     skipped: int = 0
     fixes: List[Stamped] = dataclasses.field(default_factory=list)
     datum: Optional[Tuple[float, float]] = None
+    odom: List[Stamped] = dataclasses.field(default_factory=list)
 
     def status_at(self, log_ns: int) -> Optional[str]:
         """Return the last status word logged at or before ``log_ns``."""
@@ -212,6 +217,10 @@ def _add(run: Run, rel: str, log_ns: int, msg: Any) -> None:
     elif rel == 'target/fix':
         run.fixes.append(Stamped(log_ns, _stamp_ns(msg.header),
                                  (float(msg.longitude), float(msg.latitude)), msg))
+    elif rel == 'odom':
+        p, q = msg.pose.pose.position, msg.pose.pose.orientation
+        yaw = math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+        run.odom.append(Stamped(log_ns, _stamp_ns(msg.header), (float(p.x), float(p.y), yaw)))
     elif rel == 'map/datum' and run.datum is None:
         run.datum = (float(msg.latitude), float(msg.longitude))
     elif rel == 'diagnostics' and run.method is None:
@@ -397,7 +406,12 @@ def trace_from_run(run: Run) -> Trace:
     frame = run_frame(run)
     targets = (fix_targets(run, frame) if frame is not None
                and params.get('target_source') == 'fix' else None)
-    ticks = _chase_ticks(_recorded_ticks(run, start, targets))
+    ticks = _recorded_ticks(run, start, targets)
+    kinematics = params.get('kinematics')
+    body = kinematics in ('diff_drive', 'ackermann') and bool(run.odom)
+    if body:
+        _body_poses(run, ticks, params)
+    ticks = _chase_ticks(ticks)
     step = None
     speed, rate = _real(params, 'chaser_speed'), _real(params, 'tick_rate')
     if speed is not None and rate:
@@ -407,7 +421,41 @@ def trace_from_run(run: Run) -> Trace:
                        ticks)
     if frame is not None:
         trace['datum'] = [frame.latitude, frame.longitude]  # type: ignore[typeddict-unknown-key]
+    if body:
+        trace['kinematics'] = kinematics   # type: ignore[typeddict-unknown-key]
     return trace
+
+
+def _body_poses(run: Run, ticks: List[TraceTick], params: Dict[str, Any]) -> None:
+    """
+    Put a diff_drive or ackermann body where its odometry says, with its heading.
+
+    Tick k's body is the last ``odom`` logged before the next ``chaser/cmd_pose`` (the plant
+    answers each tick's ``cmd_vel``), placed in ``frame_id`` by ``odom_origin``; its ``moved``
+    is the segment from the tick before. Ticks before the first odometry keep the plan's point.
+    """
+    origin = params.get('odom_origin')
+    try:
+        ox, oy, oyaw = (float(v) for v in origin)      # type: ignore[union-attr]
+    except (TypeError, ValueError):
+        ox, oy, oyaw = 0.0, 0.0, 0.0
+    c, s = math.cos(oyaw), math.sin(oyaw)
+    oi = 0
+    pose = None
+    prev = ticks[0]['chaser']
+    for k, t in enumerate(ticks[1:], 1):
+        until = run.cmd[k].log_ns - 1 if k < len(run.cmd) else 2 ** 63 - 1
+        while oi < len(run.odom) and run.odom[oi].log_ns <= until:
+            pose = run.odom[oi].value
+            oi += 1
+        if pose is None:
+            continue
+        x, y, yaw = pose
+        here = [ox + c * x - s * y, oy + s * x + c * y]
+        t['chaser'], t['chasers'] = here, [here]
+        t['moved'] = [list(prev), here]
+        t['heading'] = math.atan2(math.sin(oyaw + yaw), math.cos(oyaw + yaw))  # type: ignore
+        prev = here
 
 
 def _real(params: Dict[str, Any], key: str) -> Optional[float]:
