@@ -21,8 +21,8 @@ a long sea chase), the paper's two methods and visibility, and each body, the ru
 --target-motion static`` makes
 (default limits; at most 2000 ticks, and 5 N + 100 for a body, N the holonomic
 chaser's ticks): captured or not, the ticks, the counted stops, and the ticks
-over the holonomic chaser's. A target is reachable when the holonomic chaser (``chase sim`` without ``--kinematics``)
-captures it; the ratio is over its ticks.
+over the holonomic chaser's. A target is reachable when the holonomic chaser (``chase sim``
+without ``--kinematics``) captures it; the ratio is over its ticks.
 
     python3 tools/body_capture_table.py [--motion static] [--bodies ackermann,ackermann+r]
 """
@@ -82,7 +82,8 @@ def main() -> int:
                 print(f'{name:18} {method:18} {b:12} {res.outcome:10} ticks {res.ticks:5} '
                       f'holonomic {holo.ticks:5} x{ratio:5.2f} stops {res.trace["stops"]}',
                       flush=True)
-    print('\n| body | captured / reachable | median ticks / holonomic (captured) | runs with stops |')
+    print('\n| body | captured / reachable | median ticks / holonomic (captured) '
+          '| runs with stops |')
     print('|---|---|---|---|')
     for b in bodies:
         r = rows[b]

@@ -203,6 +203,7 @@ class Fleet:
         self._lead = config.intercept == Intercept.LEAD.value
         self._estimates: List[Optional[Estimate]] = []
         self._ended: List[bool] = [False] * len(starts)
+        self._last: List[Optional[TickResult]] = [None] * len(starts)
         self._chasing: List[Choice] = [None] * len(starts)
         self._pos: List[Point] = self.positions
         self._cell = 0.0
@@ -270,7 +271,7 @@ class Fleet:
 
     def tick(self, targets: Sequence[Optional[Point]],
              assignment: Optional[Sequence[Choice]] = None,
-             others: Sequence[Point] = ()) -> FleetTick:
+             others: Sequence[Point] = (), wait: Optional[Sequence[bool]] = None) -> FleetTick:
         """
         Run one tick of every chaser, in index order.
 
@@ -278,6 +279,9 @@ class Fleet:
         :param assignment: the assignment to follow (another process assigns); None: solve it
             here, every ``assign_every`` ticks and when the targets still to chase change
         :param others: positions of chasers of other processes (kept apart like the own)
+        :param wait: per chaser, True: it does not plan this tick and its last tick's result
+            is given again (its body has not caught up with its trail, docs/design.md section
+            18.8); None: every chaser plans
         """
         self.ticks += 1
         m = len(targets)
@@ -309,7 +313,13 @@ class Fleet:
         self._live = live_mask
         results = []
         for i, p in enumerate(self.pursuers):
-            results.append(self._tick_one(i, p, live, others))
+            last = self._last[i]
+            if wait is not None and wait[i] and last is not None and (
+                    self._chasing[i] == self._assignment[i]):
+                results.append(last)        # the body catches up; the plan stands
+                continue
+            self._last[i] = self._tick_one(i, p, live, others)
+            results.append(self._last[i])
         return FleetTick(tuple(results), self._assignment, self._owners,
                          tuple(self.captured[:m]), assigned, reassigned)
 

@@ -864,7 +864,8 @@ FLEET_SPECS: Tuple[Spec, ...] = (
          'drawn from', 'm', -BIG, BIG, read_only=True,
          constraints='[xmin, ymin, xmax, ymax] with xmin < xmax, ymin < ymax'),
     SEED,
-) + INTERCEPT_SPECS  # the chasers' aim and the targets' filters (docs/design.md section 13)
+) + INTERCEPT_SPECS + (  # the chasers' aim and the targets' filters (docs/design.md section 13)
+) + BODY_SPECS + CMD_VEL_SPECS[:1]  # every chaser's body, its cmd_vel (section 18.8)
 
 
 FleetParams = values_class('FleetParams', FLEET_SPECS, """
@@ -878,4 +879,7 @@ FleetParams = values_class('FleetParams', FLEET_SPECS, """
                             doc='h, the chaser step per tick (chaser_speed / tick_rate), m'),
     'max_step': property(lambda self: step_per_tick(self.max_speed, self.tick_rate),
                          doc="a, the targets' largest step per tick, m"),
+    'body': property(lambda self: BodyParams(**{s.name: getattr(self, s.name)
+                                                for s in BODY_SPECS}),
+                     doc="every chaser's body and its controller"),
 })

@@ -33,8 +33,10 @@ import sys
 import time
 from typing import Dict, List, Optional, Sequence
 
+from chase_planner.core.drive import Drive
 from chase_planner.core.fleet import Fleet, FleetAssigner, Heartbeats, spread_starts, step_target
 from chase_planner.core.geometry import Point
+from chase_planner.core.kinematics import plan_margin
 from chase_planner.core.motions import make_motion
 from chase_planner.core.params import FLEET_SPECS, FleetParams, Spare
 from chase_planner.core.pursuit import TickResult
@@ -46,7 +48,7 @@ from chase_planner.ros import qos
 from chase_planner.ros.params import load_map_param, ParamError, ParameterSet
 from chase_planner.ros.spin import spin_node
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
-from geometry_msgs.msg import PoseStamped
+from geometry_msgs.msg import PoseStamped, Twist, TwistStamped
 from nav_msgs.msg import Path
 from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.node import Node
@@ -131,8 +133,13 @@ class FleetNode(Node):
                          for i in range(0, len(p.chaser_starts), 2)]
                 starts = spread_starts(self._world, given, p.chasers, p.bounds,
                                        p.seed + p.first_chaser, 2.0 * p.robot_radius)
-                self._fleet = Fleet(self._world, p.config, starts, p.robot_radius,
-                                    p.assign_margin, Spare(p.spare), p.assign_every)
+                # every chaser's body (docs/design.md section 18.8): holonomic moves as
+                # planned; a diff_drive or ackermann body follows its point chaser's trail
+                self._drives = [Drive(self._world, p.body, p.chaser_speed, p.tick_rate, q)
+                                for q in starts]
+                self._fleet = Fleet(self._drives[0].plan_world(self._world), p.config, starts,
+                                    p.robot_radius, p.assign_margin, Spare(p.spare),
+                                    p.assign_every)
                 self._motions: List[Motion] = []
                 if p.emulate_targets:
                     tgiven = [(p.target_starts[i], p.target_starts[i + 1])
@@ -171,6 +178,7 @@ class FleetNode(Node):
         self._yaw = [0.0] * p.chasers
         self._target_yaw = [0.0] * p.targets
         self._last: List[Optional[TickResult]] = [None] * p.chasers
+        self._body_target: List[Optional[int]] = [None] * p.chasers
         self.counts = {'ticks': 0, 'late_ticks': 0, 'tick_errors': 0, 'reassignments': 0,
                        'rejected_targets': 0, 'rejected_assignments': 0, 'lost_chasers': 0,
                        'rejoined_chasers': 0, 'assigner_silences': 0}
@@ -179,8 +187,12 @@ class FleetNode(Node):
         self._path_writer = conv.PathWriter()
         self._cmd_msg = PoseStamped()
         self._cmd_pub, self._path_pub, self._status_pub = [], [], []
+        self._vel_pub = []
+        vel_type = TwistStamped if p.cmd_vel_stamped else Twist
         for k in self._own:
             ns = f'chaser_{k}/'
+            self._vel_pub.append(self.create_publisher(vel_type, ns + 'cmd_vel', qos.CMD_VEL_QOS,
+                                                       event_callbacks=_quiet()))
             self._cmd_pub.append(self.create_publisher(PoseStamped, ns + 'chaser/cmd_pose',
                                                        qos.CMD_QOS, event_callbacks=_quiet()))
             self._path_pub.append(self.create_publisher(Path, ns + 'chaser/path', qos.PATH_QOS,
@@ -285,6 +297,12 @@ class FleetNode(Node):
         if new.config != old.config:
             for pursuer in self._fleet.pursuers:
                 pursuer.set_config(new.config)
+        if (new.body, new.chaser_speed, new.tick_rate) != (old.body, old.chaser_speed,
+                                                           old.tick_rate):
+            for d in self._drives:
+                d.configure(self._world, new.body, new.chaser_speed, new.tick_rate)
+            if plan_margin(new.body) != plan_margin(old.body):
+                self._fleet.set_world(self._drives[0].plan_world(self._world))
         if new.tick_rate != old.tick_rate:
             self.destroy_timer(self._timer)
             self._timer = self.create_timer(1.0 / new.tick_rate, self._on_tick)
@@ -418,9 +436,24 @@ class FleetNode(Node):
             held = self._given is None or not self._lease.alive(0, seconds)
             given = [None] * p.chasers if held else self._given
         others = [q for k, q in self._remote.items()]
-        ft = self._fleet.tick(chase, assignment=given, others=others)
+        # a diff_drive or ackermann chaser plans only while its body is within its trail's lag
+        wait = None if self._drives[0].holonomic else [
+            not d.wants_plan(self._last[i]) for i, d in enumerate(self._drives)]
+        ft = self._fleet.tick(chase, assignment=given, others=others, wait=wait)
         for i, r in enumerate(ft.results):
-            self._publish(i, r, stamp)
+            d = self._drives[i]
+            if r is not self._last[i]:
+                d.planned(r)
+            # the body is captured by itself: the target its point chaser chased, captured
+            # by that point or not (a captured target stands still)
+            j = ft.assignment[i]
+            if j is not None:
+                self._body_target[i] = j
+            j = self._body_target[i]
+            target = sensed[j] if j is not None and j < len(sensed) else None
+            body = d.tick(r, target, p.capture_radius)
+            self._publish_cmd_vel(i, body.command, stamp)
+            self._publish(i, r, stamp, body.status)
         news = [j for j, done in enumerate(ft.captured) if done and not self._captured[j]]
         for j in news:
             self._mark_captured(j)
@@ -449,13 +482,27 @@ class FleetNode(Node):
         values = {'role': p.role, 'chasers': f'{self._own[0]}..{self._own[-1]}',
                   'fleet_chasers': self._size, 'heartbeat_timeout': p.heartbeat_timeout,
                   'lost': ','.join(str(k) for k in lost), 'holding': self.holding,
-                  'captured': int(sum(self._captured))}
+                  'captured': int(sum(self._captured)), 'kinematics': p.kinematics,
+                  'cmd_vel_stops': sum(d.stops for d in self._drives)}
         values.update(self.counts)
         self._diag_pub.publish(conv.diagnostics_msg(
             f'{self.get_fully_qualified_name()}: fleet', level, message, values,
             self.get_clock().now().to_msg()))
 
-    def _publish(self, i: int, r: TickResult, stamp) -> None:
+    def _publish_cmd_vel(self, i: int, cmd, stamp) -> None:
+        """Publish chaser i's velocity command (TwistStamped in base_link, or a Twist)."""
+        p = self.params
+        if p.cmd_vel_stamped:
+            msg = TwistStamped()
+            msg.header.stamp = stamp
+            msg.header.frame_id = 'base_link' if self._drives[i].heading_known else p.frame_id
+            t = msg.twist
+        else:
+            msg = t = Twist()
+        t.linear.x, t.linear.y, t.angular.z = float(cmd.v), float(cmd.vy), float(cmd.w)
+        self._vel_pub[i].publish(msg)
+
+    def _publish(self, i: int, r: TickResult, stamp, status: Optional[Status] = None) -> None:
         frame = self.params.frame_id
         self._last[i] = r
         self._yaw[i] = conv.heading(r.moved, self._yaw[i])
@@ -464,7 +511,7 @@ class FleetNode(Node):
         if self._path_pub[i].get_subscription_count() > 0:
             self._path_pub[i].publish(self._path_writer.write(r.path, frame, stamp,
                                                               self._yaw[i]))
-        self._set_status(i, str(r.status))
+        self._set_status(i, str(r.status if status is None else status))
 
     def _set_status(self, i: int, word: str) -> None:
         if word != self._status[i]:

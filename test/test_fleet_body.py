@@ -1,0 +1,73 @@
+# Copyright 2026 chase_planner developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+A fleet of diff_drive or ackermann chasers (docs/design.md section 18.8).
+
+The fleet node gives every chaser the one body of its parameters: each publishes
+``chaser_<k>/cmd_vel`` within every limit after its previous command, and a chaser whose body
+lags its trail does not plan (the core's ``wait``).
+"""
+
+from chase_planner.core.fleet import Fleet
+from chase_planner.core.kinematics import Command, Limits, within
+from chase_planner.core.params import PlannerConfig
+from chase_planner.core.world import World
+from chase_planner.ros import qos
+from chase_planner.ros.fleet_node import FleetNode
+from geometry_msgs.msg import Twist, TwistStamped
+import pytest
+from rclpy.node import Node
+from ros_helpers import Collector, overrides, spin_until
+
+
+def test_a_waiting_chaser_does_not_plan_and_keeps_its_last_tick():
+    """Fleet.tick(wait=...): the waiting chaser's result is its last; the others plan."""
+    fleet = Fleet(World([]), PlannerConfig(chaser_step=0.5), [(0.0, 0.0), (0.0, 5.0)])
+    first = fleet.tick([(10.0, 0.0), (10.0, 5.0)])
+    again = fleet.tick([(10.0, 0.0), (10.0, 5.0)], wait=[True, False])
+    assert again.results[0] is first.results[0]
+    assert fleet.positions[0] == first.results[0].position
+    assert fleet.positions[1][0] == pytest.approx(1.0)
+
+
+@pytest.mark.parametrize('kinematics, stamped', [('diff_drive', True), ('ackermann', False)])
+def test_every_chaser_of_the_fleet_drives_its_body_within_the_limits(
+        context, executor, kinematics, stamped):
+    """Two chasers of one body: every cmd_vel within the limits; diff_drive captures."""
+    rate, speed = 40.0, 2.0
+    fleet = FleetNode(context=context, parameter_overrides=overrides(
+        chasers=2, targets=2, tick_rate=rate, chaser_speed=speed, motion='static',
+        chaser_starts=[0.0, 0.0, 0.0, 3.0], target_starts=[3.0, 0.5, 3.0, 3.5],
+        bounds=[-10.0, -10.0, 20.0, 20.0], map_file='config/maps/open_field.geojson',
+        kinematics=kinematics, allow_reverse=True, cmd_vel_stamped=stamped))
+    probe = Node('probe', context=context)
+    kind = TwistStamped if stamped else Twist
+    vels = [Collector(probe, kind, f'chaser_{k}/cmd_vel', qos.CMD_VEL_QOS) for k in (0, 1)]
+    executor.add_node(fleet)
+    executor.add_node(probe)
+    assert spin_until(executor, lambda: fleet.statuses == ['CAPTURED', 'CAPTURED'],
+                      timeout=30.0), fleet.statuses
+    lim = Limits.of(fleet.params.body, speed)
+    for got in vels:
+        prev = Command()
+        cmds = [m.twist if stamped else m for m in got.msgs]
+        for t in cmds:
+            cmd = Command(t.linear.x, t.angular.z, t.linear.y)
+            assert within(cmd, prev, lim, 1.0 / rate), (prev, cmd)
+            prev = cmd
+        assert max(t.linear.x for t in cmds) > 0.5 * speed
+    # the bodies, not only their planned points, reached the targets
+    for d, target in zip(fleet._drives, [(3.0, 0.5), (3.0, 3.5)]):
+        assert d.state.position == pytest.approx(target, abs=fleet.params.capture_radius + 1e-9)
