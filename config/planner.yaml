@@ -44,7 +44,7 @@
     max_angular_accel: 3.2       # rad/s^2
     wheelbase: 0.5               # m, ackermann
     max_steering_angle: 0.6      # rad, ackermann
-    allow_reverse: false         # ackermann may drive backwards
+    allow_reverse: true          # ackermann may drive backwards (section 18.6)
     control_horizon: 0.5         # s, checked beyond the tick (at least the braking distance)
     lookahead_time: 1.0          # s, lookahead = speed * lookahead_time along the path
     rotate_to_heading_angle: 0.785  # rad, diff_drive turns on the spot beyond it

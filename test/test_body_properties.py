@@ -27,7 +27,7 @@ import math
 from pathlib import Path
 
 from chase_planner.core.avoidance import METHODS
-from chase_planner.core.kinematics import BodyState, Command, integrate, Limits, within
+from chase_planner.core.kinematics import BodyState, Command, integrate, Limits, plan_margin, within
 from chase_planner.core.params import BodyParams, PlannerConfig
 from chase_planner.core.sim import run_sim
 from chase_planner.core.target import make_motion
@@ -144,3 +144,38 @@ def test_diff_drive_captures_within_the_bound(sc, method, body):
                   robot_radius=radius, body=body)
     check_body_trace(res.trace, polys, radius, body, cfg.chaser_speed)
     assert res.outcome == 'captured', (holo.ticks, bound, res.summary())
+
+
+def test_plan_margin_is_the_turning_radius_for_a_car():
+    """The method plans a car's trail at least one turning radius off the obstacles."""
+    car = BodyParams(kinematics='ackermann', wheelbase=0.5, max_steering_angle=0.6)
+    assert plan_margin(car) == pytest.approx(0.5 / math.tan(0.6))
+    assert plan_margin(BodyParams(kinematics='ackermann', track_margin=2.0)) == 2.0
+    assert plan_margin(BodyParams(kinematics='diff_drive')) == 0.1
+    assert plan_margin(BodyParams()) == 0.0
+    assert BodyParams().allow_reverse        # a car reverses unless told not to
+
+
+@pytest.mark.parametrize('name, method', [('pendulum', 'shortest_leap'),
+                                          ('bug2_wrong_side', 'iterative_recovery')])
+def test_ackermann_captures_within_the_bound_on_the_maps(name, method):
+    """
+    A car (default limits, reversing) captures a static target within 1.5 N + 30 ticks.
+
+    N is the holonomic chaser's ticks on the raw map (docs/design.md section 18.6); before
+    the turning-radius margin the car shuttled without progress on the pendulum and needed
+    4.2 N on bug2_wrong_side.
+    """
+    md = load_map(MAPS / f'{name}.geojson')
+    sc = md.scenario
+    world = World(md.polygons())
+    body = BodyParams(kinematics='ackermann')
+    cfg = PlannerConfig(method=method, chaser_step=0.1, tick_rate=1.0 / DT)
+    holo = run_sim(world, cfg, sc.chaser, make_motion('static', sc.target, 0.0, world, None, 0),
+                   2000)
+    assert holo.outcome == 'captured'
+    bound = math.ceil(1.5 * holo.ticks) + 30
+    res = run_sim(world, cfg, sc.chaser, make_motion('static', sc.target, 0.0, world, None, 0),
+                  bound, body=body)
+    check_body_trace(res.trace, md.polygons(), 0.0, body, cfg.chaser_speed)
+    assert res.outcome == 'captured' and res.trace['stops'] == 0, (holo.ticks, bound)

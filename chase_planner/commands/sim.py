@@ -112,7 +112,11 @@ def _spec_flag(p: argparse.ArgumentParser, spec: Spec) -> None:
     """Add one parameter's flag; a bool that is on by default becomes ``--no-NAME``."""
     if spec.kind is bool:
         flag = spec.name.replace('_', '-')
-        if spec.default:
+        if spec.default and spec.name == params.ALLOW_REVERSE.name:
+            # on by default since it was added off (docs/design.md section 18.6): both forms
+            p.add_argument(f'--{flag}', dest=spec.name, action=argparse.BooleanOptionalAction,
+                           default=True, help=f'{spec.description} (default on)')
+        elif spec.default:
             p.add_argument(f'--no-{flag}', dest=spec.name, action='store_false',
                            help=f'off: {spec.description}')
         else:

@@ -449,8 +449,9 @@ WHEELBASE = Spec('wheelbase', 0.5, 'ackermann: distance between the axles (the p
 MAX_STEERING_ANGLE = Spec('max_steering_angle', 0.6, 'ackermann: largest steering angle; the '
                           'smallest turning radius is wheelbase / tan(max_steering_angle)',
                           'rad', 0.0, 1.5, lo_open=True)
-ALLOW_REVERSE = Spec('allow_reverse', False, 'ackermann: drive backwards to a path behind the '
-                     'body (diff_drive turns on the spot instead)')
+ALLOW_REVERSE = Spec('allow_reverse', True, 'ackermann: drive backwards to a path behind the '
+                     'body, and back out of a turn tighter than its circle (diff_drive turns '
+                     'on the spot instead)')
 CONTROL_HORIZON = Spec('control_horizon', 0.5, 'controller: a command is used only when the arc '
                        'it sweeps over the tick and this much longer (at least the braking '
                        'distance) stays out of the inflated obstacles', 's', 0.0, 60.0)

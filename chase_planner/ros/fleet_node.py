@@ -495,7 +495,10 @@ class FleetNode(Node):
         if p.cmd_vel_stamped:
             msg = TwistStamped()
             msg.header.stamp = stamp
-            msg.header.frame_id = 'base_link' if self._drives[i].heading_known else p.frame_id
+            d = self._drives[i]
+            # a holonomic chaser's step is in the map's axes (no heading), as the planner's
+            msg.header.frame_id = p.frame_id if d.holonomic and not d.heading_known else (
+                'base_link')
             t = msg.twist
         else:
             msg = t = Twist()
