@@ -27,7 +27,8 @@ import math
 from pathlib import Path
 
 from chase_planner.core.avoidance import METHODS
-from chase_planner.core.kinematics import BodyState, Command, integrate, Limits, plan_margin, within
+from chase_planner.core.kinematics import (BodyState, Command, integrate, Limits, plan_margin,
+                                           within)
 from chase_planner.core.params import BodyParams, PlannerConfig
 from chase_planner.core.sim import run_sim
 from chase_planner.core.target import make_motion

@@ -71,3 +71,11 @@ def test_every_chaser_of_the_fleet_drives_its_body_within_the_limits(
     # the bodies, not only their planned points, reached the targets
     for d, target in zip(fleet._drives, [(3.0, 0.5), (3.0, 3.5)]):
         assert d.state.position == pytest.approx(target, abs=fleet.params.capture_radius + 1e-9)
+    # and at shutdown (no more ticks) every chaser's last command is a zero
+    executor.remove_node(fleet)
+    fleet.stop_bodies()
+
+    def last_zero(v):
+        t = v.msgs[-1].twist if stamped else v.msgs[-1]
+        return (t.linear.x, t.linear.y, t.angular.z) == (0.0, 0.0, 0.0)
+    assert spin_until(executor, lambda: all(last_zero(v) for v in vels))

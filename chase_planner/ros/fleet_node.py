@@ -489,6 +489,19 @@ class FleetNode(Node):
             f'{self.get_fully_qualified_name()}: fleet', level, message, values,
             self.get_clock().now().to_msg()))
 
+    def stop_bodies(self, timeout: float = 0.5) -> None:
+        """
+        Publish a zero ``cmd_vel`` for every chaser, once, at shutdown (docs/design.md 18.8).
+
+        Waits up to ``timeout`` seconds for the reliable subscribers to acknowledge them.
+        """
+        from rclpy.duration import Duration
+        stamp = self.get_clock().now().to_msg()
+        for i, d in enumerate(self._drives):
+            self._publish_cmd_vel(i, d.zero('shutdown').command, stamp)
+        for pub in self._vel_pub:
+            pub.wait_for_all_acked(Duration(seconds=timeout))
+
     def _publish_cmd_vel(self, i: int, cmd, stamp) -> None:
         """Publish chaser i's velocity command (TwistStamped in base_link, or a Twist)."""
         p = self.params
@@ -523,8 +536,8 @@ class FleetNode(Node):
 
 
 def main(args: Optional[List[str]] = None) -> int:
-    """Run the fleet node until shut down; exit code 2 for a bad parameter."""
-    return spin_node(FleetNode, 'fleet', args)
+    """Run the fleet node until shut down (then a zero cmd_vel each); exit 2: bad parameter."""
+    return spin_node(FleetNode, 'fleet', args, on_stop=lambda node, executor: node.stop_bodies())
 
 
 if __name__ == '__main__':
