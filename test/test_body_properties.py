@@ -165,7 +165,7 @@ def test_ackermann_captures_within_the_bound_on_the_maps(name, method):
 
     N is the holonomic chaser's ticks on the raw map (docs/design.md section 18.6); before
     the turning-radius margin the car shuttled without progress on the pendulum and needed
-    4.2 N on bug2_wrong_side.
+    4.27 N on bug2_wrong_side.
     """
     md = load_map(MAPS / f'{name}.geojson')
     sc = md.scenario
