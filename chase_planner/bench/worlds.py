@@ -20,6 +20,8 @@ Every world the benchmarks generate, seeded: one module, so that one generator s
   square root of the count, so the density (and thus the kind of chase) stays the same from 10
   to 1,000 obstacles. Polygons overlap freely; the World unions them, which is how rings and
   pockets arise.
+* :func:`random_scenario` with kind ``star`` and :func:`maze_scenario` (the exact pursuit
+  benchmark): star-shaped obstacles, and a perfect maze of walled rooms.
 * :func:`generated_world` (the core benchmark): rotated boxes at a constant density, 100 to
   100,000 of them.
 * :func:`grid_map` (the node benchmark): a GeoJSON map of unit squares on a grid.
@@ -39,7 +41,7 @@ from shapely.affinity import rotate, translate
 from shapely.geometry import box, Polygon
 
 __all__ = ['RandomScenario', 'SPACING', 'enclosed_scenario', 'generated_world', 'grid_map',
-           'random_scenario']
+           'maze_scenario', 'random_scenario']
 
 _LOG = logging.getLogger(__name__)
 
@@ -84,6 +86,24 @@ def _concave(rng: np.random.Generator) -> Polygon:
     return translate(p, -p.centroid.x, -p.centroid.y)
 
 
+def _star(rng: np.random.Generator) -> Polygon:
+    """Return a star: 5 to 9 spikes, so half of its corners are reflex."""
+    n = int(rng.integers(5, 10))
+    outer = rng.uniform(1.0, 2.5, n)
+    inner = rng.uniform(0.3, 0.8, n)
+    pts = []
+    for k in range(n):
+        a = 2 * math.pi * k / n
+        pts.append((outer[k] * math.cos(a), outer[k] * math.sin(a)))
+        a += math.pi / n
+        pts.append((inner[k] * math.cos(a), inner[k] * math.sin(a)))
+    return Polygon(pts)
+
+
+#: the polygon makers of :func:`random_scenario`, by kind (the index seeds the generator)
+_MAKERS = {'convex': (0, _convex), 'concave': (1, _concave), 'star': (3, _star)}
+
+
 def random_scenario(count: int, kind: str, seed: int,
                     chase_range: Tuple[float, float] = (8.0, 20.0),
                     max_tries: int = 200) -> RandomScenario:
@@ -91,15 +111,15 @@ def random_scenario(count: int, kind: str, seed: int,
     Return a seeded random world of ``count`` obstacles and a reachable chase in it.
 
     :param count: number of polygons before the union.
-    :param kind: ``convex`` or ``concave``.
+    :param kind: ``convex``, ``concave`` or ``star`` (star-shaped polygons).
     :param seed: seed of the numpy Generator (equal seeds, equal scenarios).
     :param chase_range: straight-line distance between the chaser's and target's starts.
     """
-    if kind not in ('convex', 'concave'):
-        raise ValueError(f'kind must be convex or concave, got {kind!r}')
-    rng = np.random.default_rng([count, 0 if kind == 'convex' else 1, seed])
+    if kind not in _MAKERS:
+        raise ValueError(f'kind must be convex, concave or star, got {kind!r}')
+    key, make = _MAKERS[kind]
+    rng = np.random.default_rng([count, key, seed])
     side = SPACING * math.sqrt(count)
-    make = _convex if kind == 'convex' else _concave
     polys: List[Polygon] = []
     for _ in range(count):
         p = rotate(make(rng), float(rng.uniform(0.0, 180.0)), origin=(0, 0))
@@ -159,6 +179,57 @@ def enclosed_scenario(count: int, seed: int, inner: float = 3.0,
                 bounds = (t[0] - inner, t[1] - inner, t[0] + inner, t[1] + inner)
                 return RandomScenario(polys, c, t, bounds)
     raise RuntimeError(f'no enclosed chase found (count {count}, seed {seed})')
+
+
+def maze_scenario(cells: int, seed: int, size: float = 3.0,
+                  wall: float = 0.3) -> RandomScenario:
+    """
+    Return a seeded perfect maze of ``cells`` x ``cells`` rooms; chase from corner to corner.
+
+    The maze is carved by a depth-first walk (one path between any two rooms); each remaining
+    wall is a ``wall``-thick rectangle and the World unions them into one obstacle with holes.
+    The chaser starts in the room at the origin, the target in the opposite one, and the
+    target's bounds are the inside of the maze.
+
+    :param cells: rooms per side.
+    :param seed: seed of the numpy Generator.
+    :param size: side of a room, metres.
+    :param wall: wall thickness, metres.
+    """
+    rng = np.random.default_rng([cells, 4, seed])
+    seen = np.zeros((cells, cells), dtype=bool)
+    open_walls = set()
+    stack = [(0, 0)]
+    seen[0, 0] = True
+    while stack:
+        i, j = stack[-1]
+        nbrs = [(i + di, j + dj) for di, dj in ((1, 0), (-1, 0), (0, 1), (0, -1))
+                if 0 <= i + di < cells and 0 <= j + dj < cells and not seen[i + di, j + dj]]
+        if not nbrs:
+            stack.pop()
+            continue
+        n = nbrs[int(rng.integers(0, len(nbrs)))]
+        open_walls.add(frozenset(((i, j), n)))
+        seen[n] = True
+        stack.append(n)
+    w = 0.5 * wall
+    polys = []
+    for i in range(cells + 1):          # vertical walls at x = i * size, room (i - 1, j) | (i, j)
+        for j in range(cells):
+            if 0 < i < cells and frozenset(((i - 1, j), (i, j))) in open_walls:
+                continue
+            x = i * size
+            polys.append(box(x - w, j * size - w, x + w, (j + 1) * size + w))
+    for j in range(cells + 1):          # horizontal walls at y = j * size
+        for i in range(cells):
+            if 0 < j < cells and frozenset(((i, j - 1), (i, j))) in open_walls:
+                continue
+            y = j * size
+            polys.append(box(i * size - w, y - w, (i + 1) * size + w, y + w))
+    c = (0.5 * size, 0.5 * size)
+    t = ((cells - 0.5) * size, (cells - 0.5) * size)
+    bounds = (w, w, cells * size - w, cells * size - w)
+    return RandomScenario(tuple(polys), c, t, bounds)
 
 
 def generated_world(n: int, seed: int = 0) -> World:

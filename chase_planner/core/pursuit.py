@@ -122,6 +122,14 @@ class Pursuer:
         """Return the method object (its state is the method's business)."""
         return self._avoider
 
+    def use_avoider(self, avoider) -> None:
+        """
+        Plan with this Avoider object instead of the configured method's (a benchmark's).
+
+        The next :meth:`set_world` or :meth:`set_config` goes back to the configured method.
+        """
+        self._avoider = avoider
+
     def set_world(self, world: World) -> None:
         """
         Replace the obstacles; the method's state starts afresh.

@@ -54,6 +54,10 @@ DEEP = 1e-7
 #: Relative tolerance of the side tests (cross products) of convexity and tangency.
 _SIDE_TOL = 1e-12
 
+#: at most this many end edges (a and b to the vertices facing them in the bound's ellipse)
+#: are tested in bulk before a bounded search; more are tested lazily, one by one
+_BATCH = 256
+
 _GRAPHS: 'weakref.WeakKeyDictionary[World, VisibilityGraph]' = weakref.WeakKeyDictionary()
 
 
@@ -145,6 +149,12 @@ class VisibilityGraph:
         """Return a mask of the vertices v whose line p-v is tangent at v (not entering there)."""
         d = self.xy - np.asarray(p, dtype=float)
         return _tangent(d[:, 0], d[:, 1], self.prev - self.xy, self.next - self.xy)
+
+    def _tangent_from(self, p: Sequence[float], idx: np.ndarray) -> np.ndarray:
+        """Return a mask of the vertices ``idx`` whose line from ``p`` is tangent there."""
+        d = self.xy[idx] - np.asarray(p, dtype=float)
+        return _tangent(d[:, 0], d[:, 1], self.prev[idx] - self.xy[idx],
+                        self.next[idx] - self.xy[idx])
 
     def _tangent_at(self, u: int, others: np.ndarray) -> np.ndarray:
         """Return a mask of ``others`` whose line to vertex u is tangent at u."""
@@ -242,33 +252,71 @@ class VisibilityGraph:
     # --- search ----------------------------------------------------------------------------
 
     def search(self, a: Point, b: Point, exclude_a: Set[int] = frozenset(),
-               exclude_b: Set[int] = frozenset()) -> Optional[List[int]]:
+               exclude_b: Set[int] = frozenset(),
+               bound: float = math.inf) -> Optional[List[int]]:
         """
-        Lazy A* from ``a`` to ``b``; return node ids (n = a, n + 1 = b, else vertices).
+        A* from ``a`` to ``b``; return node ids (n = a, n + 1 = b, else vertices).
 
-        Static edges come verified from :meth:`neighbours`. The edges joining ``a`` and ``b``
-        are candidates only (tangent at their vertex) and are tested when A* pops them, so a
-        tick tests the few that lie near the straight line instead of all of them (lazy edge
+        Static edges come verified from :meth:`neighbours`. The heuristic is the Euclidean
+        distance to ``b`` (consistent): the first valid pop of ``b`` is optimal.
+
+        ``bound`` is the length of some free path from ``a`` to ``b`` (the last tick's path
+        with its two new ends, :func:`shortest_route`'s ``hint``). No vertex v with
+        |a - v| + |v - b| > bound lies on a path shorter than that, so the search keeps to
+        that ellipse; when few vertices in it face ``a`` or ``b``, their edges to ``a`` and
+        ``b`` are tested at once (one bulk query) instead of one by one as A* pops them. The
+        answer never depends on the bound being right: a path within the ellipse is the
+        shortest of all (every vertex of a path no longer than the bound lies in it), and a
+        search that would pass the bound returns None, for the caller to search unbounded.
+
+        Without a bound (or with too many such vertices) the edges joining ``a`` and ``b`` are
+        candidates only (tangent at their vertex) and are tested when A* pops them, so a tick
+        tests the few that lie near the straight line instead of all of them (lazy edge
         evaluation, as in Lazy PRM, Bohlin & Kavraki 2000). Untested entries never lower a
-        node's tentative cost, so a refused one hides no alternative. The heuristic is the
-        Euclidean distance to ``b`` (consistent): the first valid pop of ``b`` is optimal.
+        node's tentative cost, so a refused one hides no alternative.
         """
         n = self.n
         src, dst = n, n + 1
         if n == 0:
             return None
         hb = np.hypot(self.xy[:, 0] - b[0], self.xy[:, 1] - b[1])
-        goal_ok = self.tangent_at_vertices(b)
-        if exclude_b:
-            goal_ok[list(exclude_b)] = False
+        ha_all = np.hypot(self.xy[:, 0] - a[0], self.xy[:, 1] - a[1])
+        inside = None
+        limit = math.inf
+        checked = False
+        if math.isfinite(bound):
+            limit = bound * (1.0 + 1e-9) + 1e-9
+            inside = ha_all + hb <= limit
+            ell = np.nonzero(inside)[0]
+            si = ell[self._tangent_from(a, ell)]
+            gi = ell[self._tangent_from(b, ell)]
+            if exclude_a:
+                si = si[~np.isin(si, list(exclude_a))]
+            if exclude_b:
+                gi = gi[~np.isin(gi, list(exclude_b))]
+            goal_ok = np.zeros(n, dtype=bool)
+            if len(si) + len(gi) <= _BATCH:
+                pa = np.broadcast_to(np.asarray(a, dtype=float), (len(si), 2))
+                pb = np.broadcast_to(np.asarray(b, dtype=float), (len(gi), 2))
+                ok = self.free(np.concatenate([pa, self.xy[gi]]),
+                               np.concatenate([self.xy[si], pb]))
+                ns = len(si)
+                si, gi = si[ok[:ns]], gi[ok[ns:]]
+                checked = True
+            goal_ok[gi] = True
+        else:
+            goal_ok = self.tangent_at_vertices(b)
+            if exclude_b:
+                goal_ok[list(exclude_b)] = False
+            start_ok = self.tangent_at_vertices(a)
+            if exclude_a:
+                start_ok[list(exclude_a)] = False
+            si = np.nonzero(start_ok)[0]
         g = np.full(n + 2, math.inf)
         parent = np.full(n + 2, -1, dtype=np.int64)
         closed = np.zeros(n + 2, dtype=bool)
         heap: List[Tuple[float, float, int, int]] = []
-        si = np.nonzero(self.tangent_at_vertices(a))[0]
-        if exclude_a:
-            si = si[~np.isin(si, list(exclude_a))]
-        ha = np.hypot(self.xy[si, 0] - a[0], self.xy[si, 1] - a[1])
+        ha = ha_all[si]
         fa = ha + hb[si]
         order = np.argsort(fa, kind='stable')
         # the start's candidate edges form a sorted stream merged with the heap, not pushed
@@ -281,12 +329,15 @@ class VisibilityGraph:
                 k += 1
             else:
                 f, gv, u, par = heapq.heappop(heap)
+            if f > limit:
+                return None
             if closed[u]:
                 continue
-            if par == src and not self.free1(a, self.xy[u]):
-                continue
-            if u == dst and not self.free1(self.xy[par], b):
-                continue
+            if not checked:
+                if par == src and not self.free1(a, self.xy[u]):
+                    continue
+                if u == dst and not self.free1(self.xy[par], b):
+                    continue
             closed[u] = True
             parent[u] = par
             if u == dst:
@@ -301,6 +352,8 @@ class VisibilityGraph:
                 continue
             ng = gv + cost
             better = (ng < g[idx]) & ~closed[idx]
+            if inside is not None:
+                better &= inside[idx]
             for v, gn in zip(idx[better].tolist(), ng[better].tolist()):
                 g[v] = gn
                 heapq.heappush(heap, (gn + hb[v], gn, v, u))
@@ -315,24 +368,57 @@ def _node_xy(graph: VisibilityGraph, k: int, a: Point, b: Point) -> Point:
     return as_point(graph.xy[k])
 
 
-def shortest_path(world: World, a: Point, b: Point,
-                  verify: int = 0) -> Optional[Tuple[Point, ...]]:
+def _bound(graph: VisibilityGraph, a: Point, b: Point, hint: Sequence[int]) -> float:
     """
-    Return the shortest obstacle-avoiding polyline from ``a`` to ``b``, or None.
+    Return the length of a free path from ``a`` through some of ``hint``'s vertices to ``b``.
 
-    :param world: the obstacles.
-    :param a: start (outside every interior).
-    :param b: goal (outside every interior).
-    :param verify: confirm this many leading edges with ``World.first_entry`` (all when < 0);
-        an edge that fails is removed and the search repeated.
+    ``hint`` is the last tick's path (its inner vertices, in order): the chaser and the target
+    moved by at most h and a since, so the path with its two ends replaced is usually still
+    free, and hardly longer than the new shortest one. The chaser may have passed the first
+    vertex and the target may no longer need the last, so those are tried without them first.
+    Returns inf when no such path is free (the search is then unbounded).
+    """
+    inner = [int(v) for v in hint if 0 <= int(v) < graph.n]
+    if not inner or any((u, v) in graph.bad for u, v in zip(inner, inner[1:])):
+        return math.inf
+    # the chaser's end: without the first vertex, then with it; the target's end likewise
+    heads = [1, 0] if len(inner) > 1 else [0]
+    tails = [len(inner) - 1, len(inner)] if len(inner) > 1 else [1]
+    pa, pb = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    ends_a = np.array([pa] * len(heads) + [graph.xy[inner[k - 1]] for k in tails])
+    ends_b = np.array([graph.xy[inner[k]] for k in heads] + [pb] * len(tails))
+    ok = graph.free(ends_a, ends_b)
+    best = math.inf
+    for i, head in enumerate(heads):
+        if not ok[i]:
+            continue
+        for j, tail in enumerate(tails):
+            if ok[len(heads) + j] and head < tail:
+                pts = [a] + [as_point(graph.xy[v]) for v in inner[head:tail]] + [b]
+                best = min(best, polyline_length(pts))
+    return best
+
+
+def shortest_route(world: World, a: Point, b: Point, verify: int = 0,
+                   hint: Sequence[int] = ()) -> Optional[Tuple[Tuple[Point, ...], Tuple[int, ...]]]:
+    """
+    Return the shortest path from ``a`` to ``b`` and its inner vertices' ids, or None.
+
+    :param hint: the inner vertex ids of a recent path (the last tick's): its length with the
+        new ends bounds the search (:meth:`VisibilityGraph.search`); the answer is the same.
+    :param verify: as for :func:`shortest_path`.
     """
     graph = VisibilityGraph.of(world)
-    if graph.free1(a, b) and (verify == 0 or world.segment_free(a, b)):
-        return (a, b)
+    if world.segment_free(a, b):
+        return (a, b), ()
     ex_a: Set[int] = set()
     ex_b: Set[int] = set()
+    bound = _bound(graph, a, b, hint) if len(hint) else math.inf
     for _ in range(64):
-        nodes = graph.search(a, b, ex_a, ex_b)
+        nodes = graph.search(a, b, ex_a, ex_b, bound)
+        if nodes is None and math.isfinite(bound):
+            bound = math.inf            # an edge of the hint was refused meanwhile
+            nodes = graph.search(a, b, ex_a, ex_b)
         if nodes is None:
             return None
         pts = [_node_xy(graph, k, a, b) for k in nodes]
@@ -344,9 +430,10 @@ def shortest_path(world: World, a: Point, b: Point,
                 bad = (u, v)
                 break
         if bad is None:
-            return tuple(pts)
+            return tuple(pts), tuple(nodes[1:-1])
         u, v = bad
         _LOG.debug('visibility: edge %s refused by first_entry, searching again', bad)
+        bound = math.inf
         if u == graph.n:
             ex_a.add(v)
         elif v == graph.n + 1:
@@ -354,6 +441,21 @@ def shortest_path(world: World, a: Point, b: Point,
         else:
             graph.drop_edge(u, v)
     return None
+
+
+def shortest_path(world: World, a: Point, b: Point,
+                  verify: int = 0) -> Optional[Tuple[Point, ...]]:
+    """
+    Return the shortest obstacle-avoiding polyline from ``a`` to ``b``, or None.
+
+    :param world: the obstacles.
+    :param a: start (outside every interior).
+    :param b: goal (outside every interior).
+    :param verify: confirm this many leading edges with ``World.first_entry`` (all when < 0);
+        an edge that fails is removed and the search repeated.
+    """
+    got = shortest_route(world, a, b, verify)
+    return None if got is None else got[0]
 
 
 def shortest_length(world: World, a: Point, b: Point) -> float:
@@ -367,7 +469,8 @@ class Visibility(Avoider):
     Reference method: each tick, the exact shortest path to the aim, stepped h along.
 
     Each tick runs A* on the reduced visibility graph of the (unioned, inflated) obstacles
-    from the chaser to the current aim (:func:`shortest_path`); ``moved`` is the first h of
+    from the chaser to the current aim (:func:`shortest_route`), bounded by the last tick's
+    path with its new ends (both moved by at most h and a); ``moved`` is the first h of
     that path and ``plan`` the rest. A tick whose straight line to the aim is free is CHASING,
     one that bends around an obstacle AVOIDING; no path at all is UNREACHABLE.
     """
@@ -376,14 +479,21 @@ class Visibility(Avoider):
 
     def __init__(self, world: World, config) -> None:
         super().__init__(world, config)
+        self._hint: Tuple[int, ...] = ()
+
+    def reset(self) -> None:
+        """Forget the last tick's path."""
+        self._hint = ()
 
     def step(self, position: Point, aim: Point) -> Step:
         """Plan one tick: the shortest path, its first h as ``moved``."""
         h = self.config.chaser_step
         for verify in (0, -1):
-            path = shortest_path(self.world, position, aim, verify=verify)
-            if path is None:
+            got = shortest_route(self.world, position, aim, verify=verify, hint=self._hint)
+            if got is None:
+                self._hint = ()
                 return hold(position, UNREACHABLE)
+            path, self._hint = got
             moved = truncate_polyline(path, h)
             if self.world.polyline_free(moved):
                 status = CHASING if len(path) == 2 else AVOIDING
@@ -391,6 +501,7 @@ class Visibility(Avoider):
                 return Step(moved, status, plan=rest if len(rest) > 1 else ())
             # a moved segment grazes an obstacle the bulk test missed: verify every edge
         _LOG.warning('visibility: no verified step from %s', position)
+        self._hint = ()
         return hold(position, UNREACHABLE)
 
     def path_length(self, a: Point, b: Point) -> Optional[float]:
@@ -399,4 +510,5 @@ class Visibility(Avoider):
         return None if path is None else polyline_length(path)
 
 
-__all__ = ['DEEP', 'shortest_length', 'shortest_path', 'Visibility', 'VisibilityGraph']
+__all__ = ['DEEP', 'shortest_length', 'shortest_path', 'shortest_route', 'Visibility',
+           'VisibilityGraph']

@@ -1,0 +1,218 @@
+# Copyright 2026 chase_planner developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Exact pursuit against Shortest Leap, per tick, side by side in one process (issue 23).
+
+The method benchmark spreads its runs over worker processes, so two methods' ticks are timed
+on different CPUs at different moments. Here every contender chases on the same World, from
+the same start, after its own copy of the same seeded target, in ONE process: they take turns
+every :data:`TURN` ticks until each has captured, given a verdict or reached the tick limit, so
+machine drift hits them alike. Per world kind: p50, p99 and max of the planning time of a tick
+(``Pursuer.tick``), each over Shortest Leap's in the same run, and the mean path over the
+exact one (``visibility``) on the same seed.
+
+The contenders: ``shortest_leap`` (the paper), ``visibility`` (the exact method as it is now)
+and ``visibility_lazy`` (the lazy visibility graph it replaced, kept for this comparison and as
+the exactness tests' reference). The first tick of a World pays for its structures (the World
+builder thread does it ahead of the chase in the nodes); it is timed too, and reported apart as
+``first tick ms``.
+"""
+
+from dataclasses import dataclass
+import logging
+import math
+import platform
+import time
+from typing import Any, Dict, List, Optional, Sequence, Tuple
+
+from chase_planner.bench.worlds import maze_scenario, random_scenario, RandomScenario
+from chase_planner.core.avoidance.visibility_lazy import LazyVisibility
+from chase_planner.core.motions import make_motion
+from chase_planner.core.pursuit import PlannerConfig, Pursuer
+from chase_planner.core.status import Outcome, Status
+from chase_planner.core.world import World
+from chase_planner.io.maps import load_map, maps_dir
+import numpy as np
+
+__all__ = ['CONTENDERS', 'Case', 'cases', 'run_case', 'run_exact_bench', 'to_markdown', 'TURN']
+
+_LOG = logging.getLogger(__name__)
+
+#: chaser step h, target step a, capture radius eps (as in the method benchmark)
+H, A, CAPTURE = 0.5, 0.3, 0.3
+#: ticks a contender runs before the next one takes its turn
+TURN = 20
+#: the contenders, the reference of the time ratios first
+CONTENDERS = ('shortest_leap', 'visibility', 'visibility_lazy')
+_VERDICTS = (Status.CAPTURED, Status.UNREACHABLE)
+
+
+@dataclass(frozen=True)
+class Case:
+    """One world kind: how its scenarios are made, the target's motion and the tick limit."""
+
+    name: str
+    kind: str               # convex, star, maze or a map name
+    count: int
+    motion: str = 'random_walk'
+    max_ticks: int = 600
+
+
+def cases(quick: bool = False, tiny: bool = False) -> Tuple[List[Case], int]:
+    """Return the world kinds and the seeds per kind of the full, quick or tiny run."""
+    if tiny:
+        return [Case('random convex 10', 'convex', 10, max_ticks=60),
+                Case('maze 3 x 3', 'maze', 3, max_ticks=60)], 1
+    full = [Case('random convex 100', 'convex', 100),
+            Case('random convex 1000', 'convex', 1000),
+            Case('random star 100', 'star', 100),
+            Case('maze 10 x 10', 'maze', 10, max_ticks=2000),
+            Case('random convex 100, constant velocity', 'convex', 100,
+                 motion='constant_velocity'),
+            Case('table1_8', 'table1_8', 0)]
+    if quick:
+        return [c for c in full if c.count <= 100], 1
+    return full, 5
+
+
+def _scenario(case: Case, seed: int) -> RandomScenario:
+    if case.kind == 'maze':
+        return maze_scenario(case.count, seed)
+    if case.kind in ('convex', 'concave', 'star'):
+        return random_scenario(case.count, case.kind, seed)
+    md = load_map(maps_dir() / f'{case.kind}.geojson')
+    sc = md.scenario
+    return RandomScenario(tuple(md.polygons()), tuple(sc.chaser), tuple(sc.target), sc.bounds)
+
+
+def _pursuer(world: World, name: str, start) -> Pursuer:
+    method = 'visibility' if name == 'visibility_lazy' else name
+    cfg = PlannerConfig(method=method, chaser_step=H, capture_radius=CAPTURE)
+    p = Pursuer(world, cfg, start)
+    if name == 'visibility_lazy':
+        p.use_avoider(LazyVisibility(world, cfg))
+    return p
+
+
+def run_case(case: Case, seed: int,
+             contenders: Sequence[str] = CONTENDERS) -> Dict[str, Dict[str, Any]]:
+    """
+    Run every contender on one scenario, taking turns; return its times, outcome and path.
+
+    :returns: contender -> ``{'times' (s, per tick), 'outcome', 'ticks', 'distance'}``
+    """
+    sc = _scenario(case, seed)
+    world = World(sc.polygons)
+    state = {}
+    for name in contenders:
+        state[name] = {'p': _pursuer(world, name, sc.chaser),
+                       'm': make_motion(case.motion, sc.target, A, world, sc.bounds, seed),
+                       'times': [], 'outcome': Outcome.TIMEOUT.value, 'ticks': 0,
+                       'distance': 0.0, 'done': False}
+    clock = time.perf_counter
+    while not all(s['done'] for s in state.values()):
+        for name in contenders:
+            s = state[name]
+            for _ in range(TURN):
+                if s['done']:
+                    break
+                p, m = s['p'], s['m']
+                before = p.position
+                t0 = clock()
+                r = p.tick(m.position)
+                s['times'].append(clock() - t0)
+                s['ticks'] += 1
+                s['distance'] += math.hypot(r.position[0] - before[0],
+                                            r.position[1] - before[1])
+                if r.status in _VERDICTS:
+                    s['outcome'] = Outcome.of(r.status).value
+                    s['done'] = True
+                elif s['ticks'] >= case.max_ticks:
+                    s['done'] = True
+                else:
+                    m.set_chaser(r.position)
+                    m.step()
+    return {n: {k: s[k] for k in ('times', 'outcome', 'ticks', 'distance')}
+            for n, s in state.items()}
+
+
+def _pct(v: np.ndarray, q: float) -> float:
+    return float(np.percentile(v, q)) if len(v) else math.nan
+
+
+def run_exact_bench(quick: bool = False, tiny: bool = False,
+                    contenders: Sequence[str] = CONTENDERS) -> Dict[str, Any]:
+    """
+    Run every world kind; return per kind and contender the tick statistics and ratios.
+
+    :returns: ``{'rows', 'seeds', 'seconds', 'machine', 'turn'}``; a row per (kind,
+        contender) with ``p50``, ``p99``, ``max``, ``first`` (ms), the ratios of p50 and p99
+        to Shortest Leap's, captures, median ticks and the path over ``visibility``'s.
+    """
+    t0 = time.perf_counter()
+    kinds, seeds = cases(quick, tiny)
+    rows = []
+    for case in kinds:
+        _LOG.info('exact: %s', case.name)
+        runs = [run_case(case, s, contenders) for s in range(seeds)]
+        stat = {}
+        for name in contenders:
+            times = np.concatenate([np.asarray(r[name]['times'][1:]) for r in runs]) * 1e3
+            first = max(r[name]['times'][0] for r in runs) * 1e3
+            ratio = [r[name]['distance'] / r['visibility']['distance'] for r in runs
+                     if 'visibility' in r and r['visibility']['distance'] > 0
+                     and r[name]['outcome'] == r['visibility']['outcome']
+                     == Outcome.CAPTURED.value]
+            stat[name] = {'p50': _pct(times, 50), 'p99': _pct(times, 99),
+                          'max': float(times.max()) if len(times) else math.nan,
+                          'first': first, 'ticks': int(np.median([r[name]['ticks']
+                                                                   for r in runs])),
+                          'captured': sum(r[name]['outcome'] == Outcome.CAPTURED.value
+                                          for r in runs),
+                          'runs': len(runs),
+                          'path': float(np.mean(ratio)) if ratio else math.nan}
+        ref = stat[contenders[0]]
+        for name in contenders:
+            s = stat[name]
+            rows.append(dict(s, world=case.name, method=name,
+                             r50=s['p50'] / ref['p50'], r99=s['p99'] / ref['p99']))
+    return {'rows': rows, 'seeds': seeds, 'seconds': time.perf_counter() - t0,
+            'machine': f'{platform.machine()}, Python {platform.python_version()}',
+            'turn': TURN}
+
+
+def _f(v: float, fmt: str) -> str:
+    return '-' if v is None or (isinstance(v, float) and math.isnan(v)) else format(v, fmt)
+
+
+def to_markdown(result: Dict[str, Any]) -> str:
+    """Return the report section of a :func:`run_exact_bench` result."""
+    lines = ['## Exact pursuit: visibility against Shortest Leap, per tick, side by side', '',
+             f'Command: `{result.get("command", "chase bench --exact")}`; '
+             f'{result["seconds"]:.0f} s on {result["machine"]}; {result["seeds"]} seed(s) per '
+             f'world, one process, the contenders taking turns every {result["turn"]} ticks '
+             f'(h = {H} m, a = {A} m, eps = {CAPTURE} m). Tick times exclude each run\'s first '
+             'tick (it builds the World\'s structures; the World builder thread does that in '
+             'the nodes), shown apart as the worst first tick. ratio = over shortest_leap\'s in '
+             'the same run; path = chaser distance over visibility\'s (captured runs).', '',
+             '| world | method | tick ms p50 | p99 | max | p50 ratio | p99 ratio | first tick '
+             'ms | captured | ticks median | path |',
+             '|---|---|---|---|---|---|---|---|---|---|---|']
+    for r in result['rows']:
+        lines.append(f'| {r["world"]} | {r["method"]} | {_f(r["p50"], ".3f")} | '
+                     f'{_f(r["p99"], ".3f")} | {_f(r["max"], ".2f")} | {_f(r["r50"], ".2f")}x '
+                     f'| {_f(r["r99"], ".2f")}x | {_f(r["first"], ".1f")} | '
+                     f'{r["captured"]}/{r["runs"]} | {r["ticks"]} | {_f(r["path"], ".3f")} |')
+    return '\n'.join(lines)
