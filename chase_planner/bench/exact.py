@@ -153,11 +153,13 @@ def _pct(v: np.ndarray, q: float) -> float:
 
 
 def run_exact_bench(quick: bool = False, tiny: bool = False,
-                    contenders: Sequence[str] = CONTENDERS) -> Dict[str, Any]:
+                    contenders: Sequence[str] = CONTENDERS,
+                    command: Optional[str] = None) -> Dict[str, Any]:
     """
     Run every world kind; return per kind and contender the tick statistics and ratios.
 
-    :returns: ``{'rows', 'seeds', 'seconds', 'machine', 'turn'}``; a row per (kind,
+    :param command: the command line the report names (default ``chase bench --exact``).
+    :returns: ``{'rows', 'seeds', 'seconds', 'machine', 'turn', 'command'}``; a row per (kind,
         contender) with ``p50``, ``p99``, ``max``, ``first`` (ms), the ratios of p50 and p99
         to Shortest Leap's, captures, median ticks and the path over ``visibility``'s.
     """
@@ -190,7 +192,7 @@ def run_exact_bench(quick: bool = False, tiny: bool = False,
                              r50=s['p50'] / ref['p50'], r99=s['p99'] / ref['p99']))
     return {'rows': rows, 'seeds': seeds, 'seconds': time.perf_counter() - t0,
             'machine': f'{platform.machine()}, Python {platform.python_version()}',
-            'turn': TURN}
+            'turn': TURN, 'command': command or 'chase bench --exact'}
 
 
 def _f(v: float, fmt: str) -> str:

@@ -58,6 +58,8 @@ PARTS = {
     # intercept none vs lead (docs/design.md section 13)
     'intercept': ('chase_planner.bench.intercept', 'run_intercept_bench', 'to_markdown'),
     'fleet': ('chase_planner.bench.fleet', 'run_fleet_bench', 'to_markdown'),
+    # exact pursuit: visibility against Shortest Leap per tick, side by side (issue 23)
+    'exact': ('chase_planner.bench.exact', 'run_exact_bench', 'to_markdown'),
 }
 #: the report when neither --out nor --update-docs is given (ignored by git)
 DEFAULT_OUT = 'chase-bench.md'
@@ -70,7 +72,7 @@ MARK = '<!-- chase bench: {} -->'
 #: the first line of the section of a part that failed
 FAILED = '**Not measured: the {part} part failed.**'
 HEADER = ('# Benchmarks\n\nWritten by `{command}`{make}; `--core`, `--nodes`, `--recorder`, '
-          '`--methods`, `--geo`, `--grids`, `--intercept`, `--fleet` re-run one part and keep the '
+          '`--methods`, `--geo`, `--grids`, `--intercept`, `--fleet`, `--exact` re-run one part and keep the '
           'others, `--quick` is a short run, `--tiny` a smoke test, and the line under each '
           'part names the command that measured it. Compare ratios measured in one run: '
           'absolute times drift on these shared 2-core machines.\n\n'
@@ -162,6 +164,8 @@ def _part_kwargs(part: str, args: argparse.Namespace, out: Optional[Path],
                           report=DOCS_METHODS_REPORT)
         elif out is not None:
             kwargs.update(out_dir=str(out.parent), figures=f'{out.stem}-methods-')
+        kwargs['command'] = command
+    if part == 'exact':
         kwargs['command'] = command
     if part in ('nodes', 'fleet') and getattr(args, 'verbose', False):
         kwargs['node_logs'] = True

@@ -40,7 +40,7 @@ import weakref
 from chase_planner.core.avoidance.base import (
     Avoider, AVOIDING, CHASING, hold, Step, UNREACHABLE)
 from chase_planner.core.geometry import (
-    as_point, drop_polyline, EPS, Point, polyline_length, truncate_polyline)
+    as_point, dist, drop_polyline, EPS, Point, polyline_length, truncate_polyline)
 from chase_planner.core.params import Method
 from chase_planner.core.world import World
 import numpy as np
@@ -400,20 +400,24 @@ def _bound(graph: VisibilityGraph, a: Point, b: Point, hint: Sequence[int]) -> f
 
 
 def shortest_route(world: World, a: Point, b: Point, verify: int = 0,
-                   hint: Sequence[int] = ()) -> Optional[Tuple[Tuple[Point, ...], Tuple[int, ...]]]:
+                   hint: Sequence[int] = (), bound: float = math.inf
+                   ) -> Optional[Tuple[Tuple[Point, ...], Tuple[int, ...]]]:
     """
     Return the shortest path from ``a`` to ``b`` and its inner vertices' ids, or None.
 
+    :param verify: as for :func:`shortest_path`.
     :param hint: the inner vertex ids of a recent path (the last tick's): its length with the
         new ends bounds the search (:meth:`VisibilityGraph.search`); the answer is the same.
-    :param verify: as for :func:`shortest_path`.
+    :param bound: a likely upper bound of the length (the last tick's path, its rest plus the
+        two ends' moves); a wrong one costs a second, unbounded search, never the answer.
     """
     graph = VisibilityGraph.of(world)
-    if world.segment_free(a, b):
+    if graph.free1(a, b) and (verify == 0 or world.segment_free(a, b)):
         return (a, b), ()
     ex_a: Set[int] = set()
     ex_b: Set[int] = set()
-    bound = _bound(graph, a, b, hint) if len(hint) else math.inf
+    if len(hint) and not math.isfinite(bound):
+        bound = _bound(graph, a, b, hint)
     for _ in range(64):
         nodes = graph.search(a, b, ex_a, ex_b, bound)
         if nodes is None and math.isfinite(bound):
@@ -479,29 +483,46 @@ class Visibility(Avoider):
 
     def __init__(self, world: World, config) -> None:
         super().__init__(world, config)
-        self._hint: Tuple[int, ...] = ()
+        self.reset()
 
     def reset(self) -> None:
         """Forget the last tick's path."""
-        self._hint = ()
+        # where the last tick's step ended, its aim, and the length of its plan from there
+        self._last: Optional[Tuple[Point, Point, float]] = None
+
+    def _bound(self, position: Point, aim: Point) -> float:
+        """
+        Return a likely bound of this tick's path: the last plan, its ends moved.
+
+        The chaser moved along the last path, so its rest (plus any drift of a reported pose)
+        leads to the last aim, and the aim moved by at most a; twice the aim's straight move
+        allows for a target that slid round a corner. The bound only narrows the search (a
+        wrong one costs a second search), so it need not be proven.
+        """
+        if self._last is None:
+            return math.inf
+        end, aim0, rest = self._last
+        return rest + dist(position, end) + 2.0 * dist(aim, aim0)
 
     def step(self, position: Point, aim: Point) -> Step:
         """Plan one tick: the shortest path, its first h as ``moved``."""
         h = self.config.chaser_step
+        bound = self._bound(position, aim)
+        self._last = None
         for verify in (0, -1):
-            got = shortest_route(self.world, position, aim, verify=verify, hint=self._hint)
+            got = shortest_route(self.world, position, aim, verify=verify, bound=bound)
             if got is None:
-                self._hint = ()
                 return hold(position, UNREACHABLE)
-            path, self._hint = got
+            path = got[0]
             moved = truncate_polyline(path, h)
             if self.world.polyline_free(moved):
                 status = CHASING if len(path) == 2 else AVOIDING
                 rest = drop_polyline(path, h) if polyline_length(path) > h else ()
+                if len(rest) > 1:
+                    self._last = (moved[-1], aim, polyline_length(rest))
                 return Step(moved, status, plan=rest if len(rest) > 1 else ())
             # a moved segment grazes an obstacle the bulk test missed: verify every edge
         _LOG.warning('visibility: no verified step from %s', position)
-        self._hint = ()
         return hold(position, UNREACHABLE)
 
     def path_length(self, a: Point, b: Point) -> Optional[float]:
