@@ -68,7 +68,7 @@ def _shape(draw):
 
 @st.composite
 def chase(draw):
-    """A small world (boxes, L, stars, rooms, islands in rooms), two free points, moves."""
+    """Draw a small world (boxes, L, stars, rooms, islands in rooms), two points, moves."""
     polys = []
     for _ in range(draw(st.integers(1, 4))):
         angle, dx, dy = draw(st.floats(0, 180)), draw(coord), draw(coord)

@@ -121,7 +121,7 @@ def run_case(case: Case, seed: int,
                        'm': make_motion(case.motion, sc.target, A, world, sc.bounds, seed),
                        'times': [], 'outcome': Outcome.TIMEOUT.value, 'ticks': 0,
                        'distance': 0.0, 'done': False}
-    clock = time.perf_counter
+    clock = time.thread_time
     while not all(s['done'] for s in state.values()):
         for name in contenders:
             s = state[name]
@@ -179,8 +179,8 @@ def run_exact_bench(quick: bool = False, tiny: bool = False,
                      == Outcome.CAPTURED.value]
             stat[name] = {'p50': _pct(times, 50), 'p99': _pct(times, 99),
                           'max': float(times.max()) if len(times) else math.nan,
-                          'first': first, 'ticks': int(np.median([r[name]['ticks']
-                                                                   for r in runs])),
+                          'first': first,
+                          'ticks': int(np.median([r[name]['ticks'] for r in runs])),
                           'captured': sum(r[name]['outcome'] == Outcome.CAPTURED.value
                                           for r in runs),
                           'runs': len(runs),
@@ -205,10 +205,10 @@ def to_markdown(result: Dict[str, Any]) -> str:
              f'Command: `{result.get("command", "chase bench --exact")}`; '
              f'{result["seconds"]:.0f} s on {result["machine"]}; {result["seeds"]} seed(s) per '
              f'world, one process, the contenders taking turns every {result["turn"]} ticks '
-             f'(h = {H} m, a = {A} m, eps = {CAPTURE} m). Tick times exclude each run\'s first '
-             'tick (it builds the World\'s structures; the World builder thread does that in '
-             'the nodes), shown apart as the worst first tick. ratio = over shortest_leap\'s in '
-             'the same run; path = chaser distance over visibility\'s (captured runs).', '',
+             f'(h = {H} m, a = {A} m, eps = {CAPTURE} m). Tick times exclude the first tick '
+             "of each run (it builds the World's structures; the World builder thread does that "
+             "in the nodes), shown apart as the worst first tick. ratio = over shortest_leap's in "
+             "the same run; path = chaser distance over visibility's (captured runs).", '',
              '| world | method | tick ms p50 | p99 | max | p50 ratio | p99 ratio | first tick '
              'ms | captured | ticks median | path |',
              '|---|---|---|---|---|---|---|---|---|---|---|']

@@ -100,12 +100,16 @@ class VisibilityGraph:
 
     def __init__(self, world: World) -> None:
         self.world = world
-        rings = [np.asarray(world.ring_coords(i, r), dtype=float)[:-1]
-                 for i in range(len(world.obstacles)) for r in range(world.ring_count(i))]
-        rings = [c for c in rings if len(c) >= 3]
-        if rings:
-            lens = np.array([len(c) for c in rings])
-            c = np.concatenate(rings)
+        # every ring's coordinates at once (exteriors counter-clockwise, holes clockwise, as
+        # the World oriented them), without the World's per-obstacle helpers
+        rings = shapely.get_rings(np.array(world.obstacles, dtype=object))
+        coords, owner = shapely.get_coordinates(rings, return_index=True)
+        size = np.bincount(owner, minlength=len(rings)) - 1      # without the closing point
+        pos = np.arange(len(coords)) - (np.cumsum(size + 1) - size - 1)[owner]
+        coords = coords[(pos < size[owner]) & (size[owner] >= 3)]
+        lens = size[size >= 3]
+        if len(lens):
+            c = np.asarray(coords, dtype=float)
             first = np.repeat(np.cumsum(lens) - lens, lens)
             size = np.repeat(lens, lens)
             k = np.arange(len(c)) - first
@@ -255,7 +259,7 @@ class VisibilityGraph:
                exclude_b: Set[int] = frozenset(),
                bound: float = math.inf) -> Optional[List[int]]:
         """
-        A* from ``a`` to ``b``; return node ids (n = a, n + 1 = b, else vertices).
+        Search A* from ``a`` to ``b``; return node ids (n = a, n + 1 = b, else vertices).
 
         Static edges come verified from :meth:`neighbours`. The heuristic is the Euclidean
         distance to ``b`` (consistent): the first valid pop of ``b`` is optimal.
