@@ -20,8 +20,11 @@ on different CPUs at different moments. Here every contender chases on the same 
 the same start, after its own copy of the same seeded target, in ONE process: they take turns
 every :data:`TURN` ticks until each has captured, given a verdict or reached the tick limit, so
 machine drift hits them alike. Per world kind: p50, p99 and max of the planning time of a tick
-(``Pursuer.tick``), each over Shortest Leap's in the same run, and the mean path over the
-exact one (``visibility``) on the same seed.
+(CPU time of the planning thread around ``Pursuer.tick``: wall-clock percentiles on a shared
+machine count other processes' time slices), each over Shortest Leap's in the same run, and
+the mean path over the exact one (``visibility``) on the same seed. Beside them, the floor:
+the bulk test of the straight line from the chaser to the target, alone, which every exact
+tick makes (:data:`FLOOR`).
 
 The contenders: ``shortest_leap`` (the paper), ``visibility`` (the exact method as it is now)
 and ``visibility_lazy`` (the lazy visibility graph it replaced, kept for this comparison and as
@@ -38,6 +41,7 @@ import time
 from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 from chase_planner.bench.worlds import maze_scenario, random_scenario, RandomScenario
+from chase_planner.core.avoidance.visibility import VisibilityGraph
 from chase_planner.core.avoidance.visibility_lazy import LazyVisibility
 from chase_planner.core.motions import make_motion
 from chase_planner.core.pursuit import PlannerConfig, Pursuer
@@ -46,7 +50,7 @@ from chase_planner.core.world import World
 from chase_planner.io.maps import load_map, maps_dir
 import numpy as np
 
-__all__ = ['CONTENDERS', 'Case', 'cases', 'run_case', 'run_exact_bench', 'to_markdown', 'TURN']
+__all__ = ['CONTENDERS', 'Case', 'FLOOR', 'cases', 'run_case', 'run_exact_bench', 'to_markdown', 'TURN']
 
 _LOG = logging.getLogger(__name__)
 
@@ -56,6 +60,9 @@ H, A, CAPTURE = 0.5, 0.3, 0.3
 TURN = 20
 #: the contenders, the reference of the time ratios first
 CONTENDERS = ('shortest_leap', 'visibility', 'visibility_lazy')
+#: the row of the floor: one bulk segment test chaser -> target per visibility tick
+FLOOR = 'floor: one segment test'
+
 _VERDICTS = (Status.CAPTURED, Status.UNREACHABLE)
 
 
@@ -122,6 +129,7 @@ def run_case(case: Case, seed: int,
                        'times': [], 'outcome': Outcome.TIMEOUT.value, 'ticks': 0,
                        'distance': 0.0, 'done': False}
     clock = time.thread_time
+    floor: List[float] = []
     while not all(s['done'] for s in state.values()):
         for name in contenders:
             s = state[name]
@@ -136,6 +144,13 @@ def run_case(case: Case, seed: int,
                 s['ticks'] += 1
                 s['distance'] += math.hypot(r.position[0] - before[0],
                                             r.position[1] - before[1])
+                if name == 'visibility':
+                    # the floor: the one test an exact tick cannot skip (is the straight line
+                    # to the target free?), timed alone
+                    graph = VisibilityGraph.of(world)
+                    t0 = clock()
+                    graph.free1(before, m.position)
+                    floor.append(clock() - t0)
                 if r.status in _VERDICTS:
                     s['outcome'] = Outcome.of(r.status).value
                     s['done'] = True
@@ -144,8 +159,11 @@ def run_case(case: Case, seed: int,
                 else:
                     m.set_chaser(r.position)
                     m.step()
-    return {n: {k: s[k] for k in ('times', 'outcome', 'ticks', 'distance')}
-            for n, s in state.items()}
+    out = {n: {k: s[k] for k in ('times', 'outcome', 'ticks', 'distance')}
+           for n, s in state.items()}
+    if floor:
+        out[FLOOR] = {'times': floor, 'outcome': '', 'ticks': len(floor), 'distance': 0.0}
+    return out
 
 
 def _pct(v: np.ndarray, q: float) -> float:
@@ -170,7 +188,8 @@ def run_exact_bench(quick: bool = False, tiny: bool = False,
         _LOG.info('exact: %s', case.name)
         runs = [run_case(case, s, contenders) for s in range(seeds)]
         stat = {}
-        for name in contenders:
+        names = list(contenders) + ([FLOOR] if 'visibility' in contenders else [])
+        for name in names:
             times = np.concatenate([np.asarray(r[name]['times'][1:]) for r in runs]) * 1e3
             first = max(r[name]['times'][0] for r in runs) * 1e3
             ratio = [r[name]['distance'] / r['visibility']['distance'] for r in runs
@@ -186,7 +205,7 @@ def run_exact_bench(quick: bool = False, tiny: bool = False,
                           'runs': len(runs),
                           'path': float(np.mean(ratio)) if ratio else math.nan}
         ref = stat[contenders[0]]
-        for name in contenders:
+        for name in names:
             s = stat[name]
             rows.append(dict(s, world=case.name, method=name,
                              r50=s['p50'] / ref['p50'], r99=s['p99'] / ref['p99']))
@@ -205,16 +224,23 @@ def to_markdown(result: Dict[str, Any]) -> str:
              f'Command: `{result.get("command", "chase bench --exact")}`; '
              f'{result["seconds"]:.0f} s on {result["machine"]}; {result["seeds"]} seed(s) per '
              f'world, one process, the contenders taking turns every {result["turn"]} ticks '
-             f'(h = {H} m, a = {A} m, eps = {CAPTURE} m). Tick times exclude the first tick '
-             "of each run (it builds the World's structures; the World builder thread does that "
-             "in the nodes), shown apart as the worst first tick. ratio = over shortest_leap's in "
-             "the same run; path = chaser distance over visibility's (captured runs).", '',
+             f'(h = {H} m, a = {A} m, eps = {CAPTURE} m). Tick times are CPU time of the '
+             'planning thread (`time.thread_time` around `Pursuer.tick`): on a shared machine '
+             "wall-clock percentiles count other processes' time slices. They exclude the "
+             "first tick of each run (it builds the World's structures), shown apart as the "
+             "worst first tick. ratio = over shortest_leap's in the same run; path = chaser "
+             "distance over visibility's (captured runs). `visibility_lazy` is the lazy graph "
+             f'that `visibility` used before; "{FLOOR}" is the bulk test of the straight line '
+             'chaser -> target alone, which every exact tick makes.', '',
              '| world | method | tick ms p50 | p99 | max | p50 ratio | p99 ratio | first tick '
              'ms | captured | ticks median | path |',
              '|---|---|---|---|---|---|---|---|---|---|---|']
     for r in result['rows']:
+        floor = r['method'] == FLOOR
+        runs = '-' if floor else f'{r["captured"]}/{r["runs"]}'
+        ticks = '-' if floor else r['ticks']
         lines.append(f'| {r["world"]} | {r["method"]} | {_f(r["p50"], ".3f")} | '
                      f'{_f(r["p99"], ".3f")} | {_f(r["max"], ".2f")} | {_f(r["r50"], ".2f")}x '
-                     f'| {_f(r["r99"], ".2f")}x | {_f(r["first"], ".1f")} | '
-                     f'{r["captured"]}/{r["runs"]} | {r["ticks"]} | {_f(r["path"], ".3f")} |')
+                     f'| {_f(r["r99"], ".2f")}x | {_f(r["first"], ".1f")} | {runs} | {ticks} | '
+                     f'{_f(r["path"], ".3f")} |')
     return '\n'.join(lines)

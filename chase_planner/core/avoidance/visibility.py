@@ -54,8 +54,10 @@ DEEP = 1e-7
 #: Relative tolerance of the side tests (cross products) of convexity and tangency.
 _SIDE_TOL = 1e-12
 
-#: at most this many end edges (a and b to the vertices facing them in the bound's ellipse)
-#: are tested in bulk before a bounded search; more are tested lazily, one by one
+#: end edges refused one by one (lazily) before the rest are tested in bulk
+_LAZY_REFUSALS = 1
+#: at most this many end edges (a and b to the vertices facing them) are tested in bulk;
+#: with more, the tests stay lazy, one by one
 _BATCH = 256
 
 _GRAPHS: 'weakref.WeakKeyDictionary[World, VisibilityGraph]' = weakref.WeakKeyDictionary()
@@ -287,35 +289,20 @@ class VisibilityGraph:
         ha_all = np.hypot(self.xy[:, 0] - a[0], self.xy[:, 1] - a[1])
         inside = None
         limit = math.inf
-        checked = False
         if math.isfinite(bound):
             limit = bound * (1.0 + 1e-9) + 1e-9
             inside = ha_all + hb <= limit
             ell = np.nonzero(inside)[0]
             si = ell[self._tangent_from(a, ell)]
-            gi = ell[self._tangent_from(b, ell)]
-            if exclude_a:
-                si = si[~np.isin(si, list(exclude_a))]
-            if exclude_b:
-                gi = gi[~np.isin(gi, list(exclude_b))]
             goal_ok = np.zeros(n, dtype=bool)
-            if len(si) + len(gi) <= _BATCH:
-                pa = np.broadcast_to(np.asarray(a, dtype=float), (len(si), 2))
-                pb = np.broadcast_to(np.asarray(b, dtype=float), (len(gi), 2))
-                ok = self.free(np.concatenate([pa, self.xy[gi]]),
-                               np.concatenate([self.xy[si], pb]))
-                ns = len(si)
-                si, gi = si[ok[:ns]], gi[ok[ns:]]
-                checked = True
-            goal_ok[gi] = True
+            goal_ok[ell[self._tangent_from(b, ell)]] = True
         else:
             goal_ok = self.tangent_at_vertices(b)
-            if exclude_b:
-                goal_ok[list(exclude_b)] = False
-            start_ok = self.tangent_at_vertices(a)
-            if exclude_a:
-                start_ok[list(exclude_a)] = False
-            si = np.nonzero(start_ok)[0]
+            si = np.nonzero(self.tangent_at_vertices(a))[0]
+        if exclude_a:
+            si = si[~np.isin(si, list(exclude_a))]
+        if exclude_b:
+            goal_ok[list(exclude_b)] = False
         g = np.full(n + 2, math.inf)
         parent = np.full(n + 2, -1, dtype=np.int64)
         closed = np.zeros(n + 2, dtype=bool)
@@ -326,6 +313,8 @@ class VisibilityGraph:
         # the start's candidate edges form a sorted stream merged with the heap, not pushed
         stream = list(zip(fa[order].tolist(), ha[order].tolist(), si[order].tolist()))
         k = 0
+        checked = False
+        refused = 0
         while heap or k < len(stream):
             if k < len(stream) and (not heap or stream[k][0] <= heap[0][0]):
                 f, gv, u = stream[k]
@@ -337,11 +326,15 @@ class VisibilityGraph:
                 return None
             if closed[u]:
                 continue
-            if not checked:
-                if par == src and not self.free1(a, self.xy[u]):
-                    continue
-                if u == dst and not self.free1(self.xy[par], b):
-                    continue
+            if checked:
+                if u == dst and not goal_ok[par]:
+                    continue            # pushed before the bulk test refused its edge
+            elif ((par == src and not self.free1(a, self.xy[u]))
+                  or (u == dst and not self.free1(self.xy[par], b))):
+                refused += 1
+                if refused == _LAZY_REFUSALS:
+                    checked = self._test_ends(a, b, stream, k, goal_ok)
+                continue
             closed[u] = True
             parent[u] = par
             if u == dst:
@@ -362,6 +355,30 @@ class VisibilityGraph:
                 g[v] = gn
                 heapq.heappush(heap, (gn + hb[v], gn, v, u))
         return None
+
+    def _test_ends(self, a: Point, b: Point, stream: list, k: int,
+                   goal_ok: np.ndarray) -> bool:
+        """
+        Test the untested end edges at once; return True when done (the search trusts them).
+
+        Lazy tests pay while few are refused (a near-straight path: the first candidates
+        popped are free). Once :data:`_LAZY_REFUSALS` were refused (a maze, a target behind
+        a wall), the rest are tested in one bulk query: the start's stream from ``k`` on is
+        cut to its free edges, ``goal_ok`` to the vertices whose edge to ``b`` is free.
+        False (nothing done) when more than :data:`_BATCH` are left: the tests stay lazy.
+        """
+        gi = np.nonzero(goal_ok)[0]
+        rest = stream[k:]
+        if len(rest) + len(gi) > _BATCH:
+            return False
+        si = np.array([e[2] for e in rest], dtype=np.int64)
+        pa = np.broadcast_to(np.asarray(a, dtype=float), (len(si), 2))
+        pb = np.broadcast_to(np.asarray(b, dtype=float), (len(gi), 2))
+        ok = self.free(np.concatenate([pa, self.xy[gi]]).reshape(-1, 2),
+                       np.concatenate([self.xy[si].reshape(-1, 2), pb]).reshape(-1, 2))
+        stream[k:] = [e for e, free in zip(rest, ok[:len(si)].tolist()) if free]
+        goal_ok[gi[~ok[len(si):]]] = False
+        return True
 
 
 def _node_xy(graph: VisibilityGraph, k: int, a: Point, b: Point) -> Point:
