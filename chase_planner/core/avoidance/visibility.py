@@ -124,6 +124,11 @@ class VisibilityGraph:
         else:
             self.xy = self.prev = self.next = np.zeros((0, 2))
         self.n = len(self.xy)
+        # unit vectors to each vertex's neighbours on its ring: the tangency test of a line
+        # through the vertex is then two cross products (:meth:`_facing`)
+        ea, eb = self.prev - self.xy, self.next - self.xy
+        self._ua = ea / np.maximum(np.hypot(ea[:, 0], ea[:, 1]), 1e-300)[:, None]
+        self._ub = eb / np.maximum(np.hypot(eb[:, 0], eb[:, 1]), 1e-300)[:, None]
         eroded = shapely.buffer(np.array(world.obstacles, dtype=object), -DEEP,
                                 join_style='mitre') if world.obstacles else []
         eroded = [g for g in eroded if not g.is_empty]
@@ -153,14 +158,27 @@ class VisibilityGraph:
 
     def tangent_at_vertices(self, p: Sequence[float]) -> np.ndarray:
         """Return a mask of the vertices v whose line p-v is tangent at v (not entering there)."""
-        d = self.xy - np.asarray(p, dtype=float)
-        return _tangent(d[:, 0], d[:, 1], self.prev - self.xy, self.next - self.xy)
+        return self._facing(p, self.xy, self._ua, self._ub)
 
     def _tangent_from(self, p: Sequence[float], idx: np.ndarray) -> np.ndarray:
         """Return a mask of the vertices ``idx`` whose line from ``p`` is tangent there."""
-        d = self.xy[idx] - np.asarray(p, dtype=float)
-        return _tangent(d[:, 0], d[:, 1], self.prev[idx] - self.xy[idx],
-                        self.next[idx] - self.xy[idx])
+        return self._facing(p, self.xy[idx], self._ua[idx], self._ub[idx])
+
+    @staticmethod
+    def _facing(p: Sequence[float], xy: np.ndarray, ua: np.ndarray,
+                ub: np.ndarray) -> np.ndarray:
+        """
+        Return :func:`_tangent` of the lines from ``p`` through the vertices ``xy``.
+
+        With unit edge vectors the side tests need no norms of the edges: cross(d, a) > t |a|
+        is cross(d, a / |a|) > t, the same test with the same tolerance.
+        """
+        dx = xy[:, 0] - p[0]
+        dy = xy[:, 1] - p[1]
+        tol = _SIDE_TOL * np.hypot(dx, dy) + EPS
+        s1 = dx * ua[:, 1] - dy * ua[:, 0]
+        s2 = dx * ub[:, 1] - dy * ub[:, 0]
+        return ~(((s1 > tol) & (s2 < -tol)) | ((s1 < -tol) & (s2 > tol)))
 
     def _tangent_at(self, u: int, others: np.ndarray) -> np.ndarray:
         """Return a mask of ``others`` whose line to vertex u is tangent at u."""
