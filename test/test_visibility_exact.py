@@ -141,6 +141,16 @@ def test_the_last_path_bounds_the_next_search_and_the_answer_is_the_same():
     assert cost_bounded < cost_unbounded
 
 
+@pytest.mark.parametrize('factor', [0.0, 0.5, 0.97, 1.0, 1.03, 10.0])
+def test_any_bound_gives_the_same_path(factor):
+    # a bound below the true length (a wrong guess) costs a second search, never the answer
+    world = World([box(x, y, x + 1, y + 1) for x in range(0, 12, 3) for y in range(0, 12, 3)])
+    a, b = (-1.0, -0.7), (12.4, 11.9)
+    exact = shortest_route(world, a, b)
+    length = polyline_length(exact[0])
+    assert shortest_route(world, a, b, bound=factor * length) == exact
+
+
 def test_a_stale_hint_never_changes_the_answer_nor_the_verdict():
     ring = Polygon([(0, 0), (10, 0), (10, 10), (0, 10)], [[(2, 2), (8, 2), (8, 8), (2, 8)]])
     world = World([ring, box(12, 3, 13, 7)])

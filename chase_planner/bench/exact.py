@@ -50,7 +50,8 @@ from chase_planner.core.world import World
 from chase_planner.io.maps import load_map, maps_dir
 import numpy as np
 
-__all__ = ['CONTENDERS', 'Case', 'FLOOR', 'cases', 'run_case', 'run_exact_bench', 'to_markdown', 'TURN']
+__all__ = ['CONTENDERS', 'Case', 'FLOOR', 'cases', 'run_case', 'run_exact_bench', 'to_markdown',
+           'TURN']
 
 _LOG = logging.getLogger(__name__)
 
@@ -243,4 +244,29 @@ def to_markdown(result: Dict[str, Any]) -> str:
                      f'{_f(r["p99"], ".3f")} | {_f(r["max"], ".2f")} | {_f(r["r50"], ".2f")}x '
                      f'| {_f(r["r99"], ".2f")}x | {_f(r["first"], ".1f")} | {runs} | {ticks} | '
                      f'{_f(r["path"], ".3f")} |')
+    lines += _summary_lines(result['rows'])
     return '\n'.join(lines)
+
+
+def _summary_lines(rows: List[Dict[str, Any]]) -> List[str]:
+    """Return the before / after table and the issue's goals (issue 23), from the rows."""
+    by = {(r['world'], r['method']): r for r in rows}
+    worlds = list(dict.fromkeys(r['world'] for r in rows))
+    if not all((w, m) in by for w in worlds for m in ('visibility', 'visibility_lazy')):
+        return []
+    out = ['', '### Before (`visibility_lazy`) and after (`visibility`), and the goals', '',
+           'Goals of issue 23: p50 <= 1.0x and p99 <= 2x Shortest Leap on every world, paths '
+           'exact (path = 1.000).', '',
+           '| world | p50 before | p50 after | p50 speed-up | p99 before | p99 after | '
+           'p50 <= 1.0x SL | p99 <= 2x SL |', '|---|---|---|---|---|---|---|---|']
+    for w in worlds:
+        old, new = by[(w, 'visibility_lazy')], by[(w, 'visibility')]
+        met50 = 'yes' if new['r50'] <= 1.0 else '**no**'
+        met99 = 'yes' if new['r99'] <= 2.0 else '**no**'
+        out.append(f'| {w} | {_f(old["p50"], ".3f")} ms ({_f(old["r50"], ".2f")}x) | '
+                   f'{_f(new["p50"], ".3f")} ms ({_f(new["r50"], ".2f")}x) | '
+                   f'{_f(old["p50"] / new["p50"], ".2f")}x | '
+                   f'{_f(old["p99"], ".3f")} ms ({_f(old["r99"], ".2f")}x) | '
+                   f'{_f(new["p99"], ".3f")} ms ({_f(new["r99"], ".2f")}x) | {met50} | '
+                   f'{met99} |')
+    return out
