@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """
-The ``visibility`` method tick after tick (issue 23): the same exact path as before, cheaper.
+The ``visibility`` method tick after tick: the same exact path as before, cheaper.
 
 Each tick searches within the ellipse that the last tick's path (with its new ends) bounds; the
 answer must be what the former lazy graph (``visibility_lazy``) finds from scratch and what an

@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """
-Exact pursuit against Shortest Leap, per tick, side by side in one process (issue 23).
+Exact pursuit against Shortest Leap, per tick, side by side in one process.
 
 The method benchmark spreads its runs over worker processes, so two methods' ticks are timed
 on different CPUs at different moments. Here every contender chases on the same World, from
@@ -249,14 +249,14 @@ def to_markdown(result: Dict[str, Any]) -> str:
 
 
 def _summary_lines(rows: List[Dict[str, Any]]) -> List[str]:
-    """Return the before / after table and the issue's goals (issue 23), from the rows."""
+    """Return the before / after table and the goals (docs/design.md section 19), from the rows."""
     by = {(r['world'], r['method']): r for r in rows}
     worlds = list(dict.fromkeys(r['world'] for r in rows))
     if not all((w, m) in by for w in worlds for m in ('visibility', 'visibility_lazy')):
         return []
     out = ['', '### Before (`visibility_lazy`) and after (`visibility`), and the goals', '',
-           'Goals of issue 23: p50 <= 1.0x and p99 <= 2x Shortest Leap on every world, paths '
-           'exact (path = 1.000).', '',
+           'Goals (docs/design.md section 19): p50 <= 1.0x and p99 <= 2x Shortest Leap on '
+           'every world, paths exact (path = 1.000).', '',
            '| world | p50 before | p50 after | p50 speed-up | p99 before | p99 after | '
            'p50 <= 1.0x SL | p99 <= 2x SL |', '|---|---|---|---|---|---|---|---|']
     for w in worlds:

@@ -58,7 +58,7 @@ PARTS = {
     # intercept none vs lead (docs/design.md section 13)
     'intercept': ('chase_planner.bench.intercept', 'run_intercept_bench', 'to_markdown'),
     'fleet': ('chase_planner.bench.fleet', 'run_fleet_bench', 'to_markdown'),
-    # exact pursuit: visibility against Shortest Leap per tick, side by side (issue 23)
+    # exact pursuit: visibility against Shortest Leap per tick (docs/design.md section 19)
     'exact': ('chase_planner.bench.exact', 'run_exact_bench', 'to_markdown'),
 }
 #: the report when neither --out nor --update-docs is given (ignored by git)

@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """
-The lazy visibility graph that the exact ``visibility`` method used before issue 23.
+The lazy visibility graph that the exact ``visibility`` method used before its bounded search.
 
 Kept, unchanged in what it computes, as the reference of the exactness tests and of the
 exact pursuit benchmark (``chase bench --exact``); it is no method of ``METHODS``. The
