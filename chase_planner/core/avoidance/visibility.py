@@ -22,7 +22,9 @@ the obstacle at both of its ends (both neighbours of each end vertex lie on one 
 
 The static part of the graph (vertex-vertex edges) belongs to the World and is built lazily, one
 vertex's adjacency the first time A* expands that vertex, then cached for every later tick and
-every Pursuer on the same World. Each tick only the chaser and the aim are connected anew.
+every Pursuer on the same World. Each tick only the chaser and the aim are connected anew,
+and the search keeps to the ellipse that the last tick's path bounds (docs/design.md
+section 19); the answer is the same with any bound.
 
 Edge visibility is decided in bulk: an edge is blocked when it meets an obstacle eroded by
 :data:`DEEP` (one vectorized STRtree query). An edge that only grazes an obstacle closer than
