@@ -16,7 +16,8 @@
     start_y: 5.0                 # m
     frame_id: map
     motion: random_walk          # random_walk | static | waypoints | constant_velocity |
-                                 # correlated_walk | patrol | evader (flees chaser/cmd_pose)
+                                 # correlated_walk | patrol | evader (flees chaser/cmd_pose) |
+                                 # track (replays track_file)
     bounds: [-50.0, -50.0, 50.0, 50.0]   # xmin, ymin, xmax, ymax, m
     waypoints: [0.0, 0.0]        # waypoints and patrol motions: x0, y0, x1, y1, ...
     map_file: ''                 # GeoJSON obstacle map the target avoids
@@ -28,3 +29,8 @@
     output: pose                 # pose | fix (target/fix, needs a datum) | both
     gps_noise: 0.0               # m, 1-sigma per horizontal axis of target/fix
     gps_status: 0                # status.status of target/fix (0: STATUS_FIX)
+    # a recorded track as the target (docs/design.md section 19), with motion: track
+    track_file: ''               # GPX, CSV, GeoJSON or a bag, e.g. config/tracks/cerknica_walk.gpx
+    track_time_scale: 1.0        # recorded seconds per second
+    track_start_offset: 0.0      # s into the track
+    track_end: hold              # hold | loop

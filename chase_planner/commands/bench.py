@@ -58,6 +58,8 @@ PARTS = {
     # intercept none vs lead (docs/design.md section 13)
     'intercept': ('chase_planner.bench.intercept', 'run_intercept_bench', 'to_markdown'),
     'fleet': ('chase_planner.bench.fleet', 'run_fleet_bench', 'to_markdown'),
+    # recorded tracks as targets (docs/design.md section 19)
+    'tracks': ('chase_planner.bench.tracks', 'run_track_bench', 'to_markdown'),
 }
 #: the report when neither --out nor --update-docs is given (ignored by git)
 DEFAULT_OUT = 'chase-bench.md'

@@ -29,11 +29,13 @@ from chase_planner.core.motions import make_motion, MOTIONS
 from chase_planner.core.params import PlannerConfig, Spare, Spec
 from chase_planner.core.sim import run_sim, SimResult
 from chase_planner.core.target import bounds_around, Motion
+from chase_planner.core.track import fixes_inside, TrackMotion
 from chase_planner.core.world import World
 from chase_planner.errors import UsageError
 from chase_planner.io import live
 from chase_planner.io.maps import load_map, MapData
 from chase_planner.io.trace import write_trace
+from chase_planner.io.tracks import track_motions
 
 HELP = 'run one chase headless; print a JSON summary line'
 #: the target motions ``--target-motion`` offers (every one)
@@ -140,7 +142,8 @@ def add_world_arguments(p: argparse.ArgumentParser) -> None:
                    'scenario, else 10,10)')
     for spec in params.CONFIG_SPECS + (params.ROBOT_RADIUS, params.TARGET_STEP, params.SEED):
         _spec_flag(p, spec)
-    p.add_argument('--target-motion', choices=SIM_MOTIONS, default=SIM_MOTIONS[0],
+    p.add_argument('--target-motion', choices=SIM_MOTIONS + (params.TRACK_MOTION,),
+                   default=SIM_MOTIONS[0],
                    help=f'target motion (default {SIM_MOTIONS[0]})')
     for spec in params.GEO_SPECS:  # --datum-latitude, --datum-longitude, --map-crs
         _flag(p, spec)
@@ -152,6 +155,13 @@ def add_world_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument('--waypoints', type=_waypoints, metavar='X0,Y0,X1,Y1,...',
                    help='waypoints and patrol motions: the points visited in turn (default: '
                    'a 12 m square from the target start, turned by the seed)')
+    # a recorded track as the target (docs/design.md section 19)
+    p.add_argument('--target-track', metavar='FILE', help='replay this recorded track as the '
+                   'target (GPX, CSV, GeoJSON or a rosbag2 bag; implies --target-motion track; '
+                   "a geographic track is projected about the map's datum, else --datum-*, "
+                   'else its own centre)')
+    for spec in params.TRACK_SPECS[1:]:
+        _flag(p, spec)
 
 
 def _waypoints(text: str) -> Tuple[Tuple[float, float], ...]:
@@ -203,8 +213,13 @@ def build(args: argparse.Namespace) -> Tuple[World, PlannerConfig, Tuple[float, 
         raw = world if args.robot_radius == 0.0 else World(polys)
         config = config_of(args)
         waypoints = getattr(args, 'waypoints', None) or ()
-        motion = make_motion(args.target_motion, target, target_step_of(args), raw, bounds,
-                             args.seed, waypoints)
+        if getattr(args, 'target_track', None):
+            args.target_motion = params.TRACK_MOTION
+        if args.target_motion == params.TRACK_MOTION:
+            motion = track_motions_of(args, md, raw)[0]
+        else:
+            motion = make_motion(args.target_motion, target, target_step_of(args), raw,
+                                 bounds, args.seed, waypoints)
         i = world.obstacle_at(chaser)
         if i is not None:
             raise ValueError(f'chaser start {chaser} is inside obstacle {i}'
@@ -216,6 +231,28 @@ def build(args: argparse.Namespace) -> Tuple[World, PlannerConfig, Tuple[float, 
         print('warning: --target-step >= --chaser-step; the paper assumes a faster chaser',
               file=sys.stderr)
     return world, config, chaser, motion, md
+
+
+def track_motions_of(args: argparse.Namespace, md: Optional[MapData], world: World,
+                     count: int = 1) -> List[Motion]:
+    """
+    Return ``count`` replays of ``--target-track`` (docs/design.md section 19).
+
+    A geographic track goes into the map's frame, else the ``--datum-*`` one, else one about
+    its own centre; ``args.track_frame`` and ``args.track_info`` record what was used.
+    """
+    if not getattr(args, 'target_track', None):
+        raise UsageError('--target-motion track needs --target-track FILE')
+    frame = (md.geo.frame if md and md.geo else
+             frame_from_values(args.datum_latitude, args.datum_longitude))
+    motions, used, rec = track_motions(args.target_track, frame, 1.0 / args.tick_rate,
+                                       args.track_time_scale, args.track_start_offset,
+                                       args.track_end, world, count)
+    t = motions[0].track
+    args.track_frame = used
+    args.track_info = {'file': args.target_track, 'fixes': len(t), 'duration': t.duration,
+                       'skipped': rec.skipped, 'fixes_inside': fixes_inside(t, world)}
+    return list(motions)
 
 
 def add_lonlat(trace: dict, frame) -> None:
@@ -257,8 +294,9 @@ def write_plot(trace: dict, obstacles: List, path: str) -> None:
 
 def datum_of_run(args: argparse.Namespace, md: Optional[MapData]) -> Optional[List[float]]:
     """Return the summary's ``datum``: [latitude, longitude] of the map frame, or None."""
-    frame = md.geo.frame if md and md.geo else frame_from_values(args.datum_latitude,
-                                                                 args.datum_longitude)
+    frame = md.geo.frame if md and md.geo else (
+        getattr(args, 'track_frame', None)
+        or frame_from_values(args.datum_latitude, args.datum_longitude))
     return [frame.latitude, frame.longitude] if frame else None
 
 
@@ -274,6 +312,9 @@ def finish(args: argparse.Namespace, md: Optional[MapData], trace: dict, obstacl
         write_plot(trace, obstacles, args.plot)
     summary['seed'] = args.seed
     summary['datum'] = datum_of_run(args, md)
+    info = getattr(args, 'track_info', None)
+    if info is not None:
+        summary['track'] = dict(info)
     return summary
 
 
@@ -290,6 +331,10 @@ def run(args: argparse.Namespace) -> int:
                                 robot_radius=args.robot_radius, body=body_of(args))
     if md is not None and md.geo is not None:
         add_lonlat(result.trace, md.geo.frame)
+    elif getattr(args, 'track_frame', None) is not None:
+        add_lonlat(result.trace, args.track_frame)
+    if isinstance(motion, TrackMotion):
+        args.track_info['inside_ticks'] = motion.inside_ticks
     view = live.open_live(args, config.capture_radius)   # None without --live
     if view is not None:
         live.serve_trace(view, result.trace, world.obstacles, args)   # paced, then closed
@@ -328,10 +373,14 @@ def run_fleet(args: argparse.Namespace, world: World, config: PlannerConfig, cha
     try:
         starts = spread_starts(world, [chaser], k, box, args.seed, gap)
         where = spread_starts(raw, [motion0.position], m, area, args.seed + 1)
-        motions = [motion0] + [make_motion(args.target_motion, p, target_step_of(args), raw,
-                                           scen.bounds if scen else None, args.seed + j,
-                                           getattr(args, 'waypoints', None) or ())
-                               for j, p in enumerate(where[1:], 1)]
+        if isinstance(motion0, TrackMotion):
+            motions = track_motions_of(args, md, raw, m)
+        else:
+            motions = [motion0] + [make_motion(args.target_motion, p, target_step_of(args),
+                                               raw, scen.bounds if scen else None,
+                                               args.seed + j,
+                                               getattr(args, 'waypoints', None) or ())
+                                   for j, p in enumerate(where[1:], 1)]
         result = run_fleet_sim(world, config, starts, motions, args.max_ticks,
                                robot_radius=args.robot_radius, margin=args.assign_margin,
                                spare=Spare(args.spare), assign_every=args.assign_every)

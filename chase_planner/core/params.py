@@ -46,6 +46,7 @@ __all__ = [
     'GRID_SPECS', 'GridOptions',  # occupancy grids
     'FLEET_SIM_SPECS', 'FLEET_SPECS', 'FleetParams', 'Spare',
     'BODY_SPECS', 'BodyParams', 'CMD_VEL_SPECS', 'Kinematics',  # the body (section 18)
+    'TARGET_MOTIONS', 'TRACK_MOTION', 'TRACK_SPECS',  # recorded tracks (section 19)
 ]
 
 #: the largest coordinate a position parameter may have: the core's working range, m
@@ -573,6 +574,32 @@ PlannerParams = values_class('PlannerParams', PLANNER_SPECS, """
 })
 
 
+# --- recorded tracks as targets (docs/design.md section 19) -----------------------------------
+
+#: the motion that replays a recorded track (core/track.py), beside the generated MOTIONS
+TRACK_MOTION = 'track'
+#: every target motion a node or ``chase sim`` offers
+TARGET_MOTIONS = MOTIONS + (TRACK_MOTION,)
+TRACK_FILE = Spec('track_file', '', 'motion track: the recorded track replayed (GPX, CSV with '
+                  'time and latitude/longitude columns, GeoJSON LineString with times, or a '
+                  'rosbag2 bag with target/fix or target/pose)', read_only=True,
+                  constraints='a readable track file')
+TRACK_TIME_SCALE = Spec('track_time_scale', 1.0, 'motion track: recorded seconds replayed per '
+                        'second (10: ten times faster)', '', 0.0, 1e6, lo_open=True,
+                        read_only=True)
+TRACK_START_OFFSET = Spec('track_start_offset', 0.0, 'motion track: the time into the track '
+                          'where the replay starts', 's', 0.0, 1e9, read_only=True)
+TRACK_END = Spec('track_end', 'hold', 'motion track: after the last fix the target holds '
+                 'there, or loops from the first', read_only=True, choices=('hold', 'loop'))
+TRACK_SPECS: Tuple[Spec, ...] = (TRACK_FILE, TRACK_TIME_SCALE, TRACK_START_OFFSET, TRACK_END)
+
+
+def _check_track(self: Any) -> None:
+    if self.motion == TRACK_MOTION and not self.track_file:
+        s = spec_of(self.SPECS, 'track_file')
+        raise s.error(self.track_file, f'motion {TRACK_MOTION} needs a track file')
+
+
 # --- target emulator ----------------------------------------------------------------------------
 
 #: bounds of a target without a map (or without a map extent to go by), m
@@ -596,7 +623,8 @@ EMULATOR_SPECS: Tuple[Spec, ...] = (
     SEED,
     _start('x', 'target'), _start('y', 'target'),
     _frame('frame of the published pose and of accepted obstacles'),
-    Spec('motion', 'random_walk', 'target motion model', read_only=True, choices=MOTIONS),
+    Spec('motion', 'random_walk', 'target motion model', read_only=True,
+         choices=TARGET_MOTIONS),
     Spec('bounds', DEFAULT_BOUNDS, "area the target stays in (default: the map scenario's, "
          "else the map's extent plus a margin, else [-50, -50, 50, 50])", 'm', -BIG, BIG,
          read_only=True, constraints='[xmin, ymin, xmax, ymax] with xmin < xmax, ymin < ymax'),
@@ -608,11 +636,12 @@ EMULATOR_SPECS: Tuple[Spec, ...] = (
     Spec('stop_on_capture', True, 'stop moving while chase/status is CAPTURED'),
     # the Earth: GPS and geographic maps (docs/design.md section 11)
     *GEO_SPECS, GPS_OUTPUT, GPS_NOISE, GPS_STATUS,
+    *TRACK_SPECS,
 )
 
 EmulatorParams = values_class('EmulatorParams', EMULATOR_SPECS, """
     Validated parameters of the target emulator node (one field per spec of EMULATOR_SPECS).
-    """, checks=(_check_frame, _check_emulator, _check_datum), namespace={
+    """, checks=(_check_frame, _check_emulator, _check_datum, _check_track), namespace={
     'max_step': property(lambda self: step_per_tick(self.max_speed, self.rate),
                          doc='a, the target maximum step per tick (max_speed / rate), m'),
     'start': property(lambda self: (self.start_x, self.start_y), doc='the start position'),
@@ -859,12 +888,14 @@ FLEET_SPECS: Tuple[Spec, ...] = (
     Spec('max_speed', 0.5, 'emulated targets: maximum speed; a = max_speed / tick_rate', 'm/s',
          0.0, 1e3),
     Spec('motion', 'random_walk', 'emulated targets: motion model (an evader flees from '
-         'its nearest chaser)', read_only=True, choices=MOTIONS),
+         'its nearest chaser; track: each target replays track_file, target j from '
+         'track_start_offset + j / targets of the track)', read_only=True,
+         choices=TARGET_MOTIONS),
     Spec('bounds', DEFAULT_BOUNDS, 'area the emulated targets stay in and random starts are '
          'drawn from', 'm', -BIG, BIG, read_only=True,
          constraints='[xmin, ymin, xmax, ymax] with xmin < xmax, ymin < ymax'),
     SEED,
-) + INTERCEPT_SPECS  # the chasers' aim and the targets' filters (docs/design.md section 13)
+) + TRACK_SPECS + INTERCEPT_SPECS  # the tracks (section 19), the aim and filters (section 13)
 
 
 FleetParams = values_class('FleetParams', FLEET_SPECS, """
@@ -872,7 +903,7 @@ FleetParams = values_class('FleetParams', FLEET_SPECS, """
 
     ``config`` is the core's :class:`PlannerConfig` every chaser uses, ``chaser_step`` h and
     ``max_step`` a.
-    """, checks=(_check_fleet,), namespace={
+    """, checks=(_check_fleet, _check_track), namespace={
     'config': property(_planner_config),
     'chaser_step': property(lambda self: step_per_tick(self.chaser_speed, self.tick_rate),
                             doc='h, the chaser step per tick (chaser_speed / tick_rate), m'),

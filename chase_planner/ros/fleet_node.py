@@ -36,11 +36,12 @@ from typing import Dict, List, Optional, Sequence
 from chase_planner.core.fleet import Fleet, FleetAssigner, Heartbeats, spread_starts, step_target
 from chase_planner.core.geometry import Point
 from chase_planner.core.motions import make_motion
-from chase_planner.core.params import FLEET_SPECS, FleetParams, Spare
+from chase_planner.core.params import FLEET_SPECS, FleetParams, Spare, TRACK_MOTION
 from chase_planner.core.pursuit import TickResult
 from chase_planner.core.status import Status
 from chase_planner.core.target import Motion
 from chase_planner.core.world import World
+from chase_planner.io.tracks import track_motions, TrackError
 from chase_planner.ros import conversions as conv
 from chase_planner.ros import qos
 from chase_planner.ros.params import load_map_param, ParamError, ParameterSet
@@ -117,6 +118,16 @@ class FleetNode(Node):
     :raises ParamError: a parameter value (or the map file) cannot be used
     """
 
+    def _tracks(self, p: FleetParams, world: World) -> List[Motion]:
+        """Return the targets replaying ``track_file``, target j from j / targets of it."""
+        try:
+            motions, _, _ = track_motions(p.track_file, None, 1.0 / p.tick_rate,
+                                          p.track_time_scale, p.track_start_offset,
+                                          p.track_end, world, p.targets)
+        except TrackError as exc:
+            raise ParamError(f"parameter 'track_file' = {p.track_file!r}: {exc}") from None
+        return list(motions)
+
     def __init__(self, node_name: str = 'fleet', **kwargs) -> None:
         super().__init__(node_name, **kwargs)
         try:
@@ -137,9 +148,15 @@ class FleetNode(Node):
                 if p.emulate_targets:
                     tgiven = [(p.target_starts[i], p.target_starts[i + 1])
                               for i in range(0, len(p.target_starts), 2)]
-                    where = spread_starts(raw, tgiven, p.targets, p.bounds, p.seed + 1000000)
-                    self._motions = [make_motion(p.motion, q, p.max_step, raw, p.bounds,
-                                                 p.seed + j) for j, q in enumerate(where)]
+                    if p.motion == TRACK_MOTION:   # docs/design.md section 19
+                        self._motions = self._tracks(p, raw)
+                    else:
+                        where = spread_starts(raw, tgiven, p.targets, p.bounds,
+                                              p.seed + 1000000)
+                        self._motions = [make_motion(p.motion, q, p.max_step, raw, p.bounds,
+                                                     p.seed + j) for j, q in enumerate(where)]
+            except ParamError:
+                raise
             except ValueError as exc:
                 raise ParamError(f"parameters 'chaser_starts', 'target_starts', 'bounds': "
                                  f'{exc}') from None

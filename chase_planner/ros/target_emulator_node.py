@@ -21,7 +21,12 @@ extent plus a margin. The target avoids the obstacles of ``map_file`` and
 of the ``obstacles`` topic, stays inside ``bounds`` and, with ``stop_on_capture``, stands still
 while ``chase/status`` says CAPTURED (it keeps publishing its pose so the planner does not lose
 it). With ``motion: evader`` it subscribes to ``chaser/cmd_pose`` (the planner's command, where
-the chaser will be) and flees from the latest one (docs/design.md section 13).
+the chaser will be) and flees from the latest one (docs/design.md section 13). With
+``motion: track`` it replays ``track_file``, a recorded track (docs/design.md section 19), at
+``track_time_scale`` from ``track_start_offset``, holding or looping at its end; a geographic
+track is projected about the datum (``datum_latitude`` / ``datum_longitude``, else the
+geographic map's, else the centre of the track), and ``track_inside_ticks`` counts the ticks
+its target spent inside an obstacle (it is replayed there all the same).
 """
 
 import sys
@@ -31,11 +36,13 @@ from chase_planner.core.geometry import Point
 from chase_planner.core.motions import make_motion, square_circuit
 from chase_planner.core.obstacles import ObstacleStore
 from chase_planner.core.params import (EMULATOR_SPECS, EmulatorParams, GpsOutput, spec_of,
-                                       target_defaults)
+                                       target_defaults, TRACK_MOTION)
 from chase_planner.core.status import Status
 from chase_planner.core.target import Motion
+from chase_planner.core.track import fixes_inside, TrackMotion
 from chase_planner.core.world import World
 from chase_planner.io.maps import MapData
+from chase_planner.io.tracks import track_motions, TrackError
 from chase_planner.ros import conversions as conv
 from chase_planner.ros import gps, qos
 from chase_planner.ros.params import (datum_of, load_map_param, override, ParamError,
@@ -70,18 +77,22 @@ class TargetEmulatorNode(Node):
                                         defaults=self._map_defaults, first=FIRST)
             p = self._params.value
             self._frame = datum_of(p) or (self._map.geo.frame if self._map.geo else None)
+            store = ObstacleStore()
+            store.set_map(self._map.polygons())
+            self._obstacle_count = len(store)
+            self._motion: Motion
+            if p.motion == TRACK_MOTION:
+                self._motion = self._track(p, World(store.polygons()))
             if p.output != GpsOutput.POSE and self._frame is None:
                 raise ParamError(f"parameter 'output' = {p.output!r}: publishing target/fix "
                                  'needs a datum: set datum_latitude and datum_longitude, or '
                                  'use a geographic map_file')
-            store = ObstacleStore()
-            store.set_map(self._map.polygons())
-            self._obstacle_count = len(store)
             try:
-                self._motion: Motion = make_motion(
-                    p.motion, start=p.start, max_step=p.max_step,
-                    world=World(store.polygons()), bounds=p.bounds, seed=p.seed,
-                    waypoints=self._waypoints(p))
+                if p.motion != TRACK_MOTION:
+                    self._motion = make_motion(
+                        p.motion, start=p.start, max_step=p.max_step,
+                        world=World(store.polygons()), bounds=p.bounds, seed=p.seed,
+                        waypoints=self._waypoints(p))
             except ValueError as exc:
                 raise ParamError(f'target motion {p.motion!r} from {p.start}: {exc}') from None
             # obstacle updates are applied and Worlds built on a worker thread, as the
@@ -111,10 +122,35 @@ class TargetEmulatorNode(Node):
             self.create_subscription(PoseStamped, 'chaser/cmd_pose', self._on_chaser,
                                      qos.CMD_QOS)
         self._timer = self.create_timer(1.0 / p.rate, self._on_tick)
+        if isinstance(self._motion, TrackMotion):
+            t = self._motion.track
+            self.get_logger().info(
+                f'replaying the track {p.track_file} ({len(t)} fixes over {t.duration:g} s) at '
+                f'{p.track_time_scale:g}x from {p.track_start_offset:g} s, {p.track_end} at its '
+                f'end, at {p.rate:g} Hz; {self.track_fixes_inside} of its fixes inside the '
+                f'{self._obstacle_count} map obstacle(s), frame {p.frame_id!r}')
+            return
         self.get_logger().info(
             f'moving the target ({p.motion}) from {p.start} at {p.rate:g} Hz, step <= '
             f'{p.max_step:g} m, within {list(p.bounds)}, {self._obstacle_count} map obstacle(s), '
             f'frame {p.frame_id!r}')
+
+    def _track(self, p: EmulatorParams, world: World) -> TrackMotion:
+        """Load ``track_file`` into the replay; a geographic track without a datum sets it."""
+        try:
+            motions, frame, rec = track_motions(p.track_file, self._frame, 1.0 / p.rate,
+                                                p.track_time_scale, p.track_start_offset,
+                                                p.track_end, world)
+        except TrackError as exc:
+            raise ParamError(f"parameter 'track_file' = {p.track_file!r}: {exc}") from None
+        self._frame = frame
+        self.track_fixes_inside = fixes_inside(motions[0].track, world)
+        return motions[0]
+
+    @property
+    def track_inside_ticks(self) -> int:
+        """Return the ticks a replayed track's target spent inside an obstacle (else 0)."""
+        return getattr(self._motion, 'inside_ticks', 0)
 
     @property
     def params(self) -> EmulatorParams:
@@ -163,6 +199,8 @@ class TargetEmulatorNode(Node):
             self._builder.set_map(data.polygons())
         if hasattr(self._motion, 'max_step'):
             self._motion.max_step = new.max_step
+        if isinstance(self._motion, TrackMotion):
+            self._motion.dt = 1.0 / new.rate
         if new.rate != old.rate:
             self.destroy_timer(self._timer)
             self._timer = self.create_timer(1.0 / new.rate, self._on_tick)
