@@ -272,3 +272,45 @@ def test_the_emulator_refuses_a_bad_track_in_one_line(context, tmp_path):
     with pytest.raises(ParamError, match='no track points'):
         TargetEmulatorNode(context=context, parameter_overrides=overrides(
             motion='track', track_file=str(p)))
+
+
+@pytest.mark.parametrize('name, map_name, chaser, step, radius', [
+    ('staten_island_ferry.csv', 'new_york_harbor', None, 9.0, 5.0),
+    ('cerknica_walk.gpx', None, (150.0, 0.0), 2.5, 1.0),
+    ('oystercatcher_assen.csv', None, (0.0, 300.0), 2.0, 5.0),
+])
+def test_a_chase_of_each_shipped_track_captures(name, map_name, chaser, step, radius):
+    """At 1 Hz and about 1.5x (the bird: 2x) the track's moving speed, every chase captures."""
+    from chase_planner.core.params import PlannerConfig
+    from chase_planner.core.sim import run_sim
+    from chase_planner.io.maps import find_map, load_map
+    rec = load_track(TRACKS / name)
+    polys, frame = [], None
+    if map_name:
+        md = load_map(find_map(map_name))
+        polys, frame, chaser = md.polygons(), md.geo.frame, md.scenario.chaser
+    track = rec.in_frame(frame)
+    world = World(polys)
+    m = TrackMotion(track, 1.0, world=world)
+    config = PlannerConfig(chaser_step=step, tick_rate=1.0, capture_radius=radius)
+    r = run_sim(world, config, chaser, m, 2000)
+    assert r.outcome == 'captured', (name, r.outcome, r.ticks)
+    gap = math.dist(r.trace['ticks'][-1]['chaser'], r.trace['ticks'][-1]['target'])
+    assert gap <= radius
+
+
+def test_chase_sim_replays_a_shipped_track_alone_and_in_a_fleet(capsys):
+    argv = ['sim', '--map', str(ROOT / 'config' / 'maps' / 'new_york_harbor.geojson'),
+            '--target-track', str(FERRY), '--tick-rate', '1', '--chaser-step', '9',
+            '--capture-radius', '5', '--max-ticks', '1500', '--track-start-offset', '900']
+    assert cli.main(argv) == 0
+    out = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert out['captured'] == 1 and out['track']['fixes'] == 51
+    assert out['track']['fixes_inside'] == 4 and out['track']['duration'] == 3564.0
+    assert out['datum'] == pytest.approx([40.67, -74.04])      # the map's datum
+    assert cli.main(['sim', '--target-track', str(WALK), '--targets', '2', '--chaser-step',
+                     '3', '--tick-rate', '1', '--capture-radius', '1', '--chaser',
+                     '50,0', '--max-ticks', '600']) == 0
+    fleet = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert fleet['targets'] == 2 and fleet['captured'] == 2
+    assert fleet['datum'] == pytest.approx([45.769031737, 14.358109483])   # the track's centre
