@@ -314,3 +314,19 @@ def test_chase_sim_replays_a_shipped_track_alone_and_in_a_fleet(capsys):
     fleet = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     assert fleet['targets'] == 2 and fleet['captured'] == 2
     assert fleet['datum'] == pytest.approx([45.769031737, 14.358109483])   # the track's centre
+
+
+def test_the_fleet_node_spreads_its_targets_along_one_track(context):
+    from chase_planner.ros.fleet_node import FleetNode
+    fleet = FleetNode(context=context, parameter_overrides=overrides(
+        chasers=1, targets=2, motion='track', track_file=str(WALK), tick_rate=10.0,
+        track_time_scale=5.0))
+    try:
+        track = load_track(WALK).in_frame(None)
+        got = [m.position for m in fleet.motions]
+        assert got[0] == pytest.approx(track.position_at(0.0), abs=1e-9)
+        assert got[1] == pytest.approx(track.position_at(track.duration / 2), abs=1e-9)
+    finally:
+        fleet.destroy_node()
+    with pytest.raises(ParamError, match="'track_file'"):
+        FleetNode(context=context, parameter_overrides=overrides(motion='track'))

@@ -282,6 +282,11 @@ class FleetNode(Node):
         return self._assigner is None and not self._lease.alive(0, self._seconds())
 
     @property
+    def motions(self) -> List[Optional[Motion]]:
+        """Return the emulated targets' motion models (None for one taken away)."""
+        return list(self._motions)
+
+    @property
     def target_positions(self) -> List[Optional[Point]]:
         """Return the targets as this node last sensed them."""
         return list(self._targets)
