@@ -58,7 +58,9 @@ PARTS = {
     # intercept none vs lead (docs/design.md section 13)
     'intercept': ('chase_planner.bench.intercept', 'run_intercept_bench', 'to_markdown'),
     'fleet': ('chase_planner.bench.fleet', 'run_fleet_bench', 'to_markdown'),
-    # exact pursuit: visibility against Shortest Leap per tick (docs/design.md section 19)
+    # recorded tracks as targets (docs/design.md section 19)
+    'tracks': ('chase_planner.bench.tracks', 'run_track_bench', 'to_markdown'),
+    # exact pursuit: visibility against Shortest Leap per tick (docs/design.md section 20)
     'exact': ('chase_planner.bench.exact', 'run_exact_bench', 'to_markdown'),
 }
 #: the report when neither --out nor --update-docs is given (ignored by git)
@@ -72,10 +74,10 @@ MARK = '<!-- chase bench: {} -->'
 #: the first line of the section of a part that failed
 FAILED = '**Not measured: the {part} part failed.**'
 HEADER = ('# Benchmarks\n\nWritten by `{command}`{make}; `--core`, `--nodes`, `--recorder`, '
-          '`--methods`, `--geo`, `--grids`, `--intercept`, `--fleet`, `--exact` re-run one part '
-          'and keep the others, `--quick` is a short run, `--tiny` a smoke test, and the line '
-          'under each part names the command that measured it. Compare ratios measured in one '
-          'run: absolute times drift on these shared 2-core machines.\n\n'
+          '`--methods`, `--geo`, `--grids`, `--intercept`, `--fleet`, `--tracks`, `--exact` '
+          're-run one part and keep the others, `--quick` is a short run, `--tiny` a smoke test, and '
+          'the line under each part names the command that measured it. Compare ratios measured '
+          'in one run: absolute times drift on these shared 2-core machines.\n\n'
           'A part that fails does not stop the others: its section reads "Not measured: the '
           '... part failed." with the error, and `chase bench` exits 1. A run that a method '
           'cannot do (it refuses the world, as `dstar_lite` refuses a grid of more than '
