@@ -450,8 +450,9 @@ WHEELBASE = Spec('wheelbase', 0.5, 'ackermann: distance between the axles (the p
 MAX_STEERING_ANGLE = Spec('max_steering_angle', 0.6, 'ackermann: largest steering angle; the '
                           'smallest turning radius is wheelbase / tan(max_steering_angle)',
                           'rad', 0.0, 1.5, lo_open=True)
-ALLOW_REVERSE = Spec('allow_reverse', False, 'ackermann: drive backwards to a path behind the '
-                     'body (diff_drive turns on the spot instead)')
+ALLOW_REVERSE = Spec('allow_reverse', True, 'ackermann: drive backwards to a path behind the '
+                     'body, and back out of a turn tighter than its circle (diff_drive turns '
+                     'on the spot instead)')
 CONTROL_HORIZON = Spec('control_horizon', 0.5, 'controller: a command is used only when the arc '
                        'it sweeps over the tick and this much longer (at least the braking '
                        'distance) stays out of the inflated obstacles', 's', 0.0, 60.0)
@@ -895,7 +896,8 @@ FLEET_SPECS: Tuple[Spec, ...] = (
          'drawn from', 'm', -BIG, BIG, read_only=True,
          constraints='[xmin, ymin, xmax, ymax] with xmin < xmax, ymin < ymax'),
     SEED,
-) + TRACK_SPECS + INTERCEPT_SPECS  # the tracks (section 19), the aim and filters (section 13)
+) + TRACK_SPECS + INTERCEPT_SPECS + (  # the tracks (section 19), the aim and filters (13)
+) + BODY_SPECS + CMD_VEL_SPECS[:1]  # every chaser's body, its cmd_vel (section 18.8)
 
 
 FleetParams = values_class('FleetParams', FLEET_SPECS, """
@@ -909,4 +911,7 @@ FleetParams = values_class('FleetParams', FLEET_SPECS, """
                             doc='h, the chaser step per tick (chaser_speed / tick_rate), m'),
     'max_step': property(lambda self: step_per_tick(self.max_speed, self.tick_rate),
                          doc="a, the targets' largest step per tick, m"),
+    'body': property(lambda self: BodyParams(**{s.name: getattr(self, s.name)
+                                                for s in BODY_SPECS}),
+                     doc="every chaser's body and its controller"),
 })
