@@ -304,11 +304,17 @@ class ObstacleStore:
     def __init__(self) -> None:
         self._map: Tuple[Polygon, ...] = ()
         self._topic: Dict[int, Tuple[Polygon, ...]] = {}
+        self._scan: Tuple[Polygon, ...] = ()
         self.version = 0
 
     def set_map(self, polygons: Iterable[Polygon]) -> None:
         """Replace the polygons that come from a map file."""
         self._map = tuple(polygons)
+        self.version += 1
+
+    def set_scan(self, polygons: Iterable[Polygon]) -> None:
+        """Replace the polygons a laser scanner's local grid shows (docs/design.md 19)."""
+        self._scan = tuple(polygons)
         self.version += 1
 
     def apply(self, oid: int, points: Ring, name: Optional[str] = None) -> Optional[str]:
@@ -340,11 +346,12 @@ class ObstacleStore:
         return sorted(self._topic)
 
     def polygons(self) -> List[Polygon]:
-        """Return every polygon: the map's, then the topic's in id order."""
+        """Return every polygon: the map's, the topic's in id order, then the scanned ones."""
         out = list(self._map)
         for oid in sorted(self._topic):
             out.extend(self._topic[oid])
+        out.extend(self._scan)
         return out
 
     def __len__(self) -> int:
-        return len(self._map) + sum(len(v) for v in self._topic.values())
+        return len(self._map) + sum(len(v) for v in self._topic.values()) + len(self._scan)

@@ -1,0 +1,186 @@
+# Copyright 2026 chase_planner developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+A headless chase that sees its obstacles with a simulated laser scanner (docs/design.md 19).
+
+Each tick the scanner at the chaser takes a scan of the raw polygons (exact shapely ray
+casting, :func:`~chase_planner.core.scan.ray_cast`, seeded Gaussian range noise), the
+:class:`~chase_planner.core.scan.LocalGrid` takes it, and when its occupied cells changed the
+World is rebuilt from the known map's polygons and the grid's exact polygons; then the method
+plans one tick in that World, as :func:`chase_planner.core.sim.run_sim` does. The chaser is
+holonomic (a point that moves as planned). An UNREACHABLE on a partial world is not final
+(section 19.3): the run goes on, and only capture or ``max_ticks`` ends it.
+"""
+
+from dataclasses import dataclass, field
+import math
+import time
+from typing import Any, Callable, Dict, List, Optional, Sequence
+
+from chase_planner.core.geometry import Point
+from chase_planner.core.pursuit import PlannerConfig, Pursuer
+from chase_planner.core.scan import LocalGrid, ray_cast, Scan
+from chase_planner.core.sim import SimResult
+from chase_planner.core.status import Outcome, Status
+from chase_planner.core.target import Motion
+from chase_planner.core.trace import make_trace, trace_tick
+from chase_planner.core.world import World
+import numpy as np
+from shapely.geometry import Polygon
+
+__all__ = ['Lidar', 'run_scan_sim', 'ScanStats']
+
+
+@dataclass(frozen=True)
+class Lidar:
+    """
+    The simulated scanner and the local grid it fills.
+
+    :param beams: beams over a full turn
+    :param range_max: its range, m (no return beyond: +inf)
+    :param noise: standard deviation of the range noise, m
+    :param window: local grid side, m
+    :param resolution: cell side, m
+    :param clear_range: a beam clears at most this far, m
+    :param target_radius: hits this close to the target are not marked, m
+    """
+
+    beams: int = 360
+    range_max: float = 10.0
+    noise: float = 0.0
+    window: float = 40.0
+    resolution: float = 0.1
+    clear_range: float = 10.0
+    target_radius: float = 0.5
+
+    def grid(self) -> LocalGrid:
+        """Return an empty local grid for this scanner."""
+        return LocalGrid(self.window, self.resolution, self.range_max, self.clear_range,
+                         self.target_radius)
+
+    def scan(self, polygons: Sequence[Polygon], pose: Sequence[float],
+             rng: Any) -> Scan:
+        """Return a scan of ``polygons`` from the sensor pose, with the range noise."""
+        inc = 2.0 * math.pi / self.beams
+        angles = -math.pi + inc * np.arange(self.beams)
+        r = ray_cast(polygons, (pose[0], pose[1], pose[2]), angles, self.range_max)
+        if self.noise > 0.0:
+            hit = np.isfinite(r)
+            r = np.where(hit, np.clip(r + rng.normal(0.0, self.noise, r.shape), 0.0,
+                                      self.range_max * (1.0 - 1e-12)), r)
+        return Scan(r, -math.pi, inc, 0.0, self.range_max)
+
+
+@dataclass
+class ScanStats:
+    """
+    What the scans cost and did over a run (seconds per call).
+
+    :param integrate: scan into the grid
+    :param convert: grid to polygons
+    :param build: World builds
+    :param scans: scans taken
+    :param changed: scans that changed the occupied cells (a World was built)
+    """
+
+    integrate: List[float] = field(default_factory=list)
+    convert: List[float] = field(default_factory=list)
+    build: List[float] = field(default_factory=list)
+    scans: int = 0
+    changed: int = 0
+    cells: int = 0
+    polygons: int = 0
+
+    def as_dict(self) -> Dict[str, Any]:
+        """Return the counts and the mean times, ms."""
+        def mean(v: List[float]) -> float:
+            return 1e3 * sum(v) / len(v) if v else 0.0
+        return {'scans': self.scans, 'changed': self.changed, 'cells': self.cells,
+                'polygons': self.polygons, 'integrate_ms': mean(self.integrate),
+                'convert_ms': mean(self.convert), 'build_ms': mean(self.build)}
+
+
+def run_scan_sim(raw: Sequence[Polygon], known: Sequence[Polygon], config: PlannerConfig,
+                 chaser: Point, motion: Motion, max_ticks: int, lidar: Lidar,
+                 robot_radius: float = 0.0, seed: int = 0, every_scan: bool = False,
+                 clock: Optional[Callable[[], float]] = None):
+    """
+    Run a chase that plans on the known map plus what its scanner has seen.
+
+    :param raw: the obstacles as they are (the scanner sees them, the planner does not)
+    :param known: the map the planner is given (empty: none)
+    :param config: planning parameters
+    :param chaser: the chaser's start
+    :param motion: the target's motion (it may avoid the raw obstacles)
+    :param max_ticks: the most ticks
+    :param lidar: the scanner
+    :param robot_radius: the obstacles are inflated by it
+    :param seed: seed of the range noise
+    :param every_scan: rebuild the World after every scan (the measurement's other arm),
+        not only when the occupied cells changed
+    :param clock: timer for the statistics (``time.perf_counter``); the trace does not
+        depend on it
+    :return: ``(SimResult, ScanStats)``; the trace's ``world`` is ``scanned``
+    """
+    clock = clock or time.perf_counter
+    rng = np.random.default_rng(seed)
+    known = list(known)
+    grid = lidar.grid()
+    stats = ScanStats()
+    world = World(known, robot_radius)
+    pursuer = Pursuer(world, config, chaser)
+    ticks = [trace_tick(0, motion.position, pursuer.position, Status.IDLE,
+                        [pursuer.position], motion.position, 'target', heading=0.0,
+                        cmd=[0.0, 0.0, 0.0])]
+    seconds: List[float] = []
+    outcome = Outcome.TIMEOUT
+    last = Status.IDLE
+    for k in range(1, max_ticks + 1):
+        sensed = motion.position
+        c = pursuer.position
+        t0 = clock()
+        scan = lidar.scan(raw, (c[0], c[1], 0.0), rng)
+        result = grid.integrate(scan, (c[0], c[1], 0.0), c, target=sensed)
+        t1 = clock()
+        stats.integrate.append(t1 - t0)
+        stats.scans += 1
+        if result.changed or every_scan:
+            stats.changed += int(result.changed)
+            polys = grid.polygons()
+            t2 = clock()
+            world = World(known + list(polys.polygons), robot_radius)
+            t3 = clock()
+            stats.convert.append(t2 - t1)
+            stats.build.append(t3 - t2)
+            stats.cells, stats.polygons = polys.occupied, len(polys.polygons)
+            pursuer.set_world(world)
+        t4 = clock()
+        r = pursuer.tick(sensed)
+        seconds.append(clock() - t4)
+        last = r.status
+        ticks.append(trace_tick(k, sensed, r.position, r.status, r.moved,
+                                r.aim if r.aim is not None else sensed, r.aim_kind,
+                                heading=0.0, cmd=[0.0, 0.0, 0.0]))
+        if r.status is Status.CAPTURED:
+            outcome = Outcome.CAPTURED
+            break
+        motion.set_chaser(r.position)
+        motion.step()
+    if outcome is not Outcome.CAPTURED and last is Status.UNREACHABLE:
+        outcome = Outcome.UNREACHABLE        # as seen: the trace's world says so
+    trace = make_trace(config.method, config.chaser_step, getattr(motion, 'max_step', 0.0),
+                       config.capture_radius, robot_radius, outcome.value, ticks)
+    trace.update(kinematics='holonomic', stops=0, world='scanned')
+    return SimResult(trace, seconds), stats
