@@ -54,3 +54,15 @@
     odom_origin: [0.0, 0.0, 0.0]  # the odom frame's pose in frame_id [x, y, yaw]
     odom_timeout: 0.5            # s, older odometry stops the body
     odom_frame: odom             # the frame of the odometry (frame_id: already in the map)
+    # the laser scanner (docs/design.md section 19): obstacles seen on scan
+    scan_obstacles: false        # true: subscribe to scan (sensor_msgs/LaserScan)
+    scan_mount: [0.0, 0.0, 0.0]  # the scanner's pose on the robot [x, y, yaw]
+    scan_frame: ''               # the frame scans must be in (empty: any)
+    scan_window: 20.0            # m, side of the local grid around the chaser
+    scan_resolution: 0.1         # m, its cell side
+    scan_mark_range: 10.0        # m, hits further away are not marked
+    scan_clear_range: 10.0       # m, beams clear at most this far
+    scan_target_radius: 0.5      # m, hits this close to the target are not marked
+    scan_pose_tolerance: 0.1     # s, the pose placing a scan is at most this far from its stamp
+    scan_max_age: 1.0            # s, older scans are dropped
+    scan_publish_grid: true      # publish chase/local_grid

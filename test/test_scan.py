@@ -16,8 +16,8 @@
 
 import math
 
-from chase_planner.core.scan import (compose, FREE, LocalGrid, OCCUPIED, ray_cast, Scan,
-                                     ScanError)
+from chase_planner.core.scan import (compose, FREE, HIT_EVIDENCE, LocalGrid, OCCUPIED, ray_cast,
+                                     Scan, ScanError)
 from hypothesis import given, settings
 from hypothesis import strategies as st
 import numpy as np
@@ -90,7 +90,10 @@ def test_a_hit_that_moves_away_is_cleared_no_ghost():
     ghost = [(r, c) for r, c in zip(*np.nonzero(g.data == OCCUPIED))
              if cell_box(g, r, c).intersects(door)]
     assert ghost
-    g.integrate(scan_of(walls, pose), pose, pose[:2])      # the door moved away
+    for _ in range(HIT_EVIDENCE - 1):                    # the door moved away
+        g.integrate(scan_of(walls, pose), pose, pose[:2])
+        assert all(g.data[r, c] == OCCUPIED for r, c in ghost)   # not yet: 1 scan is no proof
+    g.integrate(scan_of(walls, pose), pose, pose[:2])
     assert all(g.data[r, c] == FREE for r, c in ghost)
     assert all(c.distance(unary_union(walls)) <= 1e-9 for c in occupied_cells(g))
 
@@ -113,7 +116,8 @@ def test_a_max_range_beam_clears_up_to_the_clearing_range():
         g2.integrate(scan_of([wall_near], pose), pose, pose[:2])
         g2.integrate(scan_of([wall_far], (0.0, 3.0, 0.0)), (0.0, 3.0, 0.0), pose[:2])
         scan = Scan.of([value] * beams, -math.pi, -math.pi + inc * (beams - 1), inc, 0.05, 8.0)
-        res = g2.integrate(scan, pose, pose[:2])
+        for _ in range(HIT_EVIDENCE):
+            res = g2.integrate(scan, pose, pose[:2])
         assert res.no_return == beams and res.hits == 0 and res.changed
         assert all(g2.data[r, c] == FREE for r, c in near)        # within 3 m: cleared
         # 4 m away (beyond the clearing range) the far wall stays
@@ -230,7 +234,8 @@ def test_random_scans_mark_only_cells_the_polygons_touch(world, seed):
             shapely.distance(union.boundary, shapely.points(xs, ys)) > RES)
         assert not deep.any()
     # then everything moves away: every marked cell the sensor's beams reach clears
-    g.integrate(scan_of([], sensor, beams=720), sensor, sensor[:2])
+    for _ in range(HIT_EVIDENCE):
+        g.integrate(scan_of([], sensor, beams=720), sensor, sensor[:2])
     assert not (g.data == OCCUPIED).any() or all(
         math.dist(sensor[:2], c.centroid.coords[0]) > g.clear_range - 2 * RES
         for c in occupied_cells(g))

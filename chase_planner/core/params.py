@@ -506,6 +506,48 @@ CMD_VEL_SPECS: Tuple[Spec, ...] = (
 )
 
 
+def _check_scan(obj: Any) -> None:
+    s = spec_of(obj.SPECS, 'scan_mount')
+    m = obj.scan_mount
+    if len(m) != 3 or not all(math.isfinite(v) for v in m) or max(abs(m[0]), abs(m[1])) > 100.0:
+        raise s.error(m, s.constraints)
+    frame = obj.scan_frame
+    if any(c.isspace() for c in frame) or frame.startswith('/'):
+        raise spec_of(obj.SPECS, 'scan_frame').error(
+            frame, 'must be empty or a frame name without spaces or a leading slash')
+    if obj.scan_window < obj.scan_resolution:
+        raise spec_of(obj.SPECS, 'scan_window').error(
+            obj.scan_window, f'must be at least scan_resolution ({obj.scan_resolution:g} m)')
+
+
+#: the planner node's laser scanner: obstacles seen by a sensor_msgs/LaserScan, in a rolling
+#: local grid (docs/design.md section 19)
+SCAN_SPECS: Tuple[Spec, ...] = (
+    Spec('scan_obstacles', False, 'take obstacles from scan (sensor_msgs/LaserScan) into a '
+         'rolling local grid, unioned with the map', read_only=True),
+    Spec('scan_mount', (0.0, 0.0, 0.0), "the scanner's pose on the robot [x, y, yaw] (no tf2)",
+         'm, m, rad', read_only=True, constraints='[x, y, yaw], finite, |x|, |y| <= 100'),
+    Spec('scan_frame', '', "the frame scans must be in (their header's frame_id; empty: any)",
+         read_only=True, constraints='empty or a frame name without spaces or leading slash'),
+    Spec('scan_window', 20.0, 'side of the square local grid around the chaser; cells that '
+         'leave it are forgotten', 'm', 0.1, 500.0, read_only=True),
+    Spec('scan_resolution', 0.1, 'cell side of the local grid', 'm', 0.01, 5.0, read_only=True),
+    Spec('scan_mark_range', 10.0, 'hits further than this from the scanner are not marked', 'm',
+         0.0, 1e3, lo_open=True, read_only=True),
+    Spec('scan_clear_range', 10.0, 'a beam clears cells at most this far (a beam without a '
+         'return too)', 'm', 0.0, 1e3, read_only=True),
+    Spec('scan_target_radius', 0.5, "hits within this of the target's sensed position are not "
+         'marked (the target is not an obstacle)', 'm', 0.0, 100.0, read_only=True),
+    Spec('scan_pose_tolerance', 0.1, "a scan is placed with the chaser's pose nearest its stamp "
+         'if that is at most this far from it; else it is dropped', 's', 0.0, 10.0,
+         read_only=True),
+    Spec('scan_max_age', 1.0, 'a scan stamped more than this before (or after) the clock is '
+         'dropped', 's', 1e-3, 3600.0, read_only=True),
+    Spec('scan_publish_grid', True, 'publish the local grid on chase/local_grid '
+         '(nav_msgs/OccupancyGrid)', read_only=True),
+)
+
+
 # --- core planning configuration ----------------------------------------------------------------
 
 #: the parameters one chase's planning depends on (the fields of PlannerConfig)
@@ -547,7 +589,7 @@ PLANNER_SPECS: Tuple[Spec, ...] = (
     *GEO_SPECS, TARGET_SOURCE,
 ) + INTERCEPT_SPECS + (  # interception (docs/design.md section 13)
     WAIT_FOR_OBSTACLES, OBSTACLES_TIMEOUT,  # before the map (docs/design.md section 17)
-) + BODY_SPECS + CMD_VEL_SPECS  # the body (docs/design.md section 18)
+) + BODY_SPECS + CMD_VEL_SPECS + SCAN_SPECS  # the body (section 18), the scanner (section 19)
 
 
 def _planner_config(self: Any) -> Any:
@@ -562,7 +604,7 @@ PlannerParams = values_class('PlannerParams', PLANNER_SPECS, """
 
     ``config`` is the core's :class:`PlannerConfig` of them, ``chaser_step`` h and ``start``
     the start position.
-    """, checks=(_check_frame, _check_datum, _check_odom_origin), namespace={
+    """, checks=(_check_frame, _check_datum, _check_odom_origin, _check_scan), namespace={
     'config': property(_planner_config),
     'body': property(lambda self: BodyParams(**{s.name: getattr(self, s.name)
                                                 for s in BODY_SPECS}),

@@ -22,20 +22,29 @@ multiples of the cell side so that a cell keeps its place when the window rolls,
 obstacle layer on a rolling-window costmap does:
 
 - a beam with a return (``range_min`` <= r < ``range_max``, and r <= ``mark_range``) marks the
-  cell of its hit (value 100), unless the hit lies within ``target_radius`` of the target's
-  sensed position (the target is a body, not an obstacle);
-- every beam clears (value 0) the cells it crosses up to half a cell short of its hit; a beam
-  without a return (+inf, or r = ``range_max``: REP-117's "nothing within range") clears up
-  to ``clear_range`` and marks nothing. The scan's clearing is applied before its marking, so
-  a cell hit by one beam and crossed by another stays marked;
+  cell of its hit (value 100; the hit taken ``HIT_DEPTH`` = 1e-6 m further along the beam, so
+  a hit on a cell edge marks the cell beyond it), unless the hit lies within
+  ``target_radius`` of the target's sensed position (the target is a body, not an obstacle);
+- every beam clears the cells it crosses up to half a cell short of its hit; a beam without a
+  return (+inf, or r = ``range_max``: REP-117's "nothing within range") clears up to
+  ``clear_range`` and marks nothing. The scan's clearing is applied before its marking, so a
+  cell hit by one beam and crossed by another stays marked;
+- clearing is by evidence, not at once (unlike Nav2's obstacle layer): a hit adds
+  ``HIT_EVIDENCE`` (3) to its cell, up to ``MAX_EVIDENCE`` (6), each scan that crosses the cell
+  takes 1 away, and the cell is an obstacle while it has any. A cell is an obstacle from its
+  first hit; a door that moved away is gone after 3 scans see through it; a cell on an edge
+  that one scan hits and the next grazes stays (measured: without it such cells toggled on
+  most scans and every World rebuild restarted the method, docs/design.md section 19);
 - NaN (an erroneous reading), -inf (an object closer than ``range_min``, REP-117), and a finite
   r outside [``range_min``, ``range_max``] neither mark nor clear;
 - cells never seen are unknown (-1); cells that leave the window are forgotten.
 
 Clearing is sampled, not an exact grid traversal: points every ``resolution / 4`` along the
-beam (and its end point), all on the segment; so every cleared cell is one the beam's segment
-crosses, and a cell the segment crosses for less than a quarter of a cell may stay as it was.
-Marking is exact: the cell whose square holds the hit point (to rounding at a cell edge).
+beam from ``resolution / 8`` out (not the sensor's own point, which may lie on a wall's cell
+edge when the sensor touches the wall), and its end point, all on the segment; so every
+cleared cell is one the beam's segment crosses, and a cell the segment crosses for less than a
+quarter of a cell may keep its evidence. Marking is exact: the cell whose square holds the hit
+point (to rounding at a cell edge; LaserScan ranges are float32, about 1e-7 of the range).
 
 :meth:`LocalGrid.polygons` gives the occupied cells as exact polygons through
 :func:`chase_planner.core.grid.grid_polygons` (docs/design.md section 12.2). No rclpy.
@@ -61,6 +70,15 @@ FREE = 0
 OCCUPIED = 100
 #: the most beams a scan may have (a 0.01 degree scanner has 36,000)
 MAX_BEAMS = 100000
+#: a hit is placed this much further along its beam, m, so that a hit on a cell edge (a wall
+#: on the grid's lines) marks the cell on the far side, the obstacle's, not the one before it
+HIT_DEPTH = 1e-6
+#: a hit adds this evidence to its cell, up to MAX_EVIDENCE; a scan whose beams cross the cell
+#: takes one away; the cell is an obstacle while it has any. So a cell seen once is an obstacle
+#: at once, one that has been seen through HIT_EVIDENCE times in a row is free again, and a
+#: cell on an obstacle's edge that one scan hits and the next grazes does not flicker
+HIT_EVIDENCE = 3
+MAX_EVIDENCE = 6
 #: the clearing samples per cell side
 _SAMPLES_PER_CELL = 4
 
@@ -191,11 +209,23 @@ class LocalGrid:
         self.mark_range = float(mark_range)
         self.clear_range = float(clear_range)
         self.target_radius = float(target_radius)
-        self.data = np.full((self.cells, self.cells), UNKNOWN, dtype=np.int8)
+        #: per cell: -1 never seen, 0 seen free, 1..MAX_EVIDENCE an obstacle's evidence
+        self.evidence = np.full((self.cells, self.cells), UNKNOWN, dtype=np.int8)
         self.corner: Optional[Tuple[int, int]] = None   # the cell index of cell (0, 0)
         self.version = 0               # grows whenever the set of occupied cells changes
 
     # --- placement ------------------------------------------------------------------------
+
+    @property
+    def data(self) -> Any:
+        """Return the cell values: -1 unknown, 0 free, 100 an obstacle (row 0 at the bottom)."""
+        ev = self.evidence
+        return np.where(ev > 0, np.int8(OCCUPIED), ev).astype(np.int8)
+
+    @property
+    def occupied(self) -> Any:
+        """Return the boolean mask of the obstacle cells."""
+        return self.evidence > 0
 
     @property
     def origin(self) -> Tuple[float, float, float]:
@@ -223,14 +253,14 @@ class LocalGrid:
         if dx == 0 and dy == 0:
             return False
         n = self.cells
-        new = np.full_like(self.data, UNKNOWN)
+        new = np.full_like(self.evidence, UNKNOWN)
         # new[row, col] = old[row + dy, col + dx] where both lie in the window
         r0, r1 = max(0, -dy), min(n, n - dy)
         c0, c1 = max(0, -dx), min(n, n - dx)
         if r0 < r1 and c0 < c1:
-            new[r0:r1, c0:c1] = self.data[r0 + dy:r1 + dy, c0 + dx:c1 + dx]
-        lost = int((self.data == OCCUPIED).sum()) != int((new == OCCUPIED).sum())
-        self.data, self.corner = new, corner
+            new[r0:r1, c0:c1] = self.evidence[r0 + dy:r1 + dy, c0 + dx:c1 + dx]
+        lost = int((self.evidence > 0).sum()) != int((new > 0).sum())
+        self.evidence, self.corner = new, corner
         if lost:
             self.version += 1
         return lost
@@ -269,11 +299,11 @@ class LocalGrid:
         reach[hit] = np.minimum(r[hit] - 0.5 * self.resolution, self.clear_range)
         reach[none] = min(self.clear_range, scan.range_max)
         reach = np.maximum(reach, 0.0)
-        old_occupied = self.data == OCCUPIED
+        old_occupied = self.evidence > 0
         self._clear(sensor, ux, uy, reach)
         # mark the hits
         marked = hit & (r <= self.mark_range)
-        rm = np.where(hit, r, 0.0)
+        rm = np.where(hit, r + HIT_DEPTH, 0.0)   # into what was hit: a hit on a cell edge
         hx = sensor[0] + rm * ux
         hy = sensor[1] + rm * uy
         excluded = np.zeros_like(hit)
@@ -282,8 +312,10 @@ class LocalGrid:
             marked &= ~excluded
         rows, cols, inside = self._cells(np.where(marked, hx, 0.0), np.where(marked, hy, 0.0))
         take = marked & inside
-        self.data[rows[take], cols[take]] = OCCUPIED
-        changed = not np.array_equal(old_occupied, self.data == OCCUPIED)
+        rows, cols = rows[take], cols[take]
+        ev = self.evidence[rows, cols]          # repeated cells: once per scan
+        self.evidence[rows, cols] = np.minimum(np.maximum(ev, 0) + HIT_EVIDENCE, MAX_EVIDENCE)
+        changed = not np.array_equal(old_occupied, self.evidence > 0)
         if changed:
             self.version += 1
         return ScanResult(int(take.sum()), int(excluded.sum()),
@@ -296,13 +328,16 @@ class LocalGrid:
         if longest <= 0.0:
             return
         k = int(math.ceil(longest / step))
-        t = np.arange(k + 1) * step                        # (k + 1,) distances
+        # from half a step out: the sensor's own point may lie on the edge of a wall's cell
+        t = (np.arange(k + 1) + 0.5) * step                # (k + 1,) distances
         d = np.minimum(t[None, :], reach[:, None])        # beams x samples, the end included
         keep = (t[None, :] <= reach[:, None] + step) & (reach[:, None] > 0.0)
         xs = sensor[0] + ux[:, None] * d
         ys = sensor[1] + uy[:, None] * d
         rows, cols, inside = self._cells(xs[keep], ys[keep])
-        self.data[rows[inside], cols[inside]] = FREE
+        rows, cols = rows[inside], cols[inside]
+        ev = self.evidence[rows, cols]          # repeated cells: once per scan
+        self.evidence[rows, cols] = np.where(ev > 0, ev - 1, FREE)
 
     def polygons(self, tolerance: float = 0.0) -> GridPolygons:
         """Return the occupied cells as exact polygons, as docs/design.md section 12.2 has them."""

@@ -44,14 +44,16 @@ from chase_planner.ros import estimate_msgs, gps, markers, qos
 from chase_planner.ros.params import (datum_of, load_map_param, ParamError,
                                       ParameterSet)
 from chase_planner.ros.params_topic import make_params_publisher
+from chase_planner.ros.scan_input import BadScan, grid_msg, KINDS as SCAN_KINDS, ScanInput
 from chase_planner.ros.spin import spin_node
 from chase_planner.ros.world_builder import WorldBuilder
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import PolygonInstanceStamped, PoseStamped, Twist, TwistStamped
-from nav_msgs.msg import Odometry, Path
+from nav_msgs.msg import OccupancyGrid, Odometry, Path
 from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.time import Time
+from sensor_msgs.msg import LaserScan
 from std_msgs.msg import Float64, String
 from visualization_msgs.msg import MarkerArray
 
@@ -75,6 +77,10 @@ WAITING_LOG_PERIOD = 5.0
 #: the zero-command reasons that make the diagnostics WARN (docs/design.md section 18.5)
 WARN_ZERO_REASONS = ('no_safe_command', 'no_odom', 'odom_timeout', 'bad_odom', 'bad_pose',
                      'tick_error')
+
+
+def _pose(state) -> Tuple[float, float, float]:
+    return (state.x, state.y, state.yaw)
 
 
 class PlannerNode(Node):
@@ -138,7 +144,9 @@ class PlannerNode(Node):
             'rejected_odom_nonfinite', 'rejected_odom_range', 'rejected_odom_quaternion',
             'rejected_odom_frame', 'rejected_odom_future', 'zero_commands',
             # before the map (docs/design.md section 17)
-            'obstacle_messages', 'waiting_ticks')}
+            'obstacle_messages', 'waiting_ticks',
+            # the laser scanner (docs/design.md section 19)
+            'scans', 'scan_updates', *(f'rejected_scan_{k}' for k in SCAN_KINDS))}
         # waiting for the obstacles (docs/design.md section 17)
         self._started = self.get_clock().now()
         self._last_obstacle: Optional[Time] = None
@@ -197,6 +205,17 @@ class PlannerNode(Node):
                                      qos.CHASER_POSE_SUB_QOS)
         if p.odom_feedback:
             self.create_subscription(Odometry, 'odom', self._on_odom, qos.ODOM_SUB_QOS)
+        # the laser scanner (docs/design.md section 19)
+        self._scan: Optional[ScanInput] = None
+        self._grid_pub = None
+        if p.scan_obstacles:
+            self._scan = ScanInput(p)
+            if not p.odom_feedback:
+                self._scan.add_pose(self._started.nanoseconds * 1e-9, *_pose(self._drive.state))
+            self.create_subscription(LaserScan, 'scan', self._on_scan, qos.SCAN_SUB_QOS)
+            if p.scan_publish_grid:
+                self._grid_pub = self.create_publisher(OccupancyGrid, 'chase/local_grid',
+                                                       qos.LOCAL_GRID_QOS)
         self._tick_timer = self.create_timer(1.0 / p.tick_rate, self._on_tick)
         self.create_timer(DIAGNOSTICS_PERIOD, self._publish_diagnostics)
         self._set_status(Status.WAITING_FOR_MAP.value if p.wait_for_obstacles
@@ -382,6 +401,8 @@ class PlannerNode(Node):
                                       throttle_duration_sec=1.0)
             return
         self._feedback = odom_to_frame(p.odom_origin, x, y, yaw)
+        if self._scan is not None:
+            self._scan.add_pose(stamp.nanoseconds * 1e-9, *self._feedback)
         self._odom_stamp = stamp
         self._odom_twist = (v, w)
         self._have_feedback = True
@@ -397,6 +418,32 @@ class PlannerNode(Node):
         self._counts['obstacle_messages'] += 1
         self._last_obstacle = self.get_clock().now()
         self._builder.apply(oid, points)  # checked, repaired and built off the tick path
+
+    def _on_scan(self, msg: LaserScan) -> None:
+        """Take a scan into the local grid; a changed grid goes to the World builder."""
+        scan = self._scan
+        now = self.get_clock().now()
+        try:
+            result = scan.take(msg, now.nanoseconds * 1e-9, self._target)
+        except BadScan as exc:
+            self._counts[f'rejected_scan_{exc.kind}'] += 1
+            now_wall = time.monotonic()     # throttled per kind, as bad targets are
+            key = f'scan_{exc.kind}'
+            if now_wall - self._warned.get(key, -math.inf) >= 1.0:
+                self._warned[key] = now_wall
+                self.get_logger().warning(str(exc))
+            return
+        self._counts['scans'] += 1
+        if result.changed:
+            self._counts['scan_updates'] += 1
+            self._builder.set_scan(scan.grid.grid())   # converted and built off the tick
+        if self._grid_pub is not None:
+            self._grid_pub.publish(grid_msg(scan.grid, self.params.frame_id, now.to_msg()))
+
+    @property
+    def scan_input(self) -> Optional[ScanInput]:
+        """Return the laser scanner's input and its local grid (None without scan_obstacles)."""
+        return self._scan
 
     def _fresh_target(self, now: Time) -> Optional[Point]:
         if self._target is None or self._target_time is None:
@@ -462,6 +509,8 @@ class PlannerNode(Node):
                 if self._drive.holonomic:
                     self._pursuer.set_position((x, y))
                 self._drive.observe(x, y, yaw)
+            if self._scan is not None and not p.odom_feedback:
+                self._scan.add_pose(now.nanoseconds * 1e-9, *_pose(self._drive.state))
             target = self._fresh_target(now)
             estimate = self._tracker.at(now.nanoseconds * 1e-9) if target is not None else None
             unsafe = self._unsafe_input(now)
@@ -480,6 +529,10 @@ class PlannerNode(Node):
             else:            # the body is a lookahead behind its trail: the plan waits for it
                 self._publish(self._last, stamp, target)
             self._publish_estimate(estimate, stamp)
+            if self._scan is not None and not p.odom_feedback:
+                # where the command puts the chaser by the next tick (section 19.2)
+                self._scan.add_pose(now.nanoseconds * 1e-9 + 1.0 / p.tick_rate,
+                                    *_pose(self._drive.state))
         except Exception as exc:  # noqa: B902  (a failing tick must not stop the node)
             if not self.context.ok():
                 return       # shutting down (Ctrl-C during the tick): nothing to publish to
@@ -534,8 +587,10 @@ class PlannerNode(Node):
         p = self.params
         waited = (now - self._started).nanoseconds * 1e-9 if now >= self._started else 0.0
         last = self._last_obstacle
-        if not self._map_ready and last is not None and self._builder.idle and now >= last and (
-                now - last).nanoseconds * 1e-9 >= OBSTACLES_QUIET:
+        quiet = last is not None and now >= last and (
+            now - last).nanoseconds * 1e-9 >= OBSTACLES_QUIET
+        scanned = self._scan is not None and self._scan.scans > 0   # section 19: a scan is a set
+        if not self._map_ready and self._builder.idle and (quiet or scanned):
             self._map_ready = True
             late = ' (after obstacles_timeout)' if self._timed_out else ''
             self._timed_out = False
@@ -715,6 +770,13 @@ class PlannerNode(Node):
             'odom_age': (f'{(self.get_clock().now() - self._odom_stamp).nanoseconds * 1e-9:.3f}'
                          if self._odom_stamp is not None else ''),
             'odom_speed': f'{self._odom_twist[0]:.4f},{self._odom_twist[1]:.4f}',
+            # the laser scanner (docs/design.md section 19): a World of what was seen
+            'scan_obstacles': self._scan is not None,
+            'world_partial': self._scan is not None and not self.params.map_file,
+            'unreachable_as_seen': status == Status.UNREACHABLE.value and (
+                self._scan is not None and not self.params.map_file),
+            'scan_cells': (int((self._scan.grid.data >= 65).sum()) if self._scan is not None
+                           else 0),
         }
         values.update({f'zero_commands_{k}': n for k, n in sorted(self._zero_counts.items())})
         values.update(self._counts)

@@ -75,6 +75,11 @@ DISTANCE_QOS = _profile(10)
 #: an OccupancyGrid topic as map_server publishes it: reliable, transient local,
 #: depth 1, so the grid published before the subscriber started arrives
 GRID_QOS = _profile(1, latched=True)
+#: ``scan`` as the planner takes it: sensor data (best effort, keep last 5, as rclpy's
+#: qos_profile_sensor_data), so any LaserScan publisher matches
+SCAN_SUB_QOS = _profile(5, reliable=False)
+#: ``chase/local_grid``: latched, so a viewer that joins late gets the grid at once
+LOCAL_GRID_QOS = _profile(1, latched=True)
 #: interception: ``target/estimate`` and ``target/predicted`` (the planner publishes them)
 ESTIMATE_QOS = _profile(10)
 PREDICTED_QOS = _profile(10)

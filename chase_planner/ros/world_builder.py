@@ -29,6 +29,7 @@ import logging
 import threading
 from typing import Callable, List, Optional, Sequence, Tuple
 
+from chase_planner.core.grid import Grid, grid_polygons, GridError
 from chase_planner.core.obstacles import ObstacleError, ObstacleStore
 from chase_planner.core.world import World
 from shapely.geometry import Polygon
@@ -87,6 +88,7 @@ class WorldBuilder:
         self._radius = radius
         self._build = build or (lambda polygons, r: World(polygons, r))
         self._built: Tuple[int, float] = (store.version, radius)
+        self._scan_gen = 0           # only the newest local grid is converted
         self._pending: List[Callable[[], Optional[Event]]] = []
         self._done: List[Update] = []
         self._cv = threading.Condition()
@@ -110,6 +112,29 @@ class WorldBuilder:
             except ObstacleError as exc:
                 return Event('rejected', f'{exc}; keeping the last valid obstacle set')
             return Event('repaired', note) if note else None
+        self._submit(update)
+
+    def set_scan(self, grid: Grid) -> None:
+        """
+        Replace the scanned obstacles with the occupied cells of a local grid (section 19).
+
+        The cells become polygons on the worker (docs/design.md section 12.2); of the grids
+        submitted before the worker comes to them, only the newest is converted.
+        """
+        with self._cv:
+            self._scan_gen += 1
+            gen = self._scan_gen
+
+        def update() -> Optional[Event]:
+            if gen != self._scan_gen:
+                return None          # a newer grid is pending
+            try:
+                polys = grid_polygons(grid, threshold=100, unknown_is_obstacle=False,
+                                      name='local grid').polygons
+            except GridError as exc:
+                return Event('rejected', f'{exc}; keeping the last scanned obstacles')
+            self._store.set_scan(polys)
+            return None
         self._submit(update)
 
     def set_radius(self, radius: float) -> None:

@@ -1,0 +1,138 @@
+# Copyright 2026 chase_planner developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The planner's laser scanner input: ``scan`` messages into the local grid (design.md 19).
+
+:class:`ScanInput` checks a ``sensor_msgs/LaserScan`` (:meth:`chase_planner.core.scan.Scan.of`,
+the frame, the stamp's age), places it with the chaser pose nearest its stamp (a short history
+the node fills from odometry or its ticks) and the ``scan_mount``, and integrates it into the
+:class:`~chase_planner.core.scan.LocalGrid`. A dropped scan raises :class:`BadScan` with the
+kind its counter is named by: ``rejected_scan_<kind>``.
+"""
+
+from array import array
+import bisect
+from typing import List, Optional, Sequence, Tuple
+
+from chase_planner.core.scan import compose, LocalGrid, Scan, ScanError, ScanResult
+from nav_msgs.msg import OccupancyGrid
+
+__all__ = ['BadScan', 'grid_msg', 'KINDS', 'ScanInput']
+
+#: the kinds of dropped scans (the counters rejected_scan_<kind>)
+KINDS = ('size', 'increment', 'nonfinite', 'range', 'frame', 'old', 'future', 'no_pose')
+#: chaser poses kept for placing scans
+HISTORY = 200
+#: a pose this much older than the newest means the clock went back, s
+CLOCK_JUMP = 1.0
+
+
+class BadScan(ValueError):
+    """A scan dropped; ``kind`` names its counter."""
+
+    def __init__(self, kind: str, text: str) -> None:
+        super().__init__(text)
+        self.kind = kind
+
+
+class ScanInput:
+    """
+    Scans to the local grid, each placed with the chaser pose nearest its stamp.
+
+    :param params: the planner's parameters (the ``scan_*`` ones are used)
+    """
+
+    def __init__(self, params) -> None:
+        p = params
+        self.mount = tuple(p.scan_mount)
+        self.frame = p.scan_frame
+        self.tolerance = p.scan_pose_tolerance
+        self.max_age = p.scan_max_age
+        self.grid = LocalGrid(p.scan_window, p.scan_resolution, p.scan_mark_range,
+                              p.scan_clear_range, p.scan_target_radius)
+        self._poses: List[Tuple[float, float, float, float]] = []
+        self.scans = 0
+        self.last: Optional[ScanResult] = None
+
+    def add_pose(self, t: float, x: float, y: float, yaw: float) -> None:
+        """Record the chaser's map pose at time ``t`` (s), kept in time order."""
+        poses = self._poses
+        if poses and t < poses[-1][0] - CLOCK_JUMP:
+            poses.clear()             # the clock went back (a bag restarted): start again
+        bisect.insort(poses, (t, x, y, yaw))
+        if len(poses) > HISTORY:
+            del poses[0]
+
+    def pose_at(self, t: float) -> Optional[Tuple[float, float, float, float]]:
+        """Return the recorded pose nearest ``t`` if within the tolerance, else None."""
+        best = min(self._poses, key=lambda q: abs(q[0] - t), default=None)
+        if best is None or abs(best[0] - t) > self.tolerance:
+            return None
+        return best
+
+    def take(self, msg, now: float, target: Optional[Sequence[float]]) -> ScanResult:
+        """
+        Check a LaserScan and integrate it.
+
+        :param msg: the ``sensor_msgs/LaserScan``
+        :param now: the node clock, s
+        :param target: the target's sensed position, or None
+        :raises BadScan: the scan is dropped (nothing changed)
+        """
+        if self.frame and msg.header.frame_id != self.frame:
+            raise BadScan('frame', f'scan in frame {msg.header.frame_id!r}, not scan_frame '
+                          f'{self.frame!r}: dropped')
+        stamp = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+        age = now - stamp
+        if age > self.max_age:
+            raise BadScan('old', f'scan stamped {age:.3f} s ago (more than scan_max_age '
+                          f'{self.max_age:g} s): dropped')
+        if -age > self.max_age:
+            raise BadScan('future', f'scan stamped {-age:.3f} s in the future (more than '
+                          f'scan_max_age {self.max_age:g} s): dropped')
+        try:
+            scan = Scan.of(msg.ranges, msg.angle_min, msg.angle_max, msg.angle_increment,
+                           msg.range_min, msg.range_max, msg.intensities)
+        except ScanError as exc:
+            raise BadScan(exc.kind, f'{exc}: scan dropped') from None
+        pose = self.pose_at(stamp)
+        if pose is None:
+            raise BadScan('no_pose', f'no chaser pose within scan_pose_tolerance '
+                          f'{self.tolerance:g} s of the scan stamped {stamp:.3f}: dropped')
+        _, x, y, yaw = pose
+        sensor = compose((x, y, yaw), self.mount)
+        result = self.grid.integrate(scan, sensor, (x, y),
+                                     None if target is None else (target[0], target[1]))
+        self.scans += 1
+        self.last = result
+        return result
+
+
+def grid_msg(grid: LocalGrid, frame_id: str, stamp) -> OccupancyGrid:
+    """Return the local grid as a ``nav_msgs/OccupancyGrid`` (100: seen obstacle, 0, -1)."""
+    msg = OccupancyGrid()
+    msg.header.frame_id = frame_id
+    msg.header.stamp = stamp
+    msg.info.map_load_time = stamp
+    msg.info.resolution = float(grid.resolution)
+    msg.info.width = msg.info.height = grid.cells
+    x0, y0, _ = grid.origin
+    msg.info.origin.position.x = float(x0)
+    msg.info.origin.position.y = float(y0)
+    msg.info.origin.orientation.w = 1.0
+    data = array('b')
+    data.frombytes(grid.data.tobytes())
+    msg.data = data
+    return msg
