@@ -93,6 +93,27 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument('--plot', metavar='FILE.png', help='draw the run here')
     live.add_live_arguments(p)
     add_fleet_arguments(p)
+    add_lidar_arguments(p)
+
+
+#: the local grid's parameters that ``chase sim --lidar`` takes from the planner's table
+LIDAR_GRID_SPECS = ('scan_resolution', 'scan_window', 'scan_clear_range', 'scan_target_radius')
+
+
+def add_lidar_arguments(p: argparse.ArgumentParser) -> None:
+    """Add ``--lidar`` and its scanner (docs/design.md section 19)."""
+    p.add_argument('--lidar', action='store_true',
+                   help='the chaser knows no map: it plans only on what a simulated 2D '
+                   'scanner at the chaser shows (shapely ray casting against the map)')
+    p.add_argument('--lidar-beams', type=_number(int, 1), default=360, metavar='N',
+                   help='--lidar: beams over a full turn (default 360)')
+    p.add_argument('--lidar-range', type=_number(float, 0.01), default=10.0, metavar='M',
+                   help='--lidar: the range, m; hits further are not marked (default 10)')
+    p.add_argument('--lidar-noise', type=_number(float, 0.0), default=0.0, metavar='M',
+                   help='--lidar: standard deviation of the range noise, m, seeded by --seed '
+                   '(default 0)')
+    for name in LIDAR_GRID_SPECS:
+        _flag(p, params.spec_of(params.SCAN_SPECS, name))
 
 
 def add_fleet_arguments(p: argparse.ArgumentParser) -> None:
@@ -286,6 +307,8 @@ def run(args: argparse.Namespace) -> int:
             raise UsageError(f'--kinematics {args.kinematics}: a fleet (--chasers, --targets) '
                              'has holonomic chasers only, so far')
         return run_fleet(args, world, config, chaser, motion, md)
+    if getattr(args, 'lidar', False):
+        return run_lidar(args, config, chaser, motion, md)
     result: SimResult = run_sim(world, config, chaser, motion, args.max_ticks,
                                 robot_radius=args.robot_radius, body=body_of(args))
     if md is not None and md.geo is not None:
@@ -340,4 +363,28 @@ def run_fleet(args: argparse.Namespace, world: World, config: PlannerConfig, cha
     if md is not None and md.geo is not None:
         add_lonlat(result.trace, md.geo.frame)      # chaser 0 and the target it chased
     print(json.dumps(finish(args, md, result.trace, polys, result.summary())))
+    return 0
+
+
+def run_lidar(args: argparse.Namespace, config, chaser, motion, md) -> int:
+    """Run ``chase sim --lidar``: plan only on what the simulated scanner has seen."""
+    from chase_planner.core.scan_sim import Lidar, run_scan_sim
+    if args.kinematics != params.Kinematics.HOLONOMIC.value:
+        raise UsageError(f'--lidar with --kinematics {args.kinematics}: the scanned chase has '
+                         'a holonomic chaser only, so far')
+    if args.scan_window < args.scan_resolution:
+        raise UsageError(f'--scan-window {args.scan_window:g} must be at least '
+                         f'--scan-resolution {args.scan_resolution:g}')
+    lidar = Lidar(beams=args.lidar_beams, range_max=args.lidar_range, noise=args.lidar_noise,
+                  window=args.scan_window, resolution=args.scan_resolution,
+                  clear_range=args.scan_clear_range, target_radius=args.scan_target_radius)
+    polys = md.polygons() if md else []
+    result, stats = run_scan_sim(polys, [], config, chaser, motion, args.max_ticks, lidar,
+                                 robot_radius=args.robot_radius, seed=args.seed)
+    summary = finish(args, md, result.trace, polys, result.summary())
+    summary['captured'] = int(result.outcome == 'captured')
+    summary['targets'] = 1
+    summary['world'] = 'scanned'
+    summary['scan'] = stats.as_dict()
+    print(json.dumps(summary))
     return 0

@@ -324,17 +324,18 @@ class LocalGrid:
 
     def _clear(self, sensor: Pose, ux: Any, uy: Any, reach: Any) -> None:
         step = self.resolution / _SAMPLES_PER_CELL
-        longest = float(reach.max()) if reach.size else 0.0
-        if longest <= 0.0:
+        beams = np.nonzero(reach > 0.0)[0]
+        if not beams.size:
             return
-        k = int(math.ceil(longest / step))
-        # from half a step out: the sensor's own point may lie on the edge of a wall's cell
-        t = (np.arange(k + 1) + 0.5) * step                # (k + 1,) distances
-        d = np.minimum(t[None, :], reach[:, None])        # beams x samples, the end included
-        keep = (t[None, :] <= reach[:, None] + step) & (reach[:, None] > 0.0)
-        xs = sensor[0] + ux[:, None] * d
-        ys = sensor[1] + uy[:, None] * d
-        rows, cols, inside = self._cells(xs[keep], ys[keep])
+        reach = reach[beams]
+        # from half a step out: the sensor's own point may lie on the edge of a wall's cell;
+        # each beam's samples up to its reach, and the reach itself (a ragged set, flattened)
+        counts = np.ceil(reach / step - 0.5).astype(np.int64) + 1
+        which = np.repeat(np.arange(beams.size), counts)
+        first = np.repeat(np.cumsum(counts) - counts, counts)
+        t = np.minimum((np.arange(which.size) - first + 0.5) * step, reach[which])
+        b = beams[which]
+        rows, cols, inside = self._cells(sensor[0] + ux[b] * t, sensor[1] + uy[b] * t)
         rows, cols = rows[inside], cols[inside]
         ev = self.evidence[rows, cols]          # repeated cells: once per scan
         self.evidence[rows, cols] = np.where(ev > 0, ev - 1, FREE)

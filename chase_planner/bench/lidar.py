@@ -1,0 +1,186 @@
+# Copyright 2026 chase_planner developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Laser scanner benchmark (docs/design.md section 19): cost, rebuilds, unknown worlds.
+
+What a scan costs, how often it changes the World, and the chase on unknown worlds beside the
+chase with the map known.
+
+Cost: one scan of 360 and of 1,080 beams into the local grid (``LocalGrid.integrate``), the
+grid's cells to polygons and the World built from them (what one rebuild costs), from the
+pendulum map's scenario start. Rebuilds: along chases with the scanner (no noise, and 1 cm of
+range noise), the share of scans that changed the occupied cells; those are the scans that
+rebuild the World (the alternative, a rebuild after every scan, costs the same per rebuild on
+every scan). Capture: ``run_scan_sim`` (no map given) beside ``run_sim`` (the map known), every
+method, on the Table 1 maps and random worlds, a static target: capture rate and the ratio of
+ticks to capture, scanned / known, of the runs both captured.
+"""
+
+import logging
+import math
+import statistics
+import time
+from typing import Any, Dict, List
+
+from chase_planner.bench.worlds import random_scenario
+from chase_planner.core.params import Method
+from chase_planner.core.pursuit import PlannerConfig
+from chase_planner.core.scan import Scan
+from chase_planner.core.scan_sim import Lidar, run_scan_sim
+from chase_planner.core.sim import run_sim
+from chase_planner.core.target import Static
+from chase_planner.core.world import World
+from chase_planner.io.maps import find_map, load_map
+import numpy as np
+
+__all__ = ['run_lidar_bench', 'to_markdown']
+
+_LOG = logging.getLogger(__name__)
+
+#: the robot's radius and step in every chase here, m
+RADIUS = 0.2
+STEP = 0.1
+
+
+def _cost(beams: int, repeats: int) -> Dict[str, Any]:
+    md = load_map(find_map('pendulum'))
+    polys = md.polygons()
+    c = md.scenario.chaser
+    lidar = Lidar(beams=beams, window=20.0)
+    scan = lidar.scan(polys, (c[0], c[1], 0.0), np.random.default_rng(0))
+    integ, conv, build = [], [], []
+    lidar.grid().polygons()             # load GDAL before timing
+    for _ in range(repeats):
+        grid = lidar.grid()
+        t0 = time.perf_counter()
+        grid.integrate(Scan(scan.ranges, scan.angle_min, scan.angle_increment, 0.0,
+                            scan.range_max), (c[0], c[1], 0.0), c)
+        t1 = time.perf_counter()
+        polys_seen = grid.polygons()
+        t2 = time.perf_counter()
+        World(list(polys_seen.polygons), RADIUS)
+        t3 = time.perf_counter()
+        integ.append(t1 - t0)
+        conv.append(t2 - t1)
+        build.append(t3 - t2)
+    return {'beams': beams, 'integrate_ms': 1e3 * statistics.median(integ),
+            'convert_ms': 1e3 * statistics.median(conv),
+            'build_ms': 1e3 * statistics.median(build),
+            'cells': polys_seen.occupied, 'polygons': len(polys_seen.polygons)}
+
+
+def _worlds(tiny: bool, quick: bool) -> List[Dict[str, Any]]:
+    out = []
+    names = ['table1_1'] if tiny else ['pendulum', 'table1_1', 'table1_2'] if quick else (
+        ['pendulum'] + [f'table1_{i}' for i in range(1, 9)])
+    for name in names:
+        md = load_map(find_map(name))
+        out.append({'name': name, 'polygons': md.polygons(), 'chaser': md.scenario.chaser,
+                    'target': md.scenario.target})
+    for seed in range(0 if tiny else 3 if quick else 30):
+        sc = random_scenario(20, 'convex', seed)
+        out.append({'name': f'random20 seed {seed}', 'polygons': list(sc.polygons),
+                    'chaser': sc.chaser, 'target': sc.target})
+    return out
+
+
+def run_lidar_bench(quick: bool = False, tiny: bool = False) -> Dict[str, Any]:
+    """
+    Measure the scanner's cost, its rebuild rate and capture on unknown worlds.
+
+    :param quick: fewer worlds and repeats.
+    :param tiny: a smoke test: one map, one method, a few ticks.
+    """
+    quick = quick or tiny
+    repeats = 1 if tiny else 5 if quick else 20
+    costs = [_cost(b, repeats) for b in (360, 1080)]
+    max_ticks = 60 if tiny else 1000 if quick else 3000
+    methods = [Method.SHORTEST_LEAP.value] if tiny else [m.value for m in Method]
+    runs: Dict[str, List[Dict[str, Any]]] = {m: [] for m in methods}
+    rebuilds = {0.0: [0, 0], 0.01: [0, 0]}
+    for w in _worlds(tiny, quick):
+        known_world = World(w['polygons'], RADIUS)
+        if not known_world.is_free(w['chaser']) or not known_world.same_region(
+                w['chaser'], w['target']):
+            continue            # only reachable chases count
+        for m in methods:
+            cfg = PlannerConfig(method=m, chaser_step=STEP, capture_radius=0.3)
+            _LOG.info('lidar: %s, %s', w['name'], m)
+            known = run_sim(known_world, cfg, w['chaser'], Static(w['target']), max_ticks,
+                            robot_radius=RADIUS)
+            noise = 0.01 if m == methods[0] else 0.0
+            seen, stats = run_scan_sim(w['polygons'], [], cfg, w['chaser'], Static(w['target']),
+                                       max_ticks, Lidar(noise=noise), robot_radius=RADIUS)
+            if m in methods[:2]:
+                rebuilds[noise][0] += stats.scans
+                rebuilds[noise][1] += stats.changed
+            deepest = _deepest(seen.trace, w['polygons'])
+            runs[m].append({'world': w['name'], 'known': known.outcome, 'known_ticks': known.ticks,
+                            'seen': seen.outcome, 'seen_ticks': seen.ticks,
+                            'intrusion': deepest})
+    return {'costs': costs, 'runs': runs, 'rebuilds': rebuilds, 'quick': quick, 'tiny': tiny,
+            'max_ticks': max_ticks}
+
+
+def _deepest(trace: Dict[str, Any], polygons) -> float:
+    """Return how far the chaser came inside the raw polygons grown by RADIUS, m (0: never)."""
+    from shapely.geometry import Point as SPoint
+    from shapely.ops import unary_union
+    if not polygons:
+        return 0.0
+    grown = unary_union(polygons).buffer(RADIUS - 1e-9)
+    worst = 0.0
+    for t in trace['ticks']:
+        p = SPoint(t['chaser'])
+        if grown.contains(p):
+            worst = max(worst, grown.exterior.distance(p) if hasattr(grown, 'exterior')
+                        else grown.boundary.distance(p))
+    return worst
+
+
+def to_markdown(r: Dict[str, Any]) -> str:
+    """Render the figures as the lidar section of the benchmark report."""
+    lines = ['## Laser scanner (`chase bench --lidar`)', '',
+             "One scan from the pendulum map's start into a 20 m local grid of 0.1 m cells; "
+             'convert = its occupied cells to exact polygons, build = the World of them '
+             f'(robot radius {RADIUS} m). Medians.', '',
+             '| beams | scan into grid ms | convert ms | build ms | cells | polygons |',
+             '|---|---|---|---|---|---|']
+    for c in r['costs']:
+        lines.append(f'| {c["beams"]} | {c["integrate_ms"]:.2f} | {c["convert_ms"]:.2f} | '
+                     f'{c["build_ms"]:.2f} | {c["cells"]} | {c["polygons"]} |')
+    lines += ['', 'Scans that changed the occupied cells (each rebuilds the World; the rest '
+              'rebuild nothing), over the chases of the first two methods:', '',
+              '| range noise m | scans | changed | share |', '|---|---|---|---|']
+    for noise, (scans, changed) in sorted(r['rebuilds'].items()):
+        share = changed / scans if scans else math.nan
+        lines.append(f'| {noise:g} | {scans} | {changed} | {share:.2f} |')
+    lines += ['', f'Capture of a static target, no map given (scanned: 360 beams, 10 m) beside '
+              f'the map known; step {STEP} m, robot radius {RADIUS} m, at most '
+              f'{r["max_ticks"]} ticks. Ratio: median of scanned / known ticks over the runs '
+              'both captured. Deepest: how far any tick came inside the raw obstacles grown by '
+              'the radius (minus 1e-9 m).', '',
+              '| method | runs | captured known | captured scanned | ticks ratio (median) '
+              '| deepest m |', '|---|---|---|---|---|---|']
+    for m, rows in r['runs'].items():
+        n = len(rows)
+        known = sum(x['known'] == 'captured' for x in rows)
+        seen = sum(x['seen'] == 'captured' for x in rows)
+        ratios = [x['seen_ticks'] / x['known_ticks'] for x in rows
+                  if x['known'] == 'captured' and x['seen'] == 'captured' and x['known_ticks']]
+        ratio = f'{statistics.median(ratios):.2f}' if ratios else '-'
+        deepest = max((x['intrusion'] for x in rows), default=0.0)
+        lines.append(f'| {m} | {n} | {known}/{n} | {seen}/{n} | {ratio} | {deepest:.3g} |')
+    return '\n'.join(lines) + '\n'
