@@ -239,3 +239,21 @@ def test_random_scans_mark_only_cells_the_polygons_touch(world, seed):
     assert not (g.data == OCCUPIED).any() or all(
         math.dist(sensor[:2], c.centroid.coords[0]) > g.clear_range - 2 * RES
         for c in occupied_cells(g))
+
+
+def test_a_scanned_unreachable_is_not_final_and_the_chaser_keeps_clear():
+    """A chaser in a closed room: UNREACHABLE as seen, the run goes on, no wall entered."""
+    from chase_planner.core.params import PlannerConfig
+    from chase_planner.core.scan_sim import Lidar, run_scan_sim
+    from chase_planner.core.target import Static
+    ring = box(-2.03, -2.02, 2.01, 1.97).difference(box(-1.63, -1.62, 1.61, 1.57))
+    cfg = PlannerConfig(method='shortest_leap', chaser_step=0.1, capture_radius=0.2)
+    result, stats = run_scan_sim([ring], [], cfg, (0.0, 0.0), Static((4.5, 0.0)), 15,
+                                 Lidar(beams=180, window=12.0), robot_radius=0.2)
+    states = [t['state'] for t in result.trace['ticks']]
+    first = states.index('UNREACHABLE')
+    assert first <= 2 and result.ticks == 15          # not the end of the run
+    assert result.outcome == 'unreachable' and result.trace['world'] == 'scanned'
+    grown = ring.buffer(0.2 - 1e-9)
+    assert not any(grown.contains(SPoint(t['chaser'])) for t in result.trace['ticks'])
+    assert stats.changed >= 1 and stats.scans == 15

@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """
-A headless chase that sees its obstacles with a simulated laser scanner (docs/design.md 19).
+A chase that sees its obstacles with a simulated laser scanner (docs/design.md section 19).
 
 Each tick the scanner at the chaser takes a scan of the raw polygons (exact shapely ray
 casting, :func:`~chase_planner.core.scan.ray_cast`, seeded Gaussian range noise), the

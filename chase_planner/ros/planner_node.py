@@ -773,8 +773,7 @@ class PlannerNode(Node):
             # the laser scanner (docs/design.md section 19): a World of what was seen
             'scan_obstacles': self._scan is not None,
             'world_partial': self._scan is not None and not self.params.map_file,
-            'unreachable_as_seen': status == Status.UNREACHABLE.value and (
-                self._scan is not None and not self.params.map_file),
+            'unreachable_as_seen': status == Status.UNREACHABLE.value and self._scan is not None,
             'scan_cells': (int((self._scan.grid.data >= 65).sum()) if self._scan is not None
                            else 0),
         }

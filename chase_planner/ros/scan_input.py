@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """
-The planner's laser scanner input: ``scan`` messages into the local grid (design.md 19).
+The laser scanner input of the planner: ``scan`` into the local grid (docs/design.md section 19).
 
 :class:`ScanInput` checks a ``sensor_msgs/LaserScan`` (:meth:`chase_planner.core.scan.Scan.of`,
 the frame, the stamp's age), places it with the chaser pose nearest its stamp (a short history
