@@ -182,3 +182,30 @@ def test_bad_scans_are_dropped_and_counted_each_kind_once(context, executor):
     pub.publish(good)                                    # and a good one still does
     assert spin_until(executor, lambda: planner.counts['scans'] == 1, timeout=5.0)
     assert planner.scan_input.grid.version == 1
+
+
+def test_unreachable_as_seen_is_not_final_a_door_opens(context, executor):
+    """In a closed room the verdict is UNREACHABLE as seen; once a wall goes, the chase goes on."""
+    room = box(-1.53, -1.52, 1.51, 1.47).difference(box(-1.13, -1.12, 1.11, 1.07))
+    door = box(1.0, -0.5, 1.6, 0.5)
+    probe = Node('probe', context=context)
+    executor.add_node(probe)
+    diag = Collector(probe, DiagnosticArray, 'diagnostics', qos.DIAGNOSTICS_QOS)
+    lidar = Lidar(probe, [room])
+    target = probe.create_publisher(PoseStamped, 'target/pose', qos.TARGET_PUB_QOS)
+    planner = make_planner(context)
+    executor.add_node(planner)
+
+    def status(word):
+        def check():
+            target.publish(pose_msg(*TARGET))
+            return planner.status == word
+        return check
+    assert spin_until(executor, status('UNREACHABLE'), timeout=10.0), planner.status
+    assert spin_until(executor, lambda: any(
+        {kv.key: kv.value for kv in m.status[0].values}.get('unreachable_as_seen') == 'true'
+        for m in diag), timeout=5.0)
+    lidar.polygons = [room.difference(door)]           # the door opens
+    assert spin_until(executor, status('CAPTURED'), timeout=15.0), planner.status
+    assert not any(room.difference(door).distance(SPoint(p)) < RADIUS - 1e-9
+                   for p in lidar.poses)

@@ -106,7 +106,7 @@ def run_lidar_bench(quick: bool = False, tiny: bool = False) -> Dict[str, Any]:
     quick = quick or tiny
     repeats = 1 if tiny else 5 if quick else 20
     costs = [_cost(b, repeats) for b in (360, 1080)]
-    max_ticks = 60 if tiny else 1000 if quick else 3000
+    max_ticks = 30 if tiny else 1000 if quick else 3000
     methods = [Method.SHORTEST_LEAP.value] if tiny else [m.value for m in Method]
     runs: Dict[str, List[Dict[str, Any]]] = {m: [] for m in methods}
     rebuilds = {0.0: [0, 0], 0.01: [0, 0]}
