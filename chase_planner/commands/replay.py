@@ -148,6 +148,10 @@ def _recorded_params(run: Any, path: str) -> Tuple[Any, List[str]]:
         # the bag does not hold exactly (docs/design.md section 13)
         raise UsageError(f'{path}: recorded with intercept {params.intercept}; replay supports '
                          'intercept none only')
+    if params.scan_obstacles:
+        # the obstacles came from scans that the bag does not hold (docs/design.md section 19)
+        raise UsageError(f'{path}: recorded with scan_obstacles; replay of a scan-driven run '
+                         'is not supported yet')
     notes: List[str] = []
     missing = [s.name for s in PLANNER_SPECS if s.name not in run.params]
     if missing:
