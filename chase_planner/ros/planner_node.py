@@ -426,12 +426,10 @@ class PlannerNode(Node):
         try:
             result = scan.take(msg, now.nanoseconds * 1e-9, self._target)
         except BadScan as exc:
-            self._counts[f'rejected_scan_{exc.kind}'] += 1
-            now_wall = time.monotonic()     # throttled per kind, as bad targets are
-            key = f'scan_{exc.kind}'
-            if now_wall - self._warned.get(key, -math.inf) >= 1.0:
-                self._warned[key] = now_wall
-                self.get_logger().warning(str(exc))
+            self._drop_scan(exc)
+            return
+        except (ValueError, TypeError, OverflowError) as exc:   # never a traceback
+            self._drop_scan(BadScan('error', f'scan not usable: {exc!r}; dropped'))
             return
         self._counts['scans'] += 1
         if result.changed:
@@ -439,6 +437,15 @@ class PlannerNode(Node):
             self._builder.set_scan(scan.grid.grid())   # converted and built off the tick
         if self._grid_pub is not None:
             self._grid_pub.publish(grid_msg(scan.grid, self.params.frame_id, now.to_msg()))
+
+    def _drop_scan(self, exc: BadScan) -> None:
+        """Count a dropped scan by kind; warn at most once a second per kind."""
+        self._counts[f'rejected_scan_{exc.kind}'] += 1
+        now_wall = time.monotonic()     # throttled per kind, as bad targets are
+        key = f'scan_{exc.kind}'
+        if now_wall - self._warned.get(key, -math.inf) >= 1.0:
+            self._warned[key] = now_wall
+            self.get_logger().warning(str(exc))
 
     @property
     def scan_input(self) -> Optional[ScanInput]:

@@ -32,7 +32,8 @@ from nav_msgs.msg import OccupancyGrid
 __all__ = ['BadScan', 'grid_msg', 'KINDS', 'ScanInput']
 
 #: the kinds of dropped scans (the counters rejected_scan_<kind>)
-KINDS = ('size', 'increment', 'nonfinite', 'range', 'frame', 'old', 'future', 'no_pose')
+KINDS = ('size', 'increment', 'nonfinite', 'range', 'frame', 'old', 'future', 'no_pose',
+         'error')
 #: chaser poses kept for placing scans
 HISTORY = 200
 #: a pose this much older than the newest means the clock went back, s
