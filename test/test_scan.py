@@ -15,6 +15,7 @@
 """The scan module on its own: a scan to a rolling local grid (docs/design.md section 19)."""
 
 import math
+import os
 
 from chase_planner.core.scan import (compose, FREE, HIT_EVIDENCE, LocalGrid, OCCUPIED, ray_cast,
                                      Scan, ScanError)
@@ -257,3 +258,28 @@ def test_a_scanned_unreachable_is_not_final_and_the_chaser_keeps_clear():
     grown = ring.buffer(0.2 - 1e-9)
     assert not any(grown.contains(SPoint(t['chaser'])) for t in result.trace['ticks'])
     assert stats.changed >= 1 and stats.scans == 15
+
+
+#: examples of the scanned-chase property (CHASE_SCAN_EXAMPLES; each is a short chase)
+SCAN_EXAMPLES = int(os.environ.get('CHASE_SCAN_EXAMPLES', '1'))
+
+
+@settings(max_examples=SCAN_EXAMPLES, deadline=None)
+@given(st.integers(0, 10 ** 6), st.sampled_from(['shortest_leap', 'iterative_recovery',
+                                                 'visibility', 'bug2', 'dstar_lite']))
+def test_a_scanned_chase_never_enters_the_raw_obstacles(seed, method):
+    """Random worlds the planner never sees whole: no tick within robot_radius of a polygon."""
+    from chase_planner.bench.worlds import random_scenario
+    from chase_planner.core.params import PlannerConfig
+    from chase_planner.core.scan_sim import Lidar, run_scan_sim
+    from chase_planner.core.target import Static
+    sc = random_scenario(6, 'concave' if seed % 2 else 'convex', seed, chase_range=(4.0, 8.0))
+    cfg = PlannerConfig(method=method, chaser_step=0.1, capture_radius=0.3)
+    result, _ = run_scan_sim(list(sc.polygons), [], cfg, sc.chaser, Static(sc.target), 80,
+                             Lidar(beams=180, window=16.0), robot_radius=0.2, seed=seed)
+    grown = unary_union(sc.polygons).buffer(0.2 - 1e-9)
+    start = SPoint(sc.chaser)
+    for t in result.trace['ticks'][1:]:
+        p = SPoint(t['chaser'])
+        # a start already within the radius walks out (rule 1c), never deeper
+        assert not grown.contains(p) or grown.contains(start), (t['tick'], t['chaser'])
