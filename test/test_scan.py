@@ -281,5 +281,5 @@ def test_a_scanned_chase_never_enters_the_raw_obstacles(seed, method):
     start = SPoint(sc.chaser)
     for t in result.trace['ticks'][1:]:
         p = SPoint(t['chaser'])
-        # a start already within the radius walks out (rule 1c), never deeper
+        # a start already within the radius walks out (docs/design.md rule 1c), never deeper
         assert not grown.contains(p) or grown.contains(start), (t['tick'], t['chaser'])
