@@ -54,7 +54,7 @@
     odom_origin: [0.0, 0.0, 0.0]  # the odom frame's pose in frame_id [x, y, yaw]
     odom_timeout: 0.5            # s, older odometry stops the body
     odom_frame: odom             # the frame of the odometry (frame_id: already in the map)
-    # the laser scanner (docs/design.md section 19): obstacles seen on scan
+    # the laser scanner (docs/design.md section 21): obstacles seen on scan
     scan_obstacles: false        # true: subscribe to scan (sensor_msgs/LaserScan)
     scan_mount: [0.0, 0.0, 0.0]  # the scanner's pose on the robot [x, y, yaw]
     scan_frame: ''               # the frame scans must be in (empty: any)

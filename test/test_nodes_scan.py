@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """
-The planner sees its obstacles on ``scan`` (docs/design.md section 19), in one process.
+The planner sees its obstacles on ``scan`` (docs/design.md section 21), in one process.
 
 No map: a test node plays the robot's laser scanner. At each ``chaser/cmd_pose`` it casts 360
 beams with shapely against a wall the planner is never told about, from where the command puts

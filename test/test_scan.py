@@ -12,7 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""The scan module on its own: a scan to a rolling local grid (docs/design.md section 19)."""
+"""The scan module on its own: a scan to a rolling local grid (docs/design.md section 21)."""
 
 import math
 import os

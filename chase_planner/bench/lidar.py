@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """
-Laser scanner benchmark (docs/design.md section 19): cost, rebuilds, unknown worlds.
+Laser scanner benchmark (docs/design.md section 21): cost, rebuilds, unknown worlds.
 
 What a scan costs, how often it changes the World, and the chase on unknown worlds beside the
 chase with the map known.

@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """
-A 2D laser scan to obstacle evidence in a rolling local grid (docs/design.md section 19).
+A 2D laser scan to obstacle evidence in a rolling local grid (docs/design.md section 21).
 
 :class:`Scan` is what a ``sensor_msgs/LaserScan`` holds, checked (:meth:`Scan.of` raises a
 one-line :class:`ScanError` with a ``kind`` for the counters). :class:`LocalGrid` keeps a
@@ -34,7 +34,7 @@ obstacle layer on a rolling-window costmap does:
   takes 1 away, and the cell is an obstacle while it has any. A cell is an obstacle from its
   first hit; a door that moved away is gone after 3 scans see through it; a cell on an edge
   that one scan hits and the next grazes stays (measured: without it such cells toggled on
-  most scans and every World rebuild restarted the method, docs/design.md section 19);
+  most scans and every World rebuild restarted the method, docs/design.md section 21);
 - NaN (an erroneous reading), -inf (an object closer than ``range_min``, REP-117), and a finite
   r outside [``range_min``, ``range_max``] neither mark nor clear;
 - cells never seen are unknown (-1); cells that leave the window are forgotten.

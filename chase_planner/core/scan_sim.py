@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """
-A chase that sees its obstacles with a simulated laser scanner (docs/design.md section 19).
+A chase that sees its obstacles with a simulated laser scanner (docs/design.md section 21).
 
 Each tick the scanner at the chaser takes a scan of the raw polygons (exact shapely ray
 casting, :func:`~chase_planner.core.scan.ray_cast`, seeded Gaussian range noise), the
@@ -21,7 +21,7 @@ casting, :func:`~chase_planner.core.scan.ray_cast`, seeded Gaussian range noise)
 World is rebuilt from the known map's polygons and the grid's exact polygons; then the method
 plans one tick in that World, as :func:`chase_planner.core.sim.run_sim` does. The chaser is
 holonomic (a point that moves as planned). An UNREACHABLE on a partial world is not final
-(section 19.3): the run goes on, and only capture or ``max_ticks`` ends it.
+(section 21.3): the run goes on, and only capture or ``max_ticks`` ends it.
 """
 
 from dataclasses import dataclass, field

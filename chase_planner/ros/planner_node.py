@@ -145,7 +145,7 @@ class PlannerNode(Node):
             'rejected_odom_frame', 'rejected_odom_future', 'zero_commands',
             # before the map (docs/design.md section 17)
             'obstacle_messages', 'waiting_ticks',
-            # the laser scanner (docs/design.md section 19)
+            # the laser scanner (docs/design.md section 21)
             'scans', 'scan_updates', *(f'rejected_scan_{k}' for k in SCAN_KINDS))}
         # waiting for the obstacles (docs/design.md section 17)
         self._started = self.get_clock().now()
@@ -205,7 +205,7 @@ class PlannerNode(Node):
                                      qos.CHASER_POSE_SUB_QOS)
         if p.odom_feedback:
             self.create_subscription(Odometry, 'odom', self._on_odom, qos.ODOM_SUB_QOS)
-        # the laser scanner (docs/design.md section 19)
+        # the laser scanner (docs/design.md section 21)
         self._scan: Optional[ScanInput] = None
         self._grid_pub = None
         if p.scan_obstacles:
@@ -537,7 +537,7 @@ class PlannerNode(Node):
                 self._publish(self._last, stamp, target)
             self._publish_estimate(estimate, stamp)
             if self._scan is not None and not p.odom_feedback:
-                # where the command puts the chaser by the next tick (section 19.2)
+                # where the command puts the chaser by the next tick (section 21.2)
                 self._scan.add_pose(now.nanoseconds * 1e-9 + 1.0 / p.tick_rate,
                                     *_pose(self._drive.state))
         except Exception as exc:  # noqa: B902  (a failing tick must not stop the node)
@@ -596,7 +596,7 @@ class PlannerNode(Node):
         last = self._last_obstacle
         quiet = last is not None and now >= last and (
             now - last).nanoseconds * 1e-9 >= OBSTACLES_QUIET
-        scanned = self._scan is not None and self._scan.scans > 0   # section 19: a scan is a set
+        scanned = self._scan is not None and self._scan.scans > 0   # section 21: a scan is a set
         if not self._map_ready and self._builder.idle and (quiet or scanned):
             self._map_ready = True
             late = ' (after obstacles_timeout)' if self._timed_out else ''
@@ -777,7 +777,7 @@ class PlannerNode(Node):
             'odom_age': (f'{(self.get_clock().now() - self._odom_stamp).nanoseconds * 1e-9:.3f}'
                          if self._odom_stamp is not None else ''),
             'odom_speed': f'{self._odom_twist[0]:.4f},{self._odom_twist[1]:.4f}',
-            # the laser scanner (docs/design.md section 19): a World of what was seen
+            # the laser scanner (docs/design.md section 21): a World of what was seen
             'scan_obstacles': self._scan is not None,
             'world_partial': self._scan is not None and not self.params.map_file,
             'unreachable_as_seen': status == Status.UNREACHABLE.value and self._scan is not None,

@@ -116,7 +116,7 @@ class WorldBuilder:
 
     def set_scan(self, grid: Grid) -> None:
         """
-        Replace the scanned obstacles with the occupied cells of a local grid (section 19).
+        Replace the scanned obstacles with the occupied cells of a local grid (section 21).
 
         The cells become polygons on the worker (docs/design.md section 12.2); of the grids
         submitted before the worker comes to them, only the newest is converted.

@@ -22,7 +22,9 @@ the obstacle at both of its ends (both neighbours of each end vertex lie on one 
 
 The static part of the graph (vertex-vertex edges) belongs to the World and is built lazily, one
 vertex's adjacency the first time A* expands that vertex, then cached for every later tick and
-every Pursuer on the same World. Each tick only the chaser and the aim are connected anew.
+every Pursuer on the same World. Each tick only the chaser and the aim are connected anew,
+and the search keeps to the ellipse that the last tick's path bounds (docs/design.md
+section 20); the answer is the same with any bound.
 
 Edge visibility is decided in bulk: an edge is blocked when it meets an obstacle eroded by
 :data:`DEEP` (one vectorized STRtree query). An edge that only grazes an obstacle closer than
@@ -40,7 +42,7 @@ import weakref
 from chase_planner.core.avoidance.base import (
     Avoider, AVOIDING, CHASING, hold, Step, UNREACHABLE)
 from chase_planner.core.geometry import (
-    as_point, drop_polyline, EPS, Point, polyline_length, truncate_polyline)
+    as_point, dist, drop_polyline, EPS, Point, polyline_length, truncate_polyline)
 from chase_planner.core.params import Method
 from chase_planner.core.world import World
 import numpy as np
@@ -53,6 +55,12 @@ DEEP = 1e-7
 
 #: Relative tolerance of the side tests (cross products) of convexity and tangency.
 _SIDE_TOL = 1e-12
+
+#: end edges refused one by one (lazily) before the rest are tested in bulk
+_LAZY_REFUSALS = 1
+#: at most this many end edges (a and b to the vertices facing them) are tested in bulk;
+#: with more, the tests stay lazy, one by one
+_BATCH = 256
 
 _GRAPHS: 'weakref.WeakKeyDictionary[World, VisibilityGraph]' = weakref.WeakKeyDictionary()
 
@@ -96,12 +104,16 @@ class VisibilityGraph:
 
     def __init__(self, world: World) -> None:
         self.world = world
-        rings = [np.asarray(world.ring_coords(i, r), dtype=float)[:-1]
-                 for i in range(len(world.obstacles)) for r in range(world.ring_count(i))]
-        rings = [c for c in rings if len(c) >= 3]
-        if rings:
-            lens = np.array([len(c) for c in rings])
-            c = np.concatenate(rings)
+        # every ring's coordinates at once (exteriors counter-clockwise, holes clockwise, as
+        # the World oriented them), without the World's per-obstacle helpers
+        rings = shapely.get_rings(np.array(world.obstacles, dtype=object))
+        coords, owner = shapely.get_coordinates(rings, return_index=True)
+        size = np.bincount(owner, minlength=len(rings)) - 1      # without the closing point
+        pos = np.arange(len(coords)) - (np.cumsum(size + 1) - size - 1)[owner]
+        coords = coords[(pos < size[owner]) & (size[owner] >= 3)]
+        lens = size[size >= 3]
+        if len(lens):
+            c = np.asarray(coords, dtype=float)
             first = np.repeat(np.cumsum(lens) - lens, lens)
             size = np.repeat(lens, lens)
             k = np.arange(len(c)) - first
@@ -114,6 +126,11 @@ class VisibilityGraph:
         else:
             self.xy = self.prev = self.next = np.zeros((0, 2))
         self.n = len(self.xy)
+        # unit vectors to each vertex's neighbours on its ring: the tangency test of a line
+        # through the vertex is then two cross products (:meth:`_facing`)
+        ea, eb = self.prev - self.xy, self.next - self.xy
+        self._ua = ea / np.maximum(np.hypot(ea[:, 0], ea[:, 1]), 1e-300)[:, None]
+        self._ub = eb / np.maximum(np.hypot(eb[:, 0], eb[:, 1]), 1e-300)[:, None]
         eroded = shapely.buffer(np.array(world.obstacles, dtype=object), -DEEP,
                                 join_style='mitre') if world.obstacles else []
         eroded = [g for g in eroded if not g.is_empty]
@@ -143,8 +160,27 @@ class VisibilityGraph:
 
     def tangent_at_vertices(self, p: Sequence[float]) -> np.ndarray:
         """Return a mask of the vertices v whose line p-v is tangent at v (not entering there)."""
-        d = self.xy - np.asarray(p, dtype=float)
-        return _tangent(d[:, 0], d[:, 1], self.prev - self.xy, self.next - self.xy)
+        return self._facing(p, self.xy, self._ua, self._ub)
+
+    def _tangent_from(self, p: Sequence[float], idx: np.ndarray) -> np.ndarray:
+        """Return a mask of the vertices ``idx`` whose line from ``p`` is tangent there."""
+        return self._facing(p, self.xy[idx], self._ua[idx], self._ub[idx])
+
+    @staticmethod
+    def _facing(p: Sequence[float], xy: np.ndarray, ua: np.ndarray,
+                ub: np.ndarray) -> np.ndarray:
+        """
+        Return :func:`_tangent` of the lines from ``p`` through the vertices ``xy``.
+
+        With unit edge vectors the side tests need no norms of the edges: cross(d, a) > t |a|
+        is cross(d, a / |a|) > t, the same test with the same tolerance.
+        """
+        dx = xy[:, 0] - p[0]
+        dy = xy[:, 1] - p[1]
+        tol = _SIDE_TOL * np.hypot(dx, dy) + EPS
+        s1 = dx * ua[:, 1] - dy * ua[:, 0]
+        s2 = dx * ub[:, 1] - dy * ub[:, 0]
+        return ~(((s1 > tol) & (s2 < -tol)) | ((s1 < -tol) & (s2 > tol)))
 
     def _tangent_at(self, u: int, others: np.ndarray) -> np.ndarray:
         """Return a mask of ``others`` whose line to vertex u is tangent at u."""
@@ -242,38 +278,63 @@ class VisibilityGraph:
     # --- search ----------------------------------------------------------------------------
 
     def search(self, a: Point, b: Point, exclude_a: Set[int] = frozenset(),
-               exclude_b: Set[int] = frozenset()) -> Optional[List[int]]:
+               exclude_b: Set[int] = frozenset(),
+               bound: float = math.inf) -> Optional[List[int]]:
         """
-        Lazy A* from ``a`` to ``b``; return node ids (n = a, n + 1 = b, else vertices).
+        Search A* from ``a`` to ``b``; return node ids (n = a, n + 1 = b, else vertices).
 
-        Static edges come verified from :meth:`neighbours`. The edges joining ``a`` and ``b``
-        are candidates only (tangent at their vertex) and are tested when A* pops them, so a
-        tick tests the few that lie near the straight line instead of all of them (lazy edge
+        Static edges come verified from :meth:`neighbours`. The heuristic is the Euclidean
+        distance to ``b`` (consistent): the first valid pop of ``b`` is optimal.
+
+        ``bound`` is the length of some free path from ``a`` to ``b`` (the last tick's path
+        with its two new ends, :func:`shortest_route`'s ``hint``). No vertex v with
+        |a - v| + |v - b| > bound lies on a path shorter than that, so the search keeps to
+        that ellipse; when few vertices in it face ``a`` or ``b``, their edges to ``a`` and
+        ``b`` are tested at once (one bulk query) instead of one by one as A* pops them. The
+        answer never depends on the bound being right: a path within the ellipse is the
+        shortest of all (every vertex of a path no longer than the bound lies in it), and a
+        search that would pass the bound returns None, for the caller to search unbounded.
+
+        Without a bound (or with too many such vertices) the edges joining ``a`` and ``b`` are
+        candidates only (tangent at their vertex) and are tested when A* pops them, so a tick
+        tests the few that lie near the straight line instead of all of them (lazy edge
         evaluation, as in Lazy PRM, Bohlin & Kavraki 2000). Untested entries never lower a
-        node's tentative cost, so a refused one hides no alternative. The heuristic is the
-        Euclidean distance to ``b`` (consistent): the first valid pop of ``b`` is optimal.
+        node's tentative cost, so a refused one hides no alternative.
         """
         n = self.n
         src, dst = n, n + 1
         if n == 0:
             return None
         hb = np.hypot(self.xy[:, 0] - b[0], self.xy[:, 1] - b[1])
-        goal_ok = self.tangent_at_vertices(b)
+        ha_all = np.hypot(self.xy[:, 0] - a[0], self.xy[:, 1] - a[1])
+        inside = None
+        limit = math.inf
+        if math.isfinite(bound):
+            limit = bound * (1.0 + 1e-9) + 1e-9
+            inside = ha_all + hb <= limit
+            ell = np.nonzero(inside)[0]
+            si = ell[self._tangent_from(a, ell)]
+            goal_ok = np.zeros(n, dtype=bool)
+            goal_ok[ell[self._tangent_from(b, ell)]] = True
+        else:
+            goal_ok = self.tangent_at_vertices(b)
+            si = np.nonzero(self.tangent_at_vertices(a))[0]
+        if exclude_a:
+            si = si[~np.isin(si, list(exclude_a))]
         if exclude_b:
             goal_ok[list(exclude_b)] = False
         g = np.full(n + 2, math.inf)
         parent = np.full(n + 2, -1, dtype=np.int64)
         closed = np.zeros(n + 2, dtype=bool)
         heap: List[Tuple[float, float, int, int]] = []
-        si = np.nonzero(self.tangent_at_vertices(a))[0]
-        if exclude_a:
-            si = si[~np.isin(si, list(exclude_a))]
-        ha = np.hypot(self.xy[si, 0] - a[0], self.xy[si, 1] - a[1])
+        ha = ha_all[si]
         fa = ha + hb[si]
         order = np.argsort(fa, kind='stable')
         # the start's candidate edges form a sorted stream merged with the heap, not pushed
         stream = list(zip(fa[order].tolist(), ha[order].tolist(), si[order].tolist()))
         k = 0
+        checked = False
+        refused = 0
         while heap or k < len(stream):
             if k < len(stream) and (not heap or stream[k][0] <= heap[0][0]):
                 f, gv, u = stream[k]
@@ -281,11 +342,18 @@ class VisibilityGraph:
                 k += 1
             else:
                 f, gv, u, par = heapq.heappop(heap)
+            if f > limit:
+                return None
             if closed[u]:
                 continue
-            if par == src and not self.free1(a, self.xy[u]):
-                continue
-            if u == dst and not self.free1(self.xy[par], b):
+            if checked:
+                if u == dst and not goal_ok[par]:
+                    continue            # pushed before the bulk test refused its edge
+            elif ((par == src and not self.free1(a, self.xy[u]))
+                  or (u == dst and not self.free1(self.xy[par], b))):
+                refused += 1
+                if refused == _LAZY_REFUSALS:
+                    checked = self._test_ends(a, b, stream, k, goal_ok)
                 continue
             closed[u] = True
             parent[u] = par
@@ -301,10 +369,36 @@ class VisibilityGraph:
                 continue
             ng = gv + cost
             better = (ng < g[idx]) & ~closed[idx]
+            if inside is not None:
+                better &= inside[idx]
             for v, gn in zip(idx[better].tolist(), ng[better].tolist()):
                 g[v] = gn
                 heapq.heappush(heap, (gn + hb[v], gn, v, u))
         return None
+
+    def _test_ends(self, a: Point, b: Point, stream: list, k: int,
+                   goal_ok: np.ndarray) -> bool:
+        """
+        Test the untested end edges at once; return True when done (the search trusts them).
+
+        Lazy tests pay while few are refused (a near-straight path: the first candidates
+        popped are free). Once :data:`_LAZY_REFUSALS` were refused (a maze, a target behind
+        a wall), the rest are tested in one bulk query: the start's stream from ``k`` on is
+        cut to its free edges, ``goal_ok`` to the vertices whose edge to ``b`` is free.
+        False (nothing done) when more than :data:`_BATCH` are left: the tests stay lazy.
+        """
+        gi = np.nonzero(goal_ok)[0]
+        rest = stream[k:]
+        if len(rest) + len(gi) > _BATCH:
+            return False
+        si = np.array([e[2] for e in rest], dtype=np.int64)
+        pa = np.broadcast_to(np.asarray(a, dtype=float), (len(si), 2))
+        pb = np.broadcast_to(np.asarray(b, dtype=float), (len(gi), 2))
+        ok = self.free(np.concatenate([pa, self.xy[gi]]).reshape(-1, 2),
+                       np.concatenate([self.xy[si].reshape(-1, 2), pb]).reshape(-1, 2))
+        stream[k:] = [e for e, free in zip(rest, ok[:len(si)].tolist()) if free]
+        goal_ok[gi[~ok[len(si):]]] = False
+        return True
 
 
 def _node_xy(graph: VisibilityGraph, k: int, a: Point, b: Point) -> Point:
@@ -313,6 +407,85 @@ def _node_xy(graph: VisibilityGraph, k: int, a: Point, b: Point) -> Point:
     if k == graph.n + 1:
         return b
     return as_point(graph.xy[k])
+
+
+def _bound(graph: VisibilityGraph, a: Point, b: Point, hint: Sequence[int]) -> float:
+    """
+    Return the length of a free path from ``a`` through some of ``hint``'s vertices to ``b``.
+
+    ``hint`` is the last tick's path (its inner vertices, in order): the chaser and the target
+    moved by at most h and a since, so the path with its two ends replaced is usually still
+    free, and hardly longer than the new shortest one. The chaser may have passed the first
+    vertex and the target may no longer need the last, so those are tried without them first.
+    Returns inf when no such path is free (the search is then unbounded).
+    """
+    inner = [int(v) for v in hint if 0 <= int(v) < graph.n]
+    if not inner or any((u, v) in graph.bad for u, v in zip(inner, inner[1:])):
+        return math.inf
+    # the chaser's end: without the first vertex, then with it; the target's end likewise
+    heads = [1, 0] if len(inner) > 1 else [0]
+    tails = [len(inner) - 1, len(inner)] if len(inner) > 1 else [1]
+    pa, pb = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    ends_a = np.array([pa] * len(heads) + [graph.xy[inner[k - 1]] for k in tails])
+    ends_b = np.array([graph.xy[inner[k]] for k in heads] + [pb] * len(tails))
+    ok = graph.free(ends_a, ends_b)
+    best = math.inf
+    for i, head in enumerate(heads):
+        if not ok[i]:
+            continue
+        for j, tail in enumerate(tails):
+            if ok[len(heads) + j] and head < tail:
+                pts = [a] + [as_point(graph.xy[v]) for v in inner[head:tail]] + [b]
+                best = min(best, polyline_length(pts))
+    return best
+
+
+def shortest_route(world: World, a: Point, b: Point, verify: int = 0,
+                   hint: Sequence[int] = (), bound: float = math.inf
+                   ) -> Optional[Tuple[Tuple[Point, ...], Tuple[int, ...]]]:
+    """
+    Return the shortest path from ``a`` to ``b`` and its inner vertices' ids, or None.
+
+    :param verify: as for :func:`shortest_path`.
+    :param hint: the inner vertex ids of a recent path (the last tick's): its length with the
+        new ends bounds the search (:meth:`VisibilityGraph.search`); the answer is the same.
+    :param bound: a likely upper bound of the length (the last tick's path, its rest plus the
+        two ends' moves); a wrong one costs a second, unbounded search, never the answer.
+    """
+    graph = VisibilityGraph.of(world)
+    if graph.free1(a, b) and (verify == 0 or world.segment_free(a, b)):
+        return (a, b), ()
+    ex_a: Set[int] = set()
+    ex_b: Set[int] = set()
+    if len(hint) and not math.isfinite(bound):
+        bound = _bound(graph, a, b, hint)
+    for _ in range(64):
+        nodes = graph.search(a, b, ex_a, ex_b, bound)
+        if nodes is None and math.isfinite(bound):
+            bound = math.inf            # an edge of the hint was refused meanwhile
+            nodes = graph.search(a, b, ex_a, ex_b)
+        if nodes is None:
+            return None
+        pts = [_node_xy(graph, k, a, b) for k in nodes]
+        edges = list(zip(nodes, nodes[1:]))
+        check = edges if verify < 0 else edges[:verify]
+        bad = None
+        for (u, v) in check:
+            if not world.segment_free(_node_xy(graph, u, a, b), _node_xy(graph, v, a, b)):
+                bad = (u, v)
+                break
+        if bad is None:
+            return tuple(pts), tuple(nodes[1:-1])
+        u, v = bad
+        _LOG.debug('visibility: edge %s refused by first_entry, searching again', bad)
+        bound = math.inf
+        if u == graph.n:
+            ex_a.add(v)
+        elif v == graph.n + 1:
+            ex_b.add(u)
+        else:
+            graph.drop_edge(u, v)
+    return None
 
 
 def shortest_path(world: World, a: Point, b: Point,
@@ -326,34 +499,8 @@ def shortest_path(world: World, a: Point, b: Point,
     :param verify: confirm this many leading edges with ``World.first_entry`` (all when < 0);
         an edge that fails is removed and the search repeated.
     """
-    graph = VisibilityGraph.of(world)
-    if graph.free1(a, b) and (verify == 0 or world.segment_free(a, b)):
-        return (a, b)
-    ex_a: Set[int] = set()
-    ex_b: Set[int] = set()
-    for _ in range(64):
-        nodes = graph.search(a, b, ex_a, ex_b)
-        if nodes is None:
-            return None
-        pts = [_node_xy(graph, k, a, b) for k in nodes]
-        edges = list(zip(nodes, nodes[1:]))
-        check = edges if verify < 0 else edges[:verify]
-        bad = None
-        for (u, v) in check:
-            if not world.segment_free(_node_xy(graph, u, a, b), _node_xy(graph, v, a, b)):
-                bad = (u, v)
-                break
-        if bad is None:
-            return tuple(pts)
-        u, v = bad
-        _LOG.debug('visibility: edge %s refused by first_entry, searching again', bad)
-        if u == graph.n:
-            ex_a.add(v)
-        elif v == graph.n + 1:
-            ex_b.add(u)
-        else:
-            graph.drop_edge(u, v)
-    return None
+    got = shortest_route(world, a, b, verify)
+    return None if got is None else got[0]
 
 
 def shortest_length(world: World, a: Point, b: Point) -> float:
@@ -367,7 +514,8 @@ class Visibility(Avoider):
     Reference method: each tick, the exact shortest path to the aim, stepped h along.
 
     Each tick runs A* on the reduced visibility graph of the (unioned, inflated) obstacles
-    from the chaser to the current aim (:func:`shortest_path`); ``moved`` is the first h of
+    from the chaser to the current aim (:func:`shortest_route`), bounded by the last tick's
+    path with its new ends (both moved by at most h and a); ``moved`` is the first h of
     that path and ``plan`` the rest. A tick whose straight line to the aim is free is CHASING,
     one that bends around an obstacle AVOIDING; no path at all is UNREACHABLE.
     """
@@ -376,18 +524,43 @@ class Visibility(Avoider):
 
     def __init__(self, world: World, config) -> None:
         super().__init__(world, config)
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the last tick's path."""
+        # where the last tick's step ended, its aim, and the length of its plan from there
+        self._last: Optional[Tuple[Point, Point, float]] = None
+
+    def _bound(self, position: Point, aim: Point) -> float:
+        """
+        Return a likely bound of this tick's path: the last plan, its ends moved.
+
+        The chaser moved along the last path, so its rest (plus any drift of a reported pose)
+        leads to the last aim, and the aim moved by at most a; twice the aim's straight move
+        allows for a target that slid round a corner. The bound only narrows the search (a
+        wrong one costs a second search), so it need not be proven.
+        """
+        if self._last is None:
+            return math.inf
+        end, aim0, rest = self._last
+        return rest + dist(position, end) + 2.0 * dist(aim, aim0)
 
     def step(self, position: Point, aim: Point) -> Step:
         """Plan one tick: the shortest path, its first h as ``moved``."""
         h = self.config.chaser_step
+        bound = self._bound(position, aim)
+        self._last = None
         for verify in (0, -1):
-            path = shortest_path(self.world, position, aim, verify=verify)
-            if path is None:
+            got = shortest_route(self.world, position, aim, verify=verify, bound=bound)
+            if got is None:
                 return hold(position, UNREACHABLE)
+            path = got[0]
             moved = truncate_polyline(path, h)
             if self.world.polyline_free(moved):
                 status = CHASING if len(path) == 2 else AVOIDING
                 rest = drop_polyline(path, h) if polyline_length(path) > h else ()
+                if len(rest) > 1:
+                    self._last = (moved[-1], aim, polyline_length(rest))
                 return Step(moved, status, plan=rest if len(rest) > 1 else ())
             # a moved segment grazes an obstacle the bulk test missed: verify every edge
         _LOG.warning('visibility: no verified step from %s', position)
@@ -399,4 +572,5 @@ class Visibility(Avoider):
         return None if path is None else polyline_length(path)
 
 
-__all__ = ['DEEP', 'shortest_length', 'shortest_path', 'Visibility', 'VisibilityGraph']
+__all__ = ['DEEP', 'shortest_length', 'shortest_path', 'shortest_route', 'Visibility',
+           'VisibilityGraph']
