@@ -81,6 +81,76 @@ def _cost(beams: int, repeats: int) -> Dict[str, Any]:
             'cells': polys_seen.occupied, 'polygons': len(polys_seen.polygons)}
 
 
+def _scan_ticks(scan_rate: float, seconds: float, tick_rate: float = 20.0) -> Dict[str, Any]:
+    """
+    Run the planner with no map and a scanner at ``scan_rate`` Hz (0: no scanner); time ticks.
+
+    The scanner is a node in the same process that casts 360 beams against the pendulum map
+    from the chaser's last commanded pose; the planner spins on the EventsExecutor, as its
+    executable does. Returns the tick duration p50 / p99 (ms), the scans taken and the Worlds
+    they caused.
+    """
+    from chase_planner.bench import nodes as bn
+    from chase_planner.ros import qos
+    from chase_planner.ros.planner_node import PlannerNode
+    from geometry_msgs.msg import PoseStamped
+    from rclpy.node import Node
+    from sensor_msgs.msg import LaserScan
+
+    md = load_map(find_map('pendulum'))
+    polys, start, goal = md.polygons(), md.scenario.chaser, md.scenario.target
+    durations: List[float] = []
+
+    class Timed(PlannerNode):
+
+        def _on_tick(self):
+            t0 = time.perf_counter()
+            super()._on_tick()
+            durations.append(time.perf_counter() - t0)
+
+    with bn.quiet_node_logs(), bn._isolated() as ctx:
+        ex = bn._executor('events', ctx)
+        planner = Timed(context=ctx, parameter_overrides=bn._overrides(
+            tick_rate=tick_rate, chaser_speed=1.0, start_x=start[0], start_y=start[1],
+            robot_radius=RADIUS, scan_obstacles=scan_rate > 0, wait_for_obstacles=False))
+        probe = Node('probe', context=ctx)
+        pub = probe.create_publisher(PoseStamped, 'target/pose', qos.TARGET_PUB_QOS)
+        scans = probe.create_publisher(LaserScan, 'scan', qos.SCAN_SUB_QOS)
+        where = [start]
+        probe.create_subscription(PoseStamped, 'chaser/cmd_pose', lambda m: where.__setitem__(
+            0, (m.pose.position.x, m.pose.position.y)), qos.CMD_QOS)
+        target = bn._target_pose(goal[0], goal[1])
+        probe.create_timer(0.05, lambda: pub.publish(target))
+        lidar = Lidar()
+        rng = np.random.default_rng(0)
+
+        def scan() -> None:
+            c = where[0]
+            s = lidar.scan(polys, (c[0], c[1], 0.0), rng)
+            msg = LaserScan()
+            msg.header.frame_id = 'laser'
+            msg.header.stamp = probe.get_clock().now().to_msg()
+            msg.angle_min, msg.angle_increment = s.angle_min, s.angle_increment
+            msg.angle_max = s.angle_min + s.angle_increment * (s.ranges.size - 1)
+            msg.range_min, msg.range_max = 0.05, s.range_max
+            msg.ranges = [float(v) for v in s.ranges]
+            scans.publish(msg)
+        if scan_rate > 0:
+            probe.create_timer(1.0 / scan_rate, scan)
+        ex.add_node(planner)
+        ex.add_node(probe)
+        bn._spin_for(ex, 0.5)
+        del durations[:]
+        bn._spin_for(ex, seconds)
+        counts = planner.counts
+        bn._close(ex, planner, probe)
+    return {'scan_hz': scan_rate, 'ticks': len(durations),
+            'p50_ms': 1e3 * bn._percentile(durations, 50),
+            'p99_ms': 1e3 * bn._percentile(durations, 99), 'scans': counts['scans'],
+            'updates': counts['scan_updates'], 'tick_errors': counts['tick_errors'],
+            'late': counts['late_ticks']}
+
+
 def _worlds(tiny: bool, quick: bool) -> List[Dict[str, Any]]:
     out = []
     names = ['table1_1'] if tiny else ['pendulum', 'table1_1', 'table1_2'] if quick else (
@@ -106,6 +176,9 @@ def run_lidar_bench(quick: bool = False, tiny: bool = False) -> Dict[str, Any]:
     quick = quick or tiny
     repeats = 1 if tiny else 5 if quick else 20
     costs = [_cost(b, repeats) for b in (360, 1080)]
+    seconds = 1.0 if tiny else 5.0 if quick else 20.0
+    node_ticks = [_scan_ticks(rate, seconds) for rate in ((0.0, 10.0) if tiny
+                                                          else (0.0, 10.0, 40.0))]
     max_ticks = 30 if tiny else 1000 if quick else 3000
     methods = [Method.SHORTEST_LEAP.value] if tiny else [m.value for m in Method]
     runs: Dict[str, List[Dict[str, Any]]] = {m: [] for m in methods}
@@ -130,8 +203,8 @@ def run_lidar_bench(quick: bool = False, tiny: bool = False) -> Dict[str, Any]:
             runs[m].append({'world': w['name'], 'known': known.outcome, 'known_ticks': known.ticks,
                             'seen': seen.outcome, 'seen_ticks': seen.ticks,
                             'intrusion': deepest})
-    return {'costs': costs, 'runs': runs, 'rebuilds': rebuilds, 'quick': quick, 'tiny': tiny,
-            'max_ticks': max_ticks}
+    return {'costs': costs, 'node_ticks': node_ticks, 'runs': runs, 'rebuilds': rebuilds,
+            'quick': quick, 'tiny': tiny, 'max_ticks': max_ticks}
 
 
 def _deepest(trace: Dict[str, Any], polygons) -> float:
@@ -161,6 +234,19 @@ def to_markdown(r: Dict[str, Any]) -> str:
     for c in r['costs']:
         lines.append(f'| {c["beams"]} | {c["integrate_ms"]:.2f} | {c["convert_ms"]:.2f} | '
                      f'{c["build_ms"]:.2f} | {c["cells"]} | {c["polygons"]} |')
+    lines += ['', 'The planner node at 20 Hz, no map, while a scanner publishes 360-beam scans '
+              '(0 Hz: no scanner, scan_obstacles off): tick duration (the scan callback runs on '
+              'the same executor between ticks, so it shows as late ticks, more than 1.5 periods '
+              'apart, not in the duration), the rebuilds on the World builder thread. Goal: p99 '
+              'within 2x the p99 without scans.', '',
+              '| scans Hz | ticks | tick p50 ms | tick p99 ms | p99 / no scans | late ticks '
+              '| scans taken | World updates | tick errors |',
+              '|---|---|---|---|---|---|---|---|---|']
+    base = r['node_ticks'][0]['p99_ms'] if r['node_ticks'] else math.nan
+    for t in r['node_ticks']:
+        lines.append(f'| {t["scan_hz"]:g} | {t["ticks"]} | {t["p50_ms"]:.2f} | '
+                     f'{t["p99_ms"]:.2f} | {t["p99_ms"] / base:.2f} | {t["late"]} | '
+                     f'{t["scans"]} | {t["updates"]} | {t["tick_errors"]} |')
     lines += ['', 'Scans that changed the occupied cells (each rebuilds the World; the rest '
               'rebuild nothing), over the chases of the first two methods:', '',
               '| range noise m | scans | changed | share |', '|---|---|---|---|']
