@@ -41,9 +41,17 @@ setup_inputs := tools/setup_venv.sh requirements.txt requirements-ros.txt setup.
 	package.xml
 
 # environment for commands that run in the venv: its python first on PATH, ament_index_python
-# finds the package index of the venv (and of a sourced ROS 2, if any)
-run := env VIRTUAL_ENV='$(venv_dir)' PATH='$(venv_dir)/bin:$(PATH)' \
-	AMENT_PREFIX_PATH='$(venv_dir)$(if $(AMENT_PREFIX_PATH),:$(AMENT_PREFIX_PATH))'
+# finds the package index of the venv (and of a sourced ROS 2, if any); with the ROS 2 wheels,
+# LD_LIBRARY_PATH and the wheels' guard variable as their bootstrapper would set them by
+# re-executing every Python process (tools/setup_venv.sh writes them in $(ld_file); with a
+# sourced ROS 2 there is no such file and neither is set): the interpreter starts once. Read
+# when the recipe runs, after the set-up (a fresh clone has no venv when make starts).
+ld_file := $(venv_dir)/.chase-ld-library-path
+run = ld=$$(cat '$(ld_file)' 2>/dev/null); env VIRTUAL_ENV='$(venv_dir)' \
+	PATH='$(venv_dir)/bin:$(PATH)' \
+	AMENT_PREFIX_PATH='$(venv_dir)$(if $(AMENT_PREFIX_PATH),:$(AMENT_PREFIX_PATH))' \
+	$${ld:+LD_LIBRARY_PATH="$$ld$${LD_LIBRARY_PATH:+:$$LD_LIBRARY_PATH}" \
+	_ROS_WHEELS_BOOTSTRAP_COMPLETE=1}
 
 .PHONY: test demo bench bench-docs reliability setup clean FORCE
 

@@ -15,6 +15,10 @@
 """
 ``. .venv/bin/activate`` gives a shell what ``make`` gives its commands: ``AMENT_PREFIX_PATH``.
 
+With the ROS 2 wheels also ``LD_LIBRARY_PATH`` and the wheels' guard variable, so that the
+interpreter starts once, not twice (docs/design.md section 6); ``make`` itself is checked by
+the test process, which ``make test`` started.
+
 The tests source the activate script of the venv they run in (the one ``tools/setup_venv.sh``
 made) in a bash that starts without the venv on ``PATH`` and without ``AMENT_PREFIX_PATH``, as a
 user's shell does.
@@ -34,6 +38,10 @@ ACTIVATE = VENV / 'bin' / 'activate'
 LOOKUP = ('from ament_index_python.packages import get_package_share_directory as g; '
           'print(g("chase_planner"))')
 UNSET = '<unset>'
+#: where tools/setup_venv.sh writes the wheels' library directories (wheels mode only)
+LD_FILE = VENV / '.chase-ld-library-path'
+#: the wheels' bootstrapper re-executes a process whose environment lacks it
+GUARD = '_ROS_WHEELS_BOOTSTRAP_COMPLETE'
 
 pytestmark = pytest.mark.skipif(
     not (VENV / '.chase-setup-key').is_file(),
@@ -47,7 +55,7 @@ def user_env(ament_prefix_path: Optional[str]) -> Dict[str, str]:
     :param ament_prefix_path: the value of ``AMENT_PREFIX_PATH`` it has, None for unset
     """
     env = {k: v for k, v in os.environ.items()
-           if k not in ('VIRTUAL_ENV', 'AMENT_PREFIX_PATH', '_ROS_WHEELS_BOOTSTRAP_COMPLETE')
+           if k not in ('VIRTUAL_ENV', 'AMENT_PREFIX_PATH', 'LD_LIBRARY_PATH', GUARD)
            and not k.startswith('_CHASE_')}
     venv_bin = str(VENV / 'bin')
     env['PATH'] = os.pathsep.join(p for p in env.get('PATH', '').split(os.pathsep)
@@ -93,3 +101,63 @@ def test_activate_prepends_the_venv_and_deactivate_restores(before):
     assert first == expected
     assert second == expected, 'activating twice must not add the venv twice'
     assert after == (UNSET if before is None else before)
+
+
+def interpreter_starts(stderr: str) -> int:
+    """Count the interpreter start-ups in the output of ``python -X importtime``."""
+    # every start-up imports encodings first, before site and its .pth files
+    return sum(1 for line in stderr.splitlines() if line.rstrip().endswith('| encodings'))
+
+
+def test_activated_shell_starts_the_interpreter_once():
+    """No re-execution by the wheels' bootstrapper in an activated shell (one import of site)."""
+    done = subprocess.run(['bash', '-c', '. "$0" && python -X importtime -c pass', str(ACTIVATE)],
+                          env=user_env(None), text=True, capture_output=True, timeout=120,
+                          stdin=subprocess.DEVNULL)
+    assert done.returncode == 0, done.stderr
+    assert interpreter_starts(done.stderr) == 1
+
+
+def test_the_count_of_start_ups_sees_a_re_execution():
+    """The check above is not vacuous: without the guard the wheels start the interpreter twice."""
+    if not LD_FILE.is_file():
+        pytest.skip('a sourced ROS 2: no wheels, no re-execution')
+    done = subprocess.run([str(VENV / 'bin' / 'python'), '-X', 'importtime', '-c', 'pass'],
+                          env=user_env(None), text=True, capture_output=True, timeout=120,
+                          stdin=subprocess.DEVNULL)
+    assert done.returncode == 0, done.stderr
+    assert interpreter_starts(done.stderr) == 2
+
+
+@pytest.mark.parametrize('before', [None, '/a/b'])
+def test_activate_sets_the_wheels_libraries_and_deactivate_restores(before):
+    if not LD_FILE.is_file():
+        pytest.skip('a sourced ROS 2: activate leaves LD_LIBRARY_PATH alone')
+    env = user_env(None)
+    if before is not None:
+        env['LD_LIBRARY_PATH'] = before
+    show = ('printf "%s %s\\n" "${LD_LIBRARY_PATH-' + UNSET + '}" '
+            '"${' + GUARD + '-' + UNSET + '}"')
+    first, second, after = bash(f'. "$0" && {show} && . "$0" && {show} && deactivate && {show}',
+                                env)
+    libs = LD_FILE.read_text().strip()
+    expected = (libs + (':' + before if before else '')) + ' 1'
+    assert first == expected
+    assert second == expected, 'activating twice must not add the libraries twice'
+    assert after == f'{before or UNSET} {UNSET}'
+
+
+def test_make_test_starts_the_interpreter_once():
+    """
+    ``make test`` set LD_LIBRARY_PATH and the guard: this process was not re-executed.
+
+    The bootstrapper puts the directories in the order of a Python set (hash-randomised); the
+    Makefile in the order of LD_FILE, the venv's lib first.
+    """
+    if 'MAKELEVEL' not in os.environ:
+        pytest.skip('not run by make')
+    if not LD_FILE.is_file():
+        pytest.skip('a sourced ROS 2: no wheels, no re-execution')
+    assert os.environ.get(GUARD) == '1'
+    libs = LD_FILE.read_text().strip()
+    assert (os.environ.get('LD_LIBRARY_PATH', '') + ':').startswith(libs + ':')

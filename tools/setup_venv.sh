@@ -121,48 +121,83 @@ mkdir -p "$share" "$index" \
     && ln -sfn "$root/config" "$share/config" \
     || die "cannot register chase_planner in $venv/share/ament_index"
 
+# the ROS 2 wheels' libraries: their bootstrapper (ros_wheels_bootstrapper.pth) re-executes
+# every Python process whose environment lacks _ROS_WHEELS_BOOTSTRAP_COMPLETE, with VENV/lib
+# and site-packages/ros_*.libs added to LD_LIBRARY_PATH. `make` and `activate` set both from
+# this file, so the interpreter starts once (docs/design.md section 6); with a sourced ROS 2
+# (no wheels, no bootstrapper) the file does not exist and they set neither.
+ld_file="$venv/.chase-ld-library-path"
+if [ "$mode" = wheels ]; then
+    ld=$("$vpython" -c 'import glob, os, sys
+site = os.path.join(sys.prefix, "lib", "python%d.%d" % sys.version_info[:2], "site-packages")
+libs = sorted(os.path.realpath(d) for d in glob.glob(os.path.join(site, "ros_*.libs"))
+              if os.path.isdir(d))
+print(os.pathsep.join([os.path.join(os.path.abspath(sys.prefix), "lib")] + libs))' 2>>"$log") \
+        && [ -n "$ld" ] && printf '%s\n' "$ld" >"$ld_file" \
+        || die "cannot write $ld_file"
+else
+    rm -f -- "$ld_file" || die "cannot remove $ld_file"
+fi
+
 # `. VENV/bin/activate` (bash, zsh) sets AMENT_PREFIX_PATH as `make` does: the venv first, before
-# any value it had (a sourced ROS 2); `deactivate` restores the old value, or unsets it. The
-# block is replaced on every set-up, so a venv that is refreshed gets the current one.
+# any value it had (a sourced ROS 2), and, with the wheels, LD_LIBRARY_PATH and the wheels'
+# guard variable from $ld_file; `deactivate` restores the old values, or unsets them. The block
+# is replaced on every set-up, so a venv that is refreshed gets the current one.
 activate="$venv/bin/activate"
 begin='# >>> chase_planner: AMENT_PREFIX_PATH (added by tools/setup_venv.sh) >>>'
 end='# <<< chase_planner: AMENT_PREFIX_PATH <<<'
 {
     [ -f "$activate" ] \
         && sed -i "\\|^$begin\$|,\\|^$end\$|d" "$activate" \
-        && cat >>"$activate" <<EOF
-$begin
+        && { printf '%s\n' "$begin"; cat <<'EOF'; printf '%s\n' "$end"; } >>"$activate"
+# _chase_save NAME: remember NAME's value, or that it was unset; _chase_restore NAME: put it back
+_chase_save () {
+    if eval "[ -n \"\${$1+x}\" ]"; then
+        eval "_CHASE_OLD_$1=\"\$$1\"; _CHASE_SET_$1=set"
+    else
+        eval "_CHASE_SET_$1=unset"
+    fi
+}
+_chase_restore () {
+    eval "case \"\${_CHASE_SET_$1:-}\" in
+        set) $1=\"\$_CHASE_OLD_$1\"; export $1 ;;
+        unset) unset $1 ;;
+    esac
+    unset _CHASE_SET_$1 _CHASE_OLD_$1"
+}
 _chase_ament_restore () {
-    if [ -n "\${_CHASE_AMENT_SAVED:-}" ]; then
-        if [ "\$_CHASE_AMENT_SAVED" = set ]; then
-            AMENT_PREFIX_PATH="\$_CHASE_OLD_AMENT_PREFIX_PATH"
-            export AMENT_PREFIX_PATH
-        else
-            unset AMENT_PREFIX_PATH
-        fi
-        unset _CHASE_AMENT_SAVED _CHASE_OLD_AMENT_PREFIX_PATH
+    if [ -n "${_CHASE_AMENT_SAVED:-}" ]; then
+        _chase_restore AMENT_PREFIX_PATH
+        _chase_restore LD_LIBRARY_PATH
+        _chase_restore _ROS_WHEELS_BOOTSTRAP_COMPLETE
+        unset _CHASE_AMENT_SAVED
     fi
 }
 # activated again without deactivating: take back what the previous activation added
 _chase_ament_restore
-if [ -n "\${AMENT_PREFIX_PATH+x}" ]; then
-    _CHASE_AMENT_SAVED=set
-    _CHASE_OLD_AMENT_PREFIX_PATH="\$AMENT_PREFIX_PATH"
-else
-    _CHASE_AMENT_SAVED=unset
-fi
-AMENT_PREFIX_PATH="\$VIRTUAL_ENV\${AMENT_PREFIX_PATH:+:\$AMENT_PREFIX_PATH}"
+_CHASE_AMENT_SAVED=1
+_chase_save AMENT_PREFIX_PATH
+AMENT_PREFIX_PATH="$VIRTUAL_ENV${AMENT_PREFIX_PATH:+:$AMENT_PREFIX_PATH}"
 export AMENT_PREFIX_PATH
-# deactivate: restore AMENT_PREFIX_PATH, then run the venv's own deactivate
-eval "\$(declare -f deactivate | sed '1s/^deactivate/_chase_venv_deactivate/')"
+# the ROS 2 wheels' libraries (tools/setup_venv.sh): set here, the wheels' bootstrapper does not
+# re-execute every Python process to set them
+if [ -s "$VIRTUAL_ENV/.chase-ld-library-path" ]; then
+    _chase_save LD_LIBRARY_PATH
+    _chase_save _ROS_WHEELS_BOOTSTRAP_COMPLETE
+    LD_LIBRARY_PATH="$(cat "$VIRTUAL_ENV/.chase-ld-library-path")${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}"
+    export LD_LIBRARY_PATH
+    _ROS_WHEELS_BOOTSTRAP_COMPLETE=1
+    export _ROS_WHEELS_BOOTSTRAP_COMPLETE
+fi
+# deactivate: restore them, then run the venv's own deactivate
+eval "$(declare -f deactivate | sed '1s/^deactivate/_chase_venv_deactivate/')"
 deactivate () {
     _chase_ament_restore
-    _chase_venv_deactivate "\$@"
-    if [ ! "\${1:-}" = nondestructive ]; then
-        unset -f _chase_venv_deactivate _chase_ament_restore
+    _chase_venv_deactivate "$@"
+    if [ ! "${1:-}" = nondestructive ]; then
+        unset -f _chase_venv_deactivate _chase_ament_restore _chase_save _chase_restore
     fi
 }
-$end
 EOF
 } || die "cannot add AMENT_PREFIX_PATH to $activate"
 
