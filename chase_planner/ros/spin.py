@@ -24,6 +24,7 @@ stage (docs/design.md section 16). A node whose parameters are bad at start logs
 the executable exits with code 2.
 """
 
+import gc
 import os
 import sys
 from typing import Callable, List, Optional
@@ -61,6 +62,20 @@ def spin_node(make_node: Callable[[], Node], name: str,
     entry.install(entry.STARTING)
     entry.enter(entry.STARTING)
     return _run(make_node, name, args, events, on_stop)
+
+
+def settle_memory() -> None:
+    """
+    Move every object of the start-up out of the cyclic garbage collector's way (``gc.freeze``).
+
+    The modules, the node, its map and World live as long as the process; a full collection
+    walked all of them, some 50,000 objects and 100 ms for the planner, a tick gap of 5 periods
+    at 50 Hz every minute or two (docs/reliability.md, the soak). Frozen, they are never walked
+    again; what the node allocates later is collected as before. Collected first, so that the
+    start-up's garbage is freed rather than frozen.
+    """
+    gc.collect()
+    gc.freeze()
 
 
 def _run(make_node: Callable[[], Node], name: str, args: Optional[List[str]], events: bool,
@@ -101,6 +116,7 @@ def _run(make_node: Callable[[], Node], name: str, args: Optional[List[str]], ev
         else:
             executor = SingleThreadedExecutor()
         executor.add_node(node)
+        settle_memory()
         entry.enter(entry.SPINNING)
         # spin_once with a timeout returns to Python, which runs the handler and sees the flag
         # (the EventsExecutor's spin() runs in C++ and would sleep through it)
