@@ -424,7 +424,9 @@ def inflatable(draw):
     return Polygon(np.c_[np.cos(a), np.sin(a)] * draw(st.floats(0.5, 5)))
 
 
-@settings(max_examples=50, deadline=None,
+# 20 examples (0.6 s each, the slowest property of the suite at 50): `chase reliability` checks
+# the same clearance over 449,400 ticks of its sweep (docs/reliability.md)
+@settings(max_examples=20, deadline=None,
           suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
 @given(polys=st.lists(inflatable(), min_size=1, max_size=4), radius=st.floats(0.01, 3.0))
 def test_inflated_outline_keeps_the_robot_radius_from_the_raw_polygons(polys, radius):
