@@ -84,7 +84,9 @@ def test_a_target_removed_mid_run_causes_a_reassignment(context, executor):
     fleet.remove_target(1)
     assert spin_until(executor, lambda: fleet.assignment == [0, 0])
     assert fleet.counts['reassignments'] > before
-    assert spin_until(executor, lambda: assignment_of(assignments.last)[0] == (0, 0))
+    # the probe may discover the fleet's publisher only after the change: the heartbeat repeats it
+    assert spin_until(executor, lambda: assignments.last is not None
+                      and assignment_of(assignments.last)[0] == (0, 0))
     assert assignment_of(assignments.last)[1] == (0, None)    # chaser 1 joins, 0 owns
 
 
