@@ -38,6 +38,7 @@
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-hypothesis</test_depend>
   <test_depend>python3-websockets</test_depend>
+  <test_depend>python3-ir-sim-pip</test_depend>
   <test_depend>python3-colcon-common-extensions</test_depend>
 
   <export>

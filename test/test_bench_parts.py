@@ -70,7 +70,8 @@ def test_every_part_runs_tiny_to_a_complete_report(tmp_path, domain):
     titles = {'core': '## Planning core', 'nodes': '## Nodes', 'recorder': '## Recorder',
               'methods': '## Methods', 'geo': '## GPS and geographic maps',
               'grids': '## Occupancy grids',
-              'intercept': '## Interception', 'fleet': '## Fleets'}
+              'intercept': '## Interception', 'fleet': '## Fleets',
+              'irsim': '## IR-SIM'}
     for part, section in _sections(report).items():
         heading = section.splitlines()[1]
         assert heading.startswith(titles[part]), (part, heading)

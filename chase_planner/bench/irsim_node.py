@@ -1,0 +1,221 @@
+# Copyright 2026 chase_planner developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The IR-SIM bridge on a ROS graph: ``cmd_vel`` in, one IR-SIM step, ``odom`` out.
+
+:class:`IrsimBridgeNode` is a test and benchmark tool (docs/design.md section 19), not one of
+the package's nodes: each ``cmd_vel`` (TwistStamped or Twist) is applied to the IR-SIM robot for
+one IR-SIM step (the planner's period; the simulation runs in lockstep with the planner's
+commands), and the robot's state is published at once on ``odom`` (nav_msgs/Odometry in
+``odom_frame``, placed by the inverse of ``odom_origin``). IR-SIM's collision flag is latched in
+the plant. :func:`measure_latency` times a new odometry message to the ``cmd_vel`` that uses it.
+"""
+
+import math
+import time
+from typing import Any, Dict, List, Optional, Sequence, Tuple
+
+from chase_planner.bench.irsim_bridge import IrsimPlant
+from chase_planner.core.kinematics import Command
+from chase_planner.ros import conversions as conv
+from chase_planner.ros import qos
+from chase_planner.ros.planner_node import PlannerNode
+from geometry_msgs.msg import Twist, TwistStamped
+from nav_msgs.msg import Odometry
+import numpy as np
+from rclpy.node import Node
+
+__all__ = ['IrsimBridgeNode', 'TimedPlanner', 'measure_latency', 'to_odom_frame']
+
+
+def to_odom_frame(origin: Sequence[float], x: float, y: float,
+                  yaw: float) -> Tuple[float, float, float]:
+    """Return the odom-frame pose of a map pose (the inverse of ``drive.odom_to_frame``)."""
+    ox, oy, oyaw = (float(v) for v in origin)
+    c, s = math.cos(oyaw), math.sin(oyaw)
+    dx, dy = x - ox, y - oy
+    a = yaw - oyaw
+    return (c * dx + s * dy, -s * dx + c * dy, math.atan2(math.sin(a), math.cos(a)))
+
+
+class IrsimBridgeNode(Node):
+    """
+    An IR-SIM robot on the graph: ``cmd_vel`` -> IR-SIM step -> ``odom``.
+
+    :param plant: the IR-SIM world and robot.
+    :param stamped: ``cmd_vel`` is TwistStamped (else Twist), as the planner's
+        ``cmd_vel_stamped``.
+    :param odom_frame: the odometry's frame (the planner's ``odom_frame``).
+    :param origin: the odom frame's pose in the map (the planner's ``odom_origin``).
+    :param node_name: the node's name.
+    :param kwargs: passed to :class:`rclpy.node.Node` (``context=``).
+    """
+
+    def __init__(self, plant: IrsimPlant, stamped: bool = True, odom_frame: str = 'odom',
+                 origin: Sequence[float] = (0.0, 0.0, 0.0), node_name: str = 'irsim_bridge',
+                 **kwargs: Any) -> None:
+        super().__init__(node_name, **kwargs)
+        self.plant, self.odom_frame, self.origin = plant, odom_frame, tuple(origin)
+        #: every command applied, in order
+        self.cmds: List[Command] = []
+        #: IR-SIM's pose (x, y, yaw in the map) after each command's step
+        self.poses: List[Tuple[float, float, float]] = []
+        #: publish odometry after each step (False: an odometry dropout)
+        self.feed = True
+        #: stamp (ns) of each odometry message -> time.perf_counter() at its publish
+        self.published: Dict[int, float] = {}
+        self._odom_pub = self.create_publisher(Odometry, 'odom', qos.TARGET_PUB_QOS)
+        self.create_subscription(TwistStamped if stamped else Twist, 'cmd_vel', self._on_cmd,
+                                 qos.CMD_VEL_QOS)
+
+    def _on_cmd(self, msg: Any) -> None:
+        t = msg.twist if hasattr(msg, 'twist') else msg
+        cmd = Command(float(t.linear.x), float(t.angular.z), float(t.linear.y))
+        self.cmds.append(cmd)
+        self.plant.step(cmd)
+        self.poses.append(self.plant.pose)
+        if self.feed:
+            self.publish_odom()
+
+    def odometry(self) -> Odometry:
+        """Return the IR-SIM robot's state as odometry, stamped now."""
+        x, y, yaw = to_odom_frame(self.origin, *self.plant.pose)
+        v, w = self.plant.velocity
+        msg = Odometry()
+        msg.header.frame_id = self.odom_frame
+        msg.header.stamp = self.get_clock().now().to_msg()
+        msg.child_frame_id = conv.BASE_FRAME
+        msg.pose.pose.position.x, msg.pose.pose.position.y = x, y
+        msg.pose.pose.orientation = conv.yaw_to_quaternion(yaw)
+        msg.twist.twist.linear.x, msg.twist.twist.angular.z = v, w
+        return msg
+
+    def publish_odom(self) -> None:
+        """Publish the robot's state on ``odom`` now."""
+        msg = self.odometry()
+        self._odom_pub.publish(msg)
+        stamp = msg.header.stamp
+        self.published[stamp.sec * 10**9 + stamp.nanosec] = time.perf_counter()
+
+
+class TimedPlanner(PlannerNode):
+    """
+    The planner node, noting when each new odometry message is used by a published ``cmd_vel``.
+
+    :attr:`used` holds (odometry stamp ns, tick start, cmd_vel published) in perf_counter
+    seconds for each tick that took a new odometry message.
+    """
+
+    def __init__(self, **kwargs: Any) -> None:
+        self._odom_key: Optional[int] = None
+        self._tick = None
+        self.used: List[Tuple[int, float, float]] = []
+        super().__init__(**kwargs)
+
+    def _on_odom(self, msg: Odometry) -> None:
+        self._odom_key = msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec
+        super()._on_odom(msg)
+
+    def _on_tick(self) -> None:
+        fresh = self._feedback is not None
+        self._tick = (self._odom_key, time.perf_counter()) if fresh else None
+        super()._on_tick()
+        self._tick = None
+
+    def _publish_vel(self, d: Any, stamp: Any) -> None:
+        super()._publish_vel(d, stamp)
+        if self._tick is not None:
+            self.used.append((self._tick[0], self._tick[1], time.perf_counter()))
+            self._tick = None
+
+
+def _summary(ms: List[float]) -> Dict[str, float]:
+    if not ms:
+        return {'n': 0, 'p50_ms': math.nan, 'p99_ms': math.nan, 'max_ms': math.nan}
+    a = np.asarray(ms)
+    return {'n': int(a.size), 'p50_ms': float(np.percentile(a, 50)),
+            'p99_ms': float(np.percentile(a, 99)), 'max_ms': float(a.max())}
+
+
+def measure_latency(seconds: float, warm_up: float, rate: float = 50.0,
+                    map_name: str = 'table1_8', speed: float = 1.0, radius: float = 0.2,
+                    padding: float = 0.01) -> Dict[str, Any]:
+    """
+    Time odometry -> ``cmd_vel`` in one process: planner + IR-SIM bridge + target emulator.
+
+    A diff_drive planner with ``odom_feedback`` at ``rate`` on ``map_name``; the bridge steps
+    IR-SIM once per command and publishes the odometry at once (lockstep). For each tick that
+    takes a new odometry message: from that message's publish to the publish of the tick's
+    ``cmd_vel`` (end to end: it includes the wait for the planner's next tick, which runs on its
+    own timer), and from the tick's start to that publish (what the planner adds).
+
+    :param speed: the chaser's speed, m/s.
+    :param radius: the body's radius (IR-SIM's disc), m; the planner inflates by radius +
+        padding.
+    """
+    from chase_planner.bench.nodes import _isolated, quiet_node_logs
+    from chase_planner.core.kinematics import Limits
+    from chase_planner.io.maps import find_map, load_map
+    from chase_planner.ros.target_emulator_node import TargetEmulatorNode
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.parameter import Parameter
+
+    path = str(find_map(map_name))
+    md = load_map(path)
+    start = tuple(md.scenario.chaser)
+    with quiet_node_logs(), _isolated() as context:
+        params = {'map_file': path, 'kinematics': 'diff_drive', 'odom_feedback': True,
+                  'tick_rate': float(rate), 'chaser_speed': speed,
+                  'robot_radius': radius + padding, 'wait_for_obstacles': False,
+                  'odom_timeout': 1.0}
+        planner = TimedPlanner(context=context, parameter_overrides=[
+            Parameter(k, value=v) for k, v in params.items()])
+        limits = Limits.of(planner.params.body, speed)
+        target = TargetEmulatorNode(context=context, parameter_overrides=[
+            Parameter('map_file', value=path), Parameter('rate', value=float(rate)),
+            Parameter('max_speed', value=0.3)])
+        yaw = math.atan2(md.scenario.target[1] - start[1], md.scenario.target[0] - start[0])
+        with IrsimPlant(md.polygons(), limits, radius, (start[0], start[1], yaw),
+                        1.0 / rate) as plant:
+            bridge = IrsimBridgeNode(plant, context=context)
+            executor = SingleThreadedExecutor(context=context)
+            for node in (planner, target, bridge):
+                executor.add_node(node)
+            try:
+                end = time.monotonic() + warm_up
+                while time.monotonic() < end:
+                    executor.spin_once(timeout_sec=0.005)
+                planner.used.clear()
+                end = time.monotonic() + seconds
+                while time.monotonic() < end:
+                    executor.spin_once(timeout_sec=0.005)
+            finally:
+                for node in (planner, target, bridge):
+                    executor.remove_node(node)
+                    node.destroy_node()
+                executor.shutdown(timeout_sec=1.0)
+            used = list(planner.used)
+            published = dict(bridge.published)
+            collisions = plant.collisions
+    e2e = [1e3 * (t1 - published[k]) for k, _, t1 in used if k in published]
+    tick = [1e3 * (t1 - t0) for _, t0, t1 in used]
+    how = (f'In one process (SingleThreadedExecutor): the diff_drive planner at {rate:g} Hz '
+           f'with odom_feedback on {map_name}, the IR-SIM bridge stepping once per cmd_vel '
+           'and publishing odom at once, the target_emulator. End to end includes the wait '
+           "for the planner's next tick: the planner runs on its own timer and uses the "
+           f"newest odometry at its tick, as Nav2's controller server does. {len(used)} ticks "
+           f'took a new odometry message; IR-SIM collisions during the run: {collisions}.')
+    return {'end_to_end': _summary(e2e), 'in_tick': _summary(tick), 'how': how,
+            'collisions': collisions}
