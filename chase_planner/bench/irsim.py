@@ -93,10 +93,8 @@ class Job:
 
 def suite(quick: bool = False, tiny: bool = False) -> List[Job]:
     """Return the jobs: the Table 1 maps and 30 random worlds (fewer for quick and tiny)."""
-    if tiny:
-        return [Job('table1_1', 0, map_name='table1_1', max_ticks=120,
-                    methods=('shortest_leap',)),
-                Job('random convex', 0, kind='convex', max_ticks=120, methods=('visibility',))]
+    if tiny:        # one short chase that every body captures
+        return [Job('pendulum', 0, map_name='pendulum', max_ticks=600, methods=('visibility',))]
     maps = ('table1_1', 'table1_4', 'table1_8') if quick else TABLE1
     seeds = 2 if quick else 15
     jobs = [Job(name, 0, map_name=name) for name in maps]
@@ -279,7 +277,7 @@ def run_irsim_bench(quick: bool = False, tiny: bool = False,
     Run the IR-SIM part; return its figures (rendered by :func:`to_markdown`).
 
     :param quick: three Table 1 maps and 4 random worlds; a short latency window.
-    :param tiny: a smoke test (two short runs, one method each).
+    :param tiny: a smoke test (the pendulum map, visibility, each body once).
     :param workers: processes for the chases (default: the machine's cores, at most 2).
     """
     import os
