@@ -70,7 +70,8 @@ EPS = 0.3
 #: an ackermann body may reverse (without it a car cannot follow a trail that turns tighter
 #: than its turning circle; docs/design.md section 18.4)
 ACKERMANN_REVERSE = True
-#: the goals of issue 21: capture rate per body, time to capture over holonomic's
+#: the goals (docs/design.md section 19): capture rate per body, time to capture over
+#: holonomic's
 GOALS = {'diff_drive': (0.98, 1.25), 'ackermann': (0.95, 1.5)}
 #: ticks of one run at most (the chase is over in a minute or it timed out)
 MAX_TICKS = 1800
@@ -99,8 +100,26 @@ def suite(quick: bool = False, tiny: bool = False) -> List[Job]:
     seeds = 2 if quick else 15
     jobs = [Job(name, 0, map_name=name) for name in maps]
     for kind in ('convex', 'concave'):
-        jobs += [Job(f'random {kind}', s, kind=kind) for s in range(seeds)]
+        jobs += [Job(f'random {kind}', s, kind=kind) for s in _usable_seeds(kind, seeds)]
     return jobs
+
+
+def _usable_seeds(kind: str, n: int) -> List[int]:
+    """
+    Return the first ``n`` seeds whose random world starts the body outside the obstacles.
+
+    The generator places the chaser outside the raw obstacles; a body starts outside them
+    grown by its radius, padding and ``track_margin`` (else the planner refuses the start).
+    """
+    grow = RADIUS + PADDING + float(BodyParams().track_margin)
+    out: List[int] = []
+    seed = 0
+    while len(out) < n:
+        rs = random_scenario(RANDOM_COUNT, kind, seed)
+        if World(list(rs.polygons), robot_radius=grow).is_free(rs.chaser):
+            out.append(seed)
+        seed += 1
+    return out
 
 
 def body_params(kinematics: str) -> BodyParams:
@@ -196,8 +215,13 @@ def run_job(job: Job) -> List[Dict[str, Any]]:
     rows = []
     for method in job.methods:
         for kinematics in BODIES:
-            r = run_chase(polygons, chaser, target, bounds, method, kinematics, job.seed,
-                          job.max_ticks)
+            try:
+                r = run_chase(polygons, chaser, target, bounds, method, kinematics, job.seed,
+                              job.max_ticks)
+            except ValueError as exc:       # the planner refused the world or the start
+                r = {'outcome': 'not run', 'why': f'{type(exc).__name__}: {exc}', 'ticks': 0,
+                     'seconds': math.nan, 'collisions': 0, 'stops': 0, 'outside': 0,
+                     'reachable': False, 'cmds': [], 'method_us': [], 'control_us': []}
             r.update(scenario=job.scenario, seed=job.seed, method=method,
                      kinematics=kinematics, obstacles=len(polygons))
             if job.map_name != 'table1_8':      # the cost per tick is measured there only
@@ -217,7 +241,8 @@ def _stats(rows: List[Dict[str, Any]]) -> Dict[str, Any]:
     out: Dict[str, Any] = {}
     for method in sorted({r['method'] for r in rows}):
         for body in BODIES:
-            mine = [r for r in rows if r['method'] == method and r['kinematics'] == body]
+            mine = [r for r in rows if r['method'] == method and r['kinematics'] == body
+                    and r['outcome'] != 'not run']
             if not mine:
                 continue
             reach = [r for r in mine if r['reachable']]
@@ -325,6 +350,11 @@ def to_markdown(r: Dict[str, Any]) -> str:
                      f'| {_f(s["rate"])} | {s["collisions"]} ({s["collided_runs"]}) | '
                      f'{s["stops"]} | {s["outside"]} | {s["timeouts"]} | '
                      f'{_f(s["median_s"], ".1f")} | {_f(s["ratio"])} ({s["paired"]}) |')
+    skipped = [q for q in r['rows'] if q['outcome'] == 'not run']
+    if skipped:
+        lines += ['', f'Runs not done ({len(skipped)}): ' + '; '.join(
+            f'{q["scenario"]} seed {q["seed"]} {q["method"]} {q["kinematics"]}: {q["why"]}'
+            for q in skipped) + '.']
     lines += ['', '### Goals', '', '| goal | measured | met |', '|---|---|---|']
     for (method, body), s in r['stats'].items():
         if body not in GOALS:
