@@ -312,7 +312,7 @@ def run_irsim_bench(quick: bool = False, tiny: bool = False,
     for k, (_, job_rows) in enumerate(run_pool(run_job, jobs, workers, _not_done), 1):
         rows += job_rows
         _LOG.info('irsim: %d/%d jobs', k, len(jobs))
-    window = (0.5, 0.2) if tiny else (3.0, 0.5) if quick else (20.0, 1.0)
+    window = (1.0, 0.3) if tiny else (3.0, 0.5) if quick else (20.0, 1.0)
     _LOG.info('irsim: cmd_vel latency at 50 Hz for %g s', window[0])
     latency = bench_latency(*window)
     return {'rows': rows, 'stats': _stats(rows), 'costs': _costs(rows), 'latency': latency,
