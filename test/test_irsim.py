@@ -19,9 +19,10 @@ The bridge first: IR-SIM builds the world asked for or the bridge fails loudly (
 polygon that IR-SIM would replace by its bounding box, a YAML it cannot find), its robot moves
 by IR-SIM's kinematics and IR-SIM's own flag reports a collision. Then in-process graphs
 (a fresh Context each): planner + target_emulator + the IR-SIM bridge node, diff_drive on the
-pendulum map and ackermann on table1_1 (round the obstacle's corner to a target behind it): CAPTURED by
-IR-SIM's robot, IR-SIM reports no collision, every cmd_vel within the limits, zero after an
-odometry dropout and after capture (the braking hold ends in a zero command).
+pendulum map and ackermann on table1_1 (round the obstacle's corner to a target behind it):
+CAPTURED by IR-SIM's robot, IR-SIM reports no collision, every cmd_vel within the limits, zero
+after an odometry dropout (diff_drive) and after capture (the braking hold ends in a zero
+command).
 """
 
 import json
