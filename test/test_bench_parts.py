@@ -72,7 +72,8 @@ def test_every_part_runs_tiny_to_a_complete_report(tmp_path, domain):
               'grids': '## Occupancy grids',
               'intercept': '## Interception', 'fleet': '## Fleets',
               'tracks': '## Recorded tracks', 'exact': '## Exact pursuit',
-              'lidar': '## Laser scanner'}
+              'lidar': '## Laser scanner',
+              'irsim': '## IR-SIM'}
     for part, section in _sections(report).items():
         heading = section.splitlines()[1]
         assert heading.startswith(titles[part]), (part, heading)
