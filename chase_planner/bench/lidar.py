@@ -251,8 +251,8 @@ def to_markdown(r: Dict[str, Any]) -> str:
               'rebuild nothing), over the chases of the first two methods:', '',
               '| range noise m | scans | changed | share |', '|---|---|---|---|']
     for noise, (scans, changed) in sorted(r['rebuilds'].items()):
-        share = changed / scans if scans else math.nan
-        lines.append(f'| {noise:g} | {scans} | {changed} | {share:.2f} |')
+        share = f'{changed / scans:.2f}' if scans else '-'      # no run at this noise (tiny)
+        lines.append(f'| {noise:g} | {scans} | {changed} | {share} |')
     lines += ['', f'Capture of a static target, no map given (scanned: 360 beams, 10 m) beside '
               f'the map known; step {STEP} m, robot radius {RADIUS} m, at most '
               f'{r["max_ticks"]} ticks. Ratio: median of scanned / known ticks over the runs '
