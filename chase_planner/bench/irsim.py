@@ -161,11 +161,14 @@ def run_chase(polygons: Sequence[Any], chaser, target, bounds, method: str, kine
     planned = drive.plan_world(world)
     config = PlannerConfig(method=method, chaser_step=speed / rate, tick_rate=rate,
                            capture_radius=EPS)
-    pursuer = Pursuer(planned, config, chaser)
+    pursuer = Pursuer(world, config, chaser)
+    if planned is not world:
+        # a start within the car's margin walks out of it (chaser_in_obstacle), as core.sim does
+        pursuer.set_world(planned)
     motion = make_motion('random_walk', target, target_ratio * speed / rate, World(polygons),
                          bounds, seed)
     out: Dict[str, Any] = {'outcome': 'timeout', 'ticks': max_ticks, 'collisions': 0,
-                           'reachable': planned.same_region(chaser, target), 'cmds': []}
+                           'reachable': world.same_region(chaser, target), 'cmds': []}
     method_s: List[float] = []
     control_s: List[float] = []
     outside = 0
