@@ -171,11 +171,16 @@ def test_rfc7946_file_without_crs_needs_map_crs(harbor_doc, tmp_path, capsys):
     assert 'map_crs' in capsys.readouterr().err
 
 
+#: the committed maps in lon/lat (the rest are metric)
+GEOGRAPHIC = {HARBOR, MAPS / 'new_york_harbor.geojson'}
+
+
 def test_every_metric_map_loads_unchanged():
     for path in sorted(MAPS.glob('*.geojson')):
-        if path == HARBOR:
-            continue
         md = load_map(path)
+        if path in GEOGRAPHIC:
+            assert md.geo is not None and md.geo.geographic, path.name
+            continue
         assert md.geo is None, path.name
         assert md == parse_map(json.loads(path.read_text()), str(path)), path.name
 
