@@ -140,7 +140,7 @@ def test_path_behind_a_car(reverse):
 def test_hold_brakes_and_no_safe_command_is_a_counted_stop():
     """Hold brakes without counting; a car whose path runs into a wall stops before it."""
     wall = box(1.5, -5.0, 2.5, 5.0)
-    lim = Limits('ackermann', 1.0, 0.5, 2.5, 1.0)
+    lim = Limits('ackermann', 1.0, 0.5, 2.5, 1.0, allow_reverse=False)     # a car that cannot back
     ctl = Controller(World([wall]), lim, DT, horizon=0.5)
     moving = BodyState(0.0, 0.0, 0.0, 0.5, 0.0)
     held = ctl.command(moving, [(0.0, 0.0), (5.0, 0.0)], hold=True)

@@ -33,7 +33,9 @@ import math
 from typing import Any, Tuple
 
 from chase_planner.core.geometry import Point
-from chase_planner.core.params import Kinematics
+from chase_planner.core.params import (ALLOW_REVERSE, CHASER_SPEED, Kinematics,
+                                       MAX_ANGULAR_ACCEL, MAX_ANGULAR_SPEED, MAX_LINEAR_ACCEL,
+                                       MAX_STEERING_ANGLE, WHEELBASE)
 import numpy as np
 
 __all__ = ['BodyState', 'braking_distance', 'brake', 'clamp', 'Command', 'integrate',
@@ -118,14 +120,15 @@ class Limits:
     :param allow_reverse: v < 0 is allowed (ackermann; diff_drive turns on the spot).
     """
 
+    # the defaults are the parameters' (core/params.py), their one home
     kinematics: str = Kinematics.HOLONOMIC.value
-    max_speed: float = 1.0
-    max_angular_speed: float = 2.0
-    max_linear_accel: float = 2.5
-    max_angular_accel: float = 3.2
-    wheelbase: float = 0.5
-    max_steering_angle: float = 0.6
-    allow_reverse: bool = False
+    max_speed: float = CHASER_SPEED.default
+    max_angular_speed: float = MAX_ANGULAR_SPEED.default
+    max_linear_accel: float = MAX_LINEAR_ACCEL.default
+    max_angular_accel: float = MAX_ANGULAR_ACCEL.default
+    wheelbase: float = WHEELBASE.default
+    max_steering_angle: float = MAX_STEERING_ANGLE.default
+    allow_reverse: bool = ALLOW_REVERSE.default
 
     @classmethod
     def of(cls, body: Any, max_speed: float) -> 'Limits':

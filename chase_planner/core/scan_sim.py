@@ -30,6 +30,7 @@ import time
 from typing import Any, Callable, Dict, List, Optional, Sequence
 
 from chase_planner.core.geometry import Point
+from chase_planner.core.params import SCAN_SPECS, spec_of
 from chase_planner.core.pursuit import PlannerConfig, Pursuer
 from chase_planner.core.scan import LocalGrid, ray_cast, Scan
 from chase_planner.core.sim import SimResult
@@ -60,10 +61,11 @@ class Lidar:
     beams: int = 360
     range_max: float = 10.0
     noise: float = 0.0
-    window: float = 40.0
-    resolution: float = 0.1
-    clear_range: float = 10.0
-    target_radius: float = 0.5
+    # the local grid's defaults are the planner's parameters (core/params.py), their one home
+    window: float = spec_of(SCAN_SPECS, 'scan_window').default
+    resolution: float = spec_of(SCAN_SPECS, 'scan_resolution').default
+    clear_range: float = spec_of(SCAN_SPECS, 'scan_clear_range').default
+    target_radius: float = spec_of(SCAN_SPECS, 'scan_target_radius').default
 
     def grid(self) -> LocalGrid:
         """Return an empty local grid for this scanner."""
