@@ -82,6 +82,8 @@ class Special:
     note: Tuple[str, ...]
     #: SMALLER: (what the doc says, what the test runs instead)
     replace: Tuple[Tuple[str, str], ...] = ()
+    #: a regular expression of the lines of the output that are not compared, on either side
+    ignore: Optional[str] = None
 
 
 GUIDE = 'docs/guide.md'
@@ -92,9 +94,11 @@ _ARGS = 'The tests parse these arguments'
 #: (file, first command line of the block) -> how the block is treated; the one place of the
 #: mapping between what the documents show and what the tests run
 SPECIAL: Dict[Tuple[str, str], Special] = {
+    # the progress lines (every 0.5 s) before the verdict depend on the machine's timing
     ('README.md', 'make demo'): Special(
-        SMALLER, ("DEMO_ARGS='--speed-up 4'", 'numbers normalised'),
-        (('make demo', "make demo DEMO_ARGS='--speed-up 4'"),)),
+        SMALLER, ("DEMO_ARGS='--speed-up 4'", 'numbers normalised', 'progress lines'),
+        (('make demo', "make demo DEMO_ARGS='--speed-up 4'"),),
+        ignore=r'tick +\d+ +distance .* (IDLE|WAITING_FOR_MAP|CHASING|AVOIDING|TARGET_LOST)$'),
     ('README.md', 'make test'): Special(NOT_RUN, ('Not run by the tests', 'the test suite')),
     ('README.md', 'ros2 run chase_planner planner --ros-args -p method:=iterative_recovery '
                   '-p map_file:=config/maps/pendulum.geojson'): Special(START, (_START,)),
@@ -238,15 +242,20 @@ def _normal(line: str) -> str:
     return ' '.join(_NUMBER.sub('#', line).split())
 
 
-def output_matches(shown: str, printed: str) -> bool:
+def output_matches(shown: str, printed: str, ignore: Optional[str] = None) -> bool:
     """
     Tell whether what a command printed is what the document shows, normalised.
 
     :param shown: the document's text block (``...`` lines match any lines)
     :param printed: what the command printed
+    :param ignore: a regular expression of lines left out on both sides
     """
-    want = [_normal(s) for s in shown.strip().splitlines()]
-    got = [_normal(s) for s in printed.strip().splitlines()]
+    def kept(text: str) -> List[str]:
+        return [_normal(s) for s in text.strip().splitlines()
+                if not (ignore and re.match(ignore, s))]
+
+    want = kept(shown)
+    got = kept(printed)
     # ``...`` inside a line stands for any text
     patterns = [re.compile('.*'.join(map(re.escape, w.split('...'))) + '$') for w in want]
 
@@ -407,7 +416,8 @@ def test_a_block_run_as_written_has_no_note(block):
 def test_the_block_runs_and_prints_what_the_document_shows(block, scratch):
     printed = run_block(block, block.special)
     if block.output is not None:
-        assert output_matches(block.output, printed), (
+        ignore = block.special.ignore if block.special else None
+        assert output_matches(block.output, printed, ignore), (
             f'{block}: it printed\n{printed}\nthe document shows\n{block.output}')
 
 
@@ -445,6 +455,15 @@ def test_collector_reads_commands_notes_and_outputs():
 ])
 def test_output_normalisation(shown, printed, same):
     assert output_matches(shown, printed) is same
+
+
+def test_ignored_lines_are_left_out_on_both_sides():
+    ignore = SPECIAL[('README.md', 'make demo')].ignore
+    shown = 'demo: x\ntick 3 distance 6.00 m WAITING_FOR_MAP\ntick 41 distance 0.09 m CAPTURED'
+    assert output_matches(shown, 'demo: x\ntick 55 distance 0.1 m CAPTURED', ignore)
+    assert output_matches(shown, 'demo: x\ntick 2 distance 6 m IDLE\ntick 8 distance 4 m '
+                          'CHASING\ntick 55 distance 0.1 m CAPTURED', ignore)
+    assert not output_matches(shown, 'demo: x\ntick 55 distance 0.1 m UNREACHABLE', ignore)
 
 
 def test_an_unlisted_block_that_cannot_run_fails(scratch):
