@@ -42,7 +42,8 @@ a reader sees what the tests do. An unlisted block that cannot run fails, and so
 whose block is gone.
 
 A ``text`` block that directly follows a shell block (nothing but blank lines between) is what
-it prints, and is compared with what the run printed on stdout, normalised: runs of white space
+it prints, and is compared with what the run printed on stdout (for ``START`` blocks: the
+nodes' log lines, as they start), normalised: runs of white space
 are one space, every number (digits, with a sign or a decimal part) matches any number, and a
 line ``...`` matches any number of lines.
 """
@@ -313,11 +314,18 @@ def _start_node(name: str, args: List[str]) -> None:
                'fleet': ('fleet_node', 'FleetNode')}
     module, cls = classes[name]
     node_class = getattr(importlib.import_module(f'chase_planner.ros.{module}'), cls)
+    given = [args[i + 1].split(':=', 1)[0] for i, w in enumerate(args[:-1])
+             if w in ('-p', '--param')]
     context = Context()
     rclpy.init(args=[name] + args, context=context)
     try:
         node = node_class(context=context)
-        node.destroy_node()
+        try:
+            # a misspelled parameter is only warned about by the node: here it fails
+            unknown = [p for p in given if not node.has_parameter(p)]
+            assert not unknown, f'{name} has no parameter {unknown}'
+        finally:
+            node.destroy_node()
     finally:
         rclpy.try_shutdown(context=context)
 
@@ -413,8 +421,11 @@ def test_a_block_run_as_written_has_no_note(block):
 
 @pytest.mark.parametrize('block', [b for b in BLOCKS if not b.special or
                                    b.special.kind != NOT_RUN], ids=str)
-def test_the_block_runs_and_prints_what_the_document_shows(block, scratch):
+def test_the_block_runs_and_prints_what_the_document_shows(block, scratch, capfd):
     printed = run_block(block, block.special)
+    if block.special and block.special.kind == START:
+        captured = capfd.readouterr()       # the nodes' log lines, written by rcutils
+        printed = captured.out + captured.err
     if block.output is not None:
         ignore = block.special.ignore if block.special else None
         assert output_matches(block.output, printed, ignore), (
@@ -479,6 +490,10 @@ def test_a_failing_command_fails_its_block(scratch):
     [block] = parse_blocks('x.md', '```sh\nchase sim --map config/maps/no-such.geojson\n```\n')
     with pytest.raises(AssertionError, match='exited 2'):
         run_block(block, None)
+    from chase_planner.errors import UsageError
     [block] = parse_blocks('x.md', '```sh\nplanner --ros-args -p chaser_speed:=-1.0\n```\n')
-    with pytest.raises(Exception):
+    with pytest.raises(UsageError, match='chaser_speed'):
+        run_block(block, Special(START, ()))
+    [block] = parse_blocks('x.md', '```sh\nfleet --ros-args -p chaser:=4\n```\n')
+    with pytest.raises(AssertionError, match=r"fleet has no parameter \['chaser'\]"):
         run_block(block, Special(START, ()))
