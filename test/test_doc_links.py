@@ -129,8 +129,8 @@ def test_the_documents_link_to_each_other():
     assert 'docs/guide.md' in readme and 'docs/index.md' in readme
     assert any('#' in t for t in readme)
     index = [t for _, t in links((REPO / 'docs' / 'index.md').read_text(encoding='utf-8'))]
-    for doc in ('guide.md', 'design.md', 'architecture.md', 'benchmarks.md', 'reliability.md'):
-        assert doc in index, doc
+    for doc in ('guide', 'design', 'architecture', 'benchmarks', 'reliability'):
+        assert f'{doc}.md' in index, doc
 
 
 @pytest.mark.parametrize('heading, anchor', [

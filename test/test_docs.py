@@ -110,6 +110,7 @@ SPECIAL: Dict[Tuple[str, str], Special] = {
         NOT_RUN, (_SOURCED,)),
     (GUIDE, '. .venv/bin/activate\nobstacle_map'): Special(START, (_START,)),
     (GUIDE, 'planner --ros-args -r __ns:=/robot1'): Special(START, (_START,)),
+    (GUIDE, 'planner --ros-args -p intercept:=lead'): Special(START, (_START,)),
     (GUIDE, 'target_emulator --ros-args -p map_file:=config/maps/boston_harbor.geojson'):
         Special(START, (_START,)),
     (GUIDE, "make demo DEMO_ARGS='--map boston_harbor --speed-up 5'"): Special(ARGS, (_ARGS,)),
