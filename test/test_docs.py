@@ -25,7 +25,8 @@ repository's ``config``, ``docs`` and ``tools`` and the committed sample bags un
 - ``chase ...`` runs in this process through :func:`chase_planner.cli.main`, the function of
   the console script; ``make demo|bench|reliability VAR=...`` runs the ``chase`` command that
   the Makefile's recipe runs (test_make_targets_are_the_chase_commands checks the recipes);
-  ``. .venv/bin/activate`` is checked to exist (test/test_venv_activate.py tests it).
+  ``. .venv/bin/activate`` is left out: the tests run in the environment they were started in
+  (test/test_venv_activate.py tests the activation).
 - A node executable (``planner``, ``target_emulator``, ``obstacle_map``, ``recorder``,
   ``fleet``; by name, by ``.venv/bin/`` path or as ``ros2 run chase_planner NAME``) is started
   with the line's arguments, in this process (a fresh Context initialized with them, the node
@@ -51,7 +52,6 @@ line ``...`` matches any number of lines.
 import contextlib
 from dataclasses import dataclass, field
 import io
-import os
 from pathlib import Path
 import re
 import shlex
@@ -374,9 +374,7 @@ def run_block(block: Block, special: Optional[Special]) -> str:
             _start_node(*node)
             continue
         if words[0] == '.' and words[1:] == ['.venv/bin/activate']:
-            assert (REPO / '.venv' / 'bin' / 'activate').is_file() or os.environ.get(
-                'VIRTUAL_ENV'), f'{block}: no venv'
-            continue
+            continue        # the tests run in the environment they were started in
         if words[0] == 'make':
             argv = _make_to_chase(words)
         elif words[0] in ('chase', '.venv/bin/chase'):
