@@ -44,9 +44,10 @@ whose block is gone.
 
 A ``text`` block that directly follows a shell block (nothing but blank lines between) is what
 it prints, and is compared with what the run printed on stdout (for ``START`` blocks: the
-nodes' log lines, as they start), normalised: runs of white space
-are one space, every number (digits, with a sign or a decimal part) matches any number, and a
-line ``...`` matches any number of lines.
+nodes' log lines, as they start), normalised: runs of white space are one space, a number with
+a decimal part or an exponent matches any such number (integers, such as tick counts, must be
+equal, unless the block's entry says ``any_number``: a run whose timing changes them), ``...``
+in a line matches any text and a line ``...`` any number of lines.
 """
 
 import contextlib
@@ -85,6 +86,8 @@ class Special:
     replace: Tuple[Tuple[str, str], ...] = ()
     #: a regular expression of the lines of the output that are not compared, on either side
     ignore: Optional[str] = None
+    #: every number of the output matches any number, integers too (a run that depends on timing)
+    any_number: bool = False
 
 
 GUIDE = 'docs/guide.md'
@@ -99,7 +102,8 @@ SPECIAL: Dict[Tuple[str, str], Special] = {
     ('README.md', 'make demo'): Special(
         SMALLER, ("DEMO_ARGS='--speed-up 4'", 'numbers normalised', 'progress lines'),
         (('make demo', "make demo DEMO_ARGS='--speed-up 4'"),),
-        ignore=r'tick +\d+ +distance .* (IDLE|WAITING_FOR_MAP|CHASING|AVOIDING|TARGET_LOST)$'),
+        ignore=r'tick +\d+ +distance .* (IDLE|WAITING_FOR_MAP|CHASING|AVOIDING|TARGET_LOST)$',
+        any_number=True),
     ('README.md', 'make test'): Special(NOT_RUN, ('Not run by the tests', 'the test suite')),
     ('README.md', 'ros2 run chase_planner planner --ros-args -p method:=iterative_recovery '
                   '-p map_file:=config/maps/pendulum.geojson'): Special(START, (_START,)),
@@ -237,23 +241,28 @@ def all_blocks() -> List[Block]:
     return out
 
 
+#: a number with a decimal part or an exponent: it matches any such number
+_DECIMAL = re.compile(r'[-+]?\d+(?:\.\d+(?:[eE][-+]?\d+)?|[eE][-+]?\d+)')
+#: any number, integers too (``Special.any_number``)
 _NUMBER = re.compile(r'[-+]?\d+(?:\.\d+)?(?:[eE][-+]?\d+)?')
 
 
-def _normal(line: str) -> str:
-    return ' '.join(_NUMBER.sub('#', line).split())
+def _normal(line: str, any_number: bool = False) -> str:
+    return ' '.join((_NUMBER if any_number else _DECIMAL).sub('#', line).split())
 
 
-def output_matches(shown: str, printed: str, ignore: Optional[str] = None) -> bool:
+def output_matches(shown: str, printed: str, ignore: Optional[str] = None,
+                   any_number: bool = False) -> bool:
     """
     Tell whether what a command printed is what the document shows, normalised.
 
     :param shown: the document's text block (``...`` lines match any lines)
     :param printed: what the command printed
     :param ignore: a regular expression of lines left out on both sides
+    :param any_number: integers match any number too (else only decimals do)
     """
     def kept(text: str) -> List[str]:
-        return [_normal(s) for s in text.strip().splitlines()
+        return [_normal(s, any_number) for s in text.strip().splitlines()
                 if not (ignore and re.match(ignore, s))]
 
     want = kept(shown)
@@ -426,8 +435,8 @@ def test_the_block_runs_and_prints_what_the_document_shows(block, scratch, capfd
         captured = capfd.readouterr()       # the nodes' log lines, written by rcutils
         printed = captured.out + captured.err
     if block.output is not None:
-        ignore = block.special.ignore if block.special else None
-        assert output_matches(block.output, printed, ignore), (
+        special = block.special or Special(RUN, ())
+        assert output_matches(block.output, printed, special.ignore, special.any_number), (
             f'{block}: it printed\n{printed}\nthe document shows\n{block.output}')
 
 
@@ -454,12 +463,16 @@ def test_collector_reads_commands_notes_and_outputs():
 
 
 @pytest.mark.parametrize('shown, printed, same', [
-    ('tick   3  distance 6.00 m', 'tick 41 distance 0.09 m', True),
+    ('tick   3  distance 6.00 m', 'tick   3 distance 0.09 m', True),
+    ('tick   3  distance 6.00 m', 'tick 41 distance 0.09 m', False),
+    ('{"ticks": 30, "gap": 0.2037624354964014}', '{"ticks": 30, "gap": 0.2037624354964}', True),
+    ('{"ticks": 30, "gap": 2.9999999999999996}', '{"ticks": 30, "gap": 3.0}', True),
+    ('{"ticks": 30}', '{"ticks": 31}', False),
     ('a\n...\nz', 'a\nb\nc\nz', True),
     ('a\n...\nz', 'a\nz', True),
     ('a\nz', 'a\nb\nz', False),
-    ('{"ticks": 57, "reproduced": true, ...}', '{"ticks": 5, "reproduced": true, "x": [1]}', True),
-    ('{"ticks": 57, "reproduced": true, ...}', '{"ticks": 5, "reproduced": false}', False),
+    ('{"ticks": 57, "reproduced": true, ...}', '{"ticks": 57, "reproduced": true, "x": 1}', True),
+    ('{"ticks": 57, "reproduced": true, ...}', '{"ticks": 57, "reproduced": false}', False),
     ('CAPTURED after 3 ticks', 'UNREACHABLE after 3 ticks', False),
     ('{"outcome": "captured", "ticks": 30}', '{"outcome": "timeout", "ticks": 30}', False),
 ])
@@ -468,12 +481,16 @@ def test_output_normalisation(shown, printed, same):
 
 
 def test_ignored_lines_are_left_out_on_both_sides():
-    ignore = SPECIAL[('README.md', 'make demo')].ignore
+    demo = SPECIAL[('README.md', 'make demo')]
+    ignore = demo.ignore
+    assert demo.any_number
     shown = 'demo: x\ntick 3 distance 6.00 m WAITING_FOR_MAP\ntick 41 distance 0.09 m CAPTURED'
-    assert output_matches(shown, 'demo: x\ntick 55 distance 0.1 m CAPTURED', ignore)
-    assert output_matches(shown, 'demo: x\ntick 2 distance 6 m IDLE\ntick 8 distance 4 m '
-                          'CHASING\ntick 55 distance 0.1 m CAPTURED', ignore)
-    assert not output_matches(shown, 'demo: x\ntick 55 distance 0.1 m UNREACHABLE', ignore)
+    assert output_matches(shown, 'demo: x\ntick 55 distance 0.10 m CAPTURED', ignore, True)
+    assert output_matches(shown, 'demo: x\ntick 2 distance 6.00 m IDLE\ntick 8 distance 4.00 m '
+                          'CHASING\ntick 55 distance 0.10 m CAPTURED', ignore, True)
+    assert not output_matches(shown, 'demo: x\ntick 55 distance 0.10 m UNREACHABLE', ignore,
+                              True)
+    assert not output_matches(shown, 'demo: x\ntick 55 distance 0.10 m CAPTURED', ignore)
 
 
 def test_an_unlisted_block_that_cannot_run_fails(scratch):
