@@ -40,11 +40,15 @@ def documents() -> List[Path]:
             REPO / 'config' / 'tracks' / 'README.md']
 
 
+def _without_fences(text: str) -> str:
+    """Blank fenced code blocks (a ``#`` line in them is no heading), keeping the line count."""
+    return re.sub(r'(?ms)^(`{3,}|~{3,}).*?^\1[ \t]*$', lambda m: '\n' * m.group(0).count('\n'),
+                  text)
+
+
 def _without_code(text: str) -> str:
     """Blank fenced code blocks and code spans (their brackets are not links)."""
-    text = re.sub(r'(?ms)^(`{3,}|~{3,}).*?^\1[ \t]*$', lambda m: '\n' * m.group(0).count('\n'),
-                  text)
-    return re.sub(r'`[^`\n]*`', lambda m: ' ' * len(m.group(0)), text)
+    return re.sub(r'`[^`\n]*`', lambda m: ' ' * len(m.group(0)), _without_fences(text))
 
 
 def github_anchor(heading: str) -> str:
@@ -65,7 +69,7 @@ def anchors(text: str) -> Set[str]:
     """Return every anchor of a Markdown text's headings (repeats numbered as GitHub does)."""
     seen: Dict[str, int] = {}
     out: Set[str] = set()
-    for m in re.finditer(r'(?m)^#{1,6}[ \t]+(.+?)[ \t]*#*[ \t]*$', _without_code(text)):
+    for m in re.finditer(r'(?m)^#{1,6}[ \t]+(.+?)[ \t]*#*[ \t]*$', _without_fences(text)):
         base = github_anchor(m.group(1))
         n = seen.get(base, 0)
         seen[base] = n + 1
@@ -146,8 +150,8 @@ def test_github_anchor_rules(heading, anchor):
 
 
 def test_a_repeated_heading_is_numbered_and_code_is_not_a_heading():
-    text = '# Goals\n\n## Goals\n\n```sh\n# not a heading\n```\n'
-    assert anchors(text) == {'goals', 'goals-1'}
+    text = '# Goals\n\n## Goals\n\n```sh\n# not a heading\n```\n\n## The `chase` command\n'
+    assert anchors(text) == {'goals', 'goals-1', 'the-chase-command'}
 
 
 def test_a_broken_link_is_found():
