@@ -289,7 +289,9 @@ def scratch(tmp_path, monkeypatch) -> Path:
         (tmp_path / name).symlink_to(REPO / name)
     (tmp_path / 'bags').mkdir()
     for p in sorted((REPO / 'bags').iterdir()):
-        if p.name.startswith(('pendulum-', 'enclosure-')):   # the committed sample bags
+        # the committed sample bags and their pictures, none of a user's runs
+        if re.fullmatch(r'(pendulum|enclosure)-(shortest_leap|iterative_recovery)(\.png)?',
+                        p.name):
             (tmp_path / 'bags' / p.name).symlink_to(p)
     monkeypatch.chdir(tmp_path)
     return tmp_path
