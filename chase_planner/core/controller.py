@@ -333,10 +333,10 @@ class Controller:
         v *= sign
         return Command(v, k * v), mode, k
 
-    def _window(self, state: BodyState) -> List[Command]:
+    def _window(self, state: BodyState, dt: float) -> List[Command]:
         """Return the commands of the dynamic window (within every limit after the last one)."""
         lim, prev = self.limits, state.command
-        dv, dw = lim.max_linear_accel * self.dt, lim.max_angular_accel * self.dt
+        dv, dw = lim.max_linear_accel * dt, lim.max_angular_accel * dt
         steps = np.concatenate([np.linspace(-1.0, 1.0, _GRID_V), _FINE, -_FINE])
         vs = {0.0 if abs(v) < 1e-12 else v
               for v in np.clip(prev.v + dv * steps, lim.min_speed, lim.max_speed).tolist()}
@@ -345,11 +345,12 @@ class Controller:
                       if lim.min_speed <= v <= lim.max_speed)
         ws = [0.0 if abs(w) < 1e-12 else w
               for w in (prev.w + dw * np.linspace(-1.0, 1.0, _GRID_W)).tolist()]
-        out = {clamp(Command(v, w), prev, lim, self.dt) for v in sorted(vs) for w in ws}
-        out.update(clamp(Command(v, 0.0), prev, lim, self.dt) for v in vs)
+        out = {clamp(Command(v, w), prev, lim, dt) for v in sorted(vs) for w in ws}
+        out.update(clamp(Command(v, 0.0), prev, lim, dt) for v in vs)
         return sorted(out, key=lambda c: (c.v, c.w))
 
-    def command(self, state: BodyState, path: Sequence[Point], hold: bool = False) -> Control:
+    def command(self, state: BodyState, path: Sequence[Point], hold: bool = False,
+                dt: Optional[float] = None) -> Control:
         """
         Return this tick's command for a body at ``state`` following ``path``.
 
@@ -357,31 +358,35 @@ class Controller:
         :param path: the tick's plan (the method's step and its committed path) from about
             the body's position.
         :param hold: stop (CAPTURED, UNREACHABLE, TARGET_LOST, ...): brake, not counted.
+        :param dt: s, the time the accelerations allow since the last command (default: the
+            tick). The arc is still checked over a whole tick and beyond (docs/design.md
+            section 24).
         """
         lim, prev = self.limits, state.command
+        a = self.dt if dt is None else max(0.0, float(dt))
         if hold:
-            return Control(brake(prev, lim, self.dt), 'hold')
+            return Control(brake(prev, lim, a), 'hold')
         carrot = self._carrot(state, path)
         if carrot is None:
-            return Control(brake(prev, lim, self.dt), 'arrived')
+            return Control(brake(prev, lim, a), 'arrived')
         wanted, mode, k = self._pursuit(state, carrot)
-        cmd = clamp(wanted, prev, lim, self.dt)
+        cmd = clamp(wanted, prev, lim, a)
         if mode != 'rotate':       # keep the curvature at the speed the acceleration allows
-            cmd = clamp(Command(cmd.v, k * cmd.v), prev, lim, self.dt)
+            cmd = clamp(Command(cmd.v, k * cmd.v), prev, lim, a)
         if self.safe(state, cmd):
             return Control(cmd, mode, carrot)
-        best = self._search(state, carrot)
+        best = self._search(state, carrot, a)
         if best is not None:
             return Control(best, 'search', carrot)
         self.stops += 1
-        return Control(brake(prev, lim, self.dt), 'stop', carrot)
+        return Control(brake(prev, lim, a), 'stop', carrot)
 
-    def _search(self, state: BodyState, carrot: Point) -> Optional[Command]:
+    def _search(self, state: BodyState, carrot: Point, dt: float) -> Optional[Command]:
         """Return the safe command of the dynamic window that gets nearest the carrot."""
         if self.world.obstacle_at(state.position) is not None:
             return None
         # standing still is a stop, not a command found
-        cands = [c for c in self._window(state) if abs(c.v) > 1e-9 or abs(c.w) > 1e-9]
+        cands = [c for c in self._window(state, dt) if abs(c.v) > 1e-9 or abs(c.w) > 1e-9]
 
         def cost(c: Command) -> float:
             end = integrate(state, c, self.dt)

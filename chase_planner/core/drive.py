@@ -18,12 +18,19 @@ The body side of a planner node's tick: plan -> ``cmd_vel`` (docs/design.md sect
 :class:`Drive` holds the body's state (its pose, from feedback or integrated from its own
 commands, and its last command), the trail it follows and the controller, and gives each tick's
 command and, when the command must be zero, why (:data:`ZERO_REASONS`). Pure and
-deterministic: time is the tick; the node converts messages and calls it.
+deterministic: time is passed in (the tick, or the node clock's seconds); the node converts
+messages and calls it.
+
+With odometry the command follows each odometry message (:meth:`Drive.feedback`, docs/design.md
+section 24): computed at once from the newest plan, with the accelerations applied over the
+time since the previous command. :meth:`Drive.tick_sends` says when the tick sends the command
+instead (no odometry-driven command for a tick), and the zero reasons of :data:`LATCHED` are
+kept by every command until they end.
 """
 
 from dataclasses import dataclass
 import math
-from typing import Optional, Sequence
+from typing import Any, List, Optional, Sequence, Tuple
 
 from chase_planner.core.controller import Control, Controller, holonomic_command, Trail
 from chase_planner.core.geometry import dist, Point
@@ -34,7 +41,7 @@ from chase_planner.core.sim import tracking_path
 from chase_planner.core.status import Status, VERDICTS
 from chase_planner.core.world import World
 
-__all__ = ['Drive', 'DriveTick', 'HOLD_REASONS', 'odom_to_frame', 'ZERO_REASONS']
+__all__ = ['Drive', 'DriveTick', 'HOLD_REASONS', 'LATCHED', 'odom_to_frame', 'ZERO_REASONS']
 
 #: the status words the body stops for, and the reason the diagnostics give
 HOLD_REASONS = {Status.CAPTURED: 'captured', Status.UNREACHABLE: 'unreachable',
@@ -44,6 +51,9 @@ HOLD_REASONS = {Status.CAPTURED: 'captured', Status.UNREACHABLE: 'unreachable',
 ZERO_REASONS = tuple(HOLD_REASONS.values()) + (
     'no_safe_command', 'no_odom', 'odom_timeout', 'bad_odom', 'bad_pose', 'tick_error',
     'shutdown')
+#: the zero reasons that an odometry-driven command keeps: ``tick_error`` until the tick runs
+#: again without error, ``shutdown`` for good (the others end with the input that caused them)
+LATCHED = ('tick_error', 'shutdown')
 
 
 def odom_to_frame(origin: Sequence[float], x: float, y: float, yaw: float):
@@ -106,6 +116,13 @@ class Drive:
         self.heading_known = False
         self.trail = Trail(start, chaser_speed * body.lookahead_time)
         self.controller = Controller.of(world, body, chaser_speed, tick_rate)
+        #: the previous command's time, s (None before the first, or for the tick's own time)
+        self.last_time: Optional[float] = None
+        #: the last odometry-driven command's time, s (None: the tick sends every command)
+        self.odom_time: Optional[float] = None
+        #: a zero reason of :data:`LATCHED` in force ('' when none)
+        self.latched = ''
+        self._sight: Optional[Tuple[Any, World, List[Point]]] = None
 
     @property
     def holonomic(self) -> bool:
@@ -161,43 +178,127 @@ class Drive:
         """Start the trail again from ``position`` (the method starts again there)."""
         self.trail.reset(position)
 
-    def tick(self, r: TickResult, target: Optional[Point], capture_radius: float) -> DriveTick:
+    def step_time(self, now: Optional[float]) -> float:
+        """
+        Return the time the accelerations allow a command at ``now`` after the previous one, s.
+
+        The time since the previous command, and at most the tick (as a velocity smoother at
+        the tick rate): so a command keeps every limit both by its stamp and by the tick. The
+        tick itself without a time (``chase sim``, the benches).
+        """
+        if now is None or self.last_time is None:
+            return self.dt
+        return min(max(0.0, float(now) - self.last_time), self.dt)
+
+    def tick_sends(self, now: float) -> bool:
+        """Return True when the tick sends the command: no odometry-driven one for a tick."""
+        return self.odom_time is None or float(now) - self.odom_time >= self.dt
+
+    def status_of(self, r: TickResult, target: Optional[Point],
+                  capture_radius: float) -> Status:
+        """Return the status to publish for the plan ``r``: a body is CAPTURED only itself."""
+        if self.holonomic or r.status is not Status.CAPTURED:
+            return r.status
+        body_in = target is not None and dist(self.state.position, target) <= capture_radius
+        return r.status if body_in else Status.CHASING     # the point chaser, not yet the body
+
+    def tick(self, r: TickResult, target: Optional[Point], capture_radius: float,
+             now: Optional[float] = None, send: bool = True) -> Optional[DriveTick]:
         """
         Return this tick's command for the plan ``r`` and move the body's state over the tick.
+
+        The tick ran without error: a ``tick_error`` zero ends (``shutdown`` stays). With
+        ``send`` false (odometry drives the commands, :meth:`tick_sends`) only that, and None.
 
         :param r: the method's tick (planned now or earlier).
         :param target: the sensed target, for the body's own capture.
         :param capture_radius: eps, m.
+        :param now: s, the command's time (its stamp); None: exactly a tick after the last.
+        :param send: False: the tick sends no command.
         """
-        status = r.status
+        if self.latched == 'tick_error':
+            self.latched = ''
+        if not send:
+            return None
+        if self.latched:
+            return self.zero(self.latched, now)
+        return self._command(r, target, capture_radius, now)
+
+    def feedback(self, r: Optional[TickResult], target: Optional[Point],
+                 capture_radius: float, now: float, unsafe: str = '') -> Optional[DriveTick]:
+        """
+        Return the command for a new odometry message at ``now``, taken by :meth:`observe`.
+
+        From the newest plan ``r`` (the last tick's step and committed detour, which the
+        trail holds), with the accelerations over :meth:`step_time`. A zero of
+        :data:`LATCHED` in force, or ``unsafe`` (the odometry is too old: ``odom_timeout``),
+        gives the literal zero; a hold (CAPTURED, ...) brakes as the tick's does. None before
+        the first plan (the tick's zero stands).
+
+        :param r: the newest plan (None before the first tick planned).
+        :param target: the sensed target, for the body's own capture.
+        :param capture_radius: eps, m.
+        :param now: s, the odometry's arrival on the node clock (the command's stamp).
+        :param unsafe: a zero reason of the input ('' when the pose can be trusted).
+        """
+        if self.latched or unsafe:
+            d = self.zero(self.latched or unsafe, now)
+        elif r is None:
+            return None
+        else:
+            d = self._command(r, target, capture_radius, now)
+        self.odom_time = float(now)
+        return d
+
+    def _command(self, r: TickResult, target: Optional[Point], capture_radius: float,
+                 now: Optional[float]) -> DriveTick:
+        dt = self.step_time(now)
+        status = self.status_of(r, target, capture_radius)
         if self.holonomic:
             hold = status in HOLD_REASONS
             yaw = self.state.yaw if self.heading_known else 0.0
             cmd = Command() if hold else holonomic_command(r.moved, yaw, self.dt)
-            self._advance(cmd)
+            self._advance(cmd, now)
             return DriveTick(cmd, 'holonomic', HOLD_REASONS.get(status, ''), status)
-        body_in = target is not None and dist(self.state.position, target) <= capture_radius
-        if status is Status.CAPTURED and not body_in:
-            status = Status.CHASING        # the point chaser, not yet the body
         hold = status in HOLD_REASONS
-        ahead = tuple(r.path[len(r.moved):])
-        path = tracking_path(self.controller.world, self.trail.points + list(ahead), r.aim)
-        control: Control = self.controller.command(self.state, path, hold)
+        control: Control = self.controller.command(self.state, self._tracking_path(r), hold, dt)
         reason = HOLD_REASONS.get(status, '') or ('no_safe_command' if control.stop else '')
-        self._advance(control.command)
+        self._advance(control.command, now)
         return DriveTick(control.command, control.mode, reason, status)
 
-    def zero(self, reason: str) -> DriveTick:
+    def _tracking_path(self, r: TickResult) -> List[Point]:
+        """
+        Return :func:`~chase_planner.core.sim.tracking_path` of the trail and the plan ``r``.
+
+        Whether the aim is in sight of the path's end is kept while the end, the aim and the
+        World stay: the commands between two plans (odometry) do not test it again.
+        """
+        path = self.trail.points + [tuple(p) for p in r.path[len(r.moved):]]
+        world = self.controller.world
+        end = tuple(path[-1])
+        key = (end, None if r.aim is None else tuple(r.aim))
+        if self._sight is None or self._sight[0] != key or self._sight[1] is not world:
+            self._sight = (key, world, tracking_path(world, [end], r.aim)[1:])
+        return path + self._sight[2]
+
+    def zero(self, reason: str, now: Optional[float] = None) -> DriveTick:
         """
         Return the literal zero command (``reason`` from :data:`ZERO_REASONS`).
 
-        The body is taken to be at rest from now on (its last command is zero).
+        The body is taken to be at rest from now on (its last command is zero). A reason of
+        :data:`LATCHED` stays in force (:meth:`tick`, :meth:`feedback`).
+
+        :param reason: why.
+        :param now: s, the command's time (its stamp).
         """
-        self._advance(Command())
+        if reason in LATCHED and self.latched != 'shutdown':
+            self.latched = reason
+        self._advance(Command(), now)
         return DriveTick(Command(), 'zero', reason)
 
-    def _advance(self, cmd: Command) -> None:
+    def _advance(self, cmd: Command, now: Optional[float] = None) -> None:
         """Move the state over the tick with ``cmd`` (feedback, when it comes, replaces it)."""
+        self.last_time = None if now is None else float(now)
         s = integrate(self.state, cmd, self.dt)
         self.state = s if not self.holonomic else BodyState(s.x, s.y, self.state.yaw, cmd.v,
                                                             cmd.w, cmd.vy)
