@@ -38,6 +38,7 @@ from nav_msgs.msg import Odometry
 import pytest
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.time import Time
 from ros_helpers import (Collector, make_executor, overrides, pose_msg, shutdown_executor,
                          spin_until)
 from shapely.geometry import Point as ShapelyPoint
@@ -66,8 +67,9 @@ class Plant:
     """
     A test node: our own plant, and the target.
 
-    Every ``cmd_vel`` is held for one tick from the body's state (exact integration, in the odom
-    frame) and the new state published on ``odom`` while ``feed`` is set.
+    As a robot base: on its own timer, one tick apart, the newest ``cmd_vel`` is held for the
+    tick from the body's state (exact integration, in the odom frame) and the new state published
+    on ``odom`` while ``feed`` is set.
     """
 
     def __init__(self, context, executor, start, dt, origin=ORIGIN, stamped=True):
@@ -86,6 +88,7 @@ class Plant:
         self.status = Collector(self.node, String, 'chase/status', qos.STATUS_QOS)
         self.target = None
         self.node.create_timer(0.02, self._republish)
+        self.node.create_timer(dt, self._step)
 
     def _republish(self):
         if self.target is not None:
@@ -93,9 +96,10 @@ class Plant:
 
     def _on_cmd(self, msg):
         t = msg.twist if hasattr(msg, 'twist') else msg
-        cmd = Command(t.linear.x, t.angular.z, t.linear.y)
-        self.cmds.append(cmd)
-        self.state = integrate(self.state, cmd, self.dt)
+        self.cmds.append(Command(t.linear.x, t.angular.z, t.linear.y))
+
+    def _step(self):
+        self.state = integrate(self.state, self.cmds[-1] if self.cmds else Command(), self.dt)
         if self.feed:
             self.odom_pub.publish(self.odom())
 
@@ -396,3 +400,56 @@ def test_sigint_of_a_planner_process_ends_with_a_zero_command(host_context):
             proc.kill()
             proc.communicate(timeout=15)
         shutdown_executor(executor)
+
+
+def test_each_odometry_message_gets_its_own_command_at_once(context, executor):
+    """
+    docs/design.md section 24: the command follows each odometry message, not the next tick.
+
+    The tick is slow (1 Hz); odometry comes one message at a time, the next only once the
+    planner has taken the last and its command has arrived. Exactly one command is stamped
+    between one odometry message and the next, and it turns with that message's heading: on the
+    spot when it faces away from the path, along the path when it faces it, alternately, from
+    the same plan.
+    """
+    probe = Node('probe', context=context)
+    executor.add_node(probe)
+    vel = Collector(probe, TwistStamped, 'cmd_vel', qos.CMD_VEL_QOS)
+    odom_pub = probe.create_publisher(Odometry, 'odom', 10)
+    target = probe.create_publisher(PoseStamped, 'target/pose', qos.TARGET_PUB_QOS)
+    probe.create_timer(0.05, lambda: target.publish(pose_msg(8.0, 0.0)))
+    planner = PlannerNode(context=context, parameter_overrides=overrides(
+        wait_for_obstacles=False, kinematics='diff_drive', odom_feedback=True, tick_rate=1.0,
+        odom_timeout=30.0))
+    executor.add_node(planner)
+
+    def odom(yaw):
+        msg = Odometry()
+        msg.header.frame_id = 'odom'
+        msg.header.stamp = probe.get_clock().now().to_msg()
+        msg.pose.pose.orientation = conv.yaw_to_quaternion(yaw)
+        odom_pub.publish(msg)
+        return Time.from_msg(msg.header.stamp).nanoseconds
+
+    def ns(m):
+        return Time.from_msg(m.header.stamp).nanoseconds
+
+    def planned():
+        odom(0.0)
+        return planner.last_result is not None and planner.last_result.target is not None
+
+    assert spin_until(executor, planned, timeout=20.0)
+    sent, modes = [], []
+    for k in range(6):
+        sent.append(odom(math.pi if k % 2 else 0.0))
+        # the planner took this message, and its newest command has come
+        assert spin_until(executor, lambda: planner.odom_stamp is not None
+                          and planner.odom_stamp.nanoseconds == sent[-1] and vel.msgs
+                          and ns(vel.msgs[-1]) * 1e-9 == planner.drive.last_time)
+        modes.append(planner.last_drive.mode)
+        assert planner.last_drive.command.w == vel.msgs[-1].twist.angular.z
+    after = [ns(m) for m in vel.msgs if ns(m) >= sent[0]]
+    bounds = sent + [after[-1] + 1]
+    for a, b in zip(bounds, bounds[1:]):
+        assert sum(1 for t in after if a <= t < b) == 1     # one command for each message
+    assert modes == ['track', 'rotate'] * 3

@@ -385,10 +385,10 @@ def to_markdown(r: Dict[str, Any]) -> str:
                              f'({body}): {p50:.1f} us, met: {_met(p50 <= 50.0)}.')
     lat = r['latency']
     lines += ['', '### cmd_vel latency (odometry -> the command that uses it, 50 Hz)', '',
-              lat['how'], '', '| measured | ticks | p50 ms | p99 ms | max ms |',
+              lat['how'], '', '| measured | messages | p50 ms | p99 ms | max ms |',
               '|---|---|---|---|---|']
     for key, label in (('end_to_end', 'odometry published -> cmd_vel published'),
-                       ('in_tick', 'tick start -> cmd_vel published')):
+                       ('in_tick', 'odometry callback start -> cmd_vel published')):
         s = lat[key]
         lines.append(f'| {label} | {s["n"]} | {_f(s["p50_ms"])} | {_f(s["p99_ms"])} | '
                      f'{_f(s["max_ms"])} |')

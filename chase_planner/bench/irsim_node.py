@@ -13,14 +13,15 @@
 # limitations under the License.
 
 """
-The IR-SIM bridge on a ROS graph: ``cmd_vel`` in, one IR-SIM step, ``odom`` out.
+The IR-SIM bridge on a ROS graph: ``cmd_vel`` in, IR-SIM steps, ``odom`` out.
 
 :class:`IrsimBridgeNode` is a test and benchmark tool (docs/design.md section 23), not one of
-the package's nodes: each ``cmd_vel`` (TwistStamped or Twist) is applied to the IR-SIM robot for
-one IR-SIM step (the planner's period; the simulation runs in lockstep with the planner's
-commands), and the robot's state is published at once on ``odom`` (nav_msgs/Odometry in
-``odom_frame``, placed by the inverse of ``odom_origin``). IR-SIM's collision flag is latched in
-the plant. :func:`measure_latency` times a new odometry message to the ``cmd_vel`` that uses it.
+the package's nodes: as a robot base, on its own timer one IR-SIM step apart (the planner's
+period), it applies the newest ``cmd_vel`` (TwistStamped or Twist) to the IR-SIM robot for one
+IR-SIM step and publishes the robot's state on ``odom`` (nav_msgs/Odometry in ``odom_frame``,
+placed by the inverse of ``odom_origin``). The planner answers each odometry message with its
+command (docs/design.md section 24). IR-SIM's collision flag is latched in the plant.
+:func:`measure_latency` times a new odometry message to the ``cmd_vel`` that uses it.
 """
 
 import math
@@ -52,7 +53,7 @@ def to_odom_frame(origin: Sequence[float], x: float, y: float,
 
 class IrsimBridgeNode(Node):
     """
-    An IR-SIM robot on the graph: ``cmd_vel`` -> IR-SIM step -> ``odom``.
+    An IR-SIM robot on the graph: each step time, the newest ``cmd_vel`` -> a step -> ``odom``.
 
     :param plant: the IR-SIM world and robot.
     :param stamped: ``cmd_vel`` is TwistStamped (else Twist), as the planner's
@@ -68,9 +69,9 @@ class IrsimBridgeNode(Node):
                  **kwargs: Any) -> None:
         super().__init__(node_name, **kwargs)
         self.plant, self.odom_frame, self.origin = plant, odom_frame, tuple(origin)
-        #: every command applied, in order
+        #: every command received, in order
         self.cmds: List[Command] = []
-        #: IR-SIM's pose (x, y, yaw in the map) after each command's step
+        #: IR-SIM's pose (x, y, yaw in the map) after each step
         self.poses: List[Tuple[float, float, float]] = []
         #: publish odometry after each step (False: an odometry dropout)
         self.feed = True
@@ -79,12 +80,15 @@ class IrsimBridgeNode(Node):
         self._odom_pub = self.create_publisher(Odometry, 'odom', qos.TARGET_PUB_QOS)
         self.create_subscription(TwistStamped if stamped else Twist, 'cmd_vel', self._on_cmd,
                                  qos.CMD_VEL_QOS)
+        self.create_timer(plant.dt, self._step)
 
     def _on_cmd(self, msg: Any) -> None:
         t = msg.twist if hasattr(msg, 'twist') else msg
-        cmd = Command(float(t.linear.x), float(t.angular.z), float(t.linear.y))
-        self.cmds.append(cmd)
-        self.plant.step(cmd)
+        self.cmds.append(Command(float(t.linear.x), float(t.angular.z), float(t.linear.y)))
+
+    def _step(self) -> None:
+        """Hold the newest command (a zero before the first) for one IR-SIM step."""
+        self.plant.step(self.cmds[-1] if self.cmds else Command())
         self.poses.append(self.plant.pose)
         if self.feed:
             self.publish_odom()
@@ -114,31 +118,33 @@ class TimedPlanner(PlannerNode):
     """
     The planner node, noting when each new odometry message is used by a published ``cmd_vel``.
 
-    :attr:`used` holds (odometry stamp ns, tick start, cmd_vel published) in perf_counter
-    seconds for each tick that took a new odometry message.
+    :attr:`used` holds (odometry stamp ns, start of the callback that took it, the first
+    ``cmd_vel`` published after it) in perf_counter seconds, one row per odometry message;
+    :attr:`by_tick` counts the rows whose command the tick sent (no odometry-driven one).
     """
 
     def __init__(self, **kwargs: Any) -> None:
-        self._odom_key: Optional[int] = None
-        self._tick = None
+        self._fresh: Optional[Tuple[int, float]] = None
+        self._in_odom = False
         self.used: List[Tuple[int, float, float]] = []
+        self.by_tick = 0
         super().__init__(**kwargs)
 
     def _on_odom(self, msg: Odometry) -> None:
-        self._odom_key = msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec
-        super()._on_odom(msg)
-
-    def _on_tick(self) -> None:
-        fresh = self._feedback is not None
-        self._tick = (self._odom_key, time.perf_counter()) if fresh else None
-        super()._on_tick()
-        self._tick = None
+        self._fresh = (msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec,
+                       time.perf_counter())
+        self._in_odom = True
+        try:
+            super()._on_odom(msg)
+        finally:
+            self._in_odom = False
 
     def _publish_vel(self, d: Any, stamp: Any) -> None:
         super()._publish_vel(d, stamp)
-        if self._tick is not None:
-            self.used.append((self._tick[0], self._tick[1], time.perf_counter()))
-            self._tick = None
+        if self._fresh is not None:
+            self.used.append((self._fresh[0], self._fresh[1], time.perf_counter()))
+            self.by_tick += 0 if self._in_odom else 1
+            self._fresh = None
 
 
 def _summary(ms: List[float]) -> Dict[str, float]:
@@ -156,10 +162,11 @@ def measure_latency(seconds: float, warm_up: float, rate: float = 50.0,
     Time odometry -> ``cmd_vel`` in one process: planner + IR-SIM bridge + target emulator.
 
     A diff_drive planner with ``odom_feedback`` at ``rate`` on ``map_name``; the bridge steps
-    IR-SIM once per command and publishes the odometry at once (lockstep). For each tick that
-    takes a new odometry message: from that message's publish to the publish of the tick's
-    ``cmd_vel`` (end to end: it includes the wait for the planner's next tick, which runs on its
-    own timer), and from the tick's start to that publish (what the planner adds).
+    IR-SIM on its own timer at ``rate`` with the newest command and publishes the odometry
+    after each step, as a robot base does. For each odometry message: from its publish to the
+    publish of the first ``cmd_vel`` after it (end to end: the wait in the executor's queue and
+    the command's computation), and from the start of the planner's odometry callback to that
+    publish (what the planner adds).
 
     :param speed: the chaser's speed, m/s.
     :param radius: the body's radius (IR-SIM's disc), m; the planner inflates by radius +
@@ -198,6 +205,8 @@ def measure_latency(seconds: float, warm_up: float, rate: float = 50.0,
                 while time.monotonic() < end:
                     executor.spin_once(timeout_sec=0.005)
                 planner.used.clear()
+                planner.by_tick = 0
+                ticks0 = planner.counts['ticks']
                 end = time.monotonic() + seconds
                 while time.monotonic() < end:
                     executor.spin_once(timeout_sec=0.005)
@@ -207,15 +216,19 @@ def measure_latency(seconds: float, warm_up: float, rate: float = 50.0,
                     node.destroy_node()
                 executor.shutdown(timeout_sec=1.0)
             used = list(planner.used)
+            by_tick = planner.by_tick
             published = dict(bridge.published)
             collisions = plant.collisions
+            ticks = planner.counts['ticks'] - ticks0
     e2e = [1e3 * (t1 - published[k]) for k, _, t1 in used if k in published]
     tick = [1e3 * (t1 - t0) for _, t0, t1 in used]
     how = (f'In one process (SingleThreadedExecutor): the diff_drive planner at {rate:g} Hz '
-           f'with odom_feedback on {map_name}, the IR-SIM bridge stepping once per cmd_vel '
-           'and publishing odom at once, the target_emulator. End to end includes the wait '
-           "for the planner's next tick: the planner runs on its own timer and uses the "
-           f"newest odometry at its tick, as Nav2's controller server does. {len(used)} ticks "
-           f'took a new odometry message; IR-SIM collisions during the run: {collisions}.')
+           f'with odom_feedback on {map_name}, the IR-SIM bridge stepping on its own {rate:g} '
+           'Hz timer with the newest cmd_vel and publishing odom after each step, the '
+           'target_emulator. The planner computes the command in its odometry callback from '
+           'the newest plan, and a tick that falls due while odometry flows runs just after '
+           f'that command (docs/design.md section 24). {len(used)} odometry messages, '
+           f'{by_tick} of them answered by a tick rather than their own callback; '
+           f'{ticks} ticks in the window; IR-SIM collisions during the run: {collisions}.')
     return {'end_to_end': _summary(e2e), 'in_tick': _summary(tick), 'how': how,
             'collisions': collisions}

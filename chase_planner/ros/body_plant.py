@@ -17,11 +17,13 @@
 Our own plant for a diff_drive or ackermann body: ``cmd_vel`` in, ``odom`` out.
 
 The demo's stand-in for a robot base (``chase demo --kinematics``, docs/design.md section 18.7):
-every ``cmd_vel`` (TwistStamped) is held for one tick from the body's state, integrated exactly
-(:func:`chase_planner.core.kinematics.integrate`, the motion the controller planned), and the
-new state is published on ``odom`` (nav_msgs/Odometry, frame ``odom``, child ``base_link``).
-The planner's zero command before its first odometry starts the exchange. An outside simulator
-(IR-SIM, a robot) takes this node's place on a real graph; it is no part of the planner.
+on its own timer, one tick apart, as a base reports its odometry, the newest ``cmd_vel``
+(TwistStamped; a zero before the first) is held for the tick from the body's state, integrated
+exactly (:func:`chase_planner.core.kinematics.integrate`, the motion the controller planned),
+and the new state is published on ``odom`` (nav_msgs/Odometry, frame ``odom``, child
+``base_link``); the planner answers each odometry message with its command (docs/design.md
+section 24). An outside simulator (IR-SIM, a robot) takes this node's place on a real graph; it
+is no part of the planner.
 """
 
 from typing import Tuple
@@ -38,7 +40,7 @@ __all__ = ['BodyPlantNode']
 
 class BodyPlantNode(Node):
     """
-    Hold each ``cmd_vel`` for a tick and publish the body's state on ``odom``.
+    Every tick, hold the newest ``cmd_vel`` for the tick and publish the body's state on ``odom``.
 
     :param start: the body's start pose (x, y, yaw) in the odom frame.
     :param dt: the tick, s (1 / the planner's ``tick_rate``).
@@ -52,15 +54,19 @@ class BodyPlantNode(Node):
         self.dt = float(dt)
         self.state = BodyState(float(start[0]), float(start[1]), float(start[2]))
         self.commands = 0
+        self._cmd = Command()
         self._odom = self.create_publisher(Odometry, 'odom', qos.CMD_VEL_QOS)
         self.create_subscription(TwistStamped, 'cmd_vel', self._on_cmd, qos.CMD_VEL_QOS)
+        self.create_timer(self.dt, self._step)
         self._publish()
 
     def _on_cmd(self, msg: TwistStamped) -> None:
         t = msg.twist
-        self.state = integrate(self.state, Command(t.linear.x, t.angular.z, t.linear.y),
-                               self.dt)
+        self._cmd = Command(t.linear.x, t.angular.z, t.linear.y)
         self.commands += 1
+
+    def _step(self) -> None:
+        self.state = integrate(self.state, self._cmd, self.dt)
         self._publish()
 
     def _publish(self) -> None:

@@ -127,6 +127,10 @@ class PlannerNode(Node):
         self._odom_stamp: Optional[Time] = None
         self._odom_twist = (0.0, 0.0)
         self._bad_feedback = ''         # 'bad_odom' / 'bad_pose' until a good message comes
+        # odometry drives the commands (docs/design.md section 24): the last good message's
+        # arrival on the node clock, and a timer tick put off until just after its command
+        self._odom_arrival: Optional[Time] = None
+        self._tick_due = False
         self._drive_tick: Optional[DriveTick] = None
         self._zero_counts: Dict[str, int] = {}
         self._vel_published = False
@@ -217,7 +221,7 @@ class PlannerNode(Node):
             if p.scan_publish_grid:
                 self._grid_pub = self.create_publisher(OccupancyGrid, 'chase/local_grid',
                                                        qos.LOCAL_GRID_QOS)
-        self._tick_timer = self.create_timer(1.0 / p.tick_rate, self._on_tick)
+        self._tick_timer = self.create_timer(1.0 / p.tick_rate, self._on_timer)
         self.create_timer(DIAGNOSTICS_PERIOD, self._publish_diagnostics)
         self._set_status(Status.WAITING_FOR_MAP.value if p.wait_for_obstacles
                          else Status.IDLE.value)
@@ -246,6 +250,11 @@ class PlannerNode(Node):
     def last_drive(self) -> Optional[DriveTick]:
         """Return the last published velocity command and its zero reason (None before)."""
         return self._drive_tick
+
+    @property
+    def odom_stamp(self) -> Optional[Time]:
+        """Return the stamp of the last good odometry message taken (None before one)."""
+        return self._odom_stamp
 
     @property
     def world(self) -> World:
@@ -333,7 +342,7 @@ class PlannerNode(Node):
                 self._pursuer.set_world(self._drive.plan_world(self._world))
         if new.tick_rate != old.tick_rate:
             self.destroy_timer(self._tick_timer)
-            self._tick_timer = self.create_timer(1.0 / new.tick_rate, self._on_tick)
+            self._tick_timer = self.create_timer(1.0 / new.tick_rate, self._on_timer)
             self._last_tick_wall = None
         self._publish_params(new)
         self.get_logger().info(f'parameters changed: {new}')
@@ -408,6 +417,36 @@ class PlannerNode(Node):
         self._odom_twist = (v, w)
         self._have_feedback = True
         self._bad_feedback = ''
+        self._drive_from_odom(stamp)
+
+    def _drive_from_odom(self, stamp: Time) -> None:
+        """
+        Publish the command for the odometry just taken, then run a tick put off for it.
+
+        docs/design.md section 24: the command follows the odometry at once, from the newest
+        plan (``Drive.feedback`` decides which command, the zeros that hold included).
+        """
+        now = self.get_clock().now()
+        self._odom_arrival = now
+        try:
+            self._drive.observe(*self._feedback)
+            old = (now - stamp).nanoseconds * 1e-9 > self.params.odom_timeout
+            d = self._drive.feedback(self._last, self._fresh_target(now),
+                                     self.params.capture_radius, now.nanoseconds * 1e-9,
+                                     'odom_timeout' if old else '')
+            if d is not None:
+                self._publish_vel(d, now.to_msg())
+        except Exception as exc:  # noqa: B902  (a failing command must not stop the node)
+            if not self.context.ok():
+                return
+            self._counts['tick_errors'] += 1
+            self.get_logger().error(f'odometry command failed: {exc!r}',
+                                    throttle_duration_sec=1.0)
+            self._publish_vel(self._drive.zero('tick_error', now.nanoseconds * 1e-9),
+                              now.to_msg())
+        if self._tick_due:
+            self._tick_due = False
+            self._on_tick()
 
     def _on_obstacle(self, data: bytes) -> None:
         try:
@@ -492,6 +531,24 @@ class PlannerNode(Node):
             shown.close()
         super().destroy_node()
 
+    def _on_timer(self) -> None:
+        """
+        Tick now, or just after the next odometry's command while odometry flows.
+
+        With ``odom_feedback`` a tick that would start while odometry comes at least once a
+        period is put off until the next odometry message's command is out (at most one
+        period: the next timer runs it), so that a new odometry message does not wait for a
+        tick's planning (docs/design.md section 24).
+        """
+        p = self.params
+        arrival = self._odom_arrival
+        if p.odom_feedback and not self._tick_due and arrival is not None and (
+                (self.get_clock().now() - arrival).nanoseconds * 1e-9 < 1.0 / p.tick_rate):
+            self._tick_due = True
+            return
+        self._tick_due = False
+        self._on_tick()
+
     def _on_tick(self) -> None:
         start = time.perf_counter()
         if self._last_tick_wall is not None and (
@@ -506,8 +563,8 @@ class PlannerNode(Node):
                                                ('odom', p.odom_feedback)) if on)
             self.get_logger().info(f'waiting for {what} before planning',
                                    throttle_duration_sec=5.0)
-            self._publish_vel(self._drive.zero('no_odom' if p.odom_feedback else 'no_pose'),
-                              stamp)
+            self._publish_vel(self._drive.zero('no_odom' if p.odom_feedback else 'no_pose',
+                                               now.nanoseconds * 1e-9), stamp)
             return
         self._counts['ticks'] += 1
         try:
@@ -525,17 +582,17 @@ class PlannerNode(Node):
             if unsafe:
                 # docs/design.md section 18.5: the body's pose is not known: zero, and hold
                 self._publish_hold(stamp)
-                self._publish_vel(self._drive.zero(unsafe), stamp)
+                self._publish_vel(self._drive.zero(unsafe, now.nanoseconds * 1e-9), stamp)
             elif self._waiting(now):
                 # docs/design.md section 17: no move before the obstacles are known
                 self._counts['waiting_ticks'] += 1
-                self._publish(self._pursuer.wait(target), stamp, target)
+                self._publish(self._pursuer.wait(target), now, target)
             elif self._drive.wants_plan(self._last):
                 r = self._pursuer.tick(target, estimate)
                 self._drive.planned(r)
-                self._publish(r, stamp, target)
+                self._publish(r, now, target)
             else:            # the body is a lookahead behind its trail: the plan waits for it
-                self._publish(self._last, stamp, target)
+                self._publish(self._last, now, target)
             self._publish_estimate(estimate, stamp)
             if self._scan is not None and not p.odom_feedback:
                 # where the command puts the chaser by the next tick (section 21.2)
@@ -548,7 +605,7 @@ class PlannerNode(Node):
             self.get_logger().error(f'tick failed, holding position: {exc!r}',
                                     throttle_duration_sec=1.0)
             self._publish_hold(stamp)
-            self._publish_vel(self._drive.zero('tick_error'), stamp)
+            self._publish_vel(self._drive.zero('tick_error', now.nanoseconds * 1e-9), stamp)
         self._tick_times.append(time.perf_counter() - start)
 
     def _unsafe_input(self, now: Time) -> str:
@@ -646,21 +703,30 @@ class PlannerNode(Node):
         """
         if not self._commanded and not self._vel_published:
             return False
-        stamp = self.get_clock().now().to_msg()
+        now = self.get_clock().now()
+        stamp = now.to_msg()
         if self._commanded:
             self._publish_hold(stamp)
-        self._publish_vel(self._drive.zero('shutdown'), stamp)
+        self._publish_vel(self._drive.zero('shutdown', now.nanoseconds * 1e-9), stamp)
         if self._commanded:
             self._cmd_pub.wait_for_all_acked(Duration(seconds=timeout))
         self._vel_pub.wait_for_all_acked(Duration(seconds=timeout))
         return True
 
-    def _publish(self, r: TickResult, stamp, target: Optional[Point] = None) -> None:
+    def _publish(self, r: TickResult, now: Time, target: Optional[Point] = None) -> None:
         frame = self.params.frame_id
+        stamp = now.to_msg()
         self._log_exit(self._last, r)
         self._last = r
-        d = self._drive.tick(r, target, self.params.capture_radius)
-        self._publish_vel(d, stamp)
+        # with odometry the commands follow it; the tick sends one only when none came for a
+        # tick (docs/design.md section 24)
+        t = now.nanoseconds * 1e-9
+        eps = self.params.capture_radius
+        d = self._drive.tick(r, target, eps, t, send=not self.params.odom_feedback
+                             or self._drive.tick_sends(t))
+        if d is not None:
+            self._publish_vel(d, stamp)
+        status = d.status if d is not None else self._drive.status_of(r, target, eps)
         self._commanded = True
         self._yaw = conv.heading(r.moved, self._yaw)
         self._cmd_pub.publish(conv.fill_pose_stamped(self._cmd_msg, r.position, self._yaw, frame,
@@ -668,7 +734,7 @@ class PlannerNode(Node):
         self._gps.publish_cmd(r.position, stamp, frame)
         if self._path_pub.get_subscription_count() > 0:  # only viewers and recorders need it
             self._path_pub.publish(self._path_writer.write(r.path, frame, stamp, self._yaw))
-        self._set_status(str(d.status if d.status is not None else r.status))
+        self._set_status(str(status if status is not None else r.status))
         if r.target is not None and self._distance_pub.get_subscription_count() > 0:
             self._distance_pub.publish(Float64(data=math.dist(r.position, r.target)))
         if len(r.moved) > 1:
