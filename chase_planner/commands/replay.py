@@ -22,6 +22,11 @@ tick's position is compared with the recorded ``chaser/cmd_pose`` (tick ``k`` is
 ``target/fix`` messages instead, checked and converted into the map frame as the planner does
 (``core.geo.fix_position``) about the run's datum (docs/design.md section 11).
 
+A diff_drive or ackermann body (``kinematics``, docs/design.md section 18) is replayed as its
+planner's method: it plans around the obstacles grown by the body's ``plan_margin``, and on a
+tick where the body lags its trail the method does not plan and ``cmd_pose`` repeats; when no
+target reproduces such a tick, the method is taken to have waited (docs/design.md section 24).
+
 What the planner had at a tick is not in the bag, only what the recorder received and when.
 So each tick tries the inputs the planner can have had, and the first that reproduces the
 recorded command within the tolerance is taken:
@@ -143,6 +148,11 @@ def _recorded_params(run: Any, path: str) -> Tuple[Any, List[str]]:
     if params.pose_feedback:
         raise UsageError(f'{path}: recorded with pose_feedback; replay supports integrated '
                          'commands only')
+    if params.odom_feedback and params.kinematics == 'holonomic':
+        # odometry moves a holonomic body's method (docs/design.md section 18.5)
+        raise UsageError(f'{path}: recorded with odom_feedback for a holonomic body; replay '
+                         'supports integrated commands only (a diff_drive or ackermann body '
+                         'with odometry replays)')
     if params.intercept != 'none':
         # the aim depends on the target filter fed at the arrival times of target/pose, which
         # the bag does not hold exactly (docs/design.md section 13)
@@ -175,9 +185,13 @@ class _Obstacles:
         from chase_planner.core.obstacles import ObstacleStore
         from chase_planner.ros import conversions as conv
 
+        from chase_planner.core.kinematics import plan_margin
+
         self._conv = conv
         self._frame = params.frame_id
         self._radius = params.robot_radius
+        #: a body's method plans around the obstacles grown by this much more (section 18.6)
+        self._margin = plan_margin(params.body)
         self._store = ObstacleStore()
         #: a geographic map_file's own datum (the centre of its box), else None
         self.map_frame: Any = None
@@ -220,8 +234,16 @@ class _Obstacles:
 
         if self._store.version != self._version:
             self._version = self._store.version
-            self._world = World(self._store.polygons(), self._radius)
+            self._world = self._planned(World(self._store.polygons(), self._radius))
         return self._world
+
+    def _planned(self, world: Any) -> Any:
+        """Return the World the method plans in (as ``core.drive.Drive.plan_world``)."""
+        from chase_planner.core.world import World
+
+        if self._margin <= 0.0 or world.empty:
+            return world
+        return World(world.obstacles, robot_radius=self._margin)
 
     def pending(self, stamp_ns: int) -> List[int]:
         """Return the messages not applied yet that are stamped at or before ``stamp_ns``."""
@@ -235,7 +257,7 @@ class _Obstacles:
         store = copy.deepcopy(self._store)
         for i in pending:
             self._apply(store, i)
-        return store, World(store.polygons(), self._radius)
+        return store, self._planned(World(store.polygons(), self._radius))
 
     def adopt(self, pending: Sequence[int], store: Any, world: Any) -> None:
         """Keep a trial of :meth:`with_pending`: its messages count as applied."""
@@ -363,8 +385,10 @@ class _Replay:
     """
 
     def __init__(self, pursuer: Any, obstacles: _Obstacles, targets: _Targets,
-                 tolerance: float, warm_up: bool) -> None:
+                 tolerance: float, warm_up: bool, body: bool = False) -> None:
         self.pursuer = pursuer
+        self.body = body
+        self.waited = 0
         self.obstacles = obstacles
         self.targets = targets
         self.tolerance = tolerance
@@ -394,6 +418,11 @@ class _Replay:
                 best = (d, trial, cand)
             if d <= self.tolerance:
                 break
+        if self.body and best[0] > self.tolerance and world is self._world and math.dist(
+                self.pursuer.position, cmd.value) <= self.tolerance:
+            # a body's method waits while the body lags its trail: no tick, cmd_pose repeats
+            best = (math.dist(self.pursuer.position, cmd.value), self.pursuer,
+                    (self._prev, None))
         return best
 
     def _update_world(self, cmd: Any) -> None:
@@ -449,6 +478,7 @@ class _Replay:
                 self.worst, self.worst_tick = math.inf, k
             return
         d, trial, (index, point) = self._best(cmd)
+        self.waited += trial is self.pursuer
         if d > self.tolerance and self.targets.recorded_before(cmd.stamp_ns) == 0:
             # the chaser moved, so the planner had a target, and the bag has none before it
             self.unrecorded_target.append(k)
@@ -567,7 +597,8 @@ def replay_bag(path: str, tolerance: float = TOLERANCE) -> ReplayResult:
     except ValueError as exc:
         raise UsageError(f'{path}: cannot replay from {start}: {exc}') from None
     targets = _Targets(run, params, _geo_frame(run, params, obstacles, notes))
-    replay = _Replay(pursuer, obstacles, targets, tolerance, warm_up=mid_run)
+    replay = _Replay(pursuer, obstacles, targets, tolerance, warm_up=mid_run,
+                     body=params.kinematics != 'holonomic')
     for k in range(first, len(cmds)):
         replay.tick(k + 1, cmds[k])
     replay.explain(cmds, notes)
