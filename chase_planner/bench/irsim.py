@@ -34,6 +34,7 @@ tick, and one :class:`~chase_planner.bench.irsim_bridge.IrsimPlant` step per com
 from dataclasses import dataclass
 import logging
 import math
+import os
 import platform
 import time
 from typing import Any, Dict, List, Optional, Sequence, Tuple
@@ -293,10 +294,38 @@ def _costs(rows: List[Dict[str, Any]]) -> Dict[str, Any]:
     return out
 
 
-def bench_latency(seconds: float, warm_up: float, rate: float = 50.0) -> Dict[str, Any]:
-    """Return the odometry -> cmd_vel latency on a graph (see :mod:`.irsim_node`)."""
-    from chase_planner.bench.irsim_node import measure_latency
-    return measure_latency(seconds, warm_up, rate, speed=SPEED, radius=RADIUS, padding=PADDING)
+def bench_latency(seconds: float, warm_up: float, rate: float = 50.0,
+                  turns: int = 2) -> Dict[str, Any]:
+    """
+    Return the odometry -> cmd_vel latency on a graph (see :mod:`.irsim_node`).
+
+    The planner (commands on odometry, docs/design.md section 24) and the tick-driven one before
+    it take ``turns`` turns, windows of ``seconds`` / ``turns`` each, in this process; the load
+    average (``os.getloadavg``) is noted before and after.
+    """
+    from chase_planner.bench.irsim_node import measure_latency, summary
+    load = [os.getloadavg()]
+    runs: Dict[str, List[Dict[str, Any]]] = {'odom': [], 'tick': []}
+    for _ in range(turns):
+        for driven in ('odom', 'tick'):
+            runs[driven].append(measure_latency(seconds / turns, warm_up, rate, speed=SPEED,
+                                                radius=RADIUS, padding=PADDING, driven=driven))
+    load.append(os.getloadavg())
+    out = dict(runs['odom'][0])
+    for key in ('end_to_end', 'in_tick'):
+        out[key] = summary([v for r in runs['odom'] for v in r[f'{key}_ms']])
+        out[f'tick_{key}'] = summary([v for r in runs['tick'] for v in r[f'{key}_ms']])
+    out['collisions'] = sum(r['collisions'] for rs in runs.values() for r in rs)
+    out['by_tick'] = sum(r['by_tick'] for r in runs['odom'])
+    out['load'] = [tuple(round(v, 2) for v in a) for a in load]
+    n = out['end_to_end']['n']
+    ticks = sum(r['ticks'] for r in runs['odom'])
+    out['how'] += (f' {n} odometry messages, {out["by_tick"]} of them answered by a tick '
+                   f'rather than their own callback; {ticks} ticks in the windows; IR-SIM '
+                   f'collisions during the runs: {out["collisions"]}.')
+    for key in ('end_to_end_ms', 'in_tick_ms'):
+        out.pop(key, None)
+    return out
 
 
 def run_irsim_bench(quick: bool = False, tiny: bool = False,
@@ -308,7 +337,6 @@ def run_irsim_bench(quick: bool = False, tiny: bool = False,
     :param tiny: a smoke test (the pendulum map, visibility, each body once).
     :param workers: processes for the chases (default: the machine's cores, at most 2).
     """
-    import os
     jobs = suite(quick, tiny)
     workers = workers or min(2, os.cpu_count() or 1)
     rows: List[Dict[str, Any]] = []
@@ -317,7 +345,7 @@ def run_irsim_bench(quick: bool = False, tiny: bool = False,
         _LOG.info('irsim: %d/%d jobs', k, len(jobs))
     window = (1.0, 0.3) if tiny else (3.0, 0.5) if quick else (20.0, 1.0)
     _LOG.info('irsim: cmd_vel latency at 50 Hz for %g s', window[0])
-    latency = bench_latency(*window)
+    latency = bench_latency(*window, turns=1 if tiny else 2)
     return {'rows': rows, 'stats': _stats(rows), 'costs': _costs(rows), 'latency': latency,
             'jobs': len(jobs), 'quick': quick, 'tiny': tiny,
             'machine': f'{platform.machine()}, Python {platform.python_version()}'}
@@ -384,11 +412,22 @@ def to_markdown(r: Dict[str, Any]) -> str:
                 lines.append(f'\nGoal: the controller adds <= 50 us p50 at 8 obstacles '
                              f'({body}): {p50:.1f} us, met: {_met(p50 <= 50.0)}.')
     lat = r['latency']
+    load = lat.get('load')
+    loads = ('' if not load else ' Load average (1, 5, 15 min) before: '
+             f'{", ".join(f"{v:g}" for v in load[0])}; after: '
+             f'{", ".join(f"{v:g}" for v in load[1])} on {os.cpu_count()} cores: re-check the '
+             'p99 on a quiet machine.')
     lines += ['', '### cmd_vel latency (odometry -> the command that uses it, 50 Hz)', '',
-              lat['how'], '', '| measured | messages | p50 ms | p99 ms | max ms |',
-              '|---|---|---|---|---|']
+              lat['how'] + ' The command on the tick, as before (docs/design.md section 24: '
+              'the odometry waits for the next tick), took turns with it in the same process, '
+              'in windows of the same length.' + loads, '',
+              '| measured | messages | p50 ms | p99 ms | max ms |', '|---|---|---|---|---|']
     for key, label in (('end_to_end', 'odometry published -> cmd_vel published'),
-                       ('in_tick', 'odometry callback start -> cmd_vel published')):
+                       ('in_tick', 'odometry callback start -> cmd_vel published'),
+                       ('tick_end_to_end', 'before (the command on the tick): odometry '
+                        'published -> cmd_vel published')):
+        if key not in lat:
+            continue
         s = lat[key]
         lines.append(f'| {label} | {s["n"]} | {_f(s["p50_ms"])} | {_f(s["p99_ms"])} | '
                      f'{_f(s["max_ms"])} |')

@@ -38,7 +38,8 @@ from nav_msgs.msg import Odometry
 import numpy as np
 from rclpy.node import Node
 
-__all__ = ['IrsimBridgeNode', 'TimedPlanner', 'measure_latency', 'to_odom_frame']
+__all__ = ['IrsimBridgeNode', 'TickDrivenPlanner', 'TimedPlanner', 'measure_latency',
+           'summary', 'to_odom_frame']
 
 
 def to_odom_frame(origin: Sequence[float], x: float, y: float,
@@ -147,7 +148,19 @@ class TimedPlanner(PlannerNode):
             self._fresh = None
 
 
-def _summary(ms: List[float]) -> Dict[str, float]:
+class TickDrivenPlanner(TimedPlanner):
+    """
+    The planner as it was before docs/design.md section 24, for comparison in the bench.
+
+    Odometry is only stored; the tick, on its own timer, takes the newest and sends the command.
+    """
+
+    def _drive_from_odom(self, stamp: Any) -> None:
+        pass
+
+
+def summary(ms: List[float]) -> Dict[str, float]:
+    """Return n, p50_ms, p99_ms and max_ms of latencies in ms."""
     if not ms:
         return {'n': 0, 'p50_ms': math.nan, 'p99_ms': math.nan, 'max_ms': math.nan}
     a = np.asarray(ms)
@@ -157,7 +170,7 @@ def _summary(ms: List[float]) -> Dict[str, float]:
 
 def measure_latency(seconds: float, warm_up: float, rate: float = 50.0,
                     map_name: str = 'table1_8', speed: float = 1.0, radius: float = 0.2,
-                    padding: float = 0.01) -> Dict[str, Any]:
+                    padding: float = 0.01, driven: str = 'odom') -> Dict[str, Any]:
     """
     Time odometry -> ``cmd_vel`` in one process: planner + IR-SIM bridge + target emulator.
 
@@ -171,6 +184,10 @@ def measure_latency(seconds: float, warm_up: float, rate: float = 50.0,
     :param speed: the chaser's speed, m/s.
     :param radius: the body's radius (IR-SIM's disc), m; the planner inflates by radius +
         padding.
+    :param driven: ``odom``, the planner; ``tick``, :class:`TickDrivenPlanner` (the command on
+        the tick, as before docs/design.md section 24).
+    :returns: the summaries (``end_to_end``, ``in_tick``), their latencies in ms
+        (``end_to_end_ms``, ``in_tick_ms``), ``how`` and ``collisions``.
     """
     from chase_planner.bench.nodes import _isolated, quiet_node_logs
     from chase_planner.core.kinematics import Limits
@@ -187,7 +204,8 @@ def measure_latency(seconds: float, warm_up: float, rate: float = 50.0,
                   'tick_rate': float(rate), 'chaser_speed': speed,
                   'robot_radius': radius + padding, 'wait_for_obstacles': False,
                   'odom_timeout': 1.0}
-        planner = TimedPlanner(context=context, parameter_overrides=[
+        kind = TimedPlanner if driven == 'odom' else TickDrivenPlanner
+        planner = kind(context=context, parameter_overrides=[
             Parameter(k, value=v) for k, v in params.items()])
         limits = Limits.of(planner.params.body, speed)
         target = TargetEmulatorNode(context=context, parameter_overrides=[
@@ -227,8 +245,7 @@ def measure_latency(seconds: float, warm_up: float, rate: float = 50.0,
            'Hz timer with the newest cmd_vel and publishing odom after each step, the '
            'target_emulator. The planner computes the command in its odometry callback from '
            'the newest plan, and a tick that falls due while odometry flows runs just after '
-           f'that command (docs/design.md section 24). {len(used)} odometry messages, '
-           f'{by_tick} of them answered by a tick rather than their own callback; '
-           f'{ticks} ticks in the window; IR-SIM collisions during the run: {collisions}.')
-    return {'end_to_end': _summary(e2e), 'in_tick': _summary(tick), 'how': how,
-            'collisions': collisions}
+           'that command (docs/design.md section 24).')
+    return {'end_to_end': summary(e2e), 'in_tick': summary(tick), 'how': how,
+            'collisions': collisions, 'end_to_end_ms': e2e, 'in_tick_ms': tick,
+            'by_tick': by_tick, 'ticks': ticks}
