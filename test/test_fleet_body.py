@@ -20,6 +20,8 @@ The fleet node gives every chaser the one body of its parameters: each publishes
 lags its trail does not plan (the core's ``wait``).
 """
 
+import math
+
 from chase_planner.core.fleet import Fleet
 from chase_planner.core.kinematics import Command, Limits, within
 from chase_planner.core.params import PlannerConfig
@@ -79,3 +81,71 @@ def test_every_chaser_of_the_fleet_drives_its_body_within_the_limits(
         t = v.msgs[-1].twist if stamped else v.msgs[-1]
         return (t.linear.x, t.linear.y, t.angular.z) == (0.0, 0.0, 0.0)
     assert spin_until(executor, lambda: all(last_zero(v) for v in vels))
+
+
+def test_fleet_bodies_take_their_odometry(context, executor):
+    """
+    docs/design.md section 24: ``odom_feedback`` gives each chaser ``chaser_<k>/odom``.
+
+    Chaser 0's base starts 0.3 m and 0.4 rad away from where the fleet believes and reports its
+    odometry (a plant on its own timer): the base itself ends within eps of a target. Chaser 1
+    has no odometry: its command is zero (``no_odom``) throughout.
+    """
+    from chase_planner.core.kinematics import BodyState, integrate
+    from chase_planner.ros import conversions as conv
+    from nav_msgs.msg import Odometry
+
+    rate, speed = 40.0, 4.0
+    fleet = FleetNode(context=context, parameter_overrides=overrides(
+        chasers=2, targets=2, tick_rate=rate, chaser_speed=speed, motion='static',
+        chaser_starts=[0.0, 0.0, 0.0, 3.0], target_starts=[3.0, 0.5, 3.0, 3.5],
+        bounds=[-10.0, -10.0, 20.0, 20.0], map_file='config/maps/open_field.geojson',
+        kinematics='diff_drive', odom_feedback=True, odom_timeout=5.0, max_linear_accel=16.0,
+        max_angular_speed=8.0, max_angular_accel=32.0))
+    probe = Node('probe', context=context)
+    vels = [Collector(probe, TwistStamped, f'chaser_{k}/cmd_vel', qos.CMD_VEL_QOS)
+            for k in (0, 1)]
+    odom = probe.create_publisher(Odometry, 'chaser_0/odom', 10)
+    body = [BodyState(0.0, 0.3, 0.4)]
+
+    def step():
+        last = vels[0].msgs[-1].twist if vels[0].msgs else None
+        cmd = Command() if last is None else Command(last.linear.x, last.angular.z)
+        body[0] = integrate(body[0], cmd, 1.0 / rate)
+        msg = Odometry()
+        msg.header.frame_id = 'odom'
+        msg.header.stamp = probe.get_clock().now().to_msg()
+        msg.pose.pose.position.x, msg.pose.pose.position.y = body[0].x, body[0].y
+        msg.pose.pose.orientation = conv.yaw_to_quaternion(body[0].yaw)
+        odom.publish(msg)
+
+    probe.create_timer(1.0 / rate, step)
+    executor.add_node(fleet)
+    executor.add_node(probe)
+    assert spin_until(executor, lambda: fleet.statuses[0] == 'CAPTURED', timeout=30.0), \
+        fleet.statuses
+    # the base itself, as its odometry says, reached a target (its own, or chaser 1's once its
+    # point captured its own first): the fleet drove it by odometry; it brakes meanwhile
+    near = min(math.dist(body[0].position, t) for t in [(3.0, 0.5), (3.0, 3.5)])
+    assert near <= fleet.params.capture_radius + 0.1
+    lim = Limits.of(fleet.params.body, speed)
+    prev = Command()
+    for m in vels[0].msgs:
+        cmd = Command(m.twist.linear.x, m.twist.angular.z)
+        if not cmd.is_zero:          # the literal zero before the first odometry may jump
+            assert within(cmd, prev, lim, 1.0 / rate), (prev, cmd)
+        prev = cmd
+    assert max(m.twist.linear.x for m in vels[0].msgs) > 0.5 * speed
+    # no odometry for chaser 1: a zero command every tick, and why
+    assert vels[1].msgs and all(m.twist.linear.x == 0.0 and m.twist.angular.z == 0.0
+                                for m in vels[1].msgs)
+    assert fleet.zero_reasons[1] == 'no_odom'
+    assert fleet.statuses[1] != 'CAPTURED'
+
+
+def test_a_holonomic_fleet_refuses_odometry():
+    from chase_planner.core.params import FleetParams, ParamError
+    with pytest.raises(ParamError, match="'odom_feedback' = True: the fleet takes odometry for "
+                       'diff_drive or ackermann'):
+        FleetParams(odom_feedback=True)
+    assert FleetParams(odom_feedback=True, kinematics='diff_drive').odom_feedback

@@ -939,7 +939,15 @@ FLEET_SPECS: Tuple[Spec, ...] = (
          constraints='[xmin, ymin, xmax, ymax] with xmin < xmax, ymin < ymax'),
     SEED,
 ) + TRACK_SPECS + INTERCEPT_SPECS + (  # the tracks (section 19), the aim and filters (13)
-) + BODY_SPECS + CMD_VEL_SPECS[:1]  # every chaser's body, its cmd_vel (section 18.8)
+) + BODY_SPECS + CMD_VEL_SPECS  # every chaser's body, cmd_vel and odom (sections 18.8, 24)
+
+
+def _check_fleet_odom(self: Any) -> None:
+    """Refuse odometry for a holonomic fleet (docs/design.md section 24)."""
+    if self.odom_feedback and self.kinematics == Kinematics.HOLONOMIC.value:
+        raise spec_of(self.SPECS, 'odom_feedback').error(
+            True, 'the fleet takes odometry for diff_drive or ackermann chasers only (a '
+            "holonomic chaser's position is the fleet's own)")
 
 
 FleetParams = values_class('FleetParams', FLEET_SPECS, """
@@ -947,7 +955,7 @@ FleetParams = values_class('FleetParams', FLEET_SPECS, """
 
     ``config`` is the core's :class:`PlannerConfig` every chaser uses, ``chaser_step`` h and
     ``max_step`` a.
-    """, checks=(_check_fleet, _check_track), namespace={
+    """, checks=(_check_fleet, _check_track, _check_odom_origin, _check_fleet_odom), namespace={
     'config': property(_planner_config),
     'chaser_step': property(lambda self: step_per_tick(self.chaser_speed, self.tick_rate),
                             doc='h, the chaser step per tick (chaser_speed / tick_rate), m'),

@@ -26,14 +26,15 @@ costs, not a timer and callbacks of its own. Across processes one fleet node has
 safe when a process dies (docs/design.md section 14.8): the assigner declares a chaser it has
 not heard on its cmd_pose for ``heartbeat_timeout`` lost and reassigns its target; it republishes
 its assignment at least every tenth of that, and a member that has heard none for half of it
-holds every chaser.
+holds every chaser. With ``odom_feedback`` (diff_drive, ackermann) each chaser's body takes its
+pose from ``chaser_<k>/odom`` as the planner's does (docs/design.md section 24).
 """
 
 import sys
 import time
 from typing import Dict, List, Optional, Sequence
 
-from chase_planner.core.drive import Drive
+from chase_planner.core.drive import Drive, odom_to_frame
 from chase_planner.core.fleet import Fleet, FleetAssigner, Heartbeats, spread_starts, step_target
 from chase_planner.core.geometry import Point
 from chase_planner.core.kinematics import plan_margin
@@ -50,7 +51,7 @@ from chase_planner.ros.params import load_map_param, ParamError, ParameterSet
 from chase_planner.ros.spin import spin_node
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import PoseStamped, Twist, TwistStamped
-from nav_msgs.msg import Path
+from nav_msgs.msg import Odometry, Path
 from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.node import Node
 from rclpy.time import Time
@@ -67,6 +68,8 @@ ASSIGNMENT_QOS = qos.STATUS_QOS
 CAPTURED_TOPIC = 'fleet/captured'
 #: a tick that comes later than this many periods after the previous one counts as late
 LATE_FACTOR = 1.5
+#: the kinds of odometry dropped (``rejected_odom_<kind>``, as the planner's)
+ODOM_KINDS = ('nonfinite', 'range', 'quaternion', 'frame', 'future')
 #: the assigner republishes an unchanged assignment (its heartbeat) after this fraction of
 #: heartbeat_timeout; a member holds after half of heartbeat_timeout without one
 HEARTBEAT_FRACTION = 0.1
@@ -198,7 +201,14 @@ class FleetNode(Node):
         self._body_target: List[Optional[int]] = [None] * p.chasers
         self.counts = {'ticks': 0, 'late_ticks': 0, 'tick_errors': 0, 'reassignments': 0,
                        'rejected_targets': 0, 'rejected_assignments': 0, 'lost_chasers': 0,
-                       'rejoined_chasers': 0, 'assigner_silences': 0}
+                       'rejoined_chasers': 0, 'assigner_silences': 0,
+                       **{f'rejected_odom_{k}': 0 for k in ODOM_KINDS}}
+        # each chaser's odometry (docs/design.md section 24): the newest good pose not yet
+        # taken, the last good one's stamp, and a bad one since ('bad_odom')
+        self._odom_pose: List[Optional[tuple]] = [None] * p.chasers
+        self._odom_stamp: List[Optional[Time]] = [None] * p.chasers
+        self._bad_odom = [''] * p.chasers
+        self.zero_reasons: List[str] = [''] * p.chasers
         self.tick_times: List[float] = []
         self._last_tick_wall: Optional[float] = None
         self._path_writer = conv.PathWriter()
@@ -217,6 +227,10 @@ class FleetNode(Node):
             self._status_pub.append(self.create_publisher(String, ns + 'chase/status',
                                                           qos.STATUS_QOS,
                                                           event_callbacks=_quiet()))
+            if p.odom_feedback:
+                i = k - p.first_chaser
+                self.create_subscription(Odometry, ns + 'odom',
+                                         lambda m, i=i: self._on_odom(i, m), qos.ODOM_SUB_QOS)
         for k in range(self._size):
             if k not in self._own:
                 self.create_subscription(PoseStamped, f'chaser_{k}/chaser/cmd_pose',
@@ -349,6 +363,38 @@ class FleetNode(Node):
             self.get_logger().info(f'chaser {k} is heard again: it gets a target from the next '
                                    'assignment')
 
+    def _on_odom(self, i: int, msg: Odometry) -> None:
+        """Take chaser i's pose from its odometry, placed in frame_id by ``odom_origin``."""
+        p = self.params
+        try:
+            x, y, yaw, _, _ = conv.odometry_pose(msg, p.odom_frame)
+            stamp = Time.from_msg(msg.header.stamp, clock_type=self.get_clock().clock_type)
+            ahead = (stamp - self.get_clock().now()).nanoseconds * 1e-9
+            if ahead > p.odom_timeout:
+                raise conv.BadInput('future', f'odometry stamped {ahead:.3f} s in the future '
+                                    f'(more than odom_timeout {p.odom_timeout:g} s) dropped')
+        except conv.BadInput as exc:
+            self.counts[f'rejected_odom_{exc.kind}'] += 1
+            self._bad_odom[i] = 'bad_odom'
+            self.get_logger().warning(f'chaser {self._own[i]}: {exc}; its command is zero until '
+                                      'good odometry comes', throttle_duration_sec=1.0)
+            return
+        self._odom_pose[i] = odom_to_frame(p.odom_origin, x, y, yaw)
+        self._odom_stamp[i] = stamp
+        self._bad_odom[i] = ''
+
+    def _unsafe(self, i: int, now: Time) -> str:
+        """Return why chaser i's pose cannot be trusted this tick ('' when it can)."""
+        p = self.params
+        if not p.odom_feedback:
+            return ''
+        stamp = self._odom_stamp[i]
+        if self._bad_odom[i]:
+            return self._bad_odom[i]
+        if stamp is None:
+            return 'no_odom'
+        return 'odom_timeout' if (now - stamp).nanoseconds * 1e-9 > p.odom_timeout else ''
+
     def _on_captured(self, msg: Int32MultiArray) -> None:
         for j in msg.data:
             if 0 <= j < len(self._captured) and not self._captured[j]:
@@ -458,9 +504,17 @@ class FleetNode(Node):
             held = self._given is None or not self._lease.alive(0, seconds)
             given = [None] * p.chasers if held else self._given
         others = [q for k, q in self._remote.items()]
+        # the bodies' odometry (docs/design.md section 24); a chaser whose pose is not trusted
+        # holds with a zero command
+        unsafe = [self._unsafe(i, now) for i in range(len(self._drives))]
+        for i, d in enumerate(self._drives):
+            if self._odom_pose[i] is not None:
+                d.observe(*self._odom_pose[i])
+                self._odom_pose[i] = None
         # a diff_drive or ackermann chaser plans only while its body is within its trail's lag
         wait = None if self._drives[0].holonomic else [
-            not d.wants_plan(self._last[i]) for i, d in enumerate(self._drives)]
+            bool(unsafe[i]) or not d.wants_plan(self._last[i])
+            for i, d in enumerate(self._drives)]
         ft = self._fleet.tick(chase, assignment=given, others=others, wait=wait)
         for i, r in enumerate(ft.results):
             d = self._drives[i]
@@ -473,7 +527,9 @@ class FleetNode(Node):
                 self._body_target[i] = j
             j = self._body_target[i]
             target = sensed[j] if j is not None and j < len(sensed) else None
-            body = d.tick(r, target, p.capture_radius)
+            body = (d.zero(unsafe[i]) if unsafe[i]
+                    else d.tick(r, target, p.capture_radius))
+            self.zero_reasons[i] = body.zero_reason
             self._publish_cmd_vel(i, body.command, stamp)
             self._publish(i, r, stamp, body.status)
         news = [j for j, done in enumerate(ft.captured) if done and not self._captured[j]]
