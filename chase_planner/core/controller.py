@@ -43,7 +43,6 @@ from chase_planner.core.kinematics import (BodyState, brake, braking_distance, c
 from chase_planner.core.world import World
 import numpy as np
 import shapely
-from shapely.ops import substring
 
 __all__ = ['Control', 'Controller', 'holonomic_command', 'sweep', 'Trail']
 
@@ -59,6 +58,8 @@ _GRID_V, _GRID_W = 7, 9
 _FINE = np.array([0.05, 0.2])
 #: the lowest speed the curvature regulation slows to, as a fraction of the largest
 _MIN_REGULATED = 0.25
+#: the dynamic window's candidates swept together, in their order, until one is safe
+_BATCH = 12
 
 
 def sweep(state: BodyState, cmd: Command, duration: float, extra: float) -> List[Any]:
@@ -115,6 +116,34 @@ def holonomic_command(moved: Sequence[Point], yaw: float, dt: float) -> Command:
     vx, vy = (x1 - x0) / dt, (y1 - y0) / dt
     c, s = math.cos(yaw), math.sin(yaw)
     return Command(c * vx + s * vy, 0.0, -s * vx + c * vy)
+
+
+def _project(pts: Sequence[Point], seg: Sequence[float], reach: float, p: Point) -> float:
+    """Return the arc length of the point nearest ``p`` on the polyline's first ``reach`` m."""
+    best, best_s, run = math.inf, 0.0, 0.0
+    px, py = p
+    for (ax, ay), (bx, by), n in zip(pts, pts[1:], seg):
+        if run >= reach:
+            break
+        if n > 0.0:
+            t = ((px - ax) * (bx - ax) + (py - ay) * (by - ay)) / (n * n)
+            t = min(max(t, 0.0), min(1.0, (reach - run) / n))
+            d = math.hypot(ax + t * (bx - ax) - px, ay + t * (by - ay) - py)
+            if d < best:
+                best, best_s = d, run + t * n
+        run += n
+    return best_s
+
+
+def _along(pts: Sequence[Point], seg: Sequence[float], s: float) -> Point:
+    """Return the point ``s`` m along the polyline (its end beyond it)."""
+    run = 0.0
+    for (ax, ay), (bx, by), n in zip(pts, pts[1:], seg):
+        if n > 0.0 and run + n >= s:
+            t = max(0.0, (s - run) / n)
+            return (ax + t * (bx - ax), ay + t * (by - ay))
+        run += n
+    return pts[-1]
 
 
 class Trail:
@@ -234,6 +263,15 @@ class Controller:
         self.world = world
         self._obstacles = np.array(world.obstacles, dtype=object)
         self._tree = shapely.STRtree(self._obstacles) if len(self._obstacles) else None
+        # the fast path's caches (docs/design.md section 18.3): a point and its distance to
+        # the nearest obstacle; a segment, whether it is clear, and how far its ends may move
+        # before that can change
+        self._clear_at: Point = (math.nan, math.nan)
+        self._clear = -math.inf
+        self._seg: Tuple[Point, Point] = ((math.nan, math.nan), (math.nan, math.nan))
+        self._seg_clear = False
+        self._seg_slack = -math.inf
+        self.fast = 0
 
     # --- safety -------------------------------------------------------------------------------
 
@@ -262,29 +300,134 @@ class Controller:
             bad[owner[j]] = True
         return bad
 
+    def clearance(self, p: Point) -> float:
+        """
+        Return a lower bound of the distance from ``p`` to the nearest obstacle, m.
+
+        The exact distance (an STRtree nearest query) is kept with the point it was measured
+        at; a point within that distance of it is at least the distance less the move away
+        (the distance to a set is 1-Lipschitz), so the query is repeated only when that bound
+        is not enough (:meth:`safe`). Infinite without obstacles; 0 inside one.
+        """
+        if self._tree is None:
+            return math.inf
+        bound = self._clear - math.dist(p, self._clear_at)
+        return bound if bound > 0.0 else -math.inf
+
+    def _measure(self, p: Point) -> float:
+        """Return the exact distance from ``p`` to the nearest obstacle and keep it."""
+        if self._tree is None:
+            return math.inf
+        _, d = self._tree.query_nearest(shapely.Point(p), return_distance=True)
+        self._clear_at, self._clear = (float(p[0]), float(p[1])), float(d[0])
+        return self._clear
+
+    def reach(self, cmd: Command) -> float:
+        """
+        Return a radius about the start that holds every geometry :func:`sweep` gives, m.
+
+        The arc's points lie within its length L of the start; a covering triangle's third
+        corner lies a tangent length t = tan(a / 2) / |k| past the start of its piece (a the
+        piece's turn), at most L - ds + t away, ds = L / n. Infinite when a piece turns half a
+        circle or more (no bound is claimed).
+        """
+        if cmd.v == 0.0:
+            return 0.0
+        length = abs(cmd.v) * self.dt + self.extra_length(cmd)
+        k = abs(cmd.curvature)
+        if k == 0.0:
+            return length
+        n = min(_MAX_PIECES, max(1, math.ceil(k * length / _PIECE_ANGLE)))
+        ds = length / n
+        half = 0.5 * k * ds
+        if half >= 0.25 * math.pi:
+            return math.inf
+        return max(length, length - ds + math.tan(half) / k)
+
+    def _clear_of(self, p: Point, radius: float) -> bool:
+        """Return True when every obstacle is farther than ``radius`` from ``p`` (exact)."""
+        # a margin of 1e-9 m and 1e-9 of the radius over the rounding of GEOS and of the poses
+        need = radius + 1e-9 * (1.0 + radius)
+        if self.clearance(p) > need:
+            return True
+        return self._measure(p) > need
+
     def safe(self, state: BodyState, cmd: Command) -> bool:
         """
         Return True when holding ``cmd`` for the tick and :meth:`extra_length` beyond is free.
 
         Exact for the arc: the covering geometries of :func:`sweep` meet no obstacle interior
         (they may touch a boundary). A body that stands inside an obstacle has no safe motion.
+        The fast path decides the same without a sweep: when the nearest obstacle is farther
+        from the body than :meth:`reach`, no covering geometry can meet it.
         """
+        if self._clear_of(state.position, self.reach(cmd)):
+            self.fast += 1
+            return True
+        return self.safe_exact(state, cmd)
+
+    def safe_exact(self, state: BodyState, cmd: Command) -> bool:
+        """Return :meth:`safe`'s answer by sweeping the arc, without the fast path."""
         if self.world.obstacle_at(state.position) is not None:
             return False
         return not self._unsafe([sweep(state, cmd, self.dt, self.extra_length(cmd))])[0]
 
+    def segment_clear(self, a: Point, b: Point) -> bool:
+        """
+        Return True when segment a-b shares no interior with an obstacle (it may touch one).
+
+        For the tracking path's last segment, to the aim (:func:`~chase_planner.core.sim.
+        tracking_path`). The answer is kept with a slack: a clear segment's distance to the
+        obstacles, or a crossing segment's depth at one of its points inside an obstacle;
+        while each end moves less than that, a segment between the new ends keeps the answer
+        (each of its points is within the larger move of the old segment's point at the same
+        fraction).
+        """
+        (a0, b0) = self._seg
+        if max(math.dist(a, a0), math.dist(b, b0)) < self._seg_slack:
+            return self._seg_clear
+        clear, slack = self._segment_measure(a, b)
+        self._seg = ((float(a[0]), float(a[1])), (float(b[0]), float(b[1])))
+        self._seg_clear, self._seg_slack = clear, slack
+        return clear
+
+    def _segment_measure(self, a: Point, b: Point) -> Tuple[bool, float]:
+        """Return whether a-b is clear, and its slack (see :meth:`segment_clear`)."""
+        if self._tree is None:
+            return True, math.inf
+        line = shapely.LineString([a, b])
+        _, d = self._tree.query_nearest(line, return_distance=True)
+        if float(d[0]) > 0.0:
+            return True, float(d[0])
+        slack = 0.0
+        clear = True
+        for i in self._tree.query(line, predicate='intersects').tolist():
+            obstacle = self._obstacles[i]
+            if shapely.touches(line, obstacle):
+                continue
+            clear = False
+            inside = shapely.intersection(line, obstacle)
+            for piece in getattr(inside, 'geoms', [inside]):
+                if piece.length > 0.0:
+                    mid = piece.interpolate(0.5, normalized=True)
+                    if shapely.contains(obstacle, mid):
+                        slack = max(slack, float(shapely.distance(obstacle.boundary, mid)))
+            break
+        return clear, (slack if not clear else 0.0)
+
     # --- tracking -----------------------------------------------------------------------------
 
     def _carrot(self, state: BodyState, path: Sequence[Point]) -> Optional[Point]:
-        pts = [tuple(map(float, p)) for p in path]
+        pts = [(float(p[0]), float(p[1])) for p in path]
         while len(pts) > 1 and math.dist(pts[0], pts[1]) < 1e-12:
             pts.pop(0)
         if len(pts) < 2:
             if pts and math.dist(pts[0], state.position) > 1e-9:
                 return pts[0]
             return None
-        line = shapely.LineString(pts)
-        if line.length < 1e-9:
+        seg = [math.dist(a, b) for a, b in zip(pts, pts[1:])]
+        total = sum(seg)
+        if total < 1e-9:
             return None
         lim = self.limits
         # a car looks at least two turning radii ahead: it must start a turn before the corner
@@ -293,14 +436,11 @@ class Controller:
         ld = min(max(abs(state.v) * self.lookahead_time, near), far)
         # the body's place on the path: the nearest point of its first stretch (a path that
         # comes back past the body later is not skipped to), as Nav2 prunes its plan
-        reach = min(line.length, 2.0 * far + math.dist(pts[0], state.position))
-        head = line if reach >= line.length else substring(line, 0.0, reach)
-        s0 = head.project(shapely.Point(state.position))
-        p = line.interpolate(min(s0 + ld, line.length))
-        g = line.interpolate(min(s0 + lim.max_speed * self.dt, line.length))
-        self._guide = (g.x, g.y)      # one tick's travel along the path: the search's heading
-        end = (p.x, p.y)
-        return end if math.dist(end, state.position) > 1e-9 else None
+        reach = min(total, 2.0 * far + math.dist(pts[0], state.position))
+        s0 = _project(pts, seg, reach, state.position)
+        p = _along(pts, seg, min(s0 + ld, total))
+        self._guide = _along(pts, seg, min(s0 + lim.max_speed * self.dt, total))
+        return p if math.dist(p, state.position) > 1e-9 else None
 
     def _pursuit(self, state: BodyState, carrot: Point) -> Tuple[Command, str, float]:
         """Return the wanted command toward ``carrot``, its mode and its curvature."""
@@ -391,9 +531,22 @@ class Controller:
             return math.dist(end.position, carrot) + 0.1 * off * self.limits.max_speed
 
         cands.sort(key=cost)
-        groups = [sweep(state, c, self.dt, self.extra_length(c)) for c in cands]
-        bad = self._unsafe(groups)
-        for c, b in zip(cands, bad):
-            if not b:
-                return c
+        # the first safe one in that order: the fast path, else the sweeps of a batch at once
+        radius = self.clearance(state.position)
+        if radius == -math.inf:
+            radius = self._measure(state.position)
+        if math.isfinite(radius):
+            radius -= 1e-9 * (1.0 + radius)
+        for start in range(0, len(cands), _BATCH):
+            batch = cands[start:start + _BATCH]
+            fast = [self.reach(c) < radius for c in batch]
+            # sweep only the candidates before the first one the fast path clears
+            upto = fast.index(True) if True in fast else len(batch)
+            groups = [sweep(state, c, self.dt, self.extra_length(c)) for c in batch[:upto]]
+            for c, b in zip(batch, self._unsafe(groups)):
+                if not b:
+                    return c
+            if upto < len(batch):
+                self.fast += 1
+                return batch[upto]
         return None

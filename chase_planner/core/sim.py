@@ -155,15 +155,20 @@ _HOLD = (Status.UNREACHABLE, Status.TARGET_LOST, Status.IDLE)
 _ARC_POINTS = 8
 
 
-def tracking_path(world: World, path, aim: Optional[Point]) -> List[Point]:
+def tracking_path(world: World, path, aim: Optional[Point],
+                  clear: Optional[Callable[[Point, Point], bool]] = None) -> List[Point]:
     """
     Return the path the controller tracks: the tick's plan, then the aim when it is in sight.
 
     A direct step (CHASING) plans only one tick; the segment on to the aim, when free, gives the
     lookahead its length. A committed detour ends at its own last point.
+
+    :param clear: the test of the segment to the aim (default ``world.segment_free``; the
+        controller's cached :meth:`~chase_planner.core.controller.Controller.segment_clear`).
     """
     out = [tuple(p) for p in path]
-    if aim is not None and dist(out[-1], aim) > 1e-9 and world.segment_free(out[-1], aim):
+    clear = clear or world.segment_free
+    if aim is not None and dist(out[-1], aim) > 1e-9 and clear(out[-1], aim):
         out.append(tuple(aim))
     return out
 
@@ -217,7 +222,7 @@ def run_body_sim(world: World, config: PlannerConfig, chaser: Point, motion: Mot
         hold = status in _HOLD or (status is Status.CAPTURED
                                    and dist(state.position, sensed) <= eps)
         ahead = tuple(result.path[len(result.moved):])
-        path = tracking_path(world, trail.points + list(ahead), result.aim)
+        path = tracking_path(world, trail.points + list(ahead), result.aim, ctl.segment_clear)
         control = ctl.command(state, path, hold)
         seconds.append(clock() - t0)
         arc = [integrate(state, control.command, dt * i / _ARC_POINTS).position
