@@ -58,6 +58,8 @@ _GRID_V, _GRID_W = 7, 9
 _FINE = np.array([0.05, 0.2])
 #: the lowest speed the curvature regulation slows to, as a fraction of the largest
 _MIN_REGULATED = 0.25
+#: segments whose clear test is kept (the one to the aim, the one on to the target)
+_KEEP_SEGMENTS = 4
 #: the dynamic window's candidates swept together, in their order, until one is safe
 _BATCH = 12
 
@@ -268,9 +270,7 @@ class Controller:
         # before that can change
         self._clear_at: Point = (math.nan, math.nan)
         self._clear = -math.inf
-        self._seg: Tuple[Point, Point] = ((math.nan, math.nan), (math.nan, math.nan))
-        self._seg_clear = False
-        self._seg_slack = -math.inf
+        self._segs: List[Tuple[Point, Point, bool, float]] = []
         self.fast = 0
 
     # --- safety -------------------------------------------------------------------------------
@@ -383,12 +383,13 @@ class Controller:
         (each of its points is within the larger move of the old segment's point at the same
         fraction).
         """
-        (a0, b0) = self._seg
-        if max(math.dist(a, a0), math.dist(b, b0)) < self._seg_slack:
-            return self._seg_clear
+        for a0, b0, clear, slack in self._segs:
+            if max(math.dist(a, a0), math.dist(b, b0)) < slack:
+                return clear
         clear, slack = self._segment_measure(a, b)
-        self._seg = ((float(a[0]), float(a[1])), (float(b[0]), float(b[1])))
-        self._seg_clear, self._seg_slack = clear, slack
+        self._segs.insert(0, ((float(a[0]), float(a[1])), (float(b[0]), float(b[1])), clear,
+                              slack))
+        del self._segs[_KEEP_SEGMENTS:]
         return clear
 
     def _segment_measure(self, a: Point, b: Point) -> Tuple[bool, float]:

@@ -182,7 +182,7 @@ class Drive:
         hold = status in HOLD_REASONS
         ahead = tuple(r.path[len(r.moved):])
         path = tracking_path(self.controller.world, self.trail.points + list(ahead), r.aim,
-                             self.controller.segment_clear)
+                             self.controller.segment_clear, target)
         control: Control = self.controller.command(self.state, path, hold)
         reason = HOLD_REASONS.get(status, '') or ('no_safe_command' if control.stop else '')
         self._advance(control.command)

@@ -156,20 +156,33 @@ _ARC_POINTS = 8
 
 
 def tracking_path(world: World, path, aim: Optional[Point],
-                  clear: Optional[Callable[[Point, Point], bool]] = None) -> List[Point]:
+                  clear: Optional[Callable[[Point, Point], bool]] = None,
+                  target: Optional[Point] = None) -> List[Point]:
     """
     Return the path the controller tracks: the tick's plan, then the aim when it is in sight.
 
     A direct step (CHASING) plans only one tick; the segment on to the aim, when free, gives the
-    lookahead its length. A committed detour ends at its own last point.
+    lookahead its length. A committed detour ends at its own last point. When the path reaches
+    the aim and the aim is not the target (the target lies within the margin the method plans
+    around, docs/design.md section 18.6, so the aim is the nearest point outside it), the path
+    goes on to the target while that segment is free in the body's World: the body, checked
+    against the obstacles grown by the robot radius only, drives the last stretch that the
+    method's point chaser may not.
 
-    :param clear: the test of the segment to the aim (default ``world.segment_free``; the
-        controller's cached :meth:`~chase_planner.core.controller.Controller.segment_clear`).
+    :param clear: the test of a segment (default ``world.segment_free``; the controller's
+        cached :meth:`~chase_planner.core.controller.Controller.segment_clear`).
+    :param target: the sensed target.
     """
     out = [tuple(p) for p in path]
     clear = clear or world.segment_free
-    if aim is not None and dist(out[-1], aim) > 1e-9 and clear(out[-1], aim):
+    if aim is None:
+        return out
+    if dist(out[-1], aim) > 1e-9:
+        if not clear(out[-1], aim):
+            return out
         out.append(tuple(aim))
+    if target is not None and dist(aim, target) > 1e-9 and clear(out[-1], target):
+        out.append(tuple(target))
     return out
 
 
@@ -222,7 +235,8 @@ def run_body_sim(world: World, config: PlannerConfig, chaser: Point, motion: Mot
         hold = status in _HOLD or (status is Status.CAPTURED
                                    and dist(state.position, sensed) <= eps)
         ahead = tuple(result.path[len(result.moved):])
-        path = tracking_path(world, trail.points + list(ahead), result.aim, ctl.segment_clear)
+        path = tracking_path(world, trail.points + list(ahead), result.aim, ctl.segment_clear,
+                             sensed)
         control = ctl.command(state, path, hold)
         seconds.append(clock() - t0)
         arc = [integrate(state, control.command, dt * i / _ARC_POINTS).position
