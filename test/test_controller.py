@@ -24,12 +24,13 @@ controller's own test).
 import math
 
 from chase_planner.core.controller import Controller, sweep
-from chase_planner.core.kinematics import BodyState, Command, integrate, Limits, within
+from chase_planner.core.kinematics import BodyState, clamp, Command, integrate, Limits, within
 from chase_planner.core.world import World
 import numpy as np
 import pytest
 import shapely
 from shapely.geometry import box, Point as ShapelyPoint
+import shapely.ops
 import shapely.prepared
 
 DT = 0.1
@@ -163,3 +164,114 @@ def test_sweep_covers_the_arc():
         p = integrate(s, cmd, total * i / 100)
         assert cover.contains(ShapelyPoint(p.x, p.y))
     assert sweep(s, Command(0.0, 1.0), DT, 0.6) == []
+
+
+def _random_world(rng):
+    """Three to six random boxes and triangles about the origin."""
+    polys = []
+    for _ in range(rng.integers(3, 7)):
+        x, y = rng.uniform(-3.0, 3.0, 2)
+        if rng.random() < 0.5:
+            w, h = rng.uniform(0.05, 1.5, 2)
+            polys.append(box(x, y, x + w, y + h))
+        else:
+            polys.append(shapely.Polygon(np.array([x, y]) + rng.uniform(-1.0, 1.0, (3, 2))))
+    return [p for p in polys if p.is_valid and p.area > 1e-3]
+
+
+def test_fast_path_decides_as_the_sweep():
+    """
+    The distance-bound shortcut of safe() gives the sweep's answer, near and far, both bodies.
+
+    Random worlds, poses and commands within the limits; the body is often put within a few
+    mm of the bound (a wall just inside or just outside reach), and moved between the queries
+    so that the kept distance is reused. Both paths must be taken, and agree every time.
+    """
+    rng = np.random.default_rng(7)
+    fast = exact = 0
+    for _ in range(40):
+        world = World(_random_world(rng), robot_radius=0.1)
+        for kinematics in ('diff_drive', 'ackermann'):
+            lim = Limits(kinematics, 1.0, 2.0, 2.5, 3.2, allow_reverse=True)
+            ctl = Controller(world, lim, DT, horizon=float(rng.choice([0.0, 0.3, 0.5])))
+            for _ in range(12):
+                prev = Command(float(rng.uniform(lim.min_speed, 1.0)), 0.0)
+                prev = clamp(Command(prev.v, float(rng.uniform(-2.0, 2.0))), prev, lim, 1e9)
+                cmd = clamp(Command(float(rng.uniform(-1.0, 1.0)),
+                                    float(rng.uniform(-2.0, 2.0))), prev, lim, DT)
+                p = rng.uniform(-4.0, 4.0, 2)
+                if rng.random() < 0.5 and not world.empty:    # put it about reach off a wall
+                    d = shapely.distance(shapely.MultiPolygon(world.obstacles),
+                                         ShapelyPoint(p))
+                    want = ctl.reach(cmd) + float(rng.choice([-1e-6, 1e-6, -1e-3, 1e-3]))
+                    if d > 0.0 and math.isfinite(want):
+                        q = shapely.ops.nearest_points(shapely.MultiPolygon(world.obstacles),
+                                                       ShapelyPoint(p))[0]
+                        p = np.array([q.x, q.y]) + (p - [q.x, q.y]) * (want / d)
+                state = BodyState(float(p[0]), float(p[1]), float(rng.uniform(-3.2, 3.2)),
+                                  prev.v, prev.w)
+                before = ctl.fast
+                got = ctl.safe(state, cmd)
+                assert got == ctl.safe_exact(state, cmd), (state, cmd)
+                fast += ctl.fast - before
+                exact += ctl.fast == before
+    assert fast > 100 and exact > 100
+
+
+def test_a_wall_just_inside_the_bound_is_not_skipped():
+    """
+    A straight run at a wall: beyond reach it is skipped, 1 um inside it the arc check stops it.
+
+    The kept distance from a far point must shrink by the move (a cache that forgot the move
+    would call the near pose safe), and reach must hold the horizon and the braking distance.
+    """
+    lim = Limits('diff_drive', 1.0, 2.0, 2.5, 3.2)
+    cmd = Command(1.0, 0.0)
+    ctl = Controller(World([]), lim, DT, horizon=0.5)
+    r = ctl.reach(cmd)
+    assert r == pytest.approx(1.0 * DT + max(0.5, 1.0 / (2 * 2.5)))
+    for gap, safe in ((1e-6, True), (-1e-6, False)):
+        ctl = Controller(World([box(r + gap, -1.0, r + 1.0, 1.0)]), lim, DT, horizon=0.5)
+        far = BodyState(-5.0, 0.0, 0.0, 1.0, 0.0)
+        assert ctl.safe(far, cmd)               # keeps the distance measured at x = -5
+        near = BodyState(0.0, 0.0, 0.0, 1.0, 0.0)
+        assert ctl.safe(near, cmd) is safe and ctl.safe_exact(near, cmd) is safe
+        # driven at it from rest, the body stops short of the wall
+        states, controls, ctl = drive(ctl.world, lim, [(0.0, 0.0), (9.0, 0.0)],
+                                      BodyState(0.0, 0.0, 0.0), 60)
+        assert_never_enters(ctl.world.obstacles, states, controls)
+        assert max(s.x for s in states) < r + gap
+
+
+def _crosses(a, b, polys):
+    line = shapely.LineString([a, b])
+    return any(line.intersects(p) and not line.touches(p) for p in polys)
+
+
+def test_segment_clear_kept_answers_are_fresh_answers():
+    """The cached segment test answers as a fresh DE-9IM test, while both ends wander."""
+    rng = np.random.default_rng(3)
+    checked = 0
+    for _ in range(10):
+        polys = _random_world(rng)
+        ctl = Controller(World(polys), Limits('diff_drive'), DT)
+        a, b = rng.uniform(-4.0, 4.0, 2), rng.uniform(-4.0, 4.0, 2)
+        for _ in range(60):
+            a, b = a + rng.normal(0.0, 0.03, 2), b + rng.normal(0.0, 0.03, 2)
+            got = ctl.segment_clear(tuple(a), tuple(b))
+            assert got is (not _crosses(a, b, ctl.world.obstacles)), (a, b)
+            checked += 1
+    # a segment moved across a box in 1 cm steps: the answer flips exactly when it should
+    polys = [box(0.0, 0.0, 1.0, 1.0)]
+    ctl = Controller(World(polys), Limits('diff_drive'), DT)
+    answers = []
+    for y in np.arange(3.0, -2.0, -0.01):
+        a, b = (-1.0, float(y)), (2.0, float(y) + 0.1)
+        answers.append(ctl.segment_clear(a, b))
+        assert answers[-1] is (not _crosses(a, b, polys)), b
+    assert sum(p != q for p, q in zip(answers, answers[1:])) == 2
+    # a segment along an edge only touches: clear
+    ctl = Controller(World([box(0.0, 0.0, 1.0, 1.0)]), Limits('diff_drive'), DT)
+    assert ctl.segment_clear((-1.0, 0.0), (2.0, 0.0))
+    assert not ctl.segment_clear((-1.0, 0.5), (2.0, 0.5))
+    assert checked == 600

@@ -326,23 +326,18 @@ class Controller:
         """
         Return a radius about the start that holds every geometry :func:`sweep` gives, m.
 
-        The arc's points lie within its length L of the start; a covering triangle's third
-        corner lies a tangent length t = tan(a / 2) / |k| past the start of its piece (a the
-        piece's turn), at most L - ds + t away, ds = L / n. Infinite when a piece turns half a
-        circle or more (no bound is claimed).
+        The arc's length L: every point of the arc is within L of the start, and so is a
+        covering triangle's third corner, which lies a tangent length tan(a / 2) / |k| past the
+        start of its piece (a = |k| ds its turn, ds = L / n): at most tan(a / 2) / |k| <= ds
+        further while a / 2 <= pi / 4 (tan x <= 2 x there), and the piece starts at most
+        L - ds along. Infinite for a piece that turns more (no bound is claimed).
         """
         if cmd.v == 0.0:
             return 0.0
         length = abs(cmd.v) * self.dt + self.extra_length(cmd)
         k = abs(cmd.curvature)
-        if k == 0.0:
-            return length
         n = min(_MAX_PIECES, max(1, math.ceil(k * length / _PIECE_ANGLE)))
-        ds = length / n
-        half = 0.5 * k * ds
-        if half >= 0.25 * math.pi:
-            return math.inf
-        return max(length, length - ds + math.tan(half) / k)
+        return length if 0.5 * k * length / n <= 0.25 * math.pi else math.inf
 
     def _clear_of(self, p: Point, radius: float) -> bool:
         """Return True when every obstacle is farther than ``radius`` from ``p`` (exact)."""
@@ -410,9 +405,9 @@ class Controller:
             inside = shapely.intersection(line, obstacle)
             for piece in getattr(inside, 'geoms', [inside]):
                 if piece.length > 0.0:
+                    # the depth of a point of the segment (0 on the boundary: nothing kept)
                     mid = piece.interpolate(0.5, normalized=True)
-                    if shapely.contains(obstacle, mid):
-                        slack = max(slack, float(shapely.distance(obstacle.boundary, mid)))
+                    slack = max(slack, float(shapely.distance(obstacle.boundary, mid)))
             break
         return clear, (slack if not clear else 0.0)
 
