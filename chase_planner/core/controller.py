@@ -58,6 +58,8 @@ _GRID_V, _GRID_W = 7, 9
 _FINE = np.array([0.05, 0.2])
 #: the lowest speed the curvature regulation slows to, as a fraction of the largest
 _MIN_REGULATED = 0.25
+#: up to this many obstacles their boxes are scanned, beyond it the STRtree is asked
+_SCAN_LIMIT = 32
 #: segments whose clear test is kept (the one to the aim, the one on to the target)
 _KEEP_SEGMENTS = 4
 #: the dynamic window's candidates swept together, in their order, until one is safe
@@ -79,8 +81,27 @@ def sweep(state: BodyState, cmd: Command, duration: float, extra: float) -> List
     :param duration: s, the tick.
     :param extra: m, the length beyond the tick.
     """
-    if cmd.v == 0.0:
+    flat, coords = _sweep_coords(state, cmd, duration, extra)
+    if not coords:
         return []
+    if flat:
+        return [shapely.LineString(np.array(coords))]
+    c = np.array(coords)        # a0, x0, a1, x1, ..., an
+    tris = np.empty((len(coords) // 2, 4, 2))
+    tris[:, 0], tris[:, 1], tris[:, 2], tris[:, 3] = c[0:-1:2], c[1::2], c[2::2], c[0:-1:2]
+    return list(shapely.polygons(tris))
+
+
+def _sweep_coords(state: BodyState, cmd: Command, duration: float,
+                  extra: float) -> Tuple[bool, List[Point]]:
+    """
+    Return :func:`sweep`'s corners: (True, the chord's points) or (False, a0, x0, a1, ...).
+
+    a_i are the ends of the pieces (exact poses of the arc), x_i the meeting point of the
+    tangents at a_i and a_i+1; nothing for a command that does not move.
+    """
+    if cmd.v == 0.0:
+        return True, []
     length = abs(cmd.v) * duration + extra
     k = cmd.curvature
     turn = abs(k) * length
@@ -91,18 +112,15 @@ def sweep(state: BodyState, cmd: Command, duration: float, extra: float) -> List
     half = 0.5 * abs(k) * ds
     tangent = math.tan(half) / abs(k) if k != 0.0 else 0.0
     flat = k == 0.0 or (1.0 - math.cos(half)) / abs(k) < _FLAT
-    sign = 1.0 if cmd.v > 0.0 else -1.0
-    out: List[Any] = []
     if flat:
-        coords = np.array([[p.x, p.y] for p in poses])
-        return [shapely.LineString(coords)]
-    tris = np.empty((n, 4, 2))
-    for i in range(n):
-        a, b = poses[i], poses[i + 1]
-        x = (a.x + sign * tangent * math.cos(a.yaw), a.y + sign * tangent * math.sin(a.yaw))
-        tris[i] = ((a.x, a.y), x, (b.x, b.y), (a.x, a.y))
-    out.extend(shapely.polygons(tris))
-    return out
+        return True, [(p.x, p.y) for p in poses]
+    reach = tangent if cmd.v > 0.0 else -tangent
+    out: List[Point] = []
+    for a in poses[:-1]:
+        out.append((a.x, a.y))
+        out.append((a.x + reach * math.cos(a.yaw), a.y + reach * math.sin(a.yaw)))
+    out.append((poses[-1].x, poses[-1].y))
+    return False, out
 
 
 def holonomic_command(moved: Sequence[Point], yaw: float, dt: float) -> Command:
@@ -120,32 +138,15 @@ def holonomic_command(moved: Sequence[Point], yaw: float, dt: float) -> Command:
     return Command(c * vx + s * vy, 0.0, -s * vx + c * vy)
 
 
-def _project(pts: Sequence[Point], seg: Sequence[float], reach: float, p: Point) -> float:
-    """Return the arc length of the point nearest ``p`` on the polyline's first ``reach`` m."""
-    best, best_s, run = math.inf, 0.0, 0.0
-    px, py = p
-    for (ax, ay), (bx, by), n in zip(pts, pts[1:], seg):
-        if run >= reach:
-            break
-        if n > 0.0:
-            t = ((px - ax) * (bx - ax) + (py - ay) * (by - ay)) / (n * n)
-            t = min(max(t, 0.0), min(1.0, (reach - run) / n))
-            d = math.hypot(ax + t * (bx - ax) - px, ay + t * (by - ay) - py)
-            if d < best:
-                best, best_s = d, run + t * n
-        run += n
-    return best_s
-
-
 def _along(pts: Sequence[Point], seg: Sequence[float], s: float) -> Point:
     """Return the point ``s`` m along the polyline (its end beyond it)."""
     run = 0.0
     for (ax, ay), (bx, by), n in zip(pts, pts[1:], seg):
         if n > 0.0 and run + n >= s:
             t = max(0.0, (s - run) / n)
-            return (ax + t * (bx - ax), ay + t * (by - ay))
+            return (float(ax + t * (bx - ax)), float(ay + t * (by - ay)))
         run += n
-    return pts[-1]
+    return (float(pts[-1][0]), float(pts[-1][1]))
 
 
 class Trail:
@@ -265,6 +266,7 @@ class Controller:
         self.world = world
         self._obstacles = np.array(world.obstacles, dtype=object)
         self._tree = shapely.STRtree(self._obstacles) if len(self._obstacles) else None
+        self._boxes = [tuple(map(float, b)) for b in shapely.bounds(self._obstacles)]
         # the fast path's caches (docs/design.md section 18.3): a point and its distance to
         # the nearest obstacle; a segment, whether it is clear, and how far its ends may move
         # before that can change
@@ -343,8 +345,13 @@ class Controller:
         """Return True when every obstacle is farther than ``radius`` from ``p`` (exact)."""
         # a margin of 1e-9 m and 1e-9 of the radius over the rounding of GEOS and of the poses
         need = radius + 1e-9 * (1.0 + radius)
-        if self.clearance(p) > need:
+        if self._tree is None:
             return True
+        moved = math.dist(p, self._clear_at)
+        if self._clear - moved > need:
+            return True
+        if self._clear + moved <= need:     # nor can a new measurement be enough
+            return False
         return self._measure(p) > need
 
     def safe(self, state: BodyState, cmd: Command) -> bool:
@@ -363,8 +370,23 @@ class Controller:
 
     def safe_exact(self, state: BodyState, cmd: Command) -> bool:
         """Return :meth:`safe`'s answer by sweeping the arc, without the fast path."""
-        if self.world.obstacle_at(state.position) is not None:
+        # a body the kept distance puts outside every obstacle is not inside one
+        if self.clearance(state.position) <= 0.0 \
+                and self.world.obstacle_at(state.position) is not None:
             return False
+        flat, coords = _sweep_coords(state, cmd, self.dt, self.extra_length(cmd))
+        if not coords:
+            return True
+        # no obstacle's box meets the corners' box: nothing to sweep (exact, the geometries
+        # lie within the box of their corners)
+        x0, y0 = min(c[0] for c in coords), min(c[1] for c in coords)
+        x1, y1 = max(c[0] for c in coords), max(c[1] for c in coords)
+        if len(self._boxes) > _SCAN_LIMIT:
+            if not len(self._tree.query(shapely.box(x0, y0, x1, y1))):
+                return True
+        elif not any(bx0 <= x1 and bx1 >= x0 and by0 <= y1 and by1 >= y0
+                     for bx0, by0, bx1, by1 in self._boxes):
+            return True
         return not self._unsafe([sweep(state, cmd, self.dt, self.extra_length(cmd))])[0]
 
     def segment_clear(self, a: Point, b: Point) -> bool:
@@ -414,29 +436,62 @@ class Controller:
     # --- tracking -----------------------------------------------------------------------------
 
     def _carrot(self, state: BodyState, path: Sequence[Point]) -> Optional[Point]:
-        pts = [(float(p[0]), float(p[1])) for p in path]
-        while len(pts) > 1 and math.dist(pts[0], pts[1]) < 1e-12:
-            pts.pop(0)
-        if len(pts) < 2:
-            if pts and math.dist(pts[0], state.position) > 1e-9:
-                return pts[0]
-            return None
-        seg = [math.dist(a, b) for a, b in zip(pts, pts[1:])]
-        total = sum(seg)
-        if total < 1e-9:
-            return None
         lim = self.limits
         # a car looks at least two turning radii ahead: it must start a turn before the corner
         far = max(lim.max_speed * self.lookahead_time, 2.0 * lim.min_turning_radius)
         near = max(_MIN_REGULATED * far, lim.max_speed * self.dt, lim.min_turning_radius)
         ld = min(max(abs(state.v) * self.lookahead_time, near), far)
-        # the body's place on the path: the nearest point of its first stretch (a path that
-        # comes back past the body later is not skipped to), as Nav2 prunes its plan
-        reach = min(total, 2.0 * far + math.dist(pts[0], state.position))
-        s0 = _project(pts, seg, reach, state.position)
-        p = _along(pts, seg, min(s0 + ld, total))
-        self._guide = _along(pts, seg, min(s0 + lim.max_speed * self.dt, total))
-        return p if math.dist(p, state.position) > 1e-9 else None
+        px, py = state.x, state.y
+        it = iter(path)
+        first = next(it, None)
+        if first is None:
+            return None
+        ax, ay = first[0], first[1]
+        # the body's place on the path: the nearest point of its first stretch, 2 far past
+        # its start's distance to the body (a path that comes back past the body later is not
+        # skipped to), as Nav2 prunes its plan; the path is read no further than the carrot
+        # can lie, a lookahead beyond that stretch
+        reach = 2.0 * far + math.hypot(ax - px, ay - py)
+        enough = reach + far
+        pts = [(ax, ay)]
+        seg: List[float] = []
+        run, best, s0 = 0.0, math.inf, 0.0
+        for q in it:
+            bx, by = q[0], q[1]
+            dx, dy = bx - ax, by - ay
+            n = math.hypot(dx, dy)
+            if not seg and n < 1e-12:       # a repeated start
+                ax, ay = bx, by
+                pts[0] = (ax, ay)
+                reach = 2.0 * far + math.hypot(ax - px, ay - py)
+                enough = reach + far
+                continue
+            if n > 0.0 and run < reach:
+                wx, wy = px - ax, py - ay
+                t = (wx * dx + wy * dy) / (n * n)
+                if t <= 0.0:
+                    t = 0.0
+                else:
+                    if t > 1.0:
+                        t = 1.0
+                    if run + t * n > reach:
+                        t = (reach - run) / n
+                d = math.hypot(wx - t * dx, wy - t * dy)
+                if d < best:
+                    best, s0 = d, run + t * n
+            pts.append(q)
+            seg.append(n)
+            run += n
+            ax, ay = bx, by
+            if run > enough:
+                break
+        if not seg:
+            return pts[0] if math.hypot(ax - px, ay - py) > 1e-9 else None
+        if run < 1e-9:
+            return None
+        p = _along(pts, seg, min(s0 + ld, run))
+        self._guide = _along(pts, seg, min(s0 + lim.max_speed * self.dt, run))
+        return p if math.hypot(p[0] - px, p[1] - py) > 1e-9 else None
 
     def _pursuit(self, state: BodyState, carrot: Point) -> Tuple[Command, str, float]:
         """Return the wanted command toward ``carrot``, its mode and its curvature."""

@@ -43,6 +43,8 @@ __all__ = ['BodyState', 'braking_distance', 'brake', 'clamp', 'Command', 'integr
 
 #: slack of the limit checks (rounding of the clamps)
 TOL = 1e-9
+#: the kinematics' names, read once (an Enum member's value is slow to get in a hot loop)
+_HOLONOMIC, _ACKERMANN = Kinematics.HOLONOMIC.value, Kinematics.ACKERMANN.value
 
 
 @dataclass(frozen=True)
@@ -140,12 +142,12 @@ class Limits:
     @property
     def holonomic(self) -> bool:
         """Return True for a body that moves as planned."""
-        return self.kinematics == Kinematics.HOLONOMIC.value
+        return self.kinematics == _HOLONOMIC
 
     @property
     def ackermann(self) -> bool:
         """Return True for a car-like body."""
-        return self.kinematics == Kinematics.ACKERMANN.value
+        return self.kinematics == _ACKERMANN
 
     @property
     def max_curvature(self) -> float:
