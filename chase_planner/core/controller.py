@@ -138,11 +138,13 @@ def holonomic_command(moved: Sequence[Point], yaw: float, dt: float) -> Command:
     return Command(c * vx + s * vy, 0.0, -s * vx + c * vy)
 
 
-def _along(pts: Sequence[Point], seg: Sequence[float], s: float) -> Point:
-    """Return the point ``s`` m along the polyline (its end beyond it)."""
-    run = 0.0
-    for (ax, ay), (bx, by), n in zip(pts, pts[1:], seg):
+def _along(pts: Sequence[Point], seg: Sequence[float], s: float, i: int = 0,
+           run: float = 0.0) -> Point:
+    """Return the point ``s`` m along the polyline (its end beyond it), from segment ``i``."""
+    for j in range(i, len(seg)):
+        n = seg[j]
         if n > 0.0 and run + n >= s:
+            (ax, ay), (bx, by) = pts[j], pts[j + 1]
             t = max(0.0, (s - run) / n)
             return (float(ax + t * (bx - ax)), float(ay + t * (by - ay)))
         run += n
@@ -455,7 +457,7 @@ class Controller:
         enough = reach + far
         pts = [(ax, ay)]
         seg: List[float] = []
-        run, best, s0 = 0.0, math.inf, 0.0
+        run, best, s0, i0, r0 = 0.0, math.inf, 0.0, 0, 0.0
         for q in it:
             bx, by = q[0], q[1]
             dx, dy = bx - ax, by - ay
@@ -478,7 +480,7 @@ class Controller:
                         t = (reach - run) / n
                 d = math.hypot(wx - t * dx, wy - t * dy)
                 if d < best:
-                    best, s0 = d, run + t * n
+                    best, s0, i0, r0 = d, run + t * n, len(seg), run
             pts.append(q)
             seg.append(n)
             run += n
@@ -489,8 +491,8 @@ class Controller:
             return pts[0] if math.hypot(ax - px, ay - py) > 1e-9 else None
         if run < 1e-9:
             return None
-        p = _along(pts, seg, min(s0 + ld, run))
-        self._guide = _along(pts, seg, min(s0 + lim.max_speed * self.dt, run))
+        p = _along(pts, seg, min(s0 + ld, run), i0, r0)
+        self._guide = _along(pts, seg, min(s0 + lim.max_speed * self.dt, run), i0, r0)
         return p if math.hypot(p[0] - px, p[1] - py) > 1e-9 else None
 
     def _pursuit(self, state: BodyState, carrot: Point) -> Tuple[Command, str, float]:

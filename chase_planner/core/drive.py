@@ -180,8 +180,8 @@ class Drive:
         if status is Status.CAPTURED and not body_in:
             status = Status.CHASING        # the point chaser, not yet the body
         hold = status in HOLD_REASONS
-        ahead = tuple(r.path[len(r.moved):])
-        path = tracking_path(self.controller.world, self.trail.points + list(ahead), r.aim,
+        path = tracking_path(self.controller.world,
+                             self.trail.points + list(r.path[len(r.moved):]), r.aim,
                              self.controller.segment_clear, target)
         control: Control = self.controller.command(self.state, path, hold)
         reason = HOLD_REASONS.get(status, '') or ('no_safe_command' if control.stop else '')

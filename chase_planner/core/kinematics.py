@@ -194,12 +194,26 @@ def steering_angle(cmd: Command, wheelbase: float) -> float:
     return math.atan(cmd.w * wheelbase / cmd.v) if cmd.v != 0.0 else 0.0
 
 
+def _max(a: float, b: float) -> float:
+    """Return max(a, b) as the builtin does (a on a tie), at a comparison's cost."""
+    return b if b > a else a
+
+
+def _min(a: float, b: float) -> float:
+    """Return min(a, b) as the builtin does (a on a tie), at a comparison's cost."""
+    return b if b < a else a
+
+
 def _window(value: float, previous: float, step: float, lo: float, hi: float) -> float:
     """Return ``value`` clamped to [lo, hi] and to ``previous`` +- ``step``."""
-    a, b = max(lo, previous - step), min(hi, previous + step)
+    a = previous - step
+    a = a if a > lo else lo                 # max(lo, previous - step)
+    b = previous + step
+    b = b if b < hi else hi                 # min(hi, previous + step)
     if a > b:       # the previous value was outside [lo, hi]: come back as fast as allowed
         return a if previous < lo else b
-    return min(max(value, a), b)
+    value = a if a > value else value       # max(value, a)
+    return b if b < value else value        # min(..., b)
 
 
 #: a forward speed below this is no motion (m/s): it travels under 1e-10 m a tick, and w / v of
@@ -229,19 +243,19 @@ def clamp(cmd: Command, previous: Command, limits: Limits, dt: float) -> Command
         return Command(cmd.v * scale, 0.0, cmd.vy * scale)
     dv, dw = limits.max_linear_accel * dt, limits.max_angular_accel * dt
     wmax = limits.max_angular_speed
-    w_lo, w_hi = max(-wmax, previous.w - dw), min(wmax, previous.w + dw)
+    w_lo, w_hi = _max(-wmax, previous.w - dw), _min(wmax, previous.w + dw)
     v = _window(cmd.v, previous.v, dv, limits.min_speed, limits.max_speed)
     if limits.ackermann:
         k = limits.max_curvature
-        need = 0.0 if w_lo <= 0.0 <= w_hi else min(abs(w_lo), abs(w_hi))
+        need = 0.0 if w_lo <= 0.0 <= w_hi else _min(abs(w_lo), abs(w_hi))
         if abs(v) * k < need:          # braking this hard leaves no turn rate within reach
             # |previous.v| k >= |previous.w| >= need: need / k on previous.v's side is within
             # the acceleration window (between v and previous.v)
             v = math.copysign(need / k, previous.v)
         elif need == 0.0 and abs(v) < CREEP:   # a car that creeps does not turn: it stands
             v = 0.0
-        w_lo, w_hi = max(w_lo, -abs(v) * k), min(w_hi, abs(v) * k)
-    w = min(max(cmd.w, w_lo), w_hi) if w_lo <= w_hi else (w_lo + w_hi) / 2.0
+        w_lo, w_hi = _max(w_lo, -abs(v) * k), _min(w_hi, abs(v) * k)
+    w = _min(_max(cmd.w, w_lo), w_hi) if w_lo <= w_hi else (w_lo + w_hi) / 2.0
     return Command(v, w, 0.0)
 
 

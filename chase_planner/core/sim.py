@@ -173,7 +173,7 @@ def tracking_path(world: World, path, aim: Optional[Point],
         cached :meth:`~chase_planner.core.controller.Controller.segment_clear`).
     :param target: the sensed target.
     """
-    out = [tuple(p) for p in path]
+    out = list(path)
     clear = clear or world.segment_free
     if aim is None:
         return out
