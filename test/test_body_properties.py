@@ -180,3 +180,23 @@ def test_ackermann_captures_within_the_bound_on_the_maps(name, method):
                   bound, body=body)
     check_body_trace(res.trace, md.polygons(), 0.0, body, cfg.chaser_speed)
     assert res.outcome == 'captured' and res.trace['stops'] == 0, (holo.ticks, bound)
+
+
+@pytest.mark.parametrize('method', ['shortest_leap', 'iterative_recovery', 'visibility'])
+def test_a_car_captures_a_target_within_its_planning_margin(method):
+    """
+    A target 0.35 m off a wall: inside the car's 0.73 m margin, outside the body's obstacle.
+
+    The method's point chaser stops at the margin, 0.38 m from the target (eps 0.3); the body
+    goes on to the target along the free segment (docs/design.md section 18.6). Before, the car
+    shuttled at the margin's edge until the run timed out (as in ``chase bench --irsim``).
+    """
+    polys = [shapely.box(0.0, 0.0, 10.0, 1.0)]
+    world = World(polys)
+    body = BodyParams(kinematics='ackermann')
+    assert plan_margin(body) > 0.38 + 0.3
+    cfg = PlannerConfig(method=method, chaser_step=0.1, tick_rate=1.0 / DT, capture_radius=0.3)
+    res = run_sim(world, cfg, (1.0, 4.0), make_motion('static', (5.0, 1.35), 0.0, world, None, 0),
+                  150, body=body)
+    check_body_trace(res.trace, polys, 0.0, body, cfg.chaser_speed)
+    assert res.outcome == 'captured' and res.trace['stops'] == 0
