@@ -25,7 +25,9 @@ rules, which Regulated Pure Pursuit checks only on a costmap:
   (:func:`~chase_planner.core.kinematics.clamp`);
 - a command is used only when the arc it sweeps over the tick, continued at the same curvature
   for the longer of ``control_horizon`` seconds and its braking distance, enters no (inflated)
-  obstacle of the World (:meth:`Controller.safe`, exact: see :func:`sweep`);
+  obstacle of the World (:meth:`Controller.safe`, exact: see :func:`sweep`; without a sweep
+  when the nearest obstacle is farther than the arc's length, :meth:`Controller.reach`, the
+  same answer at the cost of a distance kept from tick to tick);
 - when neither the pure-pursuit command nor any command of the dynamic window (the commands
   reachable within the accelerations) is safe, the command is the stop
   (:func:`~chase_planner.core.kinematics.brake`), counted in :attr:`Controller.stops`. The stop
