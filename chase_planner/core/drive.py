@@ -261,24 +261,28 @@ class Drive:
             self._advance(cmd, now)
             return DriveTick(cmd, 'holonomic', HOLD_REASONS.get(status, ''), status)
         hold = status in HOLD_REASONS
-        control: Control = self.controller.command(self.state, self._tracking_path(r), hold, dt)
+        control: Control = self.controller.command(self.state, self._tracking_path(r, target),
+                                                   hold, dt)
         reason = HOLD_REASONS.get(status, '') or ('no_safe_command' if control.stop else '')
         self._advance(control.command, now)
         return DriveTick(control.command, control.mode, reason, status)
 
-    def _tracking_path(self, r: TickResult) -> List[Point]:
+    def _tracking_path(self, r: TickResult, target: Optional[Point]) -> List[Point]:
         """
         Return :func:`~chase_planner.core.sim.tracking_path` of the trail and the plan ``r``.
 
-        Whether the aim is in sight of the path's end is kept while the end, the aim and the
-        World stay: the commands between two plans (odometry) do not test it again.
+        Whether the aim (and the target beyond it) is in sight of the path's end is kept while
+        the end, the aim, the target and the World stay: the commands between two plans
+        (odometry) do not test it again.
         """
         path = self.trail.points + [tuple(p) for p in r.path[len(r.moved):]]
         world = self.controller.world
         end = tuple(path[-1])
-        key = (end, None if r.aim is None else tuple(r.aim))
+        key = (end, None if r.aim is None else tuple(r.aim),
+               None if target is None else tuple(target))
         if self._sight is None or self._sight[0] != key or self._sight[1] is not world:
-            self._sight = (key, world, tracking_path(world, [end], r.aim)[1:])
+            self._sight = (key, world, tracking_path(world, [end], r.aim,
+                                                     self.controller.segment_clear, target)[1:])
         return path + self._sight[2]
 
     def zero(self, reason: str, now: Optional[float] = None) -> DriveTick:
