@@ -18,7 +18,9 @@ The shipped views (config/chase.rviz, config/foxglove_layout.json) show what the
 
 Each configuration is parsed; every topic a display or panel names must be published by one
 of the package's nodes (introspected in-process, not listed here) with the message type that
-display or panel expects. A topic added to a configuration is checked the moment it is added;
+display or panel expects, or be one a node takes in from a sensor (``scan``, a
+``sensor_msgs/LaserScan`` the planner subscribes to: the display must then ask for best
+effort, which matches any publisher). A topic added to a configuration is checked the moment it is added;
 a node that publishes new topics goes into ``NODES``.
 """
 
@@ -44,7 +46,8 @@ MAP = CONFIG / 'maps' / 'enclosure.geojson'
 #: on a datum, with the target as fixes too, so that the GPS topics are published
 DATUM = {'datum_latitude': 42.32, 'datum_longitude': -70.98}
 NODES = (
-    (PlannerNode, {'map_file': str(MAP), **DATUM}),
+    # with a laser scanner: it takes scan in and publishes chase/local_grid (section 21)
+    (PlannerNode, {'map_file': str(MAP), 'scan_obstacles': True, **DATUM}),
     (TargetEmulatorNode, {'map_file': str(MAP), 'output': 'both', **DATUM}),
     (ObstacleMapNode, {'map_file': str(MAP), **DATUM}),
     # a fleet of 4 chasers and 3 emulated targets: the views' fleet group names their topics
@@ -64,6 +67,7 @@ RVIZ_TYPES = {
     'rviz_default_plugins/Polygon': 'geometry_msgs/msg/PolygonStamped',
     'rviz_default_plugins/PointStamped': 'geometry_msgs/msg/PointStamped',
     'rviz_default_plugins/Map': 'nav_msgs/msg/OccupancyGrid',
+    'rviz_default_plugins/LaserScan': 'sensor_msgs/msg/LaserScan',
 }
 #: displays that name no topic
 RVIZ_NO_TOPIC = {'rviz_default_plugins/Grid', 'rviz_default_plugins/Axes',
@@ -74,15 +78,22 @@ FOXGLOVE_3D_TYPES = {
     'visualization_msgs/msg/MarkerArray', 'visualization_msgs/msg/Marker', 'nav_msgs/msg/Path',
     'geometry_msgs/msg/PoseStamped', 'geometry_msgs/msg/PoseArray', 'nav_msgs/msg/Odometry',
     'geometry_msgs/msg/PolygonStamped', 'geometry_msgs/msg/PoseWithCovarianceStamped',
-    'nav_msgs/msg/OccupancyGrid', 'sensor_msgs/msg/PointCloud2',
+    'nav_msgs/msg/OccupancyGrid', 'sensor_msgs/msg/PointCloud2', 'sensor_msgs/msg/LaserScan',
 }
+#: topics the nodes take in from a sensor that the views show: topic -> its type
+SENSOR_INPUTS = {'/scan': 'sensor_msgs/msg/LaserScan'}
 NUMERIC = {'double', 'float', 'int8', 'uint8', 'int16', 'uint16', 'int32', 'uint32', 'int64',
            'uint64', 'octet', 'boolean'}
 
 
 @pytest.fixture(scope='module')
-def published() -> Dict[str, Tuple[str, object]]:
-    """Start the nodes in one Context; return topic -> (type, offered QoS) of their publishers."""
+def graph() -> Iterator[Tuple[Dict[str, Tuple[str, object]], Dict[str, str]]]:
+    """
+    Start the nodes in one Context.
+
+    :return: topic -> (type, offered QoS) of their publishers, and topic -> type of the
+        sensor inputs (``SENSOR_INPUTS``) they subscribe to
+    """
     from ros_helpers import make_context, shutdown_context
     context = make_context()
     nodes = []
@@ -90,6 +101,7 @@ def published() -> Dict[str, Tuple[str, object]]:
         for cls, values in NODES:
             nodes.append(cls(context=context, parameter_overrides=overrides(**values)))
         out: Dict[str, Tuple[str, object]] = {}
+        inputs: Dict[str, str] = {}
         for node in nodes:
             for topic, types in node.get_publisher_names_and_types_by_node(
                     node.get_name(), node.get_namespace()):
@@ -97,11 +109,26 @@ def published() -> Dict[str, Tuple[str, object]]:
                          if i.node_name == node.get_name()]
                 assert len(types) == 1, (topic, types)
                 out[topic] = (types[0], infos[0].qos_profile)
-        yield out
+            for topic, types in node.get_subscriber_names_and_types_by_node(
+                    node.get_name(), node.get_namespace()):
+                if topic in SENSOR_INPUTS:
+                    assert len(types) == 1, (topic, types)
+                    inputs[topic] = types[0]
+        yield out, inputs
     finally:
         for node in nodes:
             node.destroy_node()
         shutdown_context(context)
+
+
+@pytest.fixture(scope='module')
+def published(graph) -> Dict[str, Tuple[str, object]]:
+    return graph[0]
+
+
+@pytest.fixture(scope='module')
+def inputs(graph) -> Dict[str, str]:
+    return graph[1]
 
 
 # --- RViz2 ---------------------------------------------------------------------------------
@@ -127,7 +154,7 @@ def test_rviz_config_parses_in_frame_map():
     assert classes <= set(RVIZ_TYPES) | RVIZ_NO_TOPIC, 'add the new display class to RVIZ_TYPES'
 
 
-def test_rviz_topics_are_published_with_their_types(published):
+def test_rviz_topics_are_published_with_their_types(published, inputs):
     shown = set()
     for d in rviz_displays(rviz_config()['Visualization Manager']['Displays']):
         if d['Class'] in RVIZ_NO_TOPIC:
@@ -135,6 +162,14 @@ def test_rviz_topics_are_published_with_their_types(published):
         topic = d['Topic']
         assert isinstance(topic, dict), f'{d["Name"]}: Topic needs Value and its QoS'
         name = topic['Value']
+        if name in inputs:
+            # a sensor's topic: the node takes it with this type; the display must match any
+            # publisher (best effort, volatile)
+            assert inputs[name] == RVIZ_TYPES[d['Class']], f'{d["Name"]}: {name} is {inputs[name]}'
+            assert topic['Reliability Policy'] == 'Best Effort', name
+            assert topic['Durability Policy'] == 'Volatile', name
+            shown.add(name)
+            continue
         assert name in published, f'{d["Name"]}: nothing publishes {name}'
         kind, offered = published[name]
         assert kind == RVIZ_TYPES[d['Class']], f'{d["Name"]}: {name} is {kind}'
@@ -147,6 +182,11 @@ def test_rviz_topics_are_published_with_their_types(published):
     # what the issue asks to see: obstacles, chaser path and trail, target and trail, status
     assert {'/chase/obstacle_markers', '/chase/markers', '/chaser/path', '/chaser/cmd_pose',
             '/target/pose'} <= shown
+    # the laser scanner (docs/design.md section 21): what it sees and the grid made of it
+    assert {'/scan', '/chase/local_grid'} <= shown
+    grid = [d for d in rviz_displays(rviz_config()['Visualization Manager']['Displays'])
+            if d.get('Topic', {}).get('Value') == '/chase/local_grid']
+    assert [d['Class'] for d in grid] == ['rviz_default_plugins/Map']
 
 
 # --- Foxglove ------------------------------------------------------------------------------
@@ -224,11 +264,11 @@ def test_foxglove_layout_parses_and_every_panel_is_placed():
     assert {'3D', 'Plot', 'RawMessages', 'DiagnosticSummary', 'Map'} <= kinds
 
 
-def test_foxglove_topics_are_published_with_their_types(published):
+def test_foxglove_topics_are_published_with_their_types(published, inputs):
     used = set()
     for pid, topic, check in foxglove_uses(foxglove_layout()):
-        assert topic in published, f'{pid}: nothing publishes {topic}'
-        kind = published[topic][0]
+        assert topic in published or topic in inputs, f'{pid}: nothing publishes {topic}'
+        kind = published[topic][0] if topic in published else inputs[topic]
         if isinstance(check, set):
             assert kind in check, f'{pid}: {topic} is {kind}'
         elif isinstance(check, tuple):
@@ -243,6 +283,7 @@ def test_foxglove_topics_are_published_with_their_types(published):
     rviz = {d['Topic']['Value'] for d in rviz_displays(
         rviz_config()['Visualization Manager']['Displays']) if isinstance(d.get('Topic'), dict)}
     assert three_d == rviz, 'the 3D panel and RViz show the same topics'
+    assert {'/scan', '/chase/local_grid'} <= three_d
 
 
 def test_the_message_path_checks_catch_mistakes(published):
