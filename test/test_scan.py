@@ -283,3 +283,26 @@ def test_a_scanned_chase_never_enters_the_raw_obstacles(seed, method):
         p = SPoint(t['chaser'])
         # a start already within the radius walks out (docs/design.md rule 1c), never deeper
         assert not grown.contains(p) or grown.contains(start), (t['tick'], t['chaser'])
+
+
+@pytest.mark.parametrize('kinematics', ['diff_drive', 'ackermann'])
+def test_a_scanned_chase_drives_a_body(kinematics):
+    """chase sim --lidar --kinematics: the body, turned with its scanner, captures clear of walls."""
+    from chase_planner.core.params import BodyParams, PlannerConfig
+    from chase_planner.core.scan_sim import Lidar, run_scan_sim
+    from chase_planner.core.target import Static
+    wall = box(1.53, -0.97, 1.91, 1.02)          # between the start and the target
+    cfg = PlannerConfig(method='visibility', chaser_step=0.1, capture_radius=0.3)
+    body = BodyParams(kinematics=kinematics)
+    result, stats = run_scan_sim([wall], [], cfg, (0.0, 0.0), Static((3.5, 0.0)), 400,
+                                 Lidar(beams=180, window=12.0), robot_radius=0.2, body=body)
+    ticks = result.trace['ticks']
+    assert result.outcome == 'captured', (result.ticks, ticks[-1])
+    assert result.trace['kinematics'] == kinematics and result.trace['world'] == 'scanned'
+    # the body, not the planned point, is captured; it turned (the scanner with it)
+    assert math.dist(ticks[-1]['chaser'], (3.5, 0.0)) <= 0.3
+    assert len({round(t['heading'], 6) for t in ticks}) > 2
+    grown = wall.buffer(0.2 - 1e-9)
+    for t in ticks:       # every sampled point of every arc the body drove
+        assert not any(grown.contains(SPoint(p)) for p in t['moved']), t['tick']
+    assert stats.changed >= 1 and stats.scans == result.ticks

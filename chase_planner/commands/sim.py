@@ -422,9 +422,6 @@ def run_fleet(args: argparse.Namespace, world: World, config: PlannerConfig, cha
 def run_lidar(args: argparse.Namespace, config, chaser, motion, md) -> int:
     """Run ``chase sim --lidar``: plan only on what the simulated scanner has seen."""
     from chase_planner.core.scan_sim import Lidar, run_scan_sim
-    if args.kinematics != params.Kinematics.HOLONOMIC.value:
-        raise UsageError(f'--lidar with --kinematics {args.kinematics}: the scanned chase has '
-                         'a holonomic chaser only, so far')
     if args.scan_window < args.scan_resolution:
         raise UsageError(f'--scan-window {args.scan_window:g} must be at least '
                          f'--scan-resolution {args.scan_resolution:g}')
@@ -432,8 +429,11 @@ def run_lidar(args: argparse.Namespace, config, chaser, motion, md) -> int:
                   window=args.scan_window, resolution=args.scan_resolution,
                   clear_range=args.scan_clear_range, target_radius=args.scan_target_radius)
     polys = md.polygons() if md else []
+    target = motion.position            # a body starts facing the target, as without --lidar
+    yaw = math.atan2(target[1] - chaser[1], target[0] - chaser[0]) if target != chaser else 0.0
     result, stats = run_scan_sim(polys, [], config, chaser, motion, args.max_ticks, lidar,
-                                 robot_radius=args.robot_radius, seed=args.seed)
+                                 robot_radius=args.robot_radius, seed=args.seed,
+                                 body=body_of(args), yaw=yaw)
     summary = finish(args, md, result.trace, polys, result.summary())
     summary['captured'] = int(result.outcome == 'captured')
     summary['targets'] = 1

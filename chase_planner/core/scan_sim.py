@@ -20,7 +20,10 @@ casting, :func:`~chase_planner.core.scan.ray_cast`, seeded Gaussian range noise)
 :class:`~chase_planner.core.scan.LocalGrid` takes it, and when its occupied cells changed the
 World is rebuilt from the known map's polygons and the grid's exact polygons; then the method
 plans one tick in that World, as :func:`chase_planner.core.sim.run_sim` does. The chaser is
-holonomic (a point that moves as planned). An UNREACHABLE on a partial world is not final
+holonomic (a point that moves as planned), or a diff_drive or ackermann body that follows the
+planned chaser's trail as :func:`chase_planner.core.sim.run_body_sim` does (the scanner on
+the body, turned with it; the same :class:`~chase_planner.core.drive.Drive` as the planner
+node's). An UNREACHABLE on a partial world is not final
 (section 21.3): the run goes on, and only capture or ``max_ticks`` ends it.
 """
 
@@ -30,7 +33,7 @@ import time
 from typing import Any, Callable, Dict, List, Optional, Sequence
 
 from chase_planner.core.geometry import Point
-from chase_planner.core.params import SCAN_SPECS, spec_of
+from chase_planner.core.params import BodyParams, SCAN_SPECS, spec_of
 from chase_planner.core.pursuit import PlannerConfig, Pursuer
 from chase_planner.core.scan import LocalGrid, ray_cast, Scan
 from chase_planner.core.sim import SimResult
@@ -117,7 +120,8 @@ class ScanStats:
 def run_scan_sim(raw: Sequence[Polygon], known: Sequence[Polygon], config: PlannerConfig,
                  chaser: Point, motion: Motion, max_ticks: int, lidar: Lidar,
                  robot_radius: float = 0.0, seed: int = 0, every_scan: bool = False,
-                 clock: Optional[Callable[[], float]] = None):
+                 clock: Optional[Callable[[], float]] = None,
+                 body: Optional[BodyParams] = None, yaw: float = 0.0):
     """
     Run a chase that plans on the known map plus what its scanner has seen.
 
@@ -134,8 +138,14 @@ def run_scan_sim(raw: Sequence[Polygon], known: Sequence[Polygon], config: Plann
         not only when the occupied cells changed
     :param clock: timer for the statistics (``time.perf_counter``); the trace does not
         depend on it
+    :param body: the chaser's body (docs/design.md section 18); None or holonomic: a point
+        that moves as planned; diff_drive or ackermann: :func:`_run_scan_body_sim`
+    :param yaw: a body's start heading, rad
     :return: ``(SimResult, ScanStats)``; the trace's ``world`` is ``scanned``
     """
+    if body is not None and body.kinematics != 'holonomic':
+        return _run_scan_body_sim(raw, known, config, chaser, motion, max_ticks, lidar, body,
+                                  yaw, robot_radius, seed, clock)
     clock = clock or time.perf_counter
     rng = np.random.default_rng(seed)
     known = list(known)
@@ -185,4 +195,94 @@ def run_scan_sim(raw: Sequence[Polygon], known: Sequence[Polygon], config: Plann
     trace = make_trace(config.method, config.chaser_step, getattr(motion, 'max_step', 0.0),
                        config.capture_radius, robot_radius, outcome.value, ticks)
     trace.update(kinematics='holonomic', stops=0, world='scanned')
+    return SimResult(trace, seconds), stats
+
+
+#: points per tick of the arc a body's trace records as ``moved`` (as core/sim.py)
+_ARC_POINTS = 8
+
+
+def _run_scan_body_sim(raw: Sequence[Polygon], known: Sequence[Polygon], config: PlannerConfig,
+                       chaser: Point, motion: Motion, max_ticks: int, lidar: Lidar,
+                       body: BodyParams, yaw: float, robot_radius: float, seed: int,
+                       clock: Optional[Callable[[], float]]):
+    """
+    Run :func:`run_scan_sim` with a diff_drive or ackermann body.
+
+    Each tick the scanner on the body (its pose and heading at the tick) takes a scan; a
+    changed grid rebuilds the World, which the method plans in grown by the body's
+    :func:`~chase_planner.core.kinematics.plan_margin` and the controller checks its
+    commands against (:meth:`~chase_planner.core.drive.Drive.plan_world`, as the planner node
+    swaps a World in). The method plans while the body is within the lookahead of its trail;
+    the controller drives the body (:class:`~chase_planner.core.drive.Drive`, exact
+    integration). The body, not the plan, is captured. The trace is a body trace
+    (``heading``, ``cmd``, ``mode``, ``stops``) with ``world`` ``scanned``.
+    """
+    from chase_planner.core.drive import Drive
+    from chase_planner.core.kinematics import integrate
+    clock = clock or time.perf_counter
+    rng = np.random.default_rng(seed)
+    known = list(known)
+    grid = lidar.grid()
+    stats = ScanStats()
+    world = World(known, robot_radius)
+    drive = Drive(world, body, config.chaser_speed, config.tick_rate, chaser, yaw)
+    pursuer = Pursuer(drive.plan_world(world), config, chaser)
+    ticks = [trace_tick(0, motion.position, drive.state.position, Status.IDLE,
+                        [drive.state.position], motion.position, 'target', heading=yaw,
+                        cmd=[0.0, 0.0, 0.0], mode='hold')]
+    seconds: List[float] = []
+    outcome = Outcome.TIMEOUT
+    last = Status.IDLE
+    r = None
+    for k in range(1, max_ticks + 1):
+        sensed = motion.position
+        s = drive.state
+        sensor = (s.x, s.y, s.yaw)
+        t0 = clock()
+        result = grid.integrate(lidar.scan(raw, sensor, rng), sensor, (s.x, s.y), target=sensed)
+        t1 = clock()
+        stats.integrate.append(t1 - t0)
+        stats.scans += 1
+        if result.changed:
+            stats.changed += 1
+            polys = grid.polygons()
+            t2 = clock()
+            world = World(known + list(polys.polygons), robot_radius)
+            t3 = clock()
+            stats.convert.append(t2 - t1)
+            stats.build.append(t3 - t2)
+            stats.cells, stats.polygons = polys.occupied, len(polys.polygons)
+            pursuer.set_world(drive.plan_world(world))
+            drive.set_world(world)
+        t4 = clock()
+        if drive.wants_plan(r):
+            r = pursuer.tick(sensed)
+            drive.planned(r)
+        before = drive.state
+        out = drive.tick(r, sensed, config.capture_radius)
+        seconds.append(clock() - t4)
+        dt = drive.dt
+        arc = [integrate(before, out.command, dt * i / _ARC_POINTS).position
+               for i in range(_ARC_POINTS + 1)]
+        status = out.status
+        if status is not Status.UNREACHABLE:
+            body_in = math.dist(drive.state.position, sensed) <= config.capture_radius
+            status = Status.CAPTURED if body_in else (
+                Status.CHASING if status is Status.CAPTURED else status)
+        last = status
+        ticks.append(trace_tick(k, sensed, drive.state.position, status, arc,
+                                r.aim if r.aim is not None else sensed, r.aim_kind,
+                                heading=drive.state.yaw, cmd=out.command.as_list(),
+                                mode=out.mode))
+        if status is Status.CAPTURED:
+            outcome = Outcome.CAPTURED
+            break
+        motion.set_chaser(drive.state.position)
+        motion.step()
+    if outcome is not Outcome.CAPTURED and last is Status.UNREACHABLE:
+        outcome = Outcome.UNREACHABLE        # as seen: the trace's world says so
+    trace = make_trace(config.method, config.chaser_step, getattr(motion, 'max_step', 0.0),
+                       config.capture_radius, robot_radius, outcome.value, ticks)
+    trace.update(kinematics=str(body.kinematics), stops=drive.stops, world='scanned')
     return SimResult(trace, seconds), stats
