@@ -33,6 +33,7 @@ from typing import Optional, Sequence, Tuple
 from builtin_interfaces.msg import Time
 from chase_planner.core.triangles import triangulate
 from chase_planner.ros import conversions as conv
+from chase_planner.ros.tick_window import Durations
 from geometry_msgs.msg import Point as PointMsg
 from shapely.geometry import Polygon
 from std_msgs.msg import ColorRGBA
@@ -156,9 +157,13 @@ class ObstacleMarkerPublisher:
     :param publisher: an rclpy publisher of MarkerArray (latched profile)
     :param clock: returns the stamp (a ``builtin_interfaces/Time``)
     :param on_error: called with the exception when a build fails (the worker goes on)
+    :param window: the node's tick window: a build starts only between ticks (None: at once;
+        docs/design.md section 21.5)
     """
 
-    def __init__(self, publisher, clock, on_error=None) -> None:
+    def __init__(self, publisher, clock, on_error=None, window=None) -> None:
+        self._window = window
+        self._took = Durations()
         self._pub = publisher
         self._clock = clock
         self._on_error = on_error or (lambda exc: None)
@@ -197,10 +202,15 @@ class ObstacleMarkerPublisher:
                     self._cv.wait()
                 if self._stop:
                     return
-                (frame_id, obstacles), self._pending = self._pending, None
                 self._busy = True
+            if self._window is not None:        # a set that comes meanwhile replaces it
+                self._window.wait(self._took.expected, lambda: self._stop)
+            with self._cv:
+                (frame_id, obstacles), self._pending = self._pending, None
+            t0 = time.perf_counter()
             try:
                 self._pub.publish(obstacle_markers_msg(frame_id, self._clock(), obstacles))
+                self._took.add(time.perf_counter() - t0)
                 self.published += 1
             except Exception as exc:  # noqa: B902  (the worker must survive anything)
                 self._on_error(exc)

@@ -47,6 +47,7 @@ from chase_planner.ros.params import (datum_of, load_map_param, ParamError,
 from chase_planner.ros.params_topic import make_params_publisher
 from chase_planner.ros.scan_input import BadScan, grid_msg, KINDS as SCAN_KINDS, ScanInput
 from chase_planner.ros.spin import spin_node
+from chase_planner.ros.tick_window import TickWindow
 from chase_planner.ros.world_builder import WorldBuilder
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import PolygonInstanceStamped, PoseStamped, Twist, TwistStamped
@@ -117,7 +118,9 @@ class PlannerNode(Node):
         except BaseException:
             self.destroy_node()
             raise
-        self._builder = WorldBuilder(store, p.robot_radius)
+        # the workers start their jobs between ticks (docs/design.md section 21.5)
+        self._window = TickWindow(1.0 / p.tick_rate)
+        self._builder = WorldBuilder(store, p.robot_radius, window=self._window)
         self._pending_map: Optional[Tuple[str, MapData]] = None
         self._target: Optional[Point] = None
         self._sensed: Optional[SensedTarget] = None
@@ -184,7 +187,8 @@ class PlannerNode(Node):
             self.create_publisher(MarkerArray, 'chase/obstacle_markers',
                                   qos.OBSTACLE_MARKERS_QOS),
             lambda: self.get_clock().now().to_msg(),
-            lambda exc: self.get_logger().error(f'obstacle markers failed: {exc!r}'))
+            lambda exc: self.get_logger().error(f'obstacle markers failed: {exc!r}'),
+            window=self._window)
         self._obstacle_markers.show(p.frame_id, self._world.obstacles)
         if p.target_source == TargetSource.POSE:
             self.create_subscription(PoseStamped, 'target/pose', self._on_target,
@@ -335,6 +339,7 @@ class PlannerNode(Node):
             self.destroy_timer(self._tick_timer)
             self._tick_timer = self.create_timer(1.0 / new.tick_rate, self._on_tick)
             self._last_tick_wall = None
+            self._window.set_period(1.0 / new.tick_rate)
         self._publish_params(new)
         self.get_logger().info(f'parameters changed: {new}')
 
@@ -550,6 +555,7 @@ class PlannerNode(Node):
             self._publish_hold(stamp)
             self._publish_vel(self._drive.zero('tick_error'), stamp)
         self._tick_times.append(time.perf_counter() - start)
+        self._window.done(start)
 
     def _unsafe_input(self, now: Time) -> str:
         """Return why the body's pose cannot be trusted this tick ('' when it can)."""

@@ -21,17 +21,21 @@ the pending updates to the :class:`~chase_planner.core.obstacles.ObstacleStore` 
 they came (validation and ``make_valid`` repair included), builds one World for all of them and
 leaves it, with what each update did, for the next tick to :meth:`~WorldBuilder.take`. Shapely
 releases the GIL for its geometry work, so a big or broken polygon costs the ticks nothing but
-the wait for the new World. No rclpy here.
+the wait for the new World. With a :class:`~chase_planner.ros.tick_window.TickWindow` the
+worker starts its work only in the gaps between the node's ticks (docs/design.md section 21.5).
+No rclpy here.
 """
 
 from dataclasses import dataclass
 import logging
 import threading
+import time
 from typing import Callable, List, Optional, Sequence, Tuple
 
 from chase_planner.core.grid import Grid, grid_polygons, GridError
 from chase_planner.core.obstacles import ObstacleError, ObstacleStore
 from chase_planner.core.world import World
+from chase_planner.ros.tick_window import Durations, TickWindow
 from shapely.geometry import Polygon
 
 __all__ = ['Event', 'Update', 'WorldBuilder']
@@ -80,10 +84,16 @@ class WorldBuilder:
     :param store: the obstacle set (owned by the builder from now on)
     :param radius: the robot radius the obstacles are inflated by
     :param build: makes a World from polygons and a radius (tests slow it down)
+    :param window: the node's tick window: the worker's jobs start only between ticks
+        (None: at once)
     """
 
     def __init__(self, store: ObstacleStore, radius: float,
-                 build: Optional[Callable[[Sequence[Polygon], float], World]] = None) -> None:
+                 build: Optional[Callable[[Sequence[Polygon], float], World]] = None,
+                 window: Optional[TickWindow] = None) -> None:
+        self._window = window
+        self._apply_time = Durations()     # the updates of one step (a grid's conversion)
+        self._build_time = Durations()     # one World build
         self._store = store
         self._radius = radius
         self._build = build or (lambda polygons, r: World(polygons, r))
@@ -176,8 +186,12 @@ class WorldBuilder:
                     self._cv.wait()
                 if self._stop:
                     return
-                updates, self._pending = self._pending, []
                 self._busy = True
+            # wait for a gap between ticks; updates that come meanwhile join this step (of
+            # several local grids, only the newest is converted)
+            self._gap(self._apply_time.expected)
+            with self._cv:
+                updates, self._pending = self._pending, []
             try:
                 result = self._step(updates)
             except Exception as exc:  # noqa: B902  (the worker must survive anything)
@@ -188,14 +202,23 @@ class WorldBuilder:
                     self._done.append(result)
                 self._busy = False
 
+    def _gap(self, need: float) -> None:
+        if self._window is not None:
+            self._window.wait(need, lambda: self._stop)
+
     def _step(self, updates: List[Callable[[], Optional[Event]]]) -> Optional[Update]:
+        t0 = time.perf_counter()
         events = [e for e in (u() for u in updates) if e is not None]
+        self._apply_time.add(time.perf_counter() - t0)
         key = (self._store.version, self._radius)
         world = None
         if key != self._built:
             self._built = key
+            self._gap(self._build_time.expected)
+            t0 = time.perf_counter()
             try:
                 world = self._build(self._store.polygons(), self._radius)
+                self._build_time.add(time.perf_counter() - t0)
             except Exception as exc:  # noqa: B902  (GEOS errors must not stop the node)
                 events.append(Event('world_error', 'obstacle set not usable, keeping the last '
                                     f'one: {exc!r}'))

@@ -1,0 +1,128 @@
+# Copyright 2026 chase_planner developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+When a node's worker threads may run without slowing its tick (docs/design.md section 21.5).
+
+A worker thread (the World builder, the obstacle markers) runs Python, and while it holds the
+GIL the tick waits for it; on a loaded machine the worker is also preempted while it holds the
+GIL, and the tick then waits for the operating system to run the worker again (measured: tick
+p99 5 to 11 times the p99 without scans, almost all of it in ticks that ran beside a worker's
+job). :class:`TickWindow` lets a worker start a job only in the gap between two ticks: the tick
+calls :meth:`TickWindow.done` when it ends; a worker calls :meth:`TickWindow.wait` with the job's
+expected duration (the longest of its recent ones, :class:`Durations`), which returns once the
+job fits before the next tick is due. A job longer than the gap starts just after a tick (it
+cannot fit anywhere), and a worker never waits longer than ``MAX_WAIT``: a node whose ticks
+stopped does not stop its workers. No rclpy.
+"""
+
+from collections import deque
+import threading
+import time
+from typing import Callable, Deque, Optional
+
+__all__ = ['Durations', 'MAX_WAIT', 'TickWindow']
+
+#: the longest a worker waits for a gap, s
+MAX_WAIT = 0.5
+#: a job is started only this long before the next tick is due at the latest, s
+MARGIN = 0.002
+#: "just after a tick": a job that fits no gap starts within this share of a period of its end
+JUST_AFTER = 0.25
+
+
+class Durations:
+    """
+    The expected duration of a kind of job: the longest of its last few, s.
+
+    :param keep: how many durations are kept
+    """
+
+    def __init__(self, keep: int = 5) -> None:
+        self._last: Deque[float] = deque(maxlen=keep)
+
+    def add(self, seconds: float) -> None:
+        """Record one job's duration."""
+        self._last.append(seconds)
+
+    @property
+    def expected(self) -> float:
+        """Return the expected duration (0 before the first job)."""
+        return max(self._last, default=0.0)
+
+
+class TickWindow:
+    """
+    The gaps between a node's ticks, for its worker threads.
+
+    :param period: the tick period, s
+    :param clock: a monotonic clock, s (``time.perf_counter``, as the tick times itself)
+    """
+
+    def __init__(self, period: float, clock: Callable[[], float] = time.perf_counter) -> None:
+        self.period = float(period)
+        self._clock = clock
+        self._cv = threading.Condition()
+        self._next: Optional[float] = None    # when the next tick is due
+        self._end = -float('inf')             # when the last tick ended
+        self.waited = 0.0                     # seconds the workers waited, in all
+
+    def set_period(self, period: float) -> None:
+        """Take a new tick rate (a run-time parameter change)."""
+        with self._cv:
+            self.period = float(period)
+
+    def done(self, started: float) -> None:
+        """
+        Say that a tick ended; it started at ``started`` (on the window's clock).
+
+        :param started: the tick's start, s
+        """
+        with self._cv:
+            self._end = self._clock()
+            self._next = started + self.period
+            self._cv.notify_all()
+
+    def fits(self, need: float) -> bool:
+        """Return True when a job of ``need`` seconds may start now."""
+        with self._cv:
+            return self._fits(need, self._clock())
+
+    def _fits(self, need: float, now: float) -> bool:
+        if self._next is None or now > self._next + self.period:
+            return True                       # no ticks (yet, or any more): nothing to spare
+        if now < self._end:
+            return False
+        if now + need + MARGIN <= self._next:
+            return True                       # it fits before the next tick
+        # longer than the gap between ticks: start it just after a tick (it cannot fit)
+        gap = self._next - self._end
+        return need + MARGIN > gap and now - self._end <= JUST_AFTER * self.period
+
+    def wait(self, need: float, stopped: Callable[[], bool] = lambda: False) -> None:
+        """
+        Block until a job of ``need`` seconds may start (at most ``MAX_WAIT``).
+
+        :param need: the job's expected duration, s
+        :param stopped: returns True when the worker is being stopped (then return at once)
+        """
+        start = self._clock()
+        with self._cv:
+            while not stopped():
+                now = self._clock()
+                if self._fits(need, now) or now - start >= MAX_WAIT:
+                    break
+                # until the next tick has ended (done() notifies), or the deadline
+                self._cv.wait(timeout=max(1e-3, min(MAX_WAIT - (now - start), self.period)))
+            self.waited += self._clock() - start
