@@ -20,7 +20,7 @@ The clock is the test's own, so nothing here depends on how fast the machine is.
 
 import threading
 
-from chase_planner.ros.tick_window import Durations, MAX_WAIT, TickWindow
+from chase_planner.ros.tick_window import Durations, MARGIN, MAX_WAIT, TickWindow
 from chase_planner.ros.world_builder import WorldBuilder
 from chase_planner.core.obstacles import ObstacleStore
 from shapely.geometry import box
@@ -54,32 +54,31 @@ def test_a_job_starts_only_where_it_fits_before_the_next_tick():
     assert w.fits(0.2)
 
 
-def test_wait_returns_when_a_tick_ends_and_never_waits_forever():
-    clock = Clock()
-    w = TickWindow(0.05, clock)
-    w.done(started=clock.now)
-    clock.now += 0.045                     # 5 ms to the next tick: a 20 ms job waits
-    started = threading.Event()
-    t = threading.Thread(target=lambda: (w.wait(0.02), started.set()))
-    t.start()
-    assert not started.wait(0.05)
-    clock.now += 0.006                     # the next tick ran; it ends now
-    w.done(started=clock.now - 0.001)
-    assert started.wait(5.0)
-    t.join()
+def test_wait_sleeps_until_the_next_tick_ended_and_never_longer_than_max_wait():
+    clock, slept = Clock(), []
+    w = None
+
+    def sleep(seconds):                    # the next tick runs while the worker sleeps
+        slept.append(seconds)
+        due = w._last[1]
+        clock.now += seconds
+        if ticking and clock.now >= due + 0.001:
+            w.done(started=due)
+
+    ticking = True
+    w = TickWindow(0.05, clock, sleep)
+    w.done(started=clock.now - 0.001)      # a tick of 1 ms ended; the next is due in 49 ms
+    clock.now += 0.045                     # 4 ms to go: a 20 ms job waits for that tick
+    w.wait(0.02)
+    assert len(slept) == 1 and abs(slept[0] - (0.004 + 0.001 + MARGIN)) < 1e-9
+    assert w.fits(0.02) and abs(w.waited - slept[0]) < 1e-9
     # a tick that never ends (a slow one): MAX_WAIT bounds the wait
-    w = TickWindow(1.0, clock)
+    ticking, slept[:] = False, []
+    w = TickWindow(1.0, clock, sleep)
     w.done(started=clock.now)
     clock.now += 0.999
-    done = threading.Event()
-    t = threading.Thread(target=lambda: (w.wait(0.02), done.set()))
-    t.start()
-    assert not done.wait(0.05)
-    clock.now += MAX_WAIT
-    with w._cv:
-        w._cv.notify_all()
-    assert done.wait(5.0)
-    t.join()
+    w.wait(0.02)
+    assert abs(sum(slept) - MAX_WAIT) < 1e-6
 
 
 def test_durations_expect_the_longest_recent_job():
@@ -115,7 +114,7 @@ def _settles(builder, seconds):
 
     def poll():
         for _ in range(int(seconds / 0.005)):
-            if builder.idle is False and builder._done:
+            if builder._done:
                 ready.set()
                 return
             threading.Event().wait(0.005)

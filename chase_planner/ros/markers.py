@@ -180,7 +180,10 @@ class ObstacleMarkerPublisher:
         """Publish this obstacle set (replacing any set not yet built)."""
         with self._cv:
             self._pending = (frame_id, tuple(obstacles))
-            self._cv.notify()
+            if self._window is None:
+                self._cv.notify()
+            # else the worker looks in the next gap between ticks: woken now, it would take
+            # the GIL inside the tick that calls this
 
     @property
     def idle(self) -> bool:
@@ -199,7 +202,7 @@ class ObstacleMarkerPublisher:
         while True:
             with self._cv:
                 while self._pending is None and not self._stop:
-                    self._cv.wait()
+                    self._cv.wait(None if self._window is None else self._window.next_gap())
                 if self._stop:
                     return
                 self._busy = True

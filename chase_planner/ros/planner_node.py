@@ -438,11 +438,12 @@ class PlannerNode(Node):
             self._drop_scan(BadScan('error', f'scan not usable: {exc!r}; dropped'))
             return
         self._counts['scans'] += 1
+        snap = scan.snapshot              # the grid after this scan (a copy)
         if result.changed:
             self._counts['scan_updates'] += 1
-            self._builder.set_scan(scan.grid.grid())   # converted and built off the tick
-        if self._grid_pub is not None:
-            self._grid_pub.publish(grid_msg(scan.grid, self.params.frame_id, now.to_msg()))
+            self._builder.set_scan(snap.grid)   # converted and built off the tick
+        if self._grid_pub is not None:       # stamped with the scan it is the grid after
+            self._grid_pub.publish(grid_msg(snap.grid, self.params.frame_id, snap.stamp))
 
     def _drop_scan(self, exc: BadScan) -> None:
         """Count a dropped scan by kind; warn at most once a second per kind."""

@@ -17,19 +17,24 @@ The laser scanner input of the planner: ``scan`` into the local grid (docs/desig
 
 :class:`ScanInput` checks a ``sensor_msgs/LaserScan`` (:meth:`chase_planner.core.scan.Scan.of`,
 the frame, the stamp's age), places it with the chaser pose nearest its stamp (a short history
-the node fills from odometry or its ticks) and the ``scan_mount``, and integrates it into the
-:class:`~chase_planner.core.scan.LocalGrid`. A dropped scan raises :class:`BadScan` with the
-kind its counter is named by: ``rejected_scan_<kind>``.
+the node fills from odometry or its ticks) and the ``scan_mount`` (:meth:`ScanInput.place`,
+cheap, on the executor thread), and integrates it into the
+:class:`~chase_planner.core.scan.LocalGrid` (:meth:`ScanInput.integrate`, on the World
+builder's thread in the planner; docs/design.md section 21.5). :meth:`ScanInput.take` does
+both. A dropped scan raises :class:`BadScan` with the kind its counter is named by:
+``rejected_scan_<kind>``.
 """
 
 from array import array
 import bisect
-from typing import List, Optional, Sequence, Tuple
+from dataclasses import dataclass
+from typing import Any, List, Optional, Sequence, Tuple
 
-from chase_planner.core.scan import compose, LocalGrid, Scan, ScanError, ScanResult
+from chase_planner.core.grid import Grid
+from chase_planner.core.scan import compose, LocalGrid, Pose, Scan, ScanError, ScanResult
 from nav_msgs.msg import OccupancyGrid
 
-__all__ = ['BadScan', 'grid_msg', 'KINDS', 'ScanInput']
+__all__ = ['BadScan', 'grid_msg', 'KINDS', 'Placed', 'ScanInput', 'Snapshot']
 
 #: the kinds of dropped scans (the counters rejected_scan_<kind>)
 KINDS = ('size', 'increment', 'nonfinite', 'range', 'frame', 'old', 'future', 'no_pose',
@@ -48,6 +53,40 @@ class BadScan(ValueError):
         self.kind = kind
 
 
+@dataclass(frozen=True)
+class Placed:
+    """
+    A checked scan placed in the map frame, to be integrated.
+
+    :param scan: the checked scan
+    :param sensor: the sensor's map pose at the scan's stamp
+    :param centre: where the local grid is centred (the chaser)
+    :param target: the target's sensed position then (its hits are not marked), or None
+    :param stamp: the scan's header stamp (the grid published after it carries it)
+    """
+
+    scan: Scan
+    sensor: Pose
+    centre: Tuple[float, float]
+    target: Optional[Tuple[float, float]]
+    stamp: Any
+
+
+@dataclass(frozen=True)
+class Snapshot:
+    """
+    The local grid after a scan, for ``chase/local_grid``.
+
+    :param grid: a copy of the grid's cells (-1, 0, 100)
+    :param stamp: the stamp of the scan it is the grid after
+    :param count: the scans integrated so far
+    """
+
+    grid: Grid
+    stamp: Any
+    count: int
+
+
 class ScanInput:
     """
     Scans to the local grid, each placed with the chaser pose nearest its stamp.
@@ -64,8 +103,10 @@ class ScanInput:
         self.grid = LocalGrid(p.scan_window, p.scan_resolution, p.scan_mark_range,
                               p.scan_clear_range, p.scan_target_radius)
         self._poses: List[Tuple[float, float, float, float]] = []
-        self.scans = 0
+        self.scans = 0                  # scans integrated
+        self.updates = 0                # of them, those that changed the occupied cells
         self.last: Optional[ScanResult] = None
+        self.snapshot: Optional[Snapshot] = None
 
     def add_pose(self, t: float, x: float, y: float, yaw: float) -> None:
         """Record the chaser's map pose at time ``t`` (s), kept in time order."""
@@ -85,12 +126,23 @@ class ScanInput:
 
     def take(self, msg, now: float, target: Optional[Sequence[float]]) -> ScanResult:
         """
-        Check a LaserScan and integrate it.
+        Check a LaserScan and integrate it (:meth:`place`, then :meth:`integrate`).
 
         :param msg: the ``sensor_msgs/LaserScan``
         :param now: the node clock, s
         :param target: the target's sensed position, or None
         :raises BadScan: the scan is dropped (nothing changed)
+        """
+        return self.integrate(self.place(msg, now, target))
+
+    def place(self, msg, now: float, target: Optional[Sequence[float]]) -> Placed:
+        """
+        Check a LaserScan and place it with the chaser pose nearest its stamp.
+
+        :param msg: the ``sensor_msgs/LaserScan``
+        :param now: the node clock, s
+        :param target: the target's sensed position, or None
+        :raises BadScan: the scan is dropped
         """
         if self.frame and msg.header.frame_id != self.frame:
             raise BadScan('frame', f'scan in frame {msg.header.frame_id!r}, not scan_frame '
@@ -113,22 +165,34 @@ class ScanInput:
             raise BadScan('no_pose', f'no chaser pose within scan_pose_tolerance '
                           f'{self.tolerance:g} s of the scan stamped {stamp:.3f}: dropped')
         _, x, y, yaw = pose
-        sensor = compose((x, y, yaw), self.mount)
-        result = self.grid.integrate(scan, sensor, (x, y),
-                                     None if target is None else (target[0], target[1]))
+        return Placed(scan, compose((x, y, yaw), self.mount), (x, y),
+                      None if target is None else (float(target[0]), float(target[1])),
+                      msg.header.stamp)
+
+    def integrate(self, placed: Placed) -> ScanResult:
+        """Integrate a placed scan into the local grid; keep the grid after it (``snapshot``)."""
+        result = self.grid.integrate(placed.scan, placed.sensor, placed.centre, placed.target)
         self.scans += 1
+        self.updates += int(result.changed)
         self.last = result
+        self.snapshot = Snapshot(self.grid.grid(), placed.stamp, self.scans)
         return result
 
 
-def grid_msg(grid: LocalGrid, frame_id: str, stamp) -> OccupancyGrid:
-    """Return the local grid as a ``nav_msgs/OccupancyGrid`` (100: seen obstacle, 0, -1)."""
+def grid_msg(grid: Grid, frame_id: str, stamp) -> OccupancyGrid:
+    """
+    Return a local grid as a ``nav_msgs/OccupancyGrid`` (100: seen obstacle, 0, -1).
+
+    :param grid: the cells (a :class:`~chase_planner.core.grid.Grid`, e.g. a snapshot's)
+    :param frame_id: the map frame
+    :param stamp: the header stamp (the planner's: that of the newest scan in the grid)
+    """
     msg = OccupancyGrid()
     msg.header.frame_id = frame_id
     msg.header.stamp = stamp
     msg.info.map_load_time = stamp
     msg.info.resolution = float(grid.resolution)
-    msg.info.width = msg.info.height = grid.cells
+    msg.info.width, msg.info.height = grid.width, grid.height
     x0, y0, _ = grid.origin
     msg.info.origin.position.x = float(x0)
     msg.info.origin.position.y = float(y0)

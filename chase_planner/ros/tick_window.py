@@ -22,15 +22,15 @@ p99 5 to 11 times the p99 without scans, almost all of it in ticks that ran besi
 job). :class:`TickWindow` lets a worker start a job only in the gap between two ticks: the tick
 calls :meth:`TickWindow.done` when it ends; a worker calls :meth:`TickWindow.wait` with the job's
 expected duration (the longest of its recent ones, :class:`Durations`), which returns once the
-job fits before the next tick is due. A job longer than the gap starts just after a tick (it
+job fits before the next tick is due (and :meth:`TickWindow.next_gap` tells a worker with
+nothing to do when to look again). A job longer than the gap starts just after a tick (it
 cannot fit anywhere), and a worker never waits longer than ``MAX_WAIT``: a node whose ticks
 stopped does not stop its workers. No rclpy.
 """
 
 from collections import deque
-import threading
 import time
-from typing import Callable, Deque, Optional
+from typing import Callable, Deque, Optional, Tuple
 
 __all__ = ['Durations', 'MAX_WAIT', 'TickWindow']
 
@@ -66,22 +66,29 @@ class TickWindow:
     """
     The gaps between a node's ticks, for its worker threads.
 
+    The tick only records when it started and ended (:meth:`done`: two numbers, no lock and
+    no notification: waking a worker from inside the tick would hand it the GIL there); a
+    worker that must wait sleeps until the next tick is predicted to have ended and looks
+    again.
+
     :param period: the tick period, s
     :param clock: a monotonic clock, s (``time.perf_counter``, as the tick times itself)
+    :param sleep: sleeps that many seconds (tests pass their own)
     """
 
-    def __init__(self, period: float, clock: Callable[[], float] = time.perf_counter) -> None:
+    def __init__(self, period: float, clock: Callable[[], float] = time.perf_counter,
+                 sleep: Callable[[float], None] = time.sleep) -> None:
         self.period = float(period)
         self._clock = clock
-        self._cv = threading.Condition()
-        self._next: Optional[float] = None    # when the next tick is due
-        self._end = -float('inf')             # when the last tick ended
+        self._sleep = sleep
+        #: (when the last tick ended, when the next is due, how long the last took); None
+        #: before the first tick. Replaced whole, so a worker always reads one tick's values
+        self._last: Optional[Tuple[float, float, float]] = None
         self.waited = 0.0                     # seconds the workers waited, in all
 
     def set_period(self, period: float) -> None:
         """Take a new tick rate (a run-time parameter change)."""
-        with self._cv:
-            self.period = float(period)
+        self.period = float(period)
 
     def done(self, started: float) -> None:
         """
@@ -89,26 +96,33 @@ class TickWindow:
 
         :param started: the tick's start, s
         """
-        with self._cv:
-            self._end = self._clock()
-            self._next = started + self.period
-            self._cv.notify_all()
+        end = self._clock()
+        self._last = (end, started + self.period, end - started)
 
     def fits(self, need: float) -> bool:
         """Return True when a job of ``need`` seconds may start now."""
-        with self._cv:
-            return self._fits(need, self._clock())
+        return self._fits(need, self._clock(), self._last)
 
-    def _fits(self, need: float, now: float) -> bool:
-        if self._next is None or now > self._next + self.period:
-            return True                       # no ticks (yet, or any more): nothing to spare
-        if now < self._end:
+    def _fits(self, need: float, now: float, last) -> bool:
+        if last is None:
+            return True                       # no ticks yet: nothing to spare
+        end, due, _ = last
+        if now > due + self.period:
+            return True                       # the ticks stopped (or one runs very late)
+        if now < end:
             return False
-        if now + need + MARGIN <= self._next:
+        if now + need + MARGIN <= due:
             return True                       # it fits before the next tick
         # longer than the gap between ticks: start it just after a tick (it cannot fit)
-        gap = self._next - self._end
-        return need + MARGIN > gap and now - self._end <= JUST_AFTER * self.period
+        return need + MARGIN > due - end and now - end <= JUST_AFTER * self.period
+
+    def next_gap(self) -> float:
+        """Return the seconds until the next tick is predicted to have ended (>= 0)."""
+        last, now = self._last, self._clock()
+        if last is None:
+            return 0.0
+        _, due, took = last
+        return max(due + took + MARGIN - now, MARGIN)
 
     def wait(self, need: float, stopped: Callable[[], bool] = lambda: False) -> None:
         """
@@ -118,11 +132,9 @@ class TickWindow:
         :param stopped: returns True when the worker is being stopped (then return at once)
         """
         start = self._clock()
-        with self._cv:
-            while not stopped():
-                now = self._clock()
-                if self._fits(need, now) or now - start >= MAX_WAIT:
-                    break
-                # until the next tick has ended (done() notifies), or the deadline
-                self._cv.wait(timeout=max(1e-3, min(MAX_WAIT - (now - start), self.period)))
-            self.waited += self._clock() - start
+        while not stopped():
+            now = self._clock()
+            if self._fits(need, now, self._last) or now - start >= MAX_WAIT:
+                break
+            self._sleep(max(1e-4, min(self.next_gap(), MAX_WAIT - (now - start))))
+        self.waited += self._clock() - start
