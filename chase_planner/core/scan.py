@@ -329,16 +329,25 @@ class LocalGrid:
             return
         reach = reach[beams]
         # from half a step out: the sensor's own point may lie on the edge of a wall's cell;
-        # each beam's samples up to its reach, and the reach itself (a ragged set, flattened)
-        counts = np.ceil(reach / step - 0.5).astype(np.int64) + 1
-        which = np.repeat(np.arange(beams.size), counts)
-        first = np.repeat(np.cumsum(counts) - counts, counts)
-        t = np.minimum((np.arange(which.size) - first + 0.5) * step, reach[which])
-        b = beams[which]
-        rows, cols, inside = self._cells(sensor[0] + ux[b] * t, sensor[1] + uy[b] * t)
-        rows, cols = rows[inside], cols[inside]
-        ev = self.evidence[rows, cols]          # repeated cells: once per scan
-        self.evidence[rows, cols] = np.where(ev > 0, ev - 1, FREE)
+        # each beam's samples up to its reach, and the reach itself: a beam x sample table,
+        # the samples past a beam's reach clamped to it (the same points again)
+        # in float32 cell units from the window's corner (within the window they are exact
+        # to 1e-6 of a cell; clearing is sampled anyway, and marking stays in float64)
+        m = int(np.ceil(reach.max() / step - 0.5)) + 1
+        f32 = np.float32
+        t = np.minimum((np.arange(m, dtype=f32) + f32(0.5)) * f32(1.0 / _SAMPLES_PER_CELL),
+                       (reach / self.resolution).astype(f32)[:, None])
+        cx, cy = self.corner or (0, 0)
+        x0, y0 = f32(sensor[0] / self.resolution - cx), f32(sensor[1] / self.resolution - cy)
+        cols = np.floor(x0 + ux[beams, None].astype(f32) * t).astype(np.int32)
+        rows = np.floor(y0 + uy[beams, None].astype(f32) * t).astype(np.int32)
+        n = self.cells
+        inside = (cols >= 0) & (cols < n) & (rows >= 0) & (rows < n)
+        crossed = np.zeros(n * n, dtype=bool)   # each cell once per scan
+        crossed[rows[inside] * n + cols[inside]] = True
+        crossed = crossed.reshape(n, n)
+        ev = self.evidence[crossed]
+        self.evidence[crossed] = np.where(ev > 0, ev - 1, FREE)
 
     def polygons(self, tolerance: float = 0.0) -> GridPolygons:
         """Return the occupied cells as exact polygons, as docs/design.md section 12.2 has them."""
