@@ -165,7 +165,7 @@ def test_default_topics_are_the_fixed_topics():
         'chase/status', 'diagnostics', 'chase/markers', 'chase/params',
         'chase/obstacle_markers', 'chase/distance',
         'target/fix', 'chaser/fix', 'chaser/cmd_fix', 'map/datum',
-        'target/estimate', 'target/predicted', 'cmd_vel', 'odom'}
+        'target/estimate', 'target/predicted', 'cmd_vel', 'odom', 'scan', 'chase/local_grid'}
     assert KNOWN_TOPICS['cmd_vel'] == 'geometry_msgs/msg/TwistStamped'
     assert KNOWN_TOPICS['odom'] == 'nav_msgs/msg/Odometry'
     # a robot's odometry may be published best effort
@@ -182,6 +182,11 @@ def test_default_topics_are_the_fixed_topics():
     # a GPS receiver on the robot may publish best effort
     assert subscription_qos('chaser/fix').reliability == ReliabilityPolicy.BEST_EFFORT
     assert {'target/fix', 'chaser/fix', 'chaser/cmd_fix'} <= set(TOPIC_QOS)
+    # a scanner's driver publishes sensor data (best effort); the grid is latched
+    assert KNOWN_TOPICS['scan'] == 'sensor_msgs/msg/LaserScan'
+    assert subscription_qos('scan').reliability == ReliabilityPolicy.BEST_EFFORT
+    assert KNOWN_TOPICS['chase/local_grid'] == 'nav_msgs/msg/OccupancyGrid'
+    assert subscription_qos('chase/local_grid').durability == DurabilityPolicy.TRANSIENT_LOCAL
 
 
 def test_existing_output_is_refused(context, tmp_path):

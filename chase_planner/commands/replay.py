@@ -35,6 +35,17 @@ recorded command within the tolerance is taken:
   it, also those stamped before the tick but logged later (a subscription that matched late
   receives the transient-local history late).
 
+A scan-driven run (``scan_obstacles``, docs/design.md section 21): the recorded ``scan``
+messages go through the planner's own path again (``ScanInput``: the checks, the pose nearest
+the stamp, the local grid), each placed with the poses the planner had when it took the scan
+(those of the ticks recorded before it: where the chaser was at a tick and where its command
+put it by the next); a grid whose occupied cells changed gives the scanned obstacles a new
+version. The planner built its World off the tick, so a tick may have planned with any version
+between the one of the tick before and the newest logged before its command: they are tried
+newest first. The replayed grid after each scan is compared with the recorded
+``chase/local_grid`` stamped with that scan's stamp (the planner stamps its grid so): cell by
+cell, and a grid that differs makes the run not reproduced.
+
 The pose the planner has only ever moves forward, mostly one at a time, so those candidates come
 first: in a tick that several of them reproduce (boundary following hardly depends on the
 target) the nearest guess keeps the method's state right. A changed planner reproduces none of
@@ -109,6 +120,10 @@ class ReplayResult:
     :param notes: warnings (map file missing, parameter changes ignored, inputs not in the
         bag, ...)
     :param resynced: ticks whose inputs are not in the bag: replay took their recorded position
+    :param scans: a scan-driven run: the recorded scans integrated (0 otherwise)
+    :param grids_compared: recorded ``chase/local_grid`` messages compared with the replayed
+        grid after the scan of their stamp
+    :param grids_differ: of them, those that differ in a cell, the origin or the size
     """
 
     ticks: int
@@ -118,6 +133,9 @@ class ReplayResult:
     method: str
     notes: List[str]
     resynced: Tuple[int, ...] = ()
+    scans: int = 0
+    grids_compared: int = 0
+    grids_differ: int = 0
 
 
 def _recorded_params(run: Any, path: str) -> Tuple[Any, List[str]]:
@@ -149,9 +167,14 @@ def _recorded_params(run: Any, path: str) -> Tuple[Any, List[str]]:
         raise UsageError(f'{path}: recorded with intercept {params.intercept}; replay supports '
                          'intercept none only')
     if params.scan_obstacles:
-        # the obstacles came from scans that the bag does not hold (docs/design.md section 21)
-        raise UsageError(f'{path}: recorded with scan_obstacles; replay of a scan-driven run '
-                         'is not supported yet')
+        # the scans are placed with the poses of the planner's ticks (docs/design.md 21.2)
+        if params.odom_feedback or str(params.kinematics) != 'holonomic':
+            raise UsageError(f'{path}: a scan-driven run with odom_feedback or a '
+                             f'{params.kinematics} body; replay of a scan-driven run '
+                             'supports a holonomic chaser on its own commands only')
+        if not run.scans:
+            raise UsageError(f'{path}: recorded with scan_obstacles but the bag has no scan '
+                             'messages; record the scan topic to replay it')
     notes: List[str] = []
     missing = [s.name for s in PLANNER_SPECS if s.name not in run.params]
     if missing:
@@ -199,6 +222,13 @@ class _Obstacles:
         self._next = 0                     # every message before this one is applied
         self._world: Any = None
         self._version = -1
+        #: a scan-driven run: the scanned obstacles' versions (:class:`_Scans`), and the one
+        #: of the newest scan logged so far
+        self.scans: Optional['_Scans'] = None
+        self.scan_v = 0
+        self._scan_worlds: Dict[Tuple[int, int], Any] = {}
+        #: id(World) -> the scanned version it holds (the Worlds of :meth:`world_at`)
+        self.world_versions: Dict[int, int] = {}
 
     def _apply(self, store: Any, i: int) -> None:
         try:
@@ -208,6 +238,9 @@ class _Obstacles:
 
     def advance(self, until_log_ns: int) -> None:
         """Apply the messages the recorder logged before ``until_log_ns``."""
+        if self.scans is not None:
+            self.scans.advance(until_log_ns)
+            self.scan_v = self.scans.version_before(until_log_ns)
         while self._next < len(self._msgs) and self._msgs[self._next].log_ns < until_log_ns:
             if not self._applied[self._next]:
                 self._apply(self._store, self._next)
@@ -218,10 +251,26 @@ class _Obstacles:
         """Return the World of the obstacles applied so far (rebuilt only when they changed)."""
         from chase_planner.core.world import World
 
+        if self.scans is not None:
+            return self.world_at(self.scan_v)
         if self._store.version != self._version:
             self._version = self._store.version
             self._world = World(self._store.polygons(), self._radius)
         return self._world
+
+    def world_at(self, v: int) -> Any:
+        """Return the World of the obstacles applied so far and scanned version ``v``."""
+        from chase_planner.core.world import World
+
+        key = (self._store.version, v)
+        world = self._scan_worlds.get(key)
+        if world is None:
+            if len(self._scan_worlds) > 16:       # the replay only moves forward
+                self._scan_worlds.pop(next(iter(self._scan_worlds)))
+            world = self._scan_worlds[key] = World(
+                self._store.polygons() + list(self.scans.polygons[v]), self._radius)
+            self.world_versions[id(world)] = v
+        return world
 
     def pending(self, stamp_ns: int) -> List[int]:
         """Return the messages not applied yet that are stamped at or before ``stamp_ns``."""
@@ -235,7 +284,8 @@ class _Obstacles:
         store = copy.deepcopy(self._store)
         for i in pending:
             self._apply(store, i)
-        return store, World(store.polygons(), self._radius)
+        scanned = list(self.scans.polygons[self.scan_v]) if self.scans is not None else []
+        return store, World(store.polygons() + scanned, self._radius)
 
     def adopt(self, pending: Sequence[int], store: Any, world: Any) -> None:
         """Keep a trial of :meth:`with_pending`: its messages count as applied."""
@@ -265,6 +315,7 @@ class _Targets:
         frame = params.frame_id
         self.stamps: List[int] = []
         self.points: List[Tuple[float, float]] = []
+        self.logs: List[int] = []          # when the recorder logged each one
         self.first_log_ns: Optional[int] = None
         self.topic = 'target/pose'
         if params.target_source == TargetSource.FIX:
@@ -281,6 +332,7 @@ class _Targets:
         for t in accepted:
             self.stamps.append(t.stamp_ns)
             self.points.append(t.value)
+            self.logs.append(t.log_ns)
             if self.first_log_ns is None:
                 self.first_log_ns = t.log_ns
         self.timeout_ns = int(params.target_timeout * 1e9)
@@ -320,6 +372,119 @@ class _Targets:
                 seen.add(cand[1])
                 unique.append(cand)
         return unique
+
+
+class _Scans:
+    """
+    The recorded scans integrated again as the planner did, and the grids they left.
+
+    The scans are taken in log order as the replay reaches them (:meth:`advance`), each placed
+    with the poses the planner had then: those of the replayed ticks before it
+    (:meth:`ticked`: the body state before the tick and after its command, integrated by the
+    planner's own :class:`~chase_planner.core.drive.Drive`; the recorded commands differ from
+    it by rounding, and a body holds on CAPTURED).
+
+    :param run: the decoded bag
+    :param params: the recorded planner parameters
+    :param targets: the recorded targets (a scan's hits near the last one are not marked)
+    :param notes: where to say which scans the planner's checks drop
+    """
+
+    def __init__(self, run: Any, params: Any, targets: '_Targets', notes: List[str]) -> None:
+        from chase_planner.core.drive import Drive
+        from chase_planner.core.world import World
+        from chase_planner.ros.scan_input import ScanInput
+
+        self._run, self._params, self._targets, self._notes = run, params, targets, notes
+        self._feed = ScanInput(params)
+        self._dt = 1.0 / params.tick_rate
+        self._drive = Drive(World([]), params.body, params.chaser_speed, params.tick_rate,
+                            params.start)
+        #: per version: the log time of the scan that made it, and the scanned polygons
+        self.logs: List[int] = [-1]
+        self.polygons: List[Tuple[Any, ...]] = [()]
+        #: scan stamp (ns) -> the replayed grids after a scan of that stamp
+        self.grids: Dict[int, List[Any]] = {}
+        self._dropped: Dict[str, int] = {}
+        self._next = 0                     # the next recorded scan to take
+        self._target = 0                   # targets logged so far
+        self.compared = self.differ = 0
+        if run.param_changes:    # the start pose, from when the planner came up
+            self._feed.add_pose(run.param_changes[0].log_ns * 1e-9, *params.start, 0.0)
+
+    @property
+    def count(self) -> int:
+        """Return the scans integrated so far."""
+        return self._feed.scans
+
+    def ticked(self, stamp_ns: int, result: Any) -> None:
+        """Record a replayed tick's poses, as the planner does (docs/design.md section 21.2)."""
+        at = stamp_ns * 1e-9
+        s = self._drive.state
+        self._feed.add_pose(at, s.x, s.y, s.yaw)
+        self._drive.tick(result, None, self._params.capture_radius)
+        s = self._drive.state
+        self._feed.add_pose(at + self._dt, s.x, s.y, s.yaw)
+
+    def advance(self, until_log_ns: int) -> None:
+        """Take the recorded scans logged before ``until_log_ns``."""
+        from chase_planner.core.grid import grid_polygons
+        from chase_planner.ros.scan_input import BadScan
+
+        scans, targets = self._run.scans, self._targets
+        while self._next < len(scans) and scans[self._next].log_ns < until_log_ns:
+            s = scans[self._next]
+            self._next += 1
+            while self._target < len(targets.logs) and targets.logs[self._target] <= s.log_ns:
+                self._target += 1
+            target = targets.points[self._target - 1] if self._target else None
+            try:
+                result = self._feed.take(s.value, s.log_ns * 1e-9, target)
+            except BadScan as exc:
+                self._dropped[exc.kind] = self._dropped.get(exc.kind, 0) + 1
+                continue
+            except (ValueError, TypeError, OverflowError):
+                self._dropped['error'] = self._dropped.get('error', 0) + 1
+                continue
+            grid = self._feed.snapshot.grid
+            self.grids.setdefault(s.stamp_ns, []).append(grid)
+            if result.changed:
+                self.logs.append(s.log_ns)
+                self.polygons.append(tuple(grid_polygons(
+                    grid, threshold=100, unknown_is_obstacle=False, name='local grid').polygons))
+
+    def finish(self) -> None:
+        """Take the scans after the last command, compare the grids, note what was dropped."""
+        self.advance(math.inf)
+        if self._dropped:
+            self._notes.append(
+                f'{sum(self._dropped.values())} recorded scan(s) dropped as the planner drops '
+                'them (' + ', '.join(f'{k}: {n}' for k, n in sorted(self._dropped.items()))
+                + ')')
+        self.compared, self.differ = self._compare(self._run.grids)
+
+    def version_before(self, log_ns: int) -> int:
+        """Return the version of the newest scan logged before ``log_ns``."""
+        return bisect.bisect_left(self.logs, log_ns) - 1
+
+    def _compare(self, recorded: Sequence[Any]) -> Tuple[int, int]:
+        """Return (compared, differ) of the recorded grids against the replayed ones."""
+        import numpy as np
+
+        compared = differ = 0
+        for g in recorded:
+            mine = self.grids.get(g.stamp_ns)
+            if not mine:
+                continue         # the grid of a scan the bag does not hold
+            msg = g.value
+            data = np.asarray(msg.data, dtype=np.int8)
+            origin = (float(msg.info.origin.position.x), float(msg.info.origin.position.y))
+            compared += 1
+            if not any(m.data.shape == (msg.info.height, msg.info.width)
+                       and m.origin[:2] == origin and np.array_equal(m.data.ravel(), data)
+                       for m in mine):
+                differ += 1
+        return compared, differ
 
 
 def _starting_pose(cmds: List[Any], params: Any, step: float,
@@ -376,6 +541,7 @@ class _Replay:
         self.worst, self.worst_tick, self.older = 0.0, 0, 0
         self._resynced_deviation: Dict[int, float] = {}
         self._prev: Optional[int] = None
+        self._results: Dict[int, Any] = {}   # id(trial pursuer) -> its tick's result
         self._world = obstacles.world()    # the World the replayed planner plans with
         self._latest = self._world         # the World of every obstacle logged so far
 
@@ -387,7 +553,9 @@ class _Replay:
             trial = copy.deepcopy(self.pursuer, {id(self._world): self._world, id(world): world})
             if world is not self._world:
                 trial.set_world(world)
-            d = math.dist(trial.tick(cand[1]).position, cmd.value)
+            result = trial.tick(cand[1])
+            self._results[id(trial)] = result
+            d = math.dist(result.position, cmd.value)
             if not math.isfinite(d):
                 d = math.inf    # a recorded command that is not finite reproduces nothing
             if best is None or d < best[0]:
@@ -397,6 +565,7 @@ class _Replay:
         return best
 
     def _update_world(self, cmd: Any) -> None:
+        self._results = {}
         self.obstacles.advance(cmd.log_ns)
         self._latest = self.obstacles.world()
 
@@ -410,7 +579,8 @@ class _Replay:
         after it.
         """
         candidates = self.targets.candidates(cmd.stamp_ns, self._prev)
-        worlds = [self._latest] + ([self._world] if self._world is not self._latest else [])
+        worlds = [self._latest] + self._scanned_between() + (
+            [self._world] if self._world is not self._latest else [])
         best, used = None, self._latest
         for world in worlds:
             trial = self._trials(cmd, world, candidates)
@@ -429,13 +599,35 @@ class _Replay:
         self._world = used
         return best
 
+    def _scanned_between(self) -> List[Any]:
+        """
+        Return the Worlds of the scanned versions between the tick before's and the newest.
+
+        A scan-driven planner swaps in whichever build has finished (the builder converts only
+        the newest grid waiting), so the tick may have planned with any of them; newest
+        first.
+        """
+        obstacles = self.obstacles
+        if obstacles.scans is None:
+            return []
+        lo = obstacles.world_versions.get(id(self._world), 0)
+        hi = obstacles.scan_v
+        return [obstacles.world_at(v) for v in range(hi - 1, lo, -1)]
+
     def _resync(self, k: int, cmd: Any, d: float) -> None:
         """Take the recorded position with the method's state afresh (inputs not in the bag)."""
         self.resynced.append(k)
         self._resynced_deviation[k] = d
+        before = self.pursuer.position
         self.pursuer.set_position(cmd.value)
         self._world = self._latest
         self.pursuer.set_world(self._world)
+        if self.obstacles.scans is not None:
+            from types import SimpleNamespace
+
+            from chase_planner.core.status import Status
+            self.obstacles.scans.ticked(cmd.stamp_ns, SimpleNamespace(
+                status=Status.CHASING, moved=(before, tuple(cmd.value))))
 
     def tick(self, k: int, cmd: Any) -> None:
         """Replay tick ``k`` (1-based) against its recorded command ``cmd``."""
@@ -460,6 +652,8 @@ class _Replay:
                 cmd.value, self.pursuer.position) > self.tolerance:
             self.warm_up = False   # a move reproduced with a recorded target: inputs complete
         self.pursuer = trial
+        if self.obstacles.scans is not None:
+            self.obstacles.scans.ticked(cmd.stamp_ns, self._results[id(trial)])
         if point is not None:   # no target says nothing about the pose the planner holds
             self._prev = index
         self.compared_ticks.append(k)
@@ -509,8 +703,10 @@ class _Replay:
             d, k = max((self._resynced_deviation[k], k) for k in ticks)
             if d > worst:
                 worst, at = d, k
+        scans = self.obstacles.scans
         return ReplayResult(len(self.compared_ticks), worst, at, self.older, method, notes,
-                            tuple(self.resynced))
+                            tuple(self.resynced), scans.count if scans else 0,
+                            scans.compared if scans else 0, scans.differ if scans else 0)
 
 
 def _geo_frame(run: Any, params: Any, obstacles: _Obstacles, notes: List[str]) -> Any:
@@ -567,9 +763,15 @@ def replay_bag(path: str, tolerance: float = TOLERANCE) -> ReplayResult:
     except ValueError as exc:
         raise UsageError(f'{path}: cannot replay from {start}: {exc}') from None
     targets = _Targets(run, params, _geo_frame(run, params, obstacles, notes))
+    if params.scan_obstacles:
+        obstacles.scans = _Scans(run, params, targets, notes)
+        obstacles.advance(cmds[0].log_ns if cmds else 0)
+        pursuer.set_world(obstacles.world())
     replay = _Replay(pursuer, obstacles, targets, tolerance, warm_up=mid_run)
     for k in range(first, len(cmds)):
         replay.tick(k + 1, cmds[k])
+    if obstacles.scans is not None:
+        obstacles.scans.finish()
     replay.explain(cmds, notes)
     return replay.result(cfg.method, notes)
 
@@ -600,11 +802,15 @@ def run(args: argparse.Namespace) -> int:
     if not (math.isfinite(args.tolerance) and args.tolerance >= 0):
         raise UsageError(f'--tolerance {args.tolerance}: must be a finite number >= 0')
     r = replay_bag(args.bag, args.tolerance)
-    ok = r.max_deviation <= args.tolerance
+    ok = r.max_deviation <= args.tolerance and r.grids_differ == 0
     worst = r.max_deviation if math.isfinite(r.max_deviation) else None
-    print(json.dumps({'bag': str(args.bag), 'method': r.method, 'ticks': r.ticks,
-                      'max_deviation': worst, 'at_tick': r.at_tick,
-                      'tolerance': args.tolerance, 'reproduced': ok,
-                      'older_target_ticks': r.older_target,
-                      'resynced_ticks': list(r.resynced), 'notes': r.notes}, allow_nan=False))
+    line = {'bag': str(args.bag), 'method': r.method, 'ticks': r.ticks,
+            'max_deviation': worst, 'at_tick': r.at_tick,
+            'tolerance': args.tolerance, 'reproduced': ok,
+            'older_target_ticks': r.older_target,
+            'resynced_ticks': list(r.resynced), 'notes': r.notes}
+    if r.scans:     # a scan-driven run (docs/design.md section 21)
+        line.update(scans=r.scans, grids_compared=r.grids_compared,
+                    grids_differ=r.grids_differ)
+    print(json.dumps(line, allow_nan=False))
     return 0 if ok else 1

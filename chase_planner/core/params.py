@@ -821,6 +821,10 @@ CHASE_TOPICS: Dict[str, str] = {
     # the body (docs/design.md section 18.5): the default TwistStamped (cmd_vel_stamped true)
     'cmd_vel': 'geometry_msgs/msg/TwistStamped',
     'odom': 'nav_msgs/msg/Odometry',
+    # the laser scanner (docs/design.md section 21): recorded when on the graph, so that
+    # ``chase replay`` reproduces a scan-driven run
+    'scan': 'sensor_msgs/msg/LaserScan',
+    'chase/local_grid': 'nav_msgs/msg/OccupancyGrid',
 }
 
 

@@ -53,7 +53,9 @@ RUN_TOPICS = ('chaser/cmd_pose', 'target/pose', 'chase/status', 'obstacles', 'ch
               # the Earth (docs/design.md section 11)
               'target/fix', 'map/datum',
               # the body (docs/design.md section 18)
-              'odom')
+              'odom',
+              # the laser scanner (docs/design.md section 21)
+              'scan', 'chase/local_grid')
 #: the type of each chase topic, as the planner publishes it
 RUN_TYPES = {
     'chaser/cmd_pose': 'geometry_msgs/msg/PoseStamped',
@@ -66,6 +68,8 @@ RUN_TYPES = {
     'target/fix': 'sensor_msgs/msg/NavSatFix',
     'map/datum': 'sensor_msgs/msg/NavSatFix',
     'odom': 'nav_msgs/msg/Odometry',
+    'scan': 'sensor_msgs/msg/LaserScan',
+    'chase/local_grid': 'nav_msgs/msg/OccupancyGrid',
 }
 
 
@@ -142,6 +146,8 @@ class Run:
     :param fixes: ``target/fix``, value (longitude, latitude) as recorded (unchecked)
     :param datum: the first ``map/datum``, (latitude, longitude), or None
     :param odom: ``odom``, value (x, y, yaw) in the odom frame
+    :param scans: ``scan``, value the decoded LaserScan
+    :param grids: ``chase/local_grid``, value the decoded OccupancyGrid
     """
 
     params: Optional[Dict[str, Any]]
@@ -157,6 +163,8 @@ class Run:
     fixes: List[Stamped] = dataclasses.field(default_factory=list)
     datum: Optional[Tuple[float, float]] = None
     odom: List[Stamped] = dataclasses.field(default_factory=list)
+    scans: List[Stamped] = dataclasses.field(default_factory=list)
+    grids: List[Stamped] = dataclasses.field(default_factory=list)
 
     def status_at(self, log_ns: int) -> Optional[str]:
         """Return the last status word logged at or before ``log_ns``."""
@@ -221,6 +229,10 @@ def _add(run: Run, rel: str, log_ns: int, msg: Any) -> None:
         p, q = msg.pose.pose.position, msg.pose.pose.orientation
         yaw = math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
         run.odom.append(Stamped(log_ns, _stamp_ns(msg.header), (float(p.x), float(p.y), yaw)))
+    elif rel == 'scan':
+        run.scans.append(Stamped(log_ns, _stamp_ns(msg.header), msg))
+    elif rel == 'chase/local_grid':
+        run.grids.append(Stamped(log_ns, _stamp_ns(msg.header), msg))
     elif rel == 'map/datum' and run.datum is None:
         run.datum = (float(msg.latitude), float(msg.longitude))
     elif rel == 'diagnostics' and run.method is None:

@@ -106,4 +106,7 @@ TOPIC_QOS: Dict[str, QoSProfile] = {
     'chaser/fix': TARGET_PUB_QOS,
     'chaser/cmd_fix': CMD_QOS,
     'map/datum': STATUS_QOS,
+    # the laser scanner (docs/design.md section 21): a driver's sensor data, the planner's grid
+    'scan': SCAN_SUB_QOS,
+    'chase/local_grid': LOCAL_GRID_QOS,
 }

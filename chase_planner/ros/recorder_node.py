@@ -17,9 +17,10 @@ The ``recorder`` node: the chase topics, as received, into a rosbag2 MCAP bag.
 
 Raw subscriptions hand over the CDR bytes, which are written unchanged with the publishers'
 offered QoS and the type hash. The latched topics (``obstacles``, ``chase/status``,
-``chase/params``, ``chase/obstacle_markers``, ``map/datum``) are subscribed reliable and
-transient local so their history is kept; the other known topics reliable (``chaser/pose`` and
-``chaser/fix`` best effort, they may come from a real robot). Topics
+``chase/params``, ``chase/obstacle_markers``, ``map/datum``, ``chase/local_grid``) are
+subscribed reliable and transient local so their history is kept; the other known topics
+reliable (``chaser/pose``, ``chaser/fix``, ``odom`` and ``scan`` best effort, they may come
+from a real robot). Topics
 of other names are subscribed when a publisher appears, with a QoS that fits every publisher.
 
 The bag is flushed every ``flush_interval`` seconds (a complete MCAP chunk on disk), so a kill
@@ -48,9 +49,10 @@ from rosbags.interfaces import QosTime
 KNOWN_TOPICS: Dict[str, str] = CHASE_TOPICS
 #: topics published reliable + transient local (latched)
 LATCHED_TOPICS = ('obstacles', 'chase/status', 'chase/params', 'chase/obstacle_markers',
-                  'map/datum')
-#: topics that may come from a best-effort publisher (a robot's own pose, GPS, odometry)
-BEST_EFFORT_TOPICS = ('chaser/pose', 'chaser/fix', 'odom')
+                  'map/datum', 'chase/local_grid')
+#: topics that may come from a best-effort publisher (a robot's own pose, GPS, odometry, a
+#: laser scanner's driver)
+BEST_EFFORT_TOPICS = ('chaser/pose', 'chaser/fix', 'odom', 'scan')
 #: history depth of every recorder subscription
 DEPTH = 10000
 #: messages taken from one subscription per callback

@@ -1,0 +1,102 @@
+# Copyright 2026 chase_planner developers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+A scan-driven run recorded and replayed (docs/design.md section 21).
+
+In one process: a planner with no map and ``scan_obstacles``, a test node that plays its laser
+scanner (360 beams cast with shapely at a wall the planner is never told about, from each
+commanded pose), a target behind the wall and the recorder with its default topics. The bag
+holds ``scan`` and ``chase/local_grid``; ``chase replay`` feeds the recorded scans through
+the planner's scan path again and reproduces every tick and every recorded grid.
+"""
+
+import math
+
+from chase_planner.commands.replay import replay_bag
+from chase_planner.core.scan import ray_cast
+from chase_planner.io.bag import bag_topics
+from chase_planner.io.run import load_run
+from chase_planner.ros import qos
+from chase_planner.ros.planner_node import PlannerNode
+from chase_planner.ros.recorder_node import RecorderNode
+from geometry_msgs.msg import PoseStamped
+import numpy as np
+from rclpy.node import Node
+from rclpy.time import Time
+from ros_helpers import overrides, pose_msg, spin_for, spin_until
+from sensor_msgs.msg import LaserScan
+from shapely.geometry import box
+
+WALL = box(1.53, -0.97, 1.91, 1.02)
+TARGET = (3.0, 0.0)
+RATE = 40.0
+BEAMS = 360
+
+
+def laser_scan(stamp, pose, polygons):
+    inc = 2 * math.pi / BEAMS
+    msg = LaserScan()
+    msg.header.stamp = stamp
+    msg.header.frame_id = 'laser'
+    msg.angle_min, msg.angle_increment = -math.pi, inc
+    msg.angle_max = -math.pi + inc * (BEAMS - 1)
+    msg.range_min, msg.range_max = 0.05, 8.0
+    msg.ranges = [float(r) for r in ray_cast(polygons, pose, -math.pi + inc * np.arange(BEAMS),
+                                             8.0)]
+    return msg
+
+
+def test_a_scan_driven_run_replays_from_its_bag(context, executor, tmp_path):
+    bag = tmp_path / 'scanned'
+    probe = Node('probe', context=context)
+    executor.add_node(probe)
+    recorder = RecorderNode(context=context, parameter_overrides=overrides(output=str(bag)))
+    executor.add_node(recorder)
+    scans = probe.create_publisher(LaserScan, 'scan', qos.SCAN_SUB_QOS)
+
+    def on_cmd(msg):      # the scan from where the command puts the chaser, stamped then
+        t = Time.from_msg(msg.header.stamp).nanoseconds + int(1e9 / RATE)
+        p = (msg.pose.position.x, msg.pose.position.y, 0.0)
+        scans.publish(laser_scan(Time(nanoseconds=t).to_msg(), p, [WALL]))
+    probe.create_subscription(PoseStamped, 'chaser/cmd_pose', on_cmd, qos.CMD_QOS)
+    target = probe.create_publisher(PoseStamped, 'target/pose', qos.TARGET_PUB_QOS)
+    spin_for(executor, 0.2)           # the recorder is up before the planner
+    planner = PlannerNode(context=context, parameter_overrides=overrides(
+        tick_rate=RATE, chaser_speed=3.0, scan_obstacles=True, capture_radius=0.2,
+        robot_radius=0.2, method='visibility'))
+    executor.add_node(planner)
+
+    def step():
+        target.publish(pose_msg(*TARGET))
+        return planner.status == 'CAPTURED'
+    assert spin_until(executor, step, timeout=20.0), (planner.status, planner.counts)
+    spin_for(executor, 0.3)           # the last messages reach the recorder
+    recorder.close()
+
+    topics = bag_topics(bag)
+    assert topics['/scan'].msgtype == 'sensor_msgs/msg/LaserScan'
+    assert topics['/chase/local_grid'].msgtype == 'nav_msgs/msg/OccupancyGrid'
+    run = load_run(bag)
+    assert planner.counts['scans'] > 10 and run.grids
+    result = replay_bag(str(bag))
+    assert result.max_deviation <= 1e-6, result
+    assert result.ticks == len(run.cmd) and result.resynced == ()
+    # every recorded scan, through the planner's path (none dropped), and the grids it
+    # published after them (the last scan recorded may not have reached the planner)
+    assert result.scans == len(run.scans) >= planner.counts['scans'] and not result.notes
+    assert result.grids_compared == len(run.grids) and result.grids_differ == 0
+    # the chase went round the wall it saw: the World was not empty when it did
+    assert planner.counts['scan_updates'] > 0
+    assert max(abs(c.value[1]) for c in run.cmd) >= 0.9
