@@ -287,7 +287,7 @@ def test_a_scanned_chase_never_enters_the_raw_obstacles(seed, method):
 
 @pytest.mark.parametrize('kinematics', ['diff_drive', 'ackermann'])
 def test_a_scanned_chase_drives_a_body(kinematics):
-    """chase sim --lidar --kinematics: the body, turned with its scanner, captures clear of walls."""
+    """A scanned chase with a body: turned with its scanner, it captures clear of the wall."""
     from chase_planner.core.params import BodyParams, PlannerConfig
     from chase_planner.core.scan_sim import Lidar, run_scan_sim
     from chase_planner.core.target import Static

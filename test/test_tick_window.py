@@ -13,20 +13,21 @@
 # limitations under the License.
 
 """
-The tick window: a worker's job starts only in a gap between ticks (docs/design.md 21.5).
+The tick window: a worker's job starts only in a gap between ticks (docs/design.md section 24).
 
 The clock is the test's own, so nothing here depends on how fast the machine is.
 """
 
 import threading
 
+from chase_planner.core.obstacles import ObstacleStore
 from chase_planner.ros.tick_window import Durations, MARGIN, MAX_WAIT, TickWindow
 from chase_planner.ros.world_builder import WorldBuilder
-from chase_planner.core.obstacles import ObstacleStore
 from shapely.geometry import box
 
 
 class Clock:
+
     def __init__(self):
         self.now = 100.0
 

@@ -20,8 +20,8 @@ Each configuration is parsed; every topic a display or panel names must be publi
 of the package's nodes (introspected in-process, not listed here) with the message type that
 display or panel expects, or be one a node takes in from a sensor (``scan``, a
 ``sensor_msgs/LaserScan`` the planner subscribes to: the display must then ask for best
-effort, which matches any publisher). A topic added to a configuration is checked the moment it is added;
-a node that publishes new topics goes into ``NODES``.
+effort, which matches any publisher). A topic added to a configuration is checked the moment
+it is added; a node that publishes new topics goes into ``NODES``.
 """
 
 import importlib

@@ -81,14 +81,17 @@ def _cost(beams: int, repeats: int) -> Dict[str, Any]:
             'cells': polys_seen.occupied, 'polygons': len(polys_seen.polygons)}
 
 
-def _scan_ticks(scan_rate: float, seconds: float, tick_rate: float = 20.0) -> Dict[str, Any]:
+def _scan_ticks(scan_rate: float, seconds: float, tick_rate: float = 20.0,
+                known: bool = False) -> Dict[str, Any]:
     """
     Run the planner with no map and a scanner at ``scan_rate`` Hz (0: no scanner); time ticks.
 
     The scanner is a node in the same process that casts 360 beams against the pendulum map
     from the chaser's last commanded pose; the planner spins on the EventsExecutor, as its
-    executable does. Returns the tick duration p50 / p99 (ms), the scans taken and the Worlds
-    they caused.
+    executable does. ``known``: the planner is given the pendulum map instead (no scanner), the
+    tick among the same obstacles. Returns the tick duration p50 / p99 (ms, wall clock), the
+    p99 of the tick's own CPU time (its thread's: what the tick computed, without the time it
+    waited for the GIL or for a core), the scans taken and the Worlds they caused.
     """
     from chase_planner.bench import nodes as bn
     from chase_planner.ros import qos
@@ -100,19 +103,22 @@ def _scan_ticks(scan_rate: float, seconds: float, tick_rate: float = 20.0) -> Di
     md = load_map(find_map('pendulum'))
     polys, start, goal = md.polygons(), md.scenario.chaser, md.scenario.target
     durations: List[float] = []
+    cpu: List[float] = []
 
     class Timed(PlannerNode):
 
         def _on_tick(self):
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.thread_time()
             super()._on_tick()
             durations.append(time.perf_counter() - t0)
+            cpu.append(time.thread_time() - c0)
 
     with bn.quiet_node_logs(), bn._isolated() as ctx:
         ex = bn._executor('events', ctx)
         planner = Timed(context=ctx, parameter_overrides=bn._overrides(
             tick_rate=tick_rate, chaser_speed=1.0, start_x=start[0], start_y=start[1],
-            robot_radius=RADIUS, scan_obstacles=scan_rate > 0, wait_for_obstacles=False))
+            robot_radius=RADIUS, scan_obstacles=scan_rate > 0, wait_for_obstacles=False,
+            map_file=str(find_map('pendulum')) if known else ''))
         probe = Node('probe', context=ctx)
         pub = probe.create_publisher(PoseStamped, 'target/pose', qos.TARGET_PUB_QOS)
         scans = probe.create_publisher(LaserScan, 'scan', qos.SCAN_SUB_QOS)
@@ -140,13 +146,14 @@ def _scan_ticks(scan_rate: float, seconds: float, tick_rate: float = 20.0) -> Di
         ex.add_node(planner)
         ex.add_node(probe)
         bn._spin_for(ex, 0.5)
-        del durations[:]
+        del durations[:], cpu[:]
         bn._spin_for(ex, seconds)
         counts = planner.counts
         bn._close(ex, planner, probe)
-    return {'scan_hz': scan_rate, 'ticks': len(durations),
+    return {'scan_hz': scan_rate, 'known': known, 'ticks': len(durations),
             'p50_ms': 1e3 * bn._percentile(durations, 50),
-            'p99_ms': 1e3 * bn._percentile(durations, 99), 'scans': counts['scans'],
+            'p99_ms': 1e3 * bn._percentile(durations, 99),
+            'cpu_p99_ms': 1e3 * bn._percentile(cpu, 99), 'scans': counts['scans'],
             'updates': counts['scan_updates'], 'tick_errors': counts['tick_errors'],
             'late': counts['late_ticks']}
 
@@ -177,8 +184,14 @@ def run_lidar_bench(quick: bool = False, tiny: bool = False) -> Dict[str, Any]:
     repeats = 1 if tiny else 5 if quick else 20
     costs = [_cost(b, repeats) for b in (360, 1080)]
     seconds = 1.0 if tiny else 5.0 if quick else 20.0
-    node_ticks = [_scan_ticks(rate, seconds) for rate in ((0.0, 10.0) if tiny
-                                                          else (0.0, 10.0, 40.0))]
+    # the rates take turns, two rounds, so that a change of the machine's load hits all; each
+    # is compared with the no-scanner run of its round; then the map known, no scanner
+    rates = (0.0, 10.0) if tiny else (0.0, 10.0, 40.0)
+    node_ticks = []
+    for turn in range(1 if tiny else 2):
+        node_ticks += [dict(_scan_ticks(rate, seconds), turn=turn + 1) for rate in rates]
+    if not tiny:
+        node_ticks.append(dict(_scan_ticks(0.0, seconds, known=True), turn=3))
     max_ticks = 30 if tiny else 1000 if quick else 3000
     methods = [Method.SHORTEST_LEAP.value] if tiny else [m.value for m in Method]
     runs: Dict[str, List[Dict[str, Any]]] = {m: [] for m in methods}
@@ -235,18 +248,27 @@ def to_markdown(r: Dict[str, Any]) -> str:
         lines.append(f'| {c["beams"]} | {c["integrate_ms"]:.2f} | {c["convert_ms"]:.2f} | '
                      f'{c["build_ms"]:.2f} | {c["cells"]} | {c["polygons"]} |')
     lines += ['', 'The planner node at 20 Hz, no map, while a scanner publishes 360-beam scans '
-              '(0 Hz: no scanner, scan_obstacles off): tick duration (the scan callback runs on '
-              'the same executor between ticks, so it shows as late ticks, more than 1.5 periods '
-              'apart, not in the duration), the rebuilds on the World builder thread. Goal: p99 '
-              'within 2x the p99 without scans.', '',
-              '| scans Hz | ticks | tick p50 ms | tick p99 ms | p99 / no scans | late ticks '
-              '| scans taken | World updates | tick errors |',
-              '|---|---|---|---|---|---|---|---|---|']
-    base = r['node_ticks'][0]['p99_ms'] if r['node_ticks'] else math.nan
+              '(0 Hz: no scanner, scan_obstacles off; "map": the pendulum map given, no '
+              'scanner, the tick among the same obstacles). Two rounds, the rates taking turns; '
+              'each row beside the no-scanner row of its round. Tick duration on the wall clock, '
+              "and the p99 of the tick thread's own CPU time (what the tick computed; the rest "
+              'of the wall time it waited for the GIL or for a core). The scan callback runs on '
+              'the same executor between ticks, so it shows as late ticks (more than 1.5 periods '
+              'apart), not in the duration; the World builder and the obstacle markers start '
+              'their jobs only between ticks (docs/design.md section 24). Goal: p99 within 2x '
+              'the p99 without scans.', '',
+              '| round | scans Hz | ticks | tick p50 ms | tick p99 ms | p99 / no scans '
+              '| tick CPU p99 ms | late ticks | scans taken | World updates | tick errors |',
+              '|---|---|---|---|---|---|---|---|---|---|---|']
+    bases = {t.get('turn', 1): t['p99_ms'] for t in reversed(r['node_ticks'])
+             if t['scan_hz'] == 0 and not t.get('known')}
     for t in r['node_ticks']:
-        lines.append(f'| {t["scan_hz"]:g} | {t["ticks"]} | {t["p50_ms"]:.2f} | '
-                     f'{t["p99_ms"]:.2f} | {t["p99_ms"] / base:.2f} | {t["late"]} | '
-                     f'{t["scans"]} | {t["updates"]} | {t["tick_errors"]} |')
+        base = bases.get(t.get('turn', 1), bases.get(1, math.nan))
+        hz = 'map' if t.get('known') else f'{t["scan_hz"]:g}'
+        turn = '-' if t.get('known') else t.get('turn', 1)
+        lines.append(f'| {turn} | {hz} | {t["ticks"]} | {t["p50_ms"]:.2f} | '
+                     f'{t["p99_ms"]:.2f} | {t["p99_ms"] / base:.2f} | {t["cpu_p99_ms"]:.2f} | '
+                     f'{t["late"]} | {t["scans"]} | {t["updates"]} | {t["tick_errors"]} |')
     lines += ['', 'Scans that changed the occupied cells (each rebuilds the World; the rest '
               'rebuild nothing), over the chases of the first two methods:', '',
               '| range noise m | scans | changed | share |', '|---|---|---|---|']

@@ -158,7 +158,7 @@ class ObstacleMarkerPublisher:
     :param clock: returns the stamp (a ``builtin_interfaces/Time``)
     :param on_error: called with the exception when a build fails (the worker goes on)
     :param window: the node's tick window: a build starts only between ticks (None: at once;
-        docs/design.md section 21.5)
+        docs/design.md section 24)
     """
 
     def __init__(self, publisher, clock, on_error=None, window=None) -> None:
@@ -206,13 +206,19 @@ class ObstacleMarkerPublisher:
                 if self._stop:
                     return
                 self._busy = True
+            held = False
             if self._window is not None:        # a set that comes meanwhile replaces it
-                self._window.wait(self._took.expected, lambda: self._stop)
+                held = self._window.wait(self._took.expected, lambda: self._stop)
             with self._cv:
                 (frame_id, obstacles), self._pending = self._pending, None
             t0 = time.perf_counter()
             try:
-                self._pub.publish(obstacle_markers_msg(frame_id, self._clock(), obstacles))
+                try:
+                    msg = obstacle_markers_msg(frame_id, self._clock(), obstacles)
+                    self._pub.publish(msg)
+                finally:
+                    if self._window is not None:
+                        self._window.release(held)
                 self._took.add(time.perf_counter() - t0)
                 self.published += 1
             except Exception as exc:  # noqa: B902  (the worker must survive anything)

@@ -118,7 +118,7 @@ class PlannerNode(Node):
         except BaseException:
             self.destroy_node()
             raise
-        # the workers start their jobs between ticks (docs/design.md section 21.5)
+        # the workers start their jobs between ticks (docs/design.md section 24)
         self._window = TickWindow(1.0 / p.tick_rate)
         self._builder = WorldBuilder(store, p.robot_radius, window=self._window)
         self._pending_map: Optional[Tuple[str, MapData]] = None

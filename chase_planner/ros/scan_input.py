@@ -17,11 +17,11 @@ The laser scanner input of the planner: ``scan`` into the local grid (docs/desig
 
 :class:`ScanInput` checks a ``sensor_msgs/LaserScan`` (:meth:`chase_planner.core.scan.Scan.of`,
 the frame, the stamp's age), places it with the chaser pose nearest its stamp (a short history
-the node fills from odometry or its ticks) and the ``scan_mount`` (:meth:`ScanInput.place`,
-cheap, on the executor thread), and integrates it into the
-:class:`~chase_planner.core.scan.LocalGrid` (:meth:`ScanInput.integrate`, on the World
-builder's thread in the planner; docs/design.md section 21.5). :meth:`ScanInput.take` does
-both. A dropped scan raises :class:`BadScan` with the kind its counter is named by:
+the node fills from odometry or its ticks) and the ``scan_mount`` (:meth:`ScanInput.place`),
+and integrates it into the :class:`~chase_planner.core.scan.LocalGrid`
+(:meth:`ScanInput.integrate`, which keeps the grid after it: :attr:`ScanInput.snapshot`).
+:meth:`ScanInput.take` does both; ``chase replay`` feeds recorded scans through it too. A
+dropped scan raises :class:`BadScan` with the kind its counter is named by:
 ``rejected_scan_<kind>``.
 """
 

@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """
-When a node's worker threads may run without slowing its tick (docs/design.md section 21.5).
+When a node's worker threads may run without slowing its tick (docs/design.md section 24).
 
 A worker thread (the World builder, the obstacle markers) runs Python, and while it holds the
 GIL the tick waits for it; on a loaded machine the worker is also preempted while it holds the
@@ -29,6 +29,7 @@ stopped does not stop its workers. No rclpy.
 """
 
 from collections import deque
+import threading
 import time
 from typing import Callable, Deque, Optional, Tuple
 
@@ -84,6 +85,7 @@ class TickWindow:
         #: (when the last tick ended, when the next is due, how long the last took); None
         #: before the first tick. Replaced whole, so a worker always reads one tick's values
         self._last: Optional[Tuple[float, float, float]] = None
+        self._turn = threading.Lock()         # one worker's job at a time
         self.waited = 0.0                     # seconds the workers waited, in all
 
     def set_period(self, period: float) -> None:
@@ -124,17 +126,31 @@ class TickWindow:
         _, due, took = last
         return max(due + took + MARGIN - now, MARGIN)
 
-    def wait(self, need: float, stopped: Callable[[], bool] = lambda: False) -> None:
+    def wait(self, need: float, stopped: Callable[[], bool] = lambda: False) -> bool:
         """
-        Block until a job of ``need`` seconds may start (at most ``MAX_WAIT``).
+        Block until a job of ``need`` seconds may start (at most ``MAX_WAIT``), and take the turn.
+
+        One worker's job at a time: two jobs in one gap would share the cores and outlast it.
 
         :param need: the job's expected duration, s
         :param stopped: returns True when the worker is being stopped (then return at once)
+        :return: True when the turn was taken: give it back with :meth:`release`
         """
         start = self._clock()
+        held = False
         while not stopped():
             now = self._clock()
-            if self._fits(need, now, self._last) or now - start >= MAX_WAIT:
+            late = now - start >= MAX_WAIT
+            if (late or self._fits(need, now, self._last)) and self._turn.acquire(blocking=False):
+                held = True
+                break
+            if late:
                 break
             self._sleep(max(1e-4, min(self.next_gap(), MAX_WAIT - (now - start))))
         self.waited += self._clock() - start
+        return held
+
+    def release(self, held: bool) -> None:
+        """End a job started after :meth:`wait` (``held``: what it returned)."""
+        if held:
+            self._turn.release()

@@ -22,7 +22,7 @@ they came (validation and ``make_valid`` repair included), builds one World for 
 leaves it, with what each update did, for the next tick to :meth:`~WorldBuilder.take`. Shapely
 releases the GIL for its geometry work, so a big or broken polygon costs the ticks nothing but
 the wait for the new World. With a :class:`~chase_planner.ros.tick_window.TickWindow` the
-worker starts its work only in the gaps between the node's ticks (docs/design.md section 21.5).
+worker starts its work only in the gaps between the node's ticks (docs/design.md section 24).
 No rclpy here.
 """
 
@@ -189,11 +189,11 @@ class WorldBuilder:
                 self._busy = True
             # wait for a gap between ticks; updates that come meanwhile join this step (of
             # several local grids, only the newest is converted)
-            self._gap(self._apply_time.expected)
+            held = self._gap(self._apply_time.expected)
             with self._cv:
                 updates, self._pending = self._pending, []
             try:
-                result = self._step(updates)
+                result = self._step(updates, held)
             except Exception as exc:  # noqa: B902  (the worker must survive anything)
                 result = Update(None, self._store.version, tuple(self._store.ids()),
                                 (Event('world_error', f'obstacle update failed: {exc!r}'),))
@@ -202,19 +202,26 @@ class WorldBuilder:
                     self._done.append(result)
                 self._busy = False
 
-    def _gap(self, need: float) -> None:
-        if self._window is not None:
-            self._window.wait(need, lambda: self._stop)
+    def _gap(self, need: float) -> bool:
+        return self._window.wait(need, lambda: self._stop) if self._window else False
 
-    def _step(self, updates: List[Callable[[], Optional[Event]]]) -> Optional[Update]:
+    def _end(self, held: bool) -> None:
+        if self._window is not None:
+            self._window.release(held)
+
+    def _step(self, updates: List[Callable[[], Optional[Event]]],
+              held: bool = False) -> Optional[Update]:
         t0 = time.perf_counter()
-        events = [e for e in (u() for u in updates) if e is not None]
+        try:
+            events = [e for e in (u() for u in updates) if e is not None]
+        finally:
+            self._end(held)
         self._apply_time.add(time.perf_counter() - t0)
         key = (self._store.version, self._radius)
         world = None
         if key != self._built:
             self._built = key
-            self._gap(self._build_time.expected)
+            held = self._gap(self._build_time.expected)
             t0 = time.perf_counter()
             try:
                 world = self._build(self._store.polygons(), self._radius)
@@ -222,6 +229,8 @@ class WorldBuilder:
             except Exception as exc:  # noqa: B902  (GEOS errors must not stop the node)
                 events.append(Event('world_error', 'obstacle set not usable, keeping the last '
                                     f'one: {exc!r}'))
+            finally:
+                self._end(held)
         if world is None and not events:
             return None
         return Update(world, key[0], tuple(self._store.ids()), tuple(events))
