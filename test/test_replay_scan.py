@@ -33,6 +33,7 @@ from chase_planner.ros.planner_node import PlannerNode
 from chase_planner.ros.recorder_node import RecorderNode
 from geometry_msgs.msg import PoseStamped
 import numpy as np
+import pytest
 from rclpy.node import Node
 from rclpy.time import Time
 from ros_helpers import overrides, pose_msg, spin_for, spin_until
@@ -100,3 +101,22 @@ def test_a_scan_driven_run_replays_from_its_bag(context, executor, tmp_path):
     # the chase went round the wall it saw: the World was not empty when it did
     assert planner.counts['scan_updates'] > 0
     assert max(abs(c.value[1]) for c in run.cmd) >= 0.9
+
+
+@pytest.mark.parametrize('extra, words', [
+    ({'odom_feedback': True}, 'holonomic chaser on its own commands only'),
+    ({'kinematics': 'diff_drive'}, 'holonomic chaser on its own commands only'),
+    ({}, 'the bag has no scan messages; record the scan topic'),
+])
+def test_a_scanned_run_replay_cannot_do_is_a_one_line_error(extra, words):
+    from types import SimpleNamespace
+
+    from chase_planner.commands.replay import _recorded_params
+    from chase_planner.core.params import PLANNER_SPECS
+    from chase_planner.errors import UsageError
+    values = {s.name: s.default for s in PLANNER_SPECS}
+    values.update(scan_obstacles=True, **extra)
+    run = SimpleNamespace(params=values, notes=[], param_changes=[], scans=[])
+    with pytest.raises(UsageError, match=words) as err:
+        _recorded_params(run, 'bag')
+    assert '\n' not in str(err.value)
