@@ -26,11 +26,14 @@ the mean path over the exact one (``visibility``) on the same seed. Beside them,
 the bulk test of the straight line from the chaser to the target, alone, which every exact
 tick makes (:data:`FLOOR`).
 
-The contenders: ``shortest_leap`` (the paper), ``visibility`` (the exact method as it is now)
-and ``visibility_lazy`` (the lazy visibility graph it replaced, kept for this comparison and as
-the exactness tests' reference). The first tick of a World pays for its structures (the World
-builder thread does it ahead of the chase in the nodes); it is timed too, and reported apart as
-``first tick ms``.
+The contenders: ``shortest_leap`` (the paper), ``visibility`` (the exact method as it is now:
+its World's visibility graph built whole before the chase, as the World builder thread does
+it in the nodes, :meth:`VisibilityGraph.build`; that build is timed apart as preprocessing),
+``visibility_ondemand`` (the same search on a graph whose edges are made as the search reaches
+them, on its own copy of the World) and ``visibility_lazy`` (the lazy visibility graph the
+bounded search replaced, kept for this comparison and as the exactness tests' reference). The
+first tick of a World pays for what is still made on first use; it is timed too, and reported
+apart as ``first tick ms``.
 """
 
 from dataclasses import dataclass
@@ -41,7 +44,7 @@ import time
 from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 from chase_planner.bench.worlds import maze_scenario, random_scenario, RandomScenario
-from chase_planner.core.avoidance.visibility import VisibilityGraph
+from chase_planner.core.avoidance.visibility import PREBUILD_PAIRS, VisibilityGraph
 from chase_planner.core.avoidance.visibility_lazy import LazyVisibility
 from chase_planner.core.motions import make_motion
 from chase_planner.core.pursuit import PlannerConfig, Pursuer
@@ -50,7 +53,7 @@ from chase_planner.core.world import World
 from chase_planner.io.maps import load_map, maps_dir
 import numpy as np
 
-__all__ = ['CONTENDERS', 'Case', 'FLOOR', 'cases', 'run_case', 'run_exact_bench', 'to_markdown',
+__all__ = ['CONTENDERS', 'Case', 'ENDS', 'FLOOR', 'cases', 'run_case', 'run_exact_bench', 'to_markdown',
            'TURN']
 
 _LOG = logging.getLogger(__name__)
@@ -60,9 +63,12 @@ H, A, CAPTURE = 0.5, 0.3, 0.3
 #: ticks a contender runs before the next one takes its turn
 TURN = 20
 #: the contenders, the reference of the time ratios first
-CONTENDERS = ('shortest_leap', 'visibility', 'visibility_lazy')
+CONTENDERS = ('shortest_leap', 'visibility', 'visibility_ondemand', 'visibility_lazy')
 #: the row of the floor: one bulk segment test chaser -> target per visibility tick
 FLOOR = 'floor: one segment test'
+#: the row of the ends' floor: both moving points' edges to every vertex they face, tested in
+#: bulk (what a search that needs no lazy end edges, e.g. one over a distance table, pays)
+ENDS = 'floor: both ends to all vertices'
 
 _VERDICTS = (Status.CAPTURED, Status.UNREACHABLE)
 
@@ -106,7 +112,7 @@ def _scenario(case: Case, seed: int) -> RandomScenario:
 
 
 def _pursuer(world: World, name: str, start) -> Pursuer:
-    method = 'visibility' if name == 'visibility_lazy' else name
+    method = 'visibility' if name.startswith('visibility') else name
     cfg = PlannerConfig(method=method, chaser_step=H, capture_radius=CAPTURE)
     p = Pursuer(world, cfg, start)
     if name == 'visibility_lazy':
@@ -123,14 +129,25 @@ def run_case(case: Case, seed: int,
     """
     sc = _scenario(case, seed)
     world = World(sc.polygons)
+    # the on-demand graph belongs to a World of its own (a graph is one per World)
+    other = World(sc.polygons) if 'visibility_ondemand' in contenders else world
+    pre: Dict[str, Any] = {}
+    if 'visibility' in contenders:
+        t0 = time.thread_time()
+        graph = VisibilityGraph.of(world)
+        done = graph.build()
+        pre = {'seconds': time.thread_time() - t0, 'complete': done, 'mb': _graph_mb(graph),
+               'vertices': graph.n}
     state = {}
     for name in contenders:
-        state[name] = {'p': _pursuer(world, name, sc.chaser),
+        state[name] = {'p': _pursuer(other if name == 'visibility_ondemand' else world, name,
+                                     sc.chaser),
                        'm': make_motion(case.motion, sc.target, A, world, sc.bounds, seed),
                        'times': [], 'outcome': Outcome.TIMEOUT.value, 'ticks': 0,
                        'distance': 0.0, 'done': False}
     clock = time.thread_time
     floor: List[float] = []
+    ends: List[float] = []
     while not all(s['done'] for s in state.values()):
         for name in contenders:
             s = state[name]
@@ -152,6 +169,10 @@ def run_case(case: Case, seed: int,
                     t0 = clock()
                     graph.free1(before, m.position)
                     floor.append(clock() - t0)
+                    t0 = clock()
+                    graph.connect(before, set())
+                    graph.connect(m.position, set())
+                    ends.append(clock() - t0)
                 if r.status in _VERDICTS:
                     s['outcome'] = Outcome.of(r.status).value
                     s['done'] = True
@@ -164,7 +185,21 @@ def run_case(case: Case, seed: int,
            for n, s in state.items()}
     if floor:
         out[FLOOR] = {'times': floor, 'outcome': '', 'ticks': len(floor), 'distance': 0.0}
+        out[ENDS] = {'times': ends, 'outcome': '', 'ticks': len(ends), 'distance': 0.0}
+    if pre:
+        out['visibility']['pre'] = pre
     return out
+
+
+def _graph_mb(graph: VisibilityGraph) -> float:
+    """Return the megabytes of the arrays a built graph keeps (edges, candidates, vertices)."""
+    arrays = [graph.xy, graph.prev, graph.next, graph._ua, graph._ub]
+    for part in (graph.edges, graph.candidates):
+        if part is not None:
+            arrays.extend(part)
+    if graph.complete:
+        arrays.extend(a for pair in graph._adj.values() for a in pair)
+    return sum(a.nbytes for a in arrays) / 1e6
 
 
 def _pct(v: np.ndarray, q: float) -> float:
@@ -189,7 +224,7 @@ def run_exact_bench(quick: bool = False, tiny: bool = False,
         _LOG.info('exact: %s', case.name)
         runs = [run_case(case, s, contenders) for s in range(seeds)]
         stat = {}
-        names = list(contenders) + ([FLOOR] if 'visibility' in contenders else [])
+        names = list(contenders) + ([FLOOR, ENDS] if 'visibility' in contenders else [])
         for name in names:
             times = np.concatenate([np.asarray(r[name]['times'][1:]) for r in runs]) * 1e3
             first = max(r[name]['times'][0] for r in runs) * 1e3
@@ -205,6 +240,12 @@ def run_exact_bench(quick: bool = False, tiny: bool = False,
                                           for r in runs),
                           'runs': len(runs),
                           'path': float(np.mean(ratio)) if ratio else math.nan}
+            pres = [r[name]['pre'] for r in runs if 'pre' in r[name]]
+            if pres:
+                stat[name].update(pre_ms=max(p['seconds'] for p in pres) * 1e3,
+                                  pre_mb=max(p['mb'] for p in pres),
+                                  built=sum(p['complete'] for p in pres),
+                                  vertices=max(p['vertices'] for p in pres))
         ref = stat[contenders[0]]
         for name in names:
             s = stat[name]
@@ -230,43 +271,64 @@ def to_markdown(result: Dict[str, Any]) -> str:
              "wall-clock percentiles count other processes' time slices. They exclude the "
              "first tick of each run (it builds the World's structures), shown apart as the "
              "worst first tick. ratio = over shortest_leap's in the same run; path = chaser "
-             "distance over visibility's (captured runs). `visibility_lazy` is the lazy graph "
-             f'that `visibility` used before; "{FLOOR}" is the bulk test of the straight line '
-             'chaser -> target alone, which every exact tick makes.', '',
+             "distance over visibility's (captured runs). `visibility` searches its World's "
+             'graph built whole before the chase (preprocessing, below); '
+             '`visibility_ondemand` is the same search with the edges made as it reaches them '
+             '(the method before the prebuilt graph); `visibility_lazy` is the lazy graph '
+             f'before the bounded search. "{FLOOR}" is the bulk test of the straight line '
+             f'chaser -> target alone, which every exact tick makes; "{ENDS}" the bulk test '
+             'of the edges from the chaser and from the target to every vertex tangent to '
+             'them, alone.', '',
              '| world | method | tick ms p50 | p99 | max | p50 ratio | p99 ratio | first tick '
              'ms | captured | ticks median | path |',
              '|---|---|---|---|---|---|---|---|---|---|---|']
     for r in result['rows']:
-        floor = r['method'] == FLOOR
+        floor = r['method'] in (FLOOR, ENDS)
         runs = '-' if floor else f'{r["captured"]}/{r["runs"]}'
         ticks = '-' if floor else r['ticks']
         lines.append(f'| {r["world"]} | {r["method"]} | {_f(r["p50"], ".3f")} | '
                      f'{_f(r["p99"], ".3f")} | {_f(r["max"], ".2f")} | {_f(r["r50"], ".2f")}x '
                      f'| {_f(r["r99"], ".2f")}x | {_f(r["first"], ".1f")} | {runs} | {ticks} | '
                      f'{_f(r["path"], ".3f")} |')
+    lines += _pre_lines(result['rows'])
     lines += _summary_lines(result['rows'])
     return '\n'.join(lines)
+
+
+def _pre_lines(rows: List[Dict[str, Any]]) -> List[str]:
+    """Return the preprocessing table: the build of each World's graph (worst seed)."""
+    built = [r for r in rows if 'pre_ms' in r]
+    if not built:
+        return []
+    out = ['', '### Preprocessing: the whole visibility graph, before the chase', '',
+           'CPU time and the arrays kept by `VisibilityGraph.build` (worst seed); a graph '
+           f'with more than {PREBUILD_PAIRS:,} candidate edges stays on demand (built 0/n).',
+           '', '| world | vertices | build ms | graph MB | built |', '|---|---|---|---|---|']
+    for r in built:
+        out.append(f'| {r["world"]} | {r["vertices"]} | {_f(r["pre_ms"], ".1f")} | '
+                   f'{_f(r["pre_mb"], ".1f")} | {r["built"]}/{r["runs"]} |')
+    return out
 
 
 def _summary_lines(rows: List[Dict[str, Any]]) -> List[str]:
     """Return the before / after table and the goals (docs/design.md section 20), from the rows."""
     by = {(r['world'], r['method']): r for r in rows}
     worlds = list(dict.fromkeys(r['world'] for r in rows))
-    if not all((w, m) in by for w in worlds for m in ('visibility', 'visibility_lazy')):
+    olds = ('visibility_lazy', 'visibility_ondemand')
+    if not all((w, m) in by for w in worlds for m in ('visibility',) + olds):
         return []
-    out = ['', '### Before (`visibility_lazy`) and after (`visibility`), and the goals', '',
+    out = ['', '### Before (`visibility_lazy`, `visibility_ondemand`) and after (`visibility`), '
+           'and the goals', '',
            'Goals (docs/design.md section 20): p50 <= 1.0x and p99 <= 2x Shortest Leap on '
-           'every world, paths exact (path = 1.000).', '',
-           '| world | p50 before | p50 after | p50 speed-up | p99 before | p99 after | '
-           'p50 <= 1.0x SL | p99 <= 2x SL |', '|---|---|---|---|---|---|---|---|']
+           'every world, paths exact (path = 1.000). Ratios in parentheses are over Shortest '
+           "Leap's in the same run.", '',
+           '| world | p50 lazy | p50 on demand | p50 now | p99 lazy | p99 on demand | p99 now '
+           '| p50 <= 1.0x SL | p99 <= 2x SL |', '|---|---|---|---|---|---|---|---|---|']
     for w in worlds:
-        old, new = by[(w, 'visibility_lazy')], by[(w, 'visibility')]
+        new = by[(w, 'visibility')]
         met50 = 'yes' if new['r50'] <= 1.0 else '**no**'
         met99 = 'yes' if new['r99'] <= 2.0 else '**no**'
-        out.append(f'| {w} | {_f(old["p50"], ".3f")} ms ({_f(old["r50"], ".2f")}x) | '
-                   f'{_f(new["p50"], ".3f")} ms ({_f(new["r50"], ".2f")}x) | '
-                   f'{_f(old["p50"] / new["p50"], ".2f")}x | '
-                   f'{_f(old["p99"], ".3f")} ms ({_f(old["r99"], ".2f")}x) | '
-                   f'{_f(new["p99"], ".3f")} ms ({_f(new["r99"], ".2f")}x) | {met50} | '
-                   f'{met99} |')
+        cells = [f'{_f(by[(w, m)][q], ".3f")} ms ({_f(by[(w, m)]["r" + q[1:]], ".2f")}x)'
+                 for q in ('p50', 'p99') for m in olds + ('visibility',)]
+        out.append(f'| {w} | ' + ' | '.join(cells) + f' | {met50} | {met99} |')
     return out

@@ -37,6 +37,7 @@ import heapq
 import logging
 import math
 from typing import Dict, List, Optional, Sequence, Set, Tuple
+import threading
 import weakref
 
 from chase_planner.core.avoidance.base import (
@@ -62,7 +63,16 @@ _LAZY_REFUSALS = 1
 #: with more, the tests stay lazy, one by one
 _BATCH = 256
 
+#: a graph is built whole (:meth:`VisibilityGraph.build`) only up to this many candidate edges
+#: (vertex pairs tangent at both ends); beyond, its edges are made lazily, vertex by vertex
+PREBUILD_PAIRS = 400_000
+#: candidate edges tested per bulk query of a build (bounds its temporary memory)
+_BUILD_CHUNK = 50_000
+#: rows of the tangency table computed at once by a build
+_ROWS = 128
+
 _GRAPHS: 'weakref.WeakKeyDictionary[World, VisibilityGraph]' = weakref.WeakKeyDictionary()
+_GRAPHS_LOCK = threading.Lock()
 
 
 def _cross(ax, ay, bx, by):
@@ -146,15 +156,131 @@ class VisibilityGraph:
         self._adj: Dict[int, Tuple[np.ndarray, np.ndarray]] = {}
         self.bad: Set[Tuple[int, int]] = set()
         self.edge_checks = 0
+        #: every static edge is made (:meth:`build`); the search then never tests one
+        self.complete = False
+        #: the static edges, each once (u < v) with its length, once complete
+        self.edges: Optional[Tuple[np.ndarray, np.ndarray, np.ndarray]] = None
+        #: the candidate edges (u < v, tangent at both ends) that a build tested
+        self.candidates: Optional[Tuple[np.ndarray, np.ndarray]] = None
 
     @classmethod
     def of(cls, world: World) -> 'VisibilityGraph':
         """Return the World's graph, building (the cheap part of) it on first use."""
         g = _GRAPHS.get(world)
         if g is None:
-            g = cls(world)
-            _GRAPHS[world] = g
+            with _GRAPHS_LOCK:
+                g = _GRAPHS.get(world)
+                if g is None:
+                    g = cls(world)
+                    _GRAPHS[world] = g
         return g
+
+    # --- the whole static graph at once ----------------------------------------------------
+
+    def candidate_pairs(self, rows: Optional[np.ndarray] = None,
+                        limit: float = math.inf) -> Optional[Tuple[np.ndarray, np.ndarray]]:
+        """
+        Return the vertex pairs (u, v) whose line is tangent at both ends, or None past ``limit``.
+
+        The same tangency test as :meth:`neighbours` (:meth:`_facing` at both ends), for all
+        pairs at once in blocks of rows. Each pair comes once: u < v, or, with ``rows``, u in
+        ``rows`` and v any vertex not in ``rows`` or above u.
+
+        :param rows: the vertices to pair (default: all)
+        :param limit: give up (None) once more pairs than this are found
+        """
+        n = self.n
+        xy, ua, ub = self.xy, self._ua, self._ub
+        rows = np.arange(n) if rows is None else np.asarray(rows, dtype=np.int64)
+        in_rows = np.zeros(n, dtype=bool)
+        in_rows[rows] = True
+        out_u, out_v = [], []
+        found = 0
+        for k in range(0, len(rows), _ROWS):
+            r = rows[k:k + _ROWS]
+            dx = xy[None, :, 0] - xy[r, None, 0]          # from u (row) to v (column)
+            dy = xy[None, :, 1] - xy[r, None, 1]
+            tol = _SIDE_TOL * np.hypot(dx, dy) + EPS
+            # at v, for the line from u (as tangent_at_vertices(u))
+            s1 = dx * ua[None, :, 1] - dy * ua[None, :, 0]
+            s2 = dx * ub[None, :, 1] - dy * ub[None, :, 0]
+            ok = ~(((s1 > tol) & (s2 < -tol)) | ((s1 < -tol) & (s2 > tol)))
+            # at u, for the line from v (the same test with the direction reversed)
+            s1 = dx * ua[r, None, 1] - dy * ua[r, None, 0]
+            s2 = dx * ub[r, None, 1] - dy * ub[r, None, 0]
+            ok &= ~(((s1 > tol) & (s2 < -tol)) | ((s1 < -tol) & (s2 > tol)))
+            cols = np.arange(n)
+            ok &= ~in_rows[None, :] | (cols[None, :] > r[:, None])
+            i, j = np.nonzero(ok)
+            out_u.append(r[i])
+            out_v.append(j)
+            found += len(i)
+            if found > limit:
+                return None
+        if not out_u:
+            return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
+        return np.concatenate(out_u).astype(np.int64), np.concatenate(out_v).astype(np.int64)
+
+    def free_pairs(self, u: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """
+        Return a mask of the vertex pairs whose segment is free (:meth:`free`), in chunks.
+
+        Each segment is tested from its lexicographically smaller end, so the answer does not
+        depend on the vertices' numbering (a graph updated in place equals a fresh build).
+        """
+        out = np.ones(len(u), dtype=bool)
+        for k in range(0, len(u), _BUILD_CHUNK):
+            a, b = self.xy[u[k:k + _BUILD_CHUNK]], self.xy[v[k:k + _BUILD_CHUNK]]
+            swap = (b[:, 0] < a[:, 0]) | ((b[:, 0] == a[:, 0]) & (b[:, 1] < a[:, 1]))
+            a2 = np.where(swap[:, None], b, a)
+            b2 = np.where(swap[:, None], a, b)
+            out[k:k + _BUILD_CHUNK] = self.free(a2, b2)
+        return out
+
+    def build(self, max_pairs: float = PREBUILD_PAIRS) -> bool:
+        """
+        Make every static edge now (the World builder's job, off the tick); True when done.
+
+        The candidate edges (tangent at both ends) are found for all pairs at once and tested
+        in bulk, each pair once; a search on the complete graph tests only the edges of the
+        two moving points. A graph with more than ``max_pairs`` candidates stays lazy (False):
+        its edges are made vertex by vertex as the search reaches them, as before.
+        """
+        if self.complete:
+            return True
+        pairs = self.candidate_pairs(limit=max_pairs)
+        if pairs is None:
+            _LOG.info('visibility graph: more than %g candidate edges, kept lazy', max_pairs)
+            return False
+        u, v = pairs
+        ok = self.free_pairs(u, v)
+        self.candidates = (u, v)
+        self._set_edges(u[ok], v[ok])
+        _LOG.debug('visibility graph: %d vertices, %d of %d candidate edges free',
+                   self.n, int(ok.sum()), len(u))
+        return True
+
+    def _set_edges(self, u: np.ndarray, v: np.ndarray) -> None:
+        """Make the graph complete with the free edges (u, v) (each once, u < v)."""
+        cost = np.hypot(*(self.xy[v] - self.xy[u]).T) if len(u) else np.zeros(0)
+        self.edges = (u, v, cost)
+        src = np.concatenate([u, v])
+        dst = np.concatenate([v, u])
+        both = np.concatenate([cost, cost])
+        order = np.lexsort((dst, src))
+        src, dst, both = src[order], dst[order], both[order]
+        ptr = np.searchsorted(src, np.arange(self.n + 1))
+        adj = {}
+        for w in range(self.n):
+            s, e = ptr[w], ptr[w + 1]
+            adj[w] = (dst[s:e], both[s:e])
+        for a, b in self.bad:
+            if a in adj:
+                idx, c = adj[a]
+                keep = idx != b
+                adj[a] = (idx[keep], c[keep])
+        self._adj = adj
+        self.complete = True
 
     # --- geometric filters ---------------------------------------------------------------
 
