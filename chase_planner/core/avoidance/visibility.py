@@ -48,6 +48,7 @@ from chase_planner.core.params import Method
 from chase_planner.core.world import World
 import numpy as np
 import shapely
+from shapely.geometry.base import BaseGeometry
 
 _LOG = logging.getLogger(__name__)
 
@@ -112,15 +113,18 @@ class VisibilityGraph:
     :param world: the obstacles (already unioned and inflated).
     """
 
-    def __init__(self, world: World) -> None:
+    def __init__(self, world: World, reuse: Optional['VisibilityGraph'] = None) -> None:
         self.world = world
         # every ring's coordinates at once (exteriors counter-clockwise, holes clockwise, as
         # the World oriented them), without the World's per-obstacle helpers
-        rings = shapely.get_rings(np.array(world.obstacles, dtype=object))
+        rings, ring_obstacle = shapely.get_rings(np.array(world.obstacles, dtype=object),
+                                                 return_index=True)
         coords, owner = shapely.get_coordinates(rings, return_index=True)
         size = np.bincount(owner, minlength=len(rings)) - 1      # without the closing point
         pos = np.arange(len(coords)) - (np.cumsum(size + 1) - size - 1)[owner]
-        coords = coords[(pos < size[owner]) & (size[owner] >= 3)]
+        keep = (pos < size[owner]) & (size[owner] >= 3)
+        coords = coords[keep]
+        vertex_obstacle = np.asarray(ring_obstacle, dtype=np.int64)[owner[keep]]
         lens = size[size >= 3]
         if len(lens):
             c = np.asarray(coords, dtype=float)
@@ -133,17 +137,22 @@ class VisibilityGraph:
             cr = _cross(e0[:, 0], e0[:, 1], e1[:, 0], e1[:, 1])
             convex = cr > _SIDE_TOL * np.hypot(*e0.T) * np.hypot(*e1.T)
             self.xy, self.prev, self.next = c[convex], p[convex], q[convex]
+            #: the obstacle (index in ``world.obstacles``) of each vertex
+            self.obstacle = vertex_obstacle[convex]
         else:
             self.xy = self.prev = self.next = np.zeros((0, 2))
+            self.obstacle = np.zeros(0, dtype=np.int64)
         self.n = len(self.xy)
         # unit vectors to each vertex's neighbours on its ring: the tangency test of a line
         # through the vertex is then two cross products (:meth:`_facing`)
         ea, eb = self.prev - self.xy, self.next - self.xy
         self._ua = ea / np.maximum(np.hypot(ea[:, 0], ea[:, 1]), 1e-300)[:, None]
         self._ub = eb / np.maximum(np.hypot(eb[:, 0], eb[:, 1]), 1e-300)[:, None]
-        eroded = shapely.buffer(np.array(world.obstacles, dtype=object), -DEEP,
-                                join_style='mitre') if world.obstacles else []
-        eroded = [g for g in eroded if not g.is_empty]
+        # each obstacle's well-known binary: an obstacle of the last World that is still there
+        # (the same polygon) keeps its erosion and, in :meth:`updated`, its vertices' edges
+        self._wkb = shapely.to_wkb(np.array(world.obstacles, dtype=object))
+        self._eroded_of = self._erode(reuse)
+        eroded = [g for g in self._eroded_of if g is not None]
         shapely.prepare(np.array(eroded, dtype=object))
         self._eroded = np.array(eroded, dtype=object)
         self._tree = shapely.STRtree(self._eroded)
@@ -162,6 +171,30 @@ class VisibilityGraph:
         self.edges: Optional[Tuple[np.ndarray, np.ndarray, np.ndarray]] = None
         #: the candidate edges (u < v, tangent at both ends) that a build tested
         self.candidates: Optional[Tuple[np.ndarray, np.ndarray]] = None
+        self._candidate_free = np.zeros(0, dtype=bool)
+
+    def _erode(self, reuse: Optional['VisibilityGraph']) -> List[Optional[BaseGeometry]]:
+        """Return each obstacle eroded by :data:`DEEP` (None: nothing left), reusing ``reuse``'s."""
+        out: List[Optional[BaseGeometry]] = [None] * len(self._wkb)
+        todo = list(range(len(self._wkb)))
+        if reuse is not None:
+            known = reuse._index_by_wkb()
+            todo = []
+            for i, key in enumerate(self._wkb.tolist()):
+                j = known.get(key)
+                if j is None:
+                    todo.append(i)
+                else:
+                    out[i] = reuse._eroded_of[j]
+        if todo:
+            made = shapely.buffer(np.array([self.world.obstacles[i] for i in todo],
+                                           dtype=object), -DEEP, join_style='mitre')
+            for i, g in zip(todo, made):
+                out[i] = None if g.is_empty else g
+        return out
+
+    def _index_by_wkb(self) -> Dict[bytes, int]:
+        return {key: i for i, key in enumerate(self._wkb.tolist())}
 
     @classmethod
     def of(cls, world: World) -> 'VisibilityGraph':
@@ -255,10 +288,110 @@ class VisibilityGraph:
         u, v = pairs
         ok = self.free_pairs(u, v)
         self.candidates = (u, v)
+        self._candidate_free = ok
         self._set_edges(u[ok], v[ok])
         _LOG.debug('visibility graph: %d vertices, %d of %d candidate edges free',
                    self.n, int(ok.sum()), len(u))
         return True
+
+    @classmethod
+    def updated(cls, old: 'VisibilityGraph', world: World,
+                max_pairs: float = PREBUILD_PAIRS) -> 'VisibilityGraph':
+        """
+        Return the complete graph of ``world``, made from ``old``'s where the obstacles agree.
+
+        ``world`` is the next World of the same obstacle store (a polygon added, removed or
+        changed): every obstacle that is still there (the same polygon, compared by its
+        well-known binary) keeps its vertices, its erosion and its candidate edges, whose
+        tangency depends on nothing else. What changes is tested again, in bulk:
+
+        - a free edge is dropped when it meets an obstacle that is new;
+        - a blocked candidate whose box meets an obstacle that is gone is tested again (an
+          obstacle that blocked it and is still there still does);
+        - the vertices of the new obstacles get their candidate edges, tested.
+
+        The result is the graph a fresh :meth:`build` makes (the tests check the distances).
+        Without a complete ``old`` (or past ``max_pairs`` candidates) it is built afresh.
+        """
+        g = cls(world, reuse=old)
+        if not old.complete or old.candidates is None:
+            g.build(max_pairs)
+            return g
+        known = old._index_by_wkb()
+        new_of_old = np.full(len(old._wkb), -1, dtype=np.int64)
+        old_of_new = np.full(len(g._wkb), -1, dtype=np.int64)
+        for j, key in enumerate(g._wkb.tolist()):
+            i = known.get(key)
+            if i is not None:
+                new_of_old[i] = j
+                old_of_new[j] = i
+        # vertices come obstacle by obstacle, in the same order for the same polygon
+        o_first = np.searchsorted(old.obstacle, np.arange(len(old._wkb)))
+        n_first = np.searchsorted(g.obstacle, np.arange(len(g._wkb)))
+        vmap = np.full(old.n, -1, dtype=np.int64)
+        if old.n:
+            j = new_of_old[old.obstacle]
+            has = j >= 0
+            k = np.nonzero(has)[0]
+            vmap[k] = n_first[j[has]] + (k - o_first[old.obstacle[k]])
+        cu, cv = old.candidates
+        mu, mv = vmap[cu], vmap[cv]
+        both = (mu >= 0) & (mv >= 0)
+        was_free = old._candidate_free[both]
+        cu, cv = np.minimum(mu[both], mv[both]), np.maximum(mu[both], mv[both])
+        ok = was_free.copy()
+        added = [g._eroded_of[j] for j in np.nonzero(old_of_new < 0)[0].tolist()
+                 if g._eroded_of[j] is not None]
+        gone = [old._eroded_of[i] for i in np.nonzero(new_of_old < 0)[0].tolist()
+                if old._eroded_of[i] is not None]
+        if added:
+            f = np.nonzero(ok)[0]
+            ok[f[g._meets(cu[f], cv[f], added)]] = False
+        if gone:
+            b = np.nonzero(~was_free)[0]
+            again = b[g._meets(cu[b], cv[b], gone, boxes_only=True)]
+            ok[again] = g.free_pairs(cu[again], cv[again])
+        hit = np.zeros(g.n, dtype=bool)
+        hit[vmap[vmap >= 0]] = True
+        fresh = np.nonzero(~hit)[0]                 # the vertices of the new obstacles
+        pairs = g.candidate_pairs(rows=fresh, limit=max_pairs) if len(fresh) else (
+            np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64))
+        if pairs is None or len(cu) + len(pairs[0]) > max_pairs:
+            g.build(max_pairs)
+            return g
+        pu, pv = np.minimum(*pairs), np.maximum(*pairs)
+        pok = g.free_pairs(pu, pv)
+        g.candidates = (np.concatenate([cu, pu]), np.concatenate([cv, pv]))
+        g._candidate_free = np.concatenate([ok, pok])
+        g._set_edges(g.candidates[0][g._candidate_free], g.candidates[1][g._candidate_free])
+        return g
+
+    def _meets(self, u: np.ndarray, v: np.ndarray, geoms: List[BaseGeometry],
+               boxes_only: bool = False) -> np.ndarray:
+        """
+        Return a mask of the vertex pairs whose segment meets one of ``geoms``.
+
+        The segments' boxes are compared with the geometries' first (numpy); only those that
+        overlap are tested (a vectorized shapely predicate). With ``boxes_only`` the box
+        overlap itself is the answer (a superset).
+        """
+        out = np.zeros(len(u), dtype=bool)
+        if not len(u):
+            return out
+        a, b = self.xy[u], self.xy[v]
+        lo, hi = np.minimum(a, b), np.maximum(a, b)
+        for geom in geoms:
+            x0, y0, x1, y1 = shapely.bounds(geom)
+            near = np.nonzero(~out & (lo[:, 0] <= x1) & (hi[:, 0] >= x0) & (lo[:, 1] <= y1)
+                              & (hi[:, 1] >= y0))[0]
+            if not len(near):
+                continue
+            if boxes_only:
+                out[near] = True
+                continue
+            lines = shapely.linestrings(np.stack([a[near], b[near]], axis=1))
+            out[near[shapely.intersects(lines, geom)]] = True
+        return out
 
     def _set_edges(self, u: np.ndarray, v: np.ndarray) -> None:
         """Make the graph complete with the free edges (u, v) (each once, u < v)."""
