@@ -22,13 +22,18 @@ the same verdicts, while both the chaser and the target move.
 """
 
 import math
+import random
 
 from chase_planner.core.avoidance import visibility_lazy
 from chase_planner.core.avoidance.base import UNREACHABLE
-from chase_planner.core.avoidance.visibility import shortest_route, Visibility, VisibilityGraph
+from chase_planner.core.avoidance.visibility import (
+    prepare, shortest_route, Visibility, VisibilityGraph)
 from chase_planner.core.geometry import polyline_length
 from chase_planner.core.params import PlannerConfig
 from chase_planner.core.world import World
+import numpy as np
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import dijkstra
 from hypothesis import given, HealthCheck, settings, strategies as st
 import pytest
 from shapely.affinity import rotate, translate
@@ -92,11 +97,18 @@ def _lazy_length(world, a, b):
     return math.inf if path is None else polyline_length(path)
 
 
+@pytest.mark.parametrize('prebuilt', [False, True], ids=['on_demand', 'prebuilt'])
 @settings(max_examples=30, deadline=None,
           suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
 @given(case=chase())
-def test_every_tick_is_as_short_as_the_former_lazy_graph_and_brute_force(case):
+def test_every_tick_is_as_short_as_the_former_lazy_graph_and_brute_force(prebuilt, case):
     world, a, b, moves = case
+    if prebuilt:                        # the World builder's job: every static edge ahead
+        graph = VisibilityGraph.of(world)
+        assert graph.build()
+        lazy = VisibilityGraph(world)
+        for u in range(graph.n):        # the same edges as made one vertex at a time
+            assert set(graph.neighbours(u)[0].tolist()) == set(lazy.neighbours(u)[0].tolist())
     cfg = PlannerConfig(method='visibility', chaser_step=0.5, capture_radius=0.0)
     avoider = Visibility(world, cfg)
     oracle = brute_force_length(world, a, b)
@@ -163,3 +175,61 @@ def test_a_stale_hint_never_changes_the_answer_nor_the_verdict():
     # unreachable (inside the closed ring) stays None with any hint
     assert shortest_route(world, (5, 5), (14, 5), hint=near[1]) is None
     assert shortest_route(world, (5, 5), (14, 5), hint=tuple(range(graph.n))) is None
+
+
+def _distances(graph):
+    """Return the vertices (sorted by coordinates) and all their graph distances."""
+    u, v, c = graph.edges
+    m = csr_matrix((np.r_[c, c], (np.r_[u, v], np.r_[v, u])), shape=(graph.n, graph.n))
+    order = sorted(range(graph.n), key=lambda i: tuple(graph.xy[i]))
+    return graph.xy[order], dijkstra(m)[np.ix_(order, order)]
+
+
+def _random_polygon(rng):
+    x, y = rng.uniform(0, 30), rng.uniform(0, 30)
+    w, h = rng.uniform(0.5, 3), rng.uniform(0.5, 3)
+    kind = rng.choice(['box', 'box', 'L', 'room'])
+    if kind == 'box':
+        return rotate(box(x, y, x + w, y + h), rng.uniform(0, 90))
+    if kind == 'L':
+        return Polygon([(x, y), (x + w, y), (x + w, y + h / 3), (x + w / 3, y + h / 3),
+                        (x + w / 3, y + h), (x, y + h)])
+    s = max(w, h) + 0.8                 # a room with a door: a ring and its inner corners
+    room = Polygon([(x - s, y - s), (x + s, y - s), (x + s, y + s), (x - s, y + s)],
+                   [[(x - s + 0.4, y - s + 0.4), (x + s - 0.4, y - s + 0.4),
+                     (x + s - 0.4, y + s - 0.4), (x - s + 0.4, y + s - 0.4)]])
+    return room.difference(box(x - 0.4, y + s - 0.5, x + 0.4, y + s + 0.1))
+
+
+@pytest.mark.parametrize('seed', range(3))
+def test_a_graph_updated_polygon_by_polygon_equals_a_fresh_build(seed):
+    # random additions (overlapping ones merge into one obstacle) and removals, as the World
+    # builder applies them: the updated graph has the fresh build's vertices and distances
+    rng = random.Random(seed)
+    polys = [p for p in (_random_polygon(rng) for _ in range(6)) if isinstance(p, Polygon)]
+    world = World(polys, robot_radius=0.1)
+    graph = prepare(world)
+    assert graph.complete and graph is VisibilityGraph.of(world)
+    for _ in range(7):
+        if polys and rng.random() < 0.45:
+            polys.pop(rng.randrange(len(polys)))
+        else:
+            p = _random_polygon(rng)
+            polys.extend(p.geoms if hasattr(p, 'geoms') else [p])
+        last, world = world, World(polys, robot_radius=0.1)
+        graph = prepare(world, previous=last)      # made from the last World's graph
+        fresh = VisibilityGraph(world)
+        assert fresh.build() and graph.complete
+        xy, d = _distances(graph)
+        fxy, fd = _distances(fresh)
+        assert np.array_equal(xy, fxy)
+        assert np.array_equal(np.isinf(d), np.isinf(fd))
+        assert np.allclose(d[np.isfinite(d)], fd[np.isfinite(fd)], rtol=1e-12, atol=1e-12)
+        # and the method's paths on it are the lazy reference's
+        a, b = (-3.0, -3.0), (33.5, 32.0)
+        if world.is_free(a) and world.is_free(b):
+            got = shortest_route(world, a, b, verify=-1)
+            want = _lazy_length(world, a, b)
+            assert (got is None) == (want == math.inf)
+            if got is not None:
+                assert polyline_length(got[0]) == pytest.approx(want, rel=1e-9, abs=1e-9)

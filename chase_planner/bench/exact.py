@@ -128,20 +128,20 @@ def run_case(case: Case, seed: int,
     :returns: contender -> ``{'times' (s, per tick), 'outcome', 'ticks', 'distance'}``
     """
     sc = _scenario(case, seed)
-    world = World(sc.polygons)
-    # the on-demand graph belongs to a World of its own (a graph is one per World)
-    other = World(sc.polygons) if 'visibility_ondemand' in contenders else world
+    # every contender chases in a World of its own (the same polygons): a World keeps caches
+    # of recent query neighbourhoods, and a graph is one per World
+    worlds = {name: World(sc.polygons) for name in contenders}
     pre: Dict[str, Any] = {}
     if 'visibility' in contenders:
         t0 = time.thread_time()
-        graph = VisibilityGraph.of(world)
+        graph = VisibilityGraph.of(worlds['visibility'])
         done = graph.build()
         pre = {'seconds': time.thread_time() - t0, 'complete': done, 'mb': _graph_mb(graph),
                'vertices': graph.n}
     state = {}
     for name in contenders:
-        state[name] = {'p': _pursuer(other if name == 'visibility_ondemand' else world, name,
-                                     sc.chaser),
+        world = worlds[name]
+        state[name] = {'p': _pursuer(world, name, sc.chaser),
                        'm': make_motion(case.motion, sc.target, A, world, sc.bounds, seed),
                        'times': [], 'outcome': Outcome.TIMEOUT.value, 'ticks': 0,
                        'distance': 0.0, 'done': False}
@@ -165,7 +165,7 @@ def run_case(case: Case, seed: int,
                 if name == 'visibility':
                     # the floor: the one test an exact tick cannot skip (is the straight line
                     # to the target free?), timed alone
-                    graph = VisibilityGraph.of(world)
+                    graph = VisibilityGraph.of(worlds[name])
                     t0 = clock()
                     graph.free1(before, m.position)
                     floor.append(clock() - t0)

@@ -660,6 +660,34 @@ class VisibilityGraph:
         return True
 
 
+def prepare(world: World, previous: Optional[World] = None,
+            max_pairs: float = PREBUILD_PAIRS) -> VisibilityGraph:
+    """
+    Make ``world``'s complete visibility graph ahead of the chase, for :meth:`~VisibilityGraph.of`.
+
+    The World builder's job (off the tick, docs/design.md section 20): from ``previous``'s
+    graph when that one is complete (:meth:`VisibilityGraph.updated`: the obstacles that did
+    not change keep their part), else built afresh (:meth:`VisibilityGraph.build`). A world
+    with more than ``max_pairs`` candidate edges gets a graph that stays on demand.
+
+    :param world: the new World
+    :param previous: the World it replaces (same obstacle store), if any
+    """
+    old = _GRAPHS.get(previous) if previous is not None else None
+    if old is not None and old.complete:
+        g = VisibilityGraph.updated(old, world, max_pairs)
+    else:
+        g = VisibilityGraph(world)
+        g.build(max_pairs)
+    with _GRAPHS_LOCK:
+        got = _GRAPHS.get(world)
+        if got is None or (g.complete and not got.complete):
+            _GRAPHS[world] = g
+        else:
+            g = got
+    return g
+
+
 def _node_xy(graph: VisibilityGraph, k: int, a: Point, b: Point) -> Point:
     if k == graph.n:
         return a
@@ -831,5 +859,5 @@ class Visibility(Avoider):
         return None if path is None else polyline_length(path)
 
 
-__all__ = ['DEEP', 'shortest_length', 'shortest_path', 'shortest_route', 'Visibility',
+__all__ = ['DEEP', 'PREBUILD_PAIRS', 'prepare', 'shortest_length', 'shortest_path', 'shortest_route', 'Visibility',
            'VisibilityGraph']
