@@ -31,11 +31,11 @@ from chase_planner.core.avoidance.visibility import (
 from chase_planner.core.geometry import polyline_length
 from chase_planner.core.params import PlannerConfig
 from chase_planner.core.world import World
+from hypothesis import given, HealthCheck, settings, strategies as st
 import numpy as np
+import pytest
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
-from hypothesis import given, HealthCheck, settings, strategies as st
-import pytest
 from shapely.affinity import rotate, translate
 from shapely.geometry import box, Polygon
 from test_visibility import brute_force_length

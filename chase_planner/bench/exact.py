@@ -53,8 +53,8 @@ from chase_planner.core.world import World
 from chase_planner.io.maps import load_map, maps_dir
 import numpy as np
 
-__all__ = ['CONTENDERS', 'Case', 'ENDS', 'FLOOR', 'cases', 'run_case', 'run_exact_bench', 'to_markdown',
-           'TURN']
+__all__ = ['CONTENDERS', 'Case', 'ENDS', 'FLOOR', 'cases', 'run_case', 'run_exact_bench',
+           'to_markdown', 'TURN']
 
 _LOG = logging.getLogger(__name__)
 

@@ -28,6 +28,7 @@ import sys
 import time
 from typing import Any, Dict, List, Optional, Tuple
 
+from chase_planner.core.avoidance.visibility import prepare as prepare_graph
 from chase_planner.core.drive import Drive, DriveTick, odom_to_frame
 from chase_planner.core.estimate import Tracker
 from chase_planner.core.geo import SensedTarget
@@ -35,8 +36,8 @@ from chase_planner.core.geometry import Point
 from chase_planner.core.grid import vertex_count
 from chase_planner.core.kinematics import plan_margin
 from chase_planner.core.obstacles import ObstacleStore
-from chase_planner.core.params import (chaser_defaults, PLANNER_SPECS, PlannerParams, TargetSource,
-                                       wait_defaults)
+from chase_planner.core.params import (chaser_defaults, Method, PLANNER_SPECS, PlannerParams,
+                                       TargetSource, wait_defaults)
 from chase_planner.core.pursuit import Pursuer, Status, TickResult
 from chase_planner.core.world import World
 from chase_planner.io.maps import MapData
@@ -117,7 +118,8 @@ class PlannerNode(Node):
         except BaseException:
             self.destroy_node()
             raise
-        self._builder = WorldBuilder(store, p.robot_radius)
+        self._builder = WorldBuilder(store, p.robot_radius, prepare=self._prepare_world)
+        self._builder.warm(self._world)
         self._pending_map: Optional[Tuple[str, MapData]] = None
         self._target: Optional[Point] = None
         self._sensed: Optional[SensedTarget] = None
@@ -224,6 +226,11 @@ class PlannerNode(Node):
         self.get_logger().info(
             f'planning with {p.method} at {p.tick_rate:g} Hz, step {p.chaser_step:g} m, from '
             f'{p.start}, {map_size} map obstacle(s), frame {p.frame_id!r}, body {p.kinematics}')
+
+    def _prepare_world(self, world: World, previous: Optional[World]) -> None:
+        """On the World builder thread: the visibility graph of the World the method plans in."""
+        if self.params.method == Method.VISIBILITY and self._drive.plan_world(world) is world:
+            prepare_graph(world, previous)
 
     # --- state the tests and tools read ---------------------------------------------------
 

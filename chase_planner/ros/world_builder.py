@@ -80,13 +80,19 @@ class WorldBuilder:
     :param store: the obstacle set (owned by the builder from now on)
     :param radius: the robot radius the obstacles are inflated by
     :param build: makes a World from polygons and a radius (tests slow it down)
+    :param prepare: called on the worker with each new World and the one before it, before
+        the new one is handed over: the planning method's structures for it (the visibility
+        graph, docs/design.md section 20), so the tick never waits for them
     """
 
     def __init__(self, store: ObstacleStore, radius: float,
-                 build: Optional[Callable[[Sequence[Polygon], float], World]] = None) -> None:
+                 build: Optional[Callable[[Sequence[Polygon], float], World]] = None,
+                 prepare: Optional[Callable[[World, Optional[World]], None]] = None) -> None:
         self._store = store
         self._radius = radius
         self._build = build or (lambda polygons, r: World(polygons, r))
+        self._prepare = prepare
+        self._last: Optional[World] = None
         self._built: Tuple[int, float] = (store.version, radius)
         self._scan_gen = 0           # only the newest local grid is converted
         self._pending: List[Callable[[], Optional[Event]]] = []
@@ -141,6 +147,12 @@ class WorldBuilder:
         """Inflate by another robot radius from the next build on."""
         def update() -> None:
             self._radius = radius
+        self._submit(update)
+
+    def warm(self, world: World) -> None:
+        """Prepare the World the node starts with (``prepare``) on the worker, meanwhile."""
+        def update() -> Optional[Event]:
+            return self._prepared(world)
         self._submit(update)
 
     def take(self) -> List[Update]:
@@ -199,6 +211,22 @@ class WorldBuilder:
             except Exception as exc:  # noqa: B902  (GEOS errors must not stop the node)
                 events.append(Event('world_error', 'obstacle set not usable, keeping the last '
                                     f'one: {exc!r}'))
+            if world is not None:
+                event = self._prepared(world)
+                if event is not None:
+                    events.append(event)
         if world is None and not events:
             return None
         return Update(world, key[0], tuple(self._store.ids()), tuple(events))
+
+    def _prepared(self, world: World) -> Optional[Event]:
+        """Run ``prepare`` on ``world`` (after the last one); an error is an event, not a loss."""
+        if self._prepare is None:
+            return None
+        last, self._last = self._last, world
+        try:
+            self._prepare(world, last)
+        except Exception as exc:  # noqa: B902  (the World stays usable without its structures)
+            return Event('world_error', f'planning structures not prepared (made on first use '
+                         f'instead): {exc!r}')
+        return None

@@ -36,8 +36,8 @@ chaser never enters an interior.
 import heapq
 import logging
 import math
-from typing import Dict, List, Optional, Sequence, Set, Tuple
 import threading
+from typing import Dict, List, Optional, Sequence, Set, Tuple
 import weakref
 
 from chase_planner.core.avoidance.base import (
@@ -174,7 +174,7 @@ class VisibilityGraph:
         self._candidate_free = np.zeros(0, dtype=bool)
 
     def _erode(self, reuse: Optional['VisibilityGraph']) -> List[Optional[BaseGeometry]]:
-        """Return each obstacle eroded by :data:`DEEP` (None: nothing left), reusing ``reuse``'s."""
+        """Return each obstacle eroded by :data:`DEEP` (None: none left), reusing ``reuse``'s."""
         out: List[Optional[BaseGeometry]] = [None] * len(self._wkb)
         todo = list(range(len(self._wkb)))
         if reuse is not None:
@@ -859,5 +859,5 @@ class Visibility(Avoider):
         return None if path is None else polyline_length(path)
 
 
-__all__ = ['DEEP', 'PREBUILD_PAIRS', 'prepare', 'shortest_length', 'shortest_path', 'shortest_route', 'Visibility',
-           'VisibilityGraph']
+__all__ = ['DEEP', 'PREBUILD_PAIRS', 'prepare', 'shortest_length', 'shortest_path',
+           'shortest_route', 'Visibility', 'VisibilityGraph']
