@@ -41,6 +41,7 @@ import logging
 import math
 import platform
 import time
+import tracemalloc
 from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 from chase_planner.bench.worlds import maze_scenario, random_scenario, RandomScenario
@@ -194,12 +195,59 @@ def run_case(case: Case, seed: int,
 def _graph_mb(graph: VisibilityGraph) -> float:
     """Return the megabytes of the arrays a built graph keeps (edges, candidates, vertices)."""
     arrays = [graph.xy, graph.prev, graph.next, graph._ua, graph._ub]
-    for part in (graph.edges, graph.candidates):
+    for part in (graph.edges, graph.candidates, graph._csr):
         if part is not None:
             arrays.extend(part)
-    if graph.complete:
-        arrays.extend(a for pair in graph._adj.values() for a in pair)
+    arrays.append(graph._blocker)
     return sum(a.nbytes for a in arrays) / 1e6
+
+
+def run_updates(count: int, changes: int = 6, seed: int = 0) -> Dict[str, Any]:
+    """
+    Time a whole build of a random convex world's graph and its one-polygon updates.
+
+    The graph is built whole whatever its size (no :data:`PREBUILD_PAIRS` limit); then, in
+    turn, one polygon is added (a new random one) or removed, the World is built anew (as the
+    World builder does; timed apart) and the graph is made from the last one
+    (:meth:`VisibilityGraph.updated`); each update is checked against a fresh build's edge
+    count. CPU time of this thread.
+
+    :returns: ``{'count', 'vertices', 'candidates', 'edges', 'build_s', 'mb', 'peak_mb',
+        'world_ms', 'update_ms' (list), 'same' (all updates equal a fresh build)}``
+    """
+    clock = time.thread_time
+    sc = random_scenario(count, 'convex', seed)
+    polys = list(sc.polygons)
+    world = World(polys)
+    tracemalloc.start()
+    t0 = clock()
+    graph = VisibilityGraph(world)
+    graph.build(max_pairs=math.inf)
+    build_s = clock() - t0
+    peak_mb = tracemalloc.get_traced_memory()[1] / 1e6
+    tracemalloc.stop()
+    extra = random_scenario(changes, 'convex', seed + 1).polygons
+    world_ms, update_ms, same = [], [], True
+    for k in range(changes):
+        if k % 2 == 0:
+            polys.append(extra[k])
+        else:
+            polys.pop(len(polys) // 3)
+        t0 = clock()
+        nxt = World(polys)
+        world_ms.append((clock() - t0) * 1e3)
+        t0 = clock()
+        graph = VisibilityGraph.updated(graph, nxt, max_pairs=math.inf)
+        update_ms.append((clock() - t0) * 1e3)
+        if k == changes - 1:
+            fresh = VisibilityGraph(nxt)
+            fresh.build(max_pairs=math.inf)
+            same = len(fresh.edges[0]) == len(graph.edges[0]) and bool(np.allclose(
+                np.sort(fresh.edges[2]), np.sort(graph.edges[2]), rtol=1e-12, atol=0.0))
+        world = nxt
+    return {'count': count, 'vertices': graph.n, 'candidates': len(graph.candidates[0]),
+            'edges': len(graph.edges[0]), 'build_s': build_s, 'mb': _graph_mb(graph),
+            'peak_mb': peak_mb, 'world_ms': world_ms, 'update_ms': update_ms, 'same': same}
 
 
 def _pct(v: np.ndarray, q: float) -> float:
@@ -251,7 +299,13 @@ def run_exact_bench(quick: bool = False, tiny: bool = False,
             s = stat[name]
             rows.append(dict(s, world=case.name, method=name,
                              r50=s['p50'] / ref['p50'], r99=s['p99'] / ref['p99']))
-    return {'rows': rows, 'seeds': seeds, 'seconds': time.perf_counter() - t0,
+    sizes = (10,) if tiny else (100,) if quick else (100, 1000)
+    updates = []
+    for count in sizes:
+        _LOG.info('exact: graph build and updates, %d convex polygons', count)
+        updates.append(run_updates(count))
+    return {'rows': rows, 'updates': updates, 'seeds': seeds,
+            'seconds': time.perf_counter() - t0,
             'machine': f'{platform.machine()}, Python {platform.python_version()}',
             'turn': TURN, 'command': command or 'chase bench --exact'}
 
@@ -291,6 +345,7 @@ def to_markdown(result: Dict[str, Any]) -> str:
                      f'| {_f(r["r99"], ".2f")}x | {_f(r["first"], ".1f")} | {runs} | {ticks} | '
                      f'{_f(r["path"], ".3f")} |')
     lines += _pre_lines(result['rows'])
+    lines += _update_lines(result.get('updates', []))
     lines += _summary_lines(result['rows'])
     return '\n'.join(lines)
 
@@ -307,6 +362,30 @@ def _pre_lines(rows: List[Dict[str, Any]]) -> List[str]:
     for r in built:
         out.append(f'| {r["world"]} | {r["vertices"]} | {_f(r["pre_ms"], ".1f")} | '
                    f'{_f(r["pre_mb"], ".1f")} | {r["built"]}/{r["runs"]} |')
+    return out
+
+
+def _update_lines(updates: List[Dict[str, Any]]) -> List[str]:
+    """Return the table of whole builds and one-polygon updates (:func:`run_updates`)."""
+    if not updates:
+        return []
+    out = ['', '### The whole graph at any size, and one polygon added or removed', '',
+           'Random convex worlds, seed 0, the graph built whole without the candidate limit '
+           '(CPU time; peak = tracemalloc peak of the build; graph MB = the arrays kept). Then '
+           'one polygon added, one removed, in turn: the new World (as the World builder '
+           'makes it) and the graph updated from the last one (`VisibilityGraph.updated`); '
+           'median and max of the updates; "= fresh" compares the last update with a fresh '
+           'build. Goals (issue): build <= 1 s and <= 200 MB, update <= 10 ms at 1,000 '
+           'polygons.', '',
+           '| polygons | vertices | candidates | edges | build s | peak MB | graph MB | World '
+           'ms (median) | update ms median | update ms max | = fresh |',
+           '|---|---|---|---|---|---|---|---|---|---|---|']
+    for u in updates:
+        out.append(f'| {u["count"]:,} | {u["vertices"]:,} | {u["candidates"]:,} | '
+                   f'{u["edges"]:,} | {u["build_s"]:.2f} | {u["peak_mb"]:.0f} | '
+                   f'{u["mb"]:.0f} | {float(np.median(u["world_ms"])):.1f} | '
+                   f'{float(np.median(u["update_ms"])):.1f} | {max(u["update_ms"]):.1f} | '
+                   f'{"yes" if u["same"] else "**no**"} |')
     return out
 
 

@@ -153,6 +153,9 @@ class VisibilityGraph:
         self._wkb = shapely.to_wkb(np.array(world.obstacles, dtype=object))
         self._eroded_of = self._erode(reuse)
         eroded = [g for g in self._eroded_of if g is not None]
+        #: the obstacle of each eroded geometry (of the tree)
+        self._eroded_obstacle = np.array([i for i, g in enumerate(self._eroded_of)
+                                          if g is not None], dtype=np.int64)
         shapely.prepare(np.array(eroded, dtype=object))
         self._eroded = np.array(eroded, dtype=object)
         self._tree = shapely.STRtree(self._eroded)
@@ -163,6 +166,7 @@ class VisibilityGraph:
             diag = math.hypot(extent[2] - extent[0], extent[3] - extent[1])
             self._chunk = max(diag / math.sqrt(max(len(eroded), 1)), 1e-6)
         self._adj: Dict[int, Tuple[np.ndarray, np.ndarray]] = {}
+        self._csr: Optional[Tuple[np.ndarray, np.ndarray, np.ndarray]] = None
         self.bad: Set[Tuple[int, int]] = set()
         self.edge_checks = 0
         #: every static edge is made (:meth:`build`); the search then never tests one
@@ -171,7 +175,8 @@ class VisibilityGraph:
         self.edges: Optional[Tuple[np.ndarray, np.ndarray, np.ndarray]] = None
         #: the candidate edges (u < v, tangent at both ends) that a build tested
         self.candidates: Optional[Tuple[np.ndarray, np.ndarray]] = None
-        self._candidate_free = np.zeros(0, dtype=bool)
+        #: per candidate, an obstacle its segment meets (-1: free): the one to watch
+        self._blocker = np.zeros(0, dtype=np.int64)
 
     def _erode(self, reuse: Optional['VisibilityGraph']) -> List[Optional[BaseGeometry]]:
         """Return each obstacle eroded by :data:`DEEP` (None: none left), reusing ``reuse``'s."""
@@ -189,8 +194,8 @@ class VisibilityGraph:
         if todo:
             made = shapely.buffer(np.array([self.world.obstacles[i] for i in todo],
                                            dtype=object), -DEEP, join_style='mitre')
-            for i, g in zip(todo, made):
-                out[i] = None if g.is_empty else g
+            for i, g, empty in zip(todo, made, shapely.is_empty(made).tolist()):
+                out[i] = None if empty else g
         return out
 
     def _index_by_wkb(self) -> Dict[bytes, int]:
@@ -254,20 +259,20 @@ class VisibilityGraph:
             return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
         return np.concatenate(out_u).astype(np.int64), np.concatenate(out_v).astype(np.int64)
 
-    def free_pairs(self, u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    def blockers(self, u: np.ndarray, v: np.ndarray) -> np.ndarray:
         """
-        Return a mask of the vertex pairs whose segment is free (:meth:`free`), in chunks.
+        Return for each vertex pair an obstacle its segment meets, -1 when free (:meth:`free`).
 
         Each segment is tested from its lexicographically smaller end, so the answer does not
         depend on the vertices' numbering (a graph updated in place equals a fresh build).
         """
-        out = np.ones(len(u), dtype=bool)
+        out = np.full(len(u), -1, dtype=np.int64)
         for k in range(0, len(u), _BUILD_CHUNK):
             a, b = self.xy[u[k:k + _BUILD_CHUNK]], self.xy[v[k:k + _BUILD_CHUNK]]
             swap = (b[:, 0] < a[:, 0]) | ((b[:, 0] == a[:, 0]) & (b[:, 1] < a[:, 1]))
             a2 = np.where(swap[:, None], b, a)
             b2 = np.where(swap[:, None], a, b)
-            out[k:k + _BUILD_CHUNK] = self.free(a2, b2)
+            out[k:k + _BUILD_CHUNK] = self.free(a2, b2, blockers=True)
         return out
 
     def build(self, max_pairs: float = PREBUILD_PAIRS) -> bool:
@@ -286,9 +291,9 @@ class VisibilityGraph:
             _LOG.info('visibility graph: more than %g candidate edges, kept lazy', max_pairs)
             return False
         u, v = pairs
-        ok = self.free_pairs(u, v)
+        self._blocker = self.blockers(u, v)
+        ok = self._blocker < 0
         self.candidates = (u, v)
-        self._candidate_free = ok
         self._set_edges(u[ok], v[ok])
         _LOG.debug('visibility graph: %d vertices, %d of %d candidate edges free',
                    self.n, int(ok.sum()), len(u))
@@ -337,20 +342,20 @@ class VisibilityGraph:
         cu, cv = old.candidates
         mu, mv = vmap[cu], vmap[cv]
         both = (mu >= 0) & (mv >= 0)
-        was_free = old._candidate_free[both]
         cu, cv = np.minimum(mu[both], mv[both]), np.maximum(mu[both], mv[both])
-        ok = was_free.copy()
-        added = [g._eroded_of[j] for j in np.nonzero(old_of_new < 0)[0].tolist()
+        # the obstacle each kept candidate was blocked by, in the new numbering (-1: free,
+        # -2: blocked by an obstacle that is gone, to be tested again)
+        blocker = old._blocker[both]
+        blocker = np.where(blocker < 0, -1, np.where(
+            new_of_old[np.maximum(blocker, 0)] >= 0, new_of_old[np.maximum(blocker, 0)], -2))
+        again = np.nonzero(blocker == -2)[0]
+        if len(again):
+            blocker[again] = g.blockers(cu[again], cv[again])
+        added = [j for j in np.nonzero(old_of_new < 0)[0].tolist()
                  if g._eroded_of[j] is not None]
-        gone = [old._eroded_of[i] for i in np.nonzero(new_of_old < 0)[0].tolist()
-                if old._eroded_of[i] is not None]
         if added:
-            f = np.nonzero(ok)[0]
-            ok[f[g._meets(cu[f], cv[f], added)]] = False
-        if gone:
-            b = np.nonzero(~was_free)[0]
-            again = b[g._meets(cu[b], cv[b], gone, boxes_only=True)]
-            ok[again] = g.free_pairs(cu[again], cv[again])
+            f = np.nonzero(blocker == -1)[0]
+            blocker[f] = g._meets(cu[f], cv[f], added)
         hit = np.zeros(g.n, dtype=bool)
         hit[vmap[vmap >= 0]] = True
         fresh = np.nonzero(~hit)[0]                 # the vertices of the new obstacles
@@ -360,37 +365,32 @@ class VisibilityGraph:
             g.build(max_pairs)
             return g
         pu, pv = np.minimum(*pairs), np.maximum(*pairs)
-        pok = g.free_pairs(pu, pv)
         g.candidates = (np.concatenate([cu, pu]), np.concatenate([cv, pv]))
-        g._candidate_free = np.concatenate([ok, pok])
-        g._set_edges(g.candidates[0][g._candidate_free], g.candidates[1][g._candidate_free])
+        g._blocker = np.concatenate([blocker, g.blockers(pu, pv)])
+        free = g._blocker < 0
+        g._set_edges(g.candidates[0][free], g.candidates[1][free])
         return g
 
-    def _meets(self, u: np.ndarray, v: np.ndarray, geoms: List[BaseGeometry],
-               boxes_only: bool = False) -> np.ndarray:
+    def _meets(self, u: np.ndarray, v: np.ndarray, obstacles: List[int]) -> np.ndarray:
         """
-        Return a mask of the vertex pairs whose segment meets one of ``geoms``.
+        Return for each vertex pair one of ``obstacles`` (eroded) its segment meets, else -1.
 
-        The segments' boxes are compared with the geometries' first (numpy); only those that
-        overlap are tested (a vectorized shapely predicate). With ``boxes_only`` the box
-        overlap itself is the answer (a superset).
+        The segments' boxes are compared with the obstacles' first (numpy); only those that
+        overlap are tested (a vectorized shapely predicate).
         """
-        out = np.zeros(len(u), dtype=bool)
+        out = np.full(len(u), -1, dtype=np.int64)
         if not len(u):
             return out
         a, b = self.xy[u], self.xy[v]
         lo, hi = np.minimum(a, b), np.maximum(a, b)
-        for geom in geoms:
+        for i in obstacles:
+            geom = self._eroded_of[i]
             x0, y0, x1, y1 = shapely.bounds(geom)
-            near = np.nonzero(~out & (lo[:, 0] <= x1) & (hi[:, 0] >= x0) & (lo[:, 1] <= y1)
-                              & (hi[:, 1] >= y0))[0]
-            if not len(near):
-                continue
-            if boxes_only:
-                out[near] = True
-                continue
-            lines = shapely.linestrings(np.stack([a[near], b[near]], axis=1))
-            out[near[shapely.intersects(lines, geom)]] = True
+            near = np.nonzero((out < 0) & (lo[:, 0] <= x1) & (hi[:, 0] >= x0)
+                              & (lo[:, 1] <= y1) & (hi[:, 1] >= y0))[0]
+            if len(near):
+                lines = shapely.linestrings(np.stack([a[near], b[near]], axis=1))
+                out[near[shapely.intersects(lines, geom)]] = i
         return out
 
     def _set_edges(self, u: np.ndarray, v: np.ndarray) -> None:
@@ -403,16 +403,9 @@ class VisibilityGraph:
         order = np.lexsort((dst, src))
         src, dst, both = src[order], dst[order], both[order]
         ptr = np.searchsorted(src, np.arange(self.n + 1))
-        adj = {}
-        for w in range(self.n):
-            s, e = ptr[w], ptr[w + 1]
-            adj[w] = (dst[s:e], both[s:e])
-        for a, b in self.bad:
-            if a in adj:
-                idx, c = adj[a]
-                keep = idx != b
-                adj[a] = (idx[keep], c[keep])
-        self._adj = adj
+        # each vertex's slice is taken when the search first expands it (:meth:`neighbours`)
+        self._csr = (ptr, dst, both)
+        self._adj = {}
         self.complete = True
 
     # --- geometric filters ---------------------------------------------------------------
@@ -446,18 +439,21 @@ class VisibilityGraph:
         d = others - self.xy[u]
         return _tangent(d[:, 0], d[:, 1], self.prev[u] - self.xy[u], self.next[u] - self.xy[u])
 
-    def free(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    def free(self, a: np.ndarray, b: np.ndarray, blockers: bool = False) -> np.ndarray:
         """
         Return a mask of the segments a[k] -> b[k] that meet no eroded obstacle (bulk test).
 
         Long segments are tested in pieces of doubling length from ``a`` outwards, each round
         only for the segments still free, so a segment blocked near its start costs a short
         query (the tree's cost grows with the bounding boxes a query line overlaps).
+
+        :param blockers: return instead, per segment, an obstacle it meets (-1: free)
         """
         m = len(a)
         out = np.ones(m, dtype=bool)
+        who = np.full(m, -1, dtype=np.int64)
         if m == 0 or len(self._eroded) == 0:
-            return out
+            return who if blockers else out
         a = np.asarray(a, dtype=float)
         b = np.asarray(b, dtype=float)
         length = np.hypot(*(b - a).T)
@@ -469,14 +465,16 @@ class VisibilityGraph:
             d = b[live] - a[live]
             lines = shapely.linestrings(np.stack([a[live] + f0 * d, a[live] + f1 * d], axis=1))
             self.edge_checks += len(live)
-            hit = self._tree.query(lines, predicate='intersects')[0]
+            hit, geom = self._tree.query(lines, predicate='intersects')
             out[live[hit]] = False
+            if blockers:
+                who[live[hit]] = self._eroded_obstacle[geom]
             keep = np.ones(len(live), dtype=bool)
             keep[hit] = False
             keep &= length[live] > hi
             live = live[keep]
             lo, hi = hi, 2.0 * hi
-        return out
+        return who if blockers else out
 
     def free1(self, a: Sequence[float], b: Sequence[float]) -> bool:
         """Return True when segment a -> b meets no eroded obstacle (one segment, in pieces)."""
@@ -501,6 +499,14 @@ class VisibilityGraph:
         got = self._adj.get(u)
         if got is not None:
             return got
+        if self._csr is not None:           # complete: a slice of the built edges
+            ptr, dst, cost = self._csr
+            idx, cost = dst[ptr[u]:ptr[u + 1]], cost[ptr[u]:ptr[u + 1]]
+            if self.bad:
+                keep = np.array([(u, v) not in self.bad for v in idx.tolist()], dtype=bool)
+                idx, cost = idx[keep], cost[keep]
+            self._adj[u] = (idx, cost)
+            return idx, cost
         cand = self.tangent_at_vertices(self.xy[u])
         cand[u] = False
         idx = np.nonzero(cand)[0]
