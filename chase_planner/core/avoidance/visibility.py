@@ -238,7 +238,7 @@ class VisibilityGraph:
             r = rows[k:k + _ROWS]
             dx = xy[None, :, 0] - xy[r, None, 0]          # from u (row) to v (column)
             dy = xy[None, :, 1] - xy[r, None, 1]
-            tol = _SIDE_TOL * np.hypot(dx, dy) + EPS
+            tol = _SIDE_TOL * np.sqrt(dx * dx + dy * dy) + EPS
             # at v, for the line from u (as tangent_at_vertices(u))
             s1 = dx * ua[None, :, 1] - dy * ua[None, :, 0]
             s2 = dx * ub[None, :, 1] - dy * ub[None, :, 0]
@@ -410,29 +410,35 @@ class VisibilityGraph:
 
     # --- geometric filters ---------------------------------------------------------------
 
-    def tangent_at_vertices(self, p: Sequence[float]) -> np.ndarray:
+    def tangent_at_vertices(self, p: Sequence[float],
+                            dn: Optional[np.ndarray] = None) -> np.ndarray:
         """Return a mask of the vertices v whose line p-v is tangent at v (not entering there)."""
-        return self._facing(p, self.xy, self._ua, self._ub)
+        return self._facing(p, self.xy, self._ua, self._ub, dn)
 
-    def _tangent_from(self, p: Sequence[float], idx: np.ndarray) -> np.ndarray:
+    def _tangent_from(self, p: Sequence[float], idx: np.ndarray,
+                      dn: Optional[np.ndarray] = None) -> np.ndarray:
         """Return a mask of the vertices ``idx`` whose line from ``p`` is tangent there."""
-        return self._facing(p, self.xy[idx], self._ua[idx], self._ub[idx])
+        return self._facing(p, self.xy[idx], self._ua[idx], self._ub[idx], dn)
 
     @staticmethod
-    def _facing(p: Sequence[float], xy: np.ndarray, ua: np.ndarray,
-                ub: np.ndarray) -> np.ndarray:
+    def _facing(p: Sequence[float], xy: np.ndarray, ua: np.ndarray, ub: np.ndarray,
+                dn: Optional[np.ndarray] = None) -> np.ndarray:
         """
         Return :func:`_tangent` of the lines from ``p`` through the vertices ``xy``.
 
         With unit edge vectors the side tests need no norms of the edges: cross(d, a) > t |a|
-        is cross(d, a / |a|) > t, the same test with the same tolerance.
+        is cross(d, a / |a|) > t, the same test with the same tolerance. ``dn`` are the
+        distances |xy - p| when the caller has them. The line enters where both sides lie
+        beyond the tolerance with opposite signs.
         """
         dx = xy[:, 0] - p[0]
         dy = xy[:, 1] - p[1]
-        tol = _SIDE_TOL * np.hypot(dx, dy) + EPS
+        if dn is None:
+            dn = np.sqrt(dx * dx + dy * dy)
+        tol = _SIDE_TOL * dn + EPS
         s1 = dx * ua[:, 1] - dy * ua[:, 0]
         s2 = dx * ub[:, 1] - dy * ub[:, 0]
-        return ~(((s1 > tol) & (s2 < -tol)) | ((s1 < -tol) & (s2 > tol)))
+        return ~((np.minimum(np.abs(s1), np.abs(s2)) > tol) & (s1 * s2 < 0.0))
 
     def _tangent_at(self, u: int, others: np.ndarray) -> np.ndarray:
         """Return a mask of ``others`` whose line to vertex u is tangent at u."""
@@ -456,7 +462,8 @@ class VisibilityGraph:
             return who if blockers else out
         a = np.asarray(a, dtype=float)
         b = np.asarray(b, dtype=float)
-        length = np.hypot(*(b - a).T)
+        d = b - a
+        length = np.sqrt(d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1])
         live = np.nonzero(length > 0.0)[0]
         lo, hi = 0.0, self._chunk
         while len(live):
@@ -570,20 +577,23 @@ class VisibilityGraph:
         src, dst = n, n + 1
         if n == 0:
             return None
-        hb = np.hypot(self.xy[:, 0] - b[0], self.xy[:, 1] - b[1])
-        ha_all = np.hypot(self.xy[:, 0] - a[0], self.xy[:, 1] - a[1])
+        x, y = self.xy[:, 0], self.xy[:, 1]
+        dx, dy = x - b[0], y - b[1]
+        hb = np.sqrt(dx * dx + dy * dy)
+        dx, dy = x - a[0], y - a[1]
+        ha_all = np.sqrt(dx * dx + dy * dy)
         inside = None
         limit = math.inf
         if math.isfinite(bound):
             limit = bound * (1.0 + 1e-9) + 1e-9
             inside = ha_all + hb <= limit
             ell = np.nonzero(inside)[0]
-            si = ell[self._tangent_from(a, ell)]
+            si = ell[self._tangent_from(a, ell, ha_all[ell])]
             goal_ok = np.zeros(n, dtype=bool)
-            goal_ok[ell[self._tangent_from(b, ell)]] = True
+            goal_ok[ell[self._tangent_from(b, ell, hb[ell])]] = True
         else:
-            goal_ok = self.tangent_at_vertices(b)
-            si = np.nonzero(self.tangent_at_vertices(a))[0]
+            goal_ok = self.tangent_at_vertices(b, hb)
+            si = np.nonzero(self.tangent_at_vertices(a, ha_all))[0]
         if exclude_a:
             si = si[~np.isin(si, list(exclude_a))]
         if exclude_b:
