@@ -149,6 +149,7 @@ def run_case(case: Case, seed: int,
     clock = time.thread_time
     floor: List[float] = []
     ends: List[float] = []
+    queries: List[Tuple[Any, Any]] = []
     while not all(s['done'] for s in state.values()):
         for name in contenders:
             s = state[name]
@@ -164,16 +165,7 @@ def run_case(case: Case, seed: int,
                 s['distance'] += math.hypot(r.position[0] - before[0],
                                             r.position[1] - before[1])
                 if name == 'visibility':
-                    # the floor: the one test an exact tick cannot skip (is the straight line
-                    # to the target free?), timed alone
-                    graph = VisibilityGraph.of(worlds[name])
-                    t0 = clock()
-                    graph.free1(before, m.position)
-                    floor.append(clock() - t0)
-                    t0 = clock()
-                    graph.connect(before, set())
-                    graph.connect(m.position, set())
-                    ends.append(clock() - t0)
+                    queries.append((before, m.position))
                 if r.status in _VERDICTS:
                     s['outcome'] = Outcome.of(r.status).value
                     s['done'] = True
@@ -182,6 +174,19 @@ def run_case(case: Case, seed: int,
                 else:
                     m.set_chaser(r.position)
                     m.step()
+    if queries:
+        # the floors, timed after the chase (between its ticks they would evict its caches):
+        # the one test an exact tick cannot skip (is the straight line to the target free?),
+        # and both ends' edges to every vertex they face, each alone
+        graph = VisibilityGraph.of(worlds['visibility'])
+        for a, b in queries:
+            t0 = clock()
+            graph.free1(a, b)
+            floor.append(clock() - t0)
+            t0 = clock()
+            graph.connect(a, set())
+            graph.connect(b, set())
+            ends.append(clock() - t0)
     out = {n: {k: s[k] for k in ('times', 'outcome', 'ticks', 'distance')}
            for n, s in state.items()}
     if floor:
