@@ -553,8 +553,8 @@ class VisibilityGraph:
     # --- search ----------------------------------------------------------------------------
 
     def search(self, a: Point, b: Point, exclude_a: Set[int] = frozenset(),
-               exclude_b: Set[int] = frozenset(),
-               bound: float = math.inf) -> Optional[List[int]]:
+               exclude_b: Set[int] = frozenset(), bound: float = math.inf,
+               free_a: Set[int] = frozenset()) -> Optional[List[int]]:
         """
         Search A* from ``a`` to ``b``; return node ids (n = a, n + 1 = b, else vertices).
 
@@ -574,7 +574,9 @@ class VisibilityGraph:
         candidates only (tangent at their vertex) and are tested when A* pops them, so a tick
         tests the few that lie near the straight line instead of all of them (lazy edge
         evaluation, as in Lazy PRM, Bohlin & Kavraki 2000). Untested entries never lower a
-        node's tentative cost, so a refused one hides no alternative.
+        node's tentative cost, so a refused one hides no alternative. ``free_a`` are vertices
+        whose edge from ``a`` is known to be free (part of the last tick's first edge, which
+        the chaser is moving along): theirs are not tested again.
         """
         n = self.n
         src, dst = n, n + 1
@@ -627,7 +629,7 @@ class VisibilityGraph:
             if checked:
                 if u == dst and not goal_ok[par]:
                     continue            # pushed before the bulk test refused its edge
-            elif ((par == src and not self.free1(a, self.xy[u]))
+            elif ((par == src and u not in free_a and not self.free1(a, self.xy[u]))
                   or (u == dst and not self.free1(self.xy[par], b))):
                 refused += 1
                 if refused == _LAZY_REFUSALS:
@@ -747,7 +749,8 @@ def _bound(graph: VisibilityGraph, a: Point, b: Point, hint: Sequence[int]) -> f
 
 
 def shortest_route(world: World, a: Point, b: Point, verify: int = 0,
-                   hint: Sequence[int] = (), bound: float = math.inf
+                   hint: Sequence[int] = (), bound: float = math.inf,
+                   free_a: Set[int] = frozenset()
                    ) -> Optional[Tuple[Tuple[Point, ...], Tuple[int, ...]]]:
     """
     Return the shortest path from ``a`` to ``b`` and its inner vertices' ids, or None.
@@ -757,6 +760,7 @@ def shortest_route(world: World, a: Point, b: Point, verify: int = 0,
         new ends bounds the search (:meth:`VisibilityGraph.search`); the answer is the same.
     :param bound: a likely upper bound of the length (the last tick's path, its rest plus the
         two ends' moves); a wrong one costs a second, unbounded search, never the answer.
+    :param free_a: vertices whose edge from ``a`` is known to be free (not tested again)
     """
     graph = VisibilityGraph.of(world)
     if graph.free1(a, b) and (verify == 0 or world.segment_free(a, b)):
@@ -766,10 +770,11 @@ def shortest_route(world: World, a: Point, b: Point, verify: int = 0,
     if len(hint) and not math.isfinite(bound):
         bound = _bound(graph, a, b, hint)
     for _ in range(64):
-        nodes = graph.search(a, b, ex_a, ex_b, bound)
+        known = free_a - ex_a if free_a else free_a
+        nodes = graph.search(a, b, ex_a, ex_b, bound, known)
         if nodes is None and math.isfinite(bound):
             bound = math.inf            # an edge of the hint was refused meanwhile
-            nodes = graph.search(a, b, ex_a, ex_b)
+            nodes = graph.search(a, b, ex_a, ex_b, free_a=known)
         if nodes is None:
             return None
         pts = [_node_xy(graph, k, a, b) for k in nodes]
@@ -836,6 +841,9 @@ class Visibility(Avoider):
         """Forget the last tick's path."""
         # where the last tick's step ended, its aim, and the length of its plan from there
         self._last: Optional[Tuple[Point, Point, float]] = None
+        # where the last step ended inside the path's first edge, and that edge's vertex: a
+        # chaser still there sees the vertex (a piece of a free edge)
+        self._ahead: Optional[Tuple[Point, int]] = None
 
     def _bound(self, position: Point, aim: Point) -> float:
         """
@@ -855,9 +863,14 @@ class Visibility(Avoider):
         """Plan one tick: the shortest path, its first h as ``moved``."""
         h = self.config.chaser_step
         bound = self._bound(position, aim)
+        ahead = self._ahead
+        known = frozenset((ahead[1],)) if ahead is not None and ahead[0] == position else (
+            frozenset())
         self._last = None
+        self._ahead = None
         for verify in (0, -1):
-            got = shortest_route(self.world, position, aim, verify=verify, bound=bound)
+            got = shortest_route(self.world, position, aim, verify=verify, bound=bound,
+                                 free_a=known)
             if got is None:
                 return hold(position, UNREACHABLE)
             path = got[0]
@@ -867,6 +880,8 @@ class Visibility(Avoider):
                 rest = drop_polyline(path, h) if polyline_length(path) > h else ()
                 if len(rest) > 1:
                     self._last = (moved[-1], aim, polyline_length(rest))
+                if len(moved) == 2 and got[1] and dist(moved[-1], path[1]) > EPS:
+                    self._ahead = (moved[-1], got[1][0])     # still on the way to path[1]
                 return Step(moved, status, plan=rest if len(rest) > 1 else ())
             # a moved segment grazes an obstacle the bulk test missed: verify every edge
         _LOG.warning('visibility: no verified step from %s', position)
