@@ -229,7 +229,8 @@ class PlannerNode(Node):
 
     def _prepare_world(self, world: World, previous: Optional[World]) -> None:
         """On the World builder thread: the visibility graph of the World the method plans in."""
-        if self.params.method == Method.VISIBILITY and self._drive.plan_world(world) is world:
+        # a body with a margin plans in a World grown by it, made on the tick (no graph here)
+        if self.params.method == Method.VISIBILITY and plan_margin(self._drive.body) <= 0.0:
             prepare_graph(world, previous)
 
     # --- state the tests and tools read ---------------------------------------------------
