@@ -293,8 +293,8 @@ class VisibilityGraph:
         if pairs is None:
             _LOG.info('visibility graph: more than %g candidate edges, kept lazy', max_pairs)
             return False
-        u, v = pairs
-        self._blocker = self.blockers(u, v)
+        u, v = pairs[0].astype(np.int32), pairs[1].astype(np.int32)
+        self._blocker = self.blockers(u, v).astype(np.int32)
         ok = self._blocker < 0
         self.candidates = (u, v)
         self._set_edges(u[ok], v[ok])
@@ -344,13 +344,16 @@ class VisibilityGraph:
             vmap[k] = n_first[j[has]] + (k - o_first[old.obstacle[k]])
         cu, cv = old.candidates
         mu, mv = vmap[cu], vmap[cv]
-        both = (mu >= 0) & (mv >= 0)
-        cu, cv = np.minimum(mu[both], mv[both]), np.maximum(mu[both], mv[both])
+        both = np.nonzero((mu >= 0) & (mv >= 0))[0]
+        cu, cv = mu[both], mv[both]
+        kept = vmap[vmap >= 0]
+        if len(kept) > 1 and not (kept[1:] > kept[:-1]).all():
+            cu, cv = np.minimum(cu, cv), np.maximum(cu, cv)   # the kept ones were reordered
         # the obstacle each kept candidate was blocked by, in the new numbering (-1: free,
         # -2: blocked by an obstacle that is gone, to be tested again)
-        blocker = old._blocker[both]
-        blocker = np.where(blocker < 0, -1, np.where(
-            new_of_old[np.maximum(blocker, 0)] >= 0, new_of_old[np.maximum(blocker, 0)], -2))
+        remap = np.concatenate([new_of_old, [-1]]).astype(np.int32)
+        remap[:-1][new_of_old < 0] = -2
+        blocker = remap[old._blocker[both]]       # -1 indexes the last entry: free stays -1
         again = np.nonzero(blocker == -2)[0]
         if len(again):
             blocker[again] = g.blockers(cu[again], cv[again])
@@ -367,9 +370,11 @@ class VisibilityGraph:
         if pairs is None or len(cu) + len(pairs[0]) > max_pairs:
             g.build(max_pairs)
             return g
-        pu, pv = np.minimum(*pairs), np.maximum(*pairs)
-        g.candidates = (np.concatenate([cu, pu]), np.concatenate([cv, pv]))
-        g._blocker = np.concatenate([blocker, g.blockers(pu, pv)])
+        pu = np.minimum(*pairs).astype(np.int32)
+        pv = np.maximum(*pairs).astype(np.int32)
+        g.candidates = (np.concatenate([cu, pu]).astype(np.int32),
+                        np.concatenate([cv, pv]).astype(np.int32))
+        g._blocker = np.concatenate([blocker, g.blockers(pu, pv)]).astype(np.int32)
         free = g._blocker < 0
         g._set_edges(g.candidates[0][free], g.candidates[1][free])
         return g
@@ -400,10 +405,10 @@ class VisibilityGraph:
         """Make the graph complete with the free edges (u, v) (each once, u < v)."""
         cost = np.hypot(*(self.xy[v] - self.xy[u]).T) if len(u) else np.zeros(0)
         self.edges = (u, v, cost)
-        src = np.concatenate([u, v])
-        dst = np.concatenate([v, u])
+        src = np.concatenate([u, v]).astype(np.int64)
+        dst = np.concatenate([v, u]).astype(np.int64)
         both = np.concatenate([cost, cost])
-        order = np.lexsort((dst, src))
+        order = np.argsort(src * max(self.n, 1) + dst, kind='stable')
         src, dst, both = src[order], dst[order], both[order]
         ptr = np.searchsorted(src, np.arange(self.n + 1))
         # each vertex's slice is taken when the search first expands it (:meth:`neighbours`)
