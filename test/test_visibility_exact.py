@@ -233,3 +233,23 @@ def test_a_graph_updated_polygon_by_polygon_equals_a_fresh_build(seed):
             assert (got is None) == (want == math.inf)
             if got is not None:
                 assert polyline_length(got[0]) == pytest.approx(want, rel=1e-9, abs=1e-9)
+
+
+def test_a_world_over_the_limit_stays_on_demand_and_is_not_counted_again(monkeypatch):
+    boxes = [box(3 * i, 3 * j, 3 * i + 1, 3 * j + 1) for i in range(4) for j in range(4)]
+    world = World(boxes)
+    graph = prepare(world, max_pairs=50)
+    assert not graph.complete and graph.over_limit
+    bigger = World(boxes + [box(20, 20, 21, 21)])
+    counted = []
+    real = VisibilityGraph.candidate_pairs
+    monkeypatch.setattr(VisibilityGraph, 'candidate_pairs',
+                        lambda self, *a, **k: counted.append(1) or real(self, *a, **k))
+    assert not prepare(bigger, previous=world, max_pairs=50).complete
+    assert counted == []                    # no fewer vertices: still over, not counted
+    smaller = World(boxes[:2])
+    assert prepare(smaller, previous=bigger, max_pairs=50).complete
+    # on demand, the answer is the same
+    a, b = (-1.0, -1.0), (11.5, 11.2)
+    assert polyline_length(shortest_route(bigger, a, b, verify=-1)[0]) == pytest.approx(
+        _lazy_length(bigger, a, b), rel=1e-9)

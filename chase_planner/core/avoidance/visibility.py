@@ -174,6 +174,8 @@ class VisibilityGraph:
         self.edge_checks = 0
         #: every static edge is made (:meth:`build`); the search then never tests one
         self.complete = False
+        #: a build gave up: more candidate edges than its limit
+        self.over_limit = False
         #: the static edges, each once (u < v) with its length, once complete
         self.edges: Optional[Tuple[np.ndarray, np.ndarray, np.ndarray]] = None
         #: the candidate edges (u < v, tangent at both ends) that a build tested
@@ -291,6 +293,7 @@ class VisibilityGraph:
             return True
         pairs = self.candidate_pairs(limit=max_pairs)
         if pairs is None:
+            self.over_limit = True
             _LOG.info('visibility graph: more than %g candidate edges, kept lazy', max_pairs)
             return False
         u, v = pairs[0].astype(np.int32), pairs[1].astype(np.int32)
@@ -694,7 +697,8 @@ def prepare(world: World, previous: Optional[World] = None,
     The World builder's job (off the tick, docs/design.md section 24): from ``previous``'s
     graph when that one is complete (:meth:`VisibilityGraph.updated`: the obstacles that did
     not change keep their part), else built afresh (:meth:`VisibilityGraph.build`). A world
-    with more than ``max_pairs`` candidate edges gets a graph that stays on demand.
+    with more than ``max_pairs`` candidate edges gets a graph that stays on demand; after one
+    such world, the next is not counted again unless it has fewer vertices.
 
     :param world: the new World
     :param previous: the World it replaces (same obstacle store), if any
@@ -704,12 +708,16 @@ def prepare(world: World, previous: Optional[World] = None,
         g = VisibilityGraph.updated(old, world, max_pairs)
     else:
         g = VisibilityGraph(world)
-        g.build(max_pairs)
+        if old is not None and old.over_limit and g.n >= old.n:
+            g.over_limit = True         # no fewer vertices: still over (not counted again)
+        else:
+            g.build(max_pairs)
     with _GRAPHS_LOCK:
         got = _GRAPHS.get(world)
         if got is None or (g.complete and not got.complete):
             _GRAPHS[world] = g
         else:
+            got.over_limit = got.over_limit or g.over_limit
             g = got
     return g
 
