@@ -169,7 +169,7 @@ def _edges(graph: VisibilityGraph) -> Any:
     """Return the graph's static edges as (rows, cols, lengths) arrays (cached)."""
     got = _EDGES.get(graph)
     if got is None:
-        # every static edge at once, each pair tested once (docs/design.md section 24), when
+        # every static edge at once, each pair tested once (docs/design.md section 25), when
         # the World builder has not done it already; a graph over its limit is made lazily
         graph.build()
         rows, cols, vals = [], [], []

@@ -82,7 +82,7 @@ class WorldBuilder:
     :param build: makes a World from polygons and a radius (tests slow it down)
     :param prepare: called on the worker with each new World and the one before it, before
         the new one is handed over: the planning method's structures for it (the visibility
-        graph, docs/design.md section 24), so the tick never waits for them
+        graph, docs/design.md section 25), so the tick never waits for them
     """
 
     def __init__(self, store: ObstacleStore, radius: float,

@@ -22,7 +22,7 @@ the obstacle at both of its ends (both neighbours of each end vertex lie on one 
 
 The static part of the graph (vertex-vertex edges) belongs to the World. The World builder
 makes it whole before it hands the World over (:func:`prepare`: every candidate edge tested
-once, in bulk; a new World's graph is updated from the last one's, docs/design.md section 24);
+once, in bulk; a new World's graph is updated from the last one's, docs/design.md section 25);
 a graph nobody prepared, or one too big for that, is made lazily, one vertex's adjacency the
 first time A* expands that vertex, then cached for every later tick and every Pursuer on the
 same World. Each tick only the chaser and the aim are connected anew, and the search keeps to
@@ -694,7 +694,7 @@ def prepare(world: World, previous: Optional[World] = None,
     """
     Make ``world``'s complete visibility graph ahead of the chase, for :meth:`~VisibilityGraph.of`.
 
-    The World builder's job (off the tick, docs/design.md section 24): from ``previous``'s
+    The World builder's job (off the tick, docs/design.md section 25): from ``previous``'s
     graph when that one is complete (:meth:`VisibilityGraph.updated`: the obstacles that did
     not change keep their part), else built afresh (:meth:`VisibilityGraph.build`). A world
     with more than ``max_pairs`` candidate edges gets a graph that stays on demand; after one
