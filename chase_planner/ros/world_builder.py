@@ -86,17 +86,24 @@ class WorldBuilder:
     :param build: makes a World from polygons and a radius (tests slow it down)
     :param window: the node's tick window: the worker's jobs start only between ticks
         (None: at once)
+    :param prepare: called on the worker with each new World and the one before it, before
+        the new one is handed over: the planning method's structures for it (the visibility
+        graph, docs/design.md section 26), so the tick never waits for them
     """
 
     def __init__(self, store: ObstacleStore, radius: float,
                  build: Optional[Callable[[Sequence[Polygon], float], World]] = None,
-                 window: Optional[TickWindow] = None) -> None:
+                 window: Optional[TickWindow] = None,
+                 prepare: Optional[Callable[[World, Optional[World]], None]] = None) -> None:
         self._window = window
         self._apply_time = Durations()     # the updates of one step (a grid's conversion)
         self._build_time = Durations()     # one World build
+        self._prepare_time = Durations()   # the method's structures for one World
         self._store = store
         self._radius = radius
         self._build = build or (lambda polygons, r: World(polygons, r))
+        self._prepare = prepare
+        self._last: Optional[World] = None
         self._built: Tuple[int, float] = (store.version, radius)
         self._scan_gen = 0           # only the newest local grid is converted
         self._pending: List[Callable[[], Optional[Event]]] = []
@@ -151,6 +158,12 @@ class WorldBuilder:
         """Inflate by another robot radius from the next build on."""
         def update() -> None:
             self._radius = radius
+        self._submit(update)
+
+    def warm(self, world: World) -> None:
+        """Prepare the World the node starts with (``prepare``) on the worker, meanwhile."""
+        def update() -> Optional[Event]:
+            return self._prepared(world)
         self._submit(update)
 
     def take(self) -> List[Update]:
@@ -231,6 +244,28 @@ class WorldBuilder:
                                     f'one: {exc!r}'))
             finally:
                 self._end(held)
+            if world is not None:
+                held = self._gap(self._prepare_time.expected)
+                t0 = time.perf_counter()
+                try:
+                    event = self._prepared(world)
+                finally:
+                    self._end(held)
+                self._prepare_time.add(time.perf_counter() - t0)
+                if event is not None:
+                    events.append(event)
         if world is None and not events:
             return None
         return Update(world, key[0], tuple(self._store.ids()), tuple(events))
+
+    def _prepared(self, world: World) -> Optional[Event]:
+        """Run ``prepare`` on ``world`` (after the last one); an error is an event, not a loss."""
+        if self._prepare is None:
+            return None
+        last, self._last = self._last, world
+        try:
+            self._prepare(world, last)
+        except Exception as exc:  # noqa: B902  (the World stays usable without its structures)
+            return Event('world_error', f'planning structures not prepared (made on first use '
+                         f'instead): {exc!r}')
+        return None
