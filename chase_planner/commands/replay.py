@@ -166,6 +166,15 @@ def _recorded_params(run: Any, path: str) -> Tuple[Any, List[str]]:
     if params.pose_feedback:
         raise UsageError(f'{path}: recorded with pose_feedback; replay supports integrated '
                          'commands only')
+    if params.scan_obstacles:
+        # the scans are placed with the poses of the planner's ticks (docs/design.md 21.2)
+        if params.odom_feedback or str(params.kinematics) != 'holonomic':
+            raise UsageError(f'{path}: a scan-driven run with odom_feedback or a '
+                             f'{params.kinematics} body; replay of a scan-driven run '
+                             'supports a holonomic chaser on its own commands only')
+        if not run.scans:
+            raise UsageError(f'{path}: recorded with scan_obstacles but the bag has no scan '
+                             'messages; record the scan topic to replay it')
     if params.odom_feedback and params.kinematics == 'holonomic':
         # odometry moves a holonomic body's method (docs/design.md section 18.5)
         raise UsageError(f'{path}: recorded with odom_feedback for a holonomic body; replay '
@@ -176,15 +185,6 @@ def _recorded_params(run: Any, path: str) -> Tuple[Any, List[str]]:
         # the bag does not hold exactly (docs/design.md section 13)
         raise UsageError(f'{path}: recorded with intercept {params.intercept}; replay supports '
                          'intercept none only')
-    if params.scan_obstacles:
-        # the scans are placed with the poses of the planner's ticks (docs/design.md 21.2)
-        if params.odom_feedback or str(params.kinematics) != 'holonomic':
-            raise UsageError(f'{path}: a scan-driven run with odom_feedback or a '
-                             f'{params.kinematics} body; replay of a scan-driven run '
-                             'supports a holonomic chaser on its own commands only')
-        if not run.scans:
-            raise UsageError(f'{path}: recorded with scan_obstacles but the bag has no scan '
-                             'messages; record the scan topic to replay it')
     notes: List[str] = []
     missing = [s.name for s in PLANNER_SPECS if s.name not in run.params]
     if missing:
