@@ -238,8 +238,12 @@ class PlannerNode(Node):
 
     def _prepare_world(self, world: World, previous: Optional[World]) -> None:
         """On the World builder thread: the visibility graph of the World the method plans in."""
-        # a body with a margin plans in a World grown by it, made on the tick (no graph here)
-        if self.params.method == Method.VISIBILITY and plan_margin(self._drive.body) <= 0.0:
+        # a body with a margin plans in a World grown by it, made on the tick (no graph here);
+        # scanned Worlds change every few scans, and the tick must not wait for a graph to see
+        # a wall the scan showed (docs/design.md section 26.1)
+        p = self.params
+        if (p.method == Method.VISIBILITY and plan_margin(self._drive.body) <= 0.0
+                and not p.scan_obstacles):
             prepare_graph(world, previous)
 
     # --- state the tests and tools read ---------------------------------------------------
