@@ -47,21 +47,23 @@ def cells_union(grid, mask):
     lost whole cells to rounding on some rotated grids: 7 of 1,426 on a 99 x 33 grid at yaw
     0.25, resolution 1.25.)
     """
-    rects = []
-    for r in range(mask.shape[0]):
-        row = np.concatenate(([False], mask[r], [False]))
-        edges = np.flatnonzero(row[1:] != row[:-1])
-        for a, b in zip(edges[::2], edges[1::2]):
-            rects.append(Polygon([(a, r), (b, r), (b, r + 1), (a, r + 1)]))
+    rows = np.zeros((mask.shape[0], mask.shape[1] + 2), dtype=bool)
+    rows[:, 1:-1] = mask
+    r, c = np.nonzero(rows[:, 1:] != rows[:, :-1])     # row by row, columns ascending
+    a, b = c[::2], c[1::2]                              # the runs [a, b) of row r[::2]
+    rects = shapely.box(a, r[::2], b, r[::2] + 1)
     x0, y0, yaw = grid.origin
     s, co, si = grid.resolution, math.cos(yaw), math.sin(yaw)
     return affine_transform(unary_union(rects), [s * co, -s * si, s * si, s * co, x0, y0])
 
 
 def centres(grid, mask):
+    """Return the map points of the cell centres of ``mask``: :func:`corner`, over arrays."""
     rows, cols = np.nonzero(mask)
-    pts = [corner(grid, c + 0.5, r + 0.5) for r, c in zip(rows, cols)]
-    return np.array(pts).reshape(-1, 2)
+    x0, y0, yaw = grid.origin
+    u, v = (cols + 0.5) * grid.resolution, (rows + 0.5) * grid.resolution
+    return np.column_stack((x0 + u * math.cos(yaw) - v * math.sin(yaw),
+                            y0 + u * math.sin(yaw) + v * math.cos(yaw))).reshape(-1, 2)
 
 
 @st.composite
