@@ -54,6 +54,8 @@ class FleetPlan:
     main_rates: Tuple[float, ...] = (500.0, 1000.0, 1500.0)
     main_s: float = 5.0
     main_warm_up: float = 2.0
+    #: chasers (and static targets) of the fleet rules' per-tick cost (:func:`bench_rules`)
+    rule_chasers: int = 20
 
 
 PLAN_FULL = FleetPlan(chasers=(50, 100, 150, 200, 250, 300, 400, 500), seconds=3.0,
@@ -63,7 +65,8 @@ PLAN_QUICK = FleetPlan(chasers=(20, 50), seconds=0.5, warm_up=0.3, sizes=(10, 10
                        main_warm_up=1.0)
 #: a smoke test of the code paths (``chase bench --tiny``): its figures are not measurements
 PLAN_TINY = FleetPlan(chasers=(5,), seconds=0.2, warm_up=0.1, sizes=(10, 100), repeats=1,
-                      rule_ticks=5, main_rates=(200.0,), main_s=0.5, main_warm_up=0.5)
+                      rule_ticks=5, main_rates=(200.0,), main_s=0.5, main_warm_up=0.5,
+                      rule_chasers=5)
 
 
 def bench_chasers(counts: List[int], rate: float = 50.0, seconds: float = 3.0,
@@ -290,7 +293,7 @@ def run_fleet_bench(quick: bool = False, node_logs: bool = False, tiny: bool = F
     _LOG.info('fleet: assignment times %s', plan.sizes)
     assignment = bench_assignment(list(plan.sizes), plan.repeats)
     _LOG.info('fleet: per-tick cost of the fleet rules')
-    rules = bench_rules(plan.rule_ticks)
+    rules = bench_rules(plan.rule_ticks, plan.rule_chasers)
     load = os.getloadavg() if hasattr(os, 'getloadavg') else (float('nan'),) * 3
     return {'chasers': chasers, 'assignment': assignment, 'rules': rules, 'main': mains,
             'quick': quick,
