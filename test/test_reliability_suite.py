@@ -19,11 +19,12 @@ The reliability suite (chase_planner.bench.reliability) at a small size: zero vi
 here is timed: the planner's tick gaps under a flood of polygons are a benchmark figure.
 """
 
+import copy
 import json
 
 from chase_planner import cli
 from chase_planner.bench import reliability as rel
-from chase_planner.bench.reliability import soak
+from chase_planner.bench.reliability import soak, sweeps
 from chase_planner.bench.reliability.fuzzers import _refusal
 import pytest
 from shapely.geometry import box
@@ -61,7 +62,33 @@ def test_a_world_is_the_same_run_every_time():
 
 # --- the sweep ---------------------------------------------------------------------------------
 
-def test_sweep_every_kind_and_method_without_a_violation():
+@pytest.fixture(scope='module')
+def swept():
+    """Return the counts of each world swept in this module: (index, seed, ticks) -> counts."""
+    return {}
+
+
+@pytest.fixture
+def sweep_once(swept, monkeypatch):
+    """
+    Sweep each world once in this module; a sweep that comes to it again reads its counts.
+
+    The quick sweep of :func:`test_report_names_every_goal` (14 worlds x 60 ticks, seed 0) is
+    the first 14 worlds of :func:`test_sweep_every_kind_and_method_without_a_violation`, and a
+    world is the same run every time (:func:`test_a_world_is_the_same_run_every_time`).
+    """
+    real = sweeps._sweep_job
+
+    def job(args):
+        if args not in swept:
+            swept[args] = real(args)
+        return copy.deepcopy(swept[args])
+
+    monkeypatch.setattr(sweeps, '_sweep_job', job)
+    return swept
+
+
+def test_sweep_every_kind_and_method_without_a_violation(sweep_once):
     r = rel.sweep(worlds=21, ticks=60, seed=0)
     assert r['ticks'] == 21 * 7 * 60
     assert r['violations'] == {k: 0 for k in rel.SWEEP_KINDS}, r['examples']
@@ -149,8 +176,9 @@ def test_loader_cost_is_measured():
     assert 'error' not in r and r['obstacles'] >= 300 and r['load_s'] >= 0.0
 
 
-def test_report_names_every_goal():
+def test_report_names_every_goal(sweep_once):
     r = rel.run_reliability(quick=True, parts=('sweep',), workers=1)
+    assert r['sweep']['ticks'] == rel.SIZES['quick']['worlds'] * 7 * rel.SIZES['quick']['ticks']
     text = rel.to_markdown(r)
     assert '0 false verdicts with the guard on' in text and '**not met**' not in text
 
