@@ -111,6 +111,8 @@ def test_the_rollout_chaser_is_deterministic_and_reported(monkeypatch):
     assert all(0 < k < B.MAX_TICKS for k in a['pursuit'] + a['rollout'])
     assert a['ratio'] == a['rollout_median'] / a['pursuit_median']
     assert B.rollout_chase(0, False) == a['pursuit'][0]         # pursuit alone, the same run
+    # the report's rollouts: seed 0's pair as both runs above gave it (not a third time)
+    monkeypatch.setattr(B, '_rollout_pair', lambda s: (a['pursuit'][s], a['rollout'][s]))
     res = B.run_intercept_bench(workers=1, seeds=1, methods=('shortest_leap',),
                                 motions=('evader',), max_ticks=40, ratios=(), rollouts=1)
     assert res['rollouts']['seeds'] == 1
