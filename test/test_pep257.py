@@ -26,6 +26,8 @@ EXCLUDES = ['build', 'install', 'log', 'tmp']
 @pytest.mark.linter
 @pytest.mark.pep257
 def test_pep257(monkeypatch):
+    # '.' holds test/ (pydocstyle enters every directory not starting with . or _): naming
+    # 'test' as well checked each of its files a second time
     monkeypatch.chdir(ROOT)
-    rc = main(argv=['.', 'test', '--exclude'] + EXCLUDES)
+    rc = main(argv=['.', '--exclude'] + EXCLUDES)
     assert rc == 0, 'Found code style errors / warnings'
