@@ -172,8 +172,12 @@ def test_invalid_or_misshapen_metadata_yaml_is_one_line(tmp_path, capsys, text):
     shutil.copytree(SMALL, bag)
     (bag / 'metadata.yaml').write_text(text)
     code, _, err = _main(['replay', str(bag)], capsys)
-    assert code == 2 and 'metadata.yaml' in _one_error_line(err)
-    assert len(_one_error_line(err)) < 400
+    line = _one_error_line(err)
+    assert code == 2 and 'metadata.yaml' in line
+    # the line names the bag twice: its own words are held to what < 400 left them beside the
+    # 67 characters of the bag's path in a serial run (/tmp/pytest-of-root/pytest-248/...); the
+    # path grows with pytest's run counter and under pytest-xdist (.../popen-gw0/...)
+    assert len(line.replace(str(bag), '')) < 400 - 2 * 67
     code, out, _ = _main(['bag-repair', str(bag)], capsys)
     assert code == 0 and 'repaired' in out
 
