@@ -25,6 +25,10 @@ box and gives an empty default world for a YAML it cannot find, both silently. E
 :meth:`IrsimPlant.step` holds one velocity command for IR-SIM's step time (the planner's
 period), IR-SIM's own kinematics move the robot and IR-SIM's own per-step check sets
 ``robot.collision``; the plant latches it (:attr:`IrsimPlant.collisions`).
+
+With a :class:`IrsimLidar` the robot carries IR-SIM's own 2D lidar (a ``sensors: - type:
+lidar2d`` entry), which IR-SIM casts against its obstacles after every step;
+:meth:`IrsimPlant.scan` returns it as REP-117 ranges (docs/design.md section 21.5).
 """
 
 import contextlib
@@ -34,6 +38,7 @@ import math
 import os
 from pathlib import Path
 import tempfile
+from dataclasses import dataclass
 from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 from chase_planner.core.kinematics import Command, Limits, steering_angle
@@ -44,8 +49,8 @@ import shapely
 from shapely.geometry import Polygon
 from shapely.ops import unary_union
 
-__all__ = ['IrsimError', 'IrsimPlant', 'IRSIM_KINEMATICS', 'PINNED', 'check_world',
-           'hidden_depth', 'import_irsim', 'obstacle_pieces', 'world_config']
+__all__ = ['IrsimError', 'IrsimLidar', 'IrsimPlant', 'IRSIM_KINEMATICS', 'IrsimScan', 'PINNED',
+           'check_world', 'hidden_depth', 'import_irsim', 'obstacle_pieces', 'world_config']
 
 #: the IR-SIM version requirements.in pins (its API moves fast)
 PINNED = '2.12.0'
@@ -62,6 +67,59 @@ AREA_TOL = 1e-9
 
 class IrsimError(ChaseError):
     """IR-SIM is missing, or built another world than the one asked for (one line)."""
+
+
+@dataclass(frozen=True)
+class IrsimLidar:
+    """
+    IR-SIM's 2D lidar on the robot (IR-SIM 2.12's ``lidar2d`` sensor).
+
+    The beams are ``beams`` evenly spaced over a full turn, symmetric about the robot's
+    heading (IR-SIM spreads ``number`` beams over ``angle_range`` centred on the heading, both
+    ends included, so the range asked of it is 2 pi (beams - 1) / beams: no beam twice). IR-SIM's noise is
+    Gaussian on the range of each hit (``std``), with no angle noise.
+
+    :param beams: beams over the turn.
+    :param range_min: IR-SIM's blind zone, m (a return closer reads range_min, flagged invalid).
+    :param range_max: the range, m (a miss reads range_max, flagged invalid).
+    :param noise: standard deviation of the range noise, m (0: none).
+    """
+
+    beams: int = 360
+    range_min: float = 0.05
+    range_max: float = 10.0
+    noise: float = 0.0
+
+    def sensor(self) -> Dict[str, Any]:
+        """Return the robot's ``sensors`` entry of the world YAML."""
+        entry: Dict[str, Any] = {
+            'type': 'lidar2d', 'range_min': float(self.range_min),
+            'range_max': float(self.range_max),
+            'angle_range': 2.0 * math.pi * (self.beams - 1) / self.beams,
+            'number': int(self.beams), 'noise': self.noise > 0.0,
+            'std': float(self.noise), 'angle_std': 0.0, 'offset': [0.0, 0.0, 0.0]}
+        return entry
+
+
+@dataclass(frozen=True)
+class IrsimScan:
+    """
+    One IR-SIM lidar scan in REP-117 terms, angles in the robot's frame.
+
+    :param ranges: a return's range; +inf where IR-SIM reports a miss (range_max, invalid);
+        -inf where it reports a return inside the blind zone (range_min, invalid).
+    """
+
+    ranges: np.ndarray
+    angle_min: float
+    angle_increment: float
+    range_min: float
+    range_max: float
+
+    @property
+    def angle_max(self) -> float:
+        """Return the last beam's angle."""
+        return self.angle_min + self.angle_increment * (self.ranges.size - 1)
 
 
 def import_irsim() -> Any:
@@ -117,7 +175,8 @@ def hidden_depth(step: float, radius: float) -> float:
 
 def world_config(pieces: Sequence[Polygon], limits: Limits, radius: float,
                  start: Tuple[float, float, float], dt: float,
-                 bounds: Optional[Tuple[float, float, float, float]] = None) -> Dict[str, Any]:
+                 bounds: Optional[Tuple[float, float, float, float]] = None,
+                 lidar: Optional[IrsimLidar] = None) -> Dict[str, Any]:
     """
     Return the IR-SIM world (the YAML's content) for the obstacles and one robot.
 
@@ -132,6 +191,7 @@ def world_config(pieces: Sequence[Polygon], limits: Limits, radius: float,
     :param start: the robot's start (x, y, yaw).
     :param dt: IR-SIM's step time, s (the planner's period).
     :param bounds: the area shown (IR-SIM's world size; it does not bound the motion).
+    :param lidar: IR-SIM's 2D lidar on the robot (None: none).
     """
     x, y, yaw = (float(v) for v in start)
     if bounds is None:
@@ -152,6 +212,8 @@ def world_config(pieces: Sequence[Polygon], limits: Limits, radius: float,
         robot['kinematics'].update(wheelbase=float(limits.wheelbase), mode='steer')
         s = limits.max_steering_angle
         robot.update(state=[x, y, yaw, 0.0], vel_min=[limits.min_speed, -s], vel_max=[vmax, s])
+    if lidar is not None:
+        robot['sensors'] = [lidar.sensor()]
     obstacles = [{'shape': {'name': 'polygon',
                             'vertices': [[float(a), float(b)] for a, b in p.exterior.coords[:-1]]},
                   'kinematics': {'name': 'static'}, 'state': [0.0, 0.0, 0.0]} for p in pieces]
@@ -164,7 +226,7 @@ def world_config(pieces: Sequence[Polygon], limits: Limits, radius: float,
 
 
 def check_world(env: Any, pieces: Sequence[Polygon], limits: Limits, radius: float,
-                dt: float) -> None:
+                dt: float, lidar: Optional[IrsimLidar] = None) -> None:
     """
     Check that IR-SIM built the world asked for; raise :class:`IrsimError` when not.
 
@@ -184,6 +246,13 @@ def check_world(env: Any, pieces: Sequence[Polygon], limits: Limits, radius: flo
                          f'disc of radius {radius:g} m')
     if abs(env.step_time - dt) > 1e-12:
         raise IrsimError(f'IR-SIM steps {env.step_time:g} s, not {dt:g} s')
+    if lidar is not None:
+        got = getattr(robot, 'lidar', None)
+        if got is None or got.number != lidar.beams or abs(
+                got.angle_inc - 2.0 * math.pi / lidar.beams) > 1e-12 or (
+                got.range_max != lidar.range_max):
+            raise IrsimError(f'IR-SIM built no lidar of {lidar.beams} beams over a turn to '
+                             f'{lidar.range_max:g} m on the robot')
     built = [o.geometry for o in env.obstacle_list]
     if len(built) != len(pieces):
         raise IrsimError(f'IR-SIM built {len(built)} obstacles, the map has {len(pieces)}')
@@ -208,6 +277,7 @@ class IrsimPlant:
     :param bounds: the world's extent as IR-SIM shows it.
     :param directory: where the YAML is written (default: a temporary directory, removed on
         :meth:`close`).
+    :param lidar: IR-SIM's 2D lidar on the robot (None: none); :meth:`scan` reads it.
     :raises IrsimError: IR-SIM is missing, built another world, or a step is too long for
         the obstacles (see :data:`STEP_FRACTION`).
     """
@@ -215,8 +285,9 @@ class IrsimPlant:
     def __init__(self, polygons: Sequence[Polygon], limits: Limits, radius: float,
                  start: Tuple[float, float, float], dt: float,
                  bounds: Optional[Tuple[float, float, float, float]] = None,
-                 directory: Optional[str] = None) -> None:
+                 directory: Optional[str] = None, lidar: Optional[IrsimLidar] = None) -> None:
         irsim = import_irsim()
+        self.lidar = lidar
         if radius <= 0.0:
             raise IrsimError(f'the body radius must be positive for IR-SIM, got {radius:g}')
         self.limits, self.radius, self.dt = limits, float(radius), float(dt)
@@ -236,16 +307,18 @@ class IrsimPlant:
         folder = Path(directory if directory is not None else self._tmp.name)
         self.yaml_path = folder / 'world.yaml'
         start = (start[0], start[1], 0.0 if limits.holonomic else start[2])
-        config = world_config(self.pieces, limits, radius, start, dt, bounds)
+        config = world_config(self.pieces, limits, radius, start, dt, bounds, lidar)
         # JSON is YAML: IR-SIM reads it with yaml.safe_load
         self.yaml_path.write_text(json.dumps(config, indent=1), encoding='utf-8')
         with contextlib.redirect_stdout(io.StringIO()):
             self.env = irsim.make(str(self.yaml_path), headless=True, log_level='ERROR')
         try:
-            check_world(self.env, self.pieces, limits, radius, dt)
+            check_world(self.env, self.pieces, limits, radius, dt, lidar)
         except IrsimError:
             self.close()
             raise
+        if lidar is not None:
+            self.robot.sensor_step()        # IR-SIM scans after each step: the start's scan
         self.steps = 0
         #: the steps after which IR-SIM's ``robot.collision`` was set
         self.collisions = 0
@@ -277,6 +350,27 @@ class IrsimPlant:
     def collision(self) -> bool:
         """Return IR-SIM's own collision flag after the last step."""
         return bool(self.robot.collision)
+
+    def scan(self) -> IrsimScan:
+        """
+        Return IR-SIM's lidar scan after the last step, as REP-117 ranges.
+
+        IR-SIM clips every range to [range_min, range_max] and flags as invalid a miss (read
+        range_max) and a return inside the blind zone (read range_min); REP-117 says +inf for
+        the first and -inf for the second. A valid return keeps its range.
+
+        :raises IrsimError: the plant has no lidar.
+        """
+        if self.lidar is None:
+            raise IrsimError('this IR-SIM plant has no lidar')
+        sensor = self.robot.lidar
+        ranges = np.asarray(sensor.range_data, dtype=float).copy()
+        valid = np.asarray(sensor.valid, dtype=bool)
+        blind = ~valid & (ranges <= sensor.range_min)
+        ranges[~valid] = math.inf
+        ranges[blind] = -math.inf
+        return IrsimScan(ranges, float(sensor.angle_min), float(sensor.angle_inc),
+                         float(sensor.range_min), float(sensor.range_max))
 
     def action(self, cmd: Command) -> np.ndarray:
         """

@@ -19,8 +19,10 @@ The IR-SIM bridge on a ROS graph: ``cmd_vel`` in, one IR-SIM step, ``odom`` out.
 the package's nodes: each ``cmd_vel`` (TwistStamped or Twist) is applied to the IR-SIM robot for
 one IR-SIM step (the planner's period; the simulation runs in lockstep with the planner's
 commands), and the robot's state is published at once on ``odom`` (nav_msgs/Odometry in
-``odom_frame``, placed by the inverse of ``odom_origin``). IR-SIM's collision flag is latched in
-the plant. :func:`measure_latency` times a new odometry message to the ``cmd_vel`` that uses it.
+``odom_frame``, placed by the inverse of ``odom_origin``). With a lidar on the plant, IR-SIM's
+scan after the step follows at once on ``scan`` (sensor_msgs/LaserScan in ``scan_frame``,
+REP-117 ranges, the odometry's stamp: the scan was taken at the pose the odometry reports).
+IR-SIM's collision flag is latched in the plant. :func:`measure_latency` times a new odometry message to the ``cmd_vel`` that uses it.
 """
 
 import math
@@ -36,6 +38,7 @@ from geometry_msgs.msg import Twist, TwistStamped
 from nav_msgs.msg import Odometry
 import numpy as np
 from rclpy.node import Node
+from sensor_msgs.msg import LaserScan
 
 __all__ = ['IrsimBridgeNode', 'TimedPlanner', 'measure_latency', 'to_odom_frame']
 
@@ -60,12 +63,15 @@ class IrsimBridgeNode(Node):
     :param odom_frame: the odometry's frame (the planner's ``odom_frame``).
     :param origin: the odom frame's pose in the map (the planner's ``odom_origin``).
     :param node_name: the node's name.
+    :param scan_frame: the frame of the scans (the lidar's, mounted at the robot's origin).
+    :param scan_every: publish IR-SIM's scan after every n-th step (a 10 Hz lidar beside
+        40 Hz odometry: 4); IR-SIM scans after every step.
     :param kwargs: passed to :class:`rclpy.node.Node` (``context=``).
     """
 
     def __init__(self, plant: IrsimPlant, stamped: bool = True, odom_frame: str = 'odom',
                  origin: Sequence[float] = (0.0, 0.0, 0.0), node_name: str = 'irsim_bridge',
-                 **kwargs: Any) -> None:
+                 scan_frame: str = 'laser', scan_every: int = 1, **kwargs: Any) -> None:
         super().__init__(node_name, **kwargs)
         self.plant, self.odom_frame, self.origin = plant, odom_frame, tuple(origin)
         #: every command applied, in order
@@ -77,6 +83,11 @@ class IrsimBridgeNode(Node):
         #: stamp (ns) of each odometry message -> time.perf_counter() at its publish
         self.published: Dict[int, float] = {}
         self._odom_pub = self.create_publisher(Odometry, 'odom', qos.TARGET_PUB_QOS)
+        self.scan_frame, self.scan_every = scan_frame, max(1, int(scan_every))
+        #: the scans published (with a lidar on the plant)
+        self.scans = 0
+        self._scan_pub = (self.create_publisher(LaserScan, 'scan', qos.SCAN_SUB_QOS)
+                          if plant.lidar is not None else None)
         self.create_subscription(TwistStamped if stamped else Twist, 'cmd_vel', self._on_cmd,
                                  qos.CMD_VEL_QOS)
 
@@ -103,11 +114,27 @@ class IrsimBridgeNode(Node):
         return msg
 
     def publish_odom(self) -> None:
-        """Publish the robot's state on ``odom`` now."""
+        """Publish the robot's state on ``odom`` now, and the lidar's scan with its stamp."""
         msg = self.odometry()
         self._odom_pub.publish(msg)
         stamp = msg.header.stamp
         self.published[stamp.sec * 10**9 + stamp.nanosec] = time.perf_counter()
+        if self._scan_pub is not None and self.plant.steps % self.scan_every == 0:
+            self._scan_pub.publish(self.laser_scan(stamp))
+            self.scans += 1
+
+    def laser_scan(self, stamp: Any) -> LaserScan:
+        """Return IR-SIM's scan after the last step as a LaserScan stamped ``stamp``."""
+        s = self.plant.scan()
+        msg = LaserScan()
+        msg.header.frame_id = self.scan_frame
+        msg.header.stamp = stamp
+        msg.angle_min, msg.angle_max = s.angle_min, s.angle_max
+        msg.angle_increment = s.angle_increment
+        msg.scan_time = self.plant.dt
+        msg.range_min, msg.range_max = s.range_min, s.range_max
+        msg.ranges = s.ranges.astype(np.float32).tolist()
+        return msg
 
 
 class TimedPlanner(PlannerNode):

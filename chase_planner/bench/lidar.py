@@ -52,6 +52,13 @@ _LOG = logging.getLogger(__name__)
 #: the robot's radius and step in every chase here, m
 RADIUS = 0.2
 STEP = 0.1
+#: the ``--quick`` size: a minute or two, not the 20 minutes of the first quick run (under load,
+#: every method on 6 worlds of up to 1,000 ticks, 42 scanned chases of about 30 ms a tick): the
+#: pendulum and one Table 1 map, the paper's two methods and visibility, 600 ticks at most
+QUICK_MAPS = ('pendulum', 'table1_1')
+QUICK_RANDOM = 0
+QUICK_TICKS = 600
+QUICK_METHODS = ('shortest_leap', 'iterative_recovery', 'visibility')
 
 
 def _cost(beams: int, repeats: int) -> Dict[str, Any]:
@@ -153,13 +160,13 @@ def _scan_ticks(scan_rate: float, seconds: float, tick_rate: float = 20.0) -> Di
 
 def _worlds(tiny: bool, quick: bool) -> List[Dict[str, Any]]:
     out = []
-    names = ['table1_1'] if tiny else ['pendulum', 'table1_1', 'table1_2'] if quick else (
+    names = ['table1_1'] if tiny else QUICK_MAPS if quick else (
         ['pendulum'] + [f'table1_{i}' for i in range(1, 9)])
     for name in names:
         md = load_map(find_map(name))
         out.append({'name': name, 'polygons': md.polygons(), 'chaser': md.scenario.chaser,
                     'target': md.scenario.target})
-    for seed in range(0 if tiny else 3 if quick else 30):
+    for seed in range(0 if tiny else QUICK_RANDOM if quick else 30):
         sc = random_scenario(20, 'convex', seed)
         out.append({'name': f'random20 seed {seed}', 'polygons': list(sc.polygons),
                     'chaser': sc.chaser, 'target': sc.target})
@@ -179,8 +186,9 @@ def run_lidar_bench(quick: bool = False, tiny: bool = False) -> Dict[str, Any]:
     seconds = 1.0 if tiny else 5.0 if quick else 20.0
     node_ticks = [_scan_ticks(rate, seconds) for rate in ((0.0, 10.0) if tiny
                                                           else (0.0, 10.0, 40.0))]
-    max_ticks = 30 if tiny else 1000 if quick else 3000
-    methods = [Method.SHORTEST_LEAP.value] if tiny else [m.value for m in Method]
+    max_ticks = 30 if tiny else QUICK_TICKS if quick else 3000
+    methods = ([Method.SHORTEST_LEAP.value] if tiny else list(QUICK_METHODS) if quick
+               else [m.value for m in Method])
     runs: Dict[str, List[Dict[str, Any]]] = {m: [] for m in methods}
     rebuilds = {0.0: [0, 0], 0.01: [0, 0]}
     for w in _worlds(tiny, quick):

@@ -93,6 +93,8 @@ class Pursuer:
         #: ticks spent leaving obstacles (docs/design.md rule 1c), over all
         self.exit_ticks = 0
         self._leaving = 0               # ticks of the exit under way (0: not leaving)
+        #: Worlds taken by :meth:`set_world` with the method's state kept
+        self.kept_worlds = 0
 
     @staticmethod
     def _checked_start(world: World, start: Point) -> Point:
@@ -132,13 +134,24 @@ class Pursuer:
 
     def set_world(self, world: World) -> None:
         """
-        Replace the obstacles; the method's state starts afresh.
+        Replace the obstacles; the method's state starts afresh unless it still holds.
+
+        The method keeps its state (Shortest Leap's pendulum count and lock, Iterative
+        Recovery's committed detour) when the new World holds every obstacle of the old one
+        and the method finds its committed path still valid in it (``Avoider.carry``,
+        docs/design.md section 21.5): a laser scanner grows the World on most scans. Otherwise,
+        and always for another method object than the configured one (``use_avoider``), the
+        method starts afresh. ``kept_worlds`` counts the Worlds taken with the state kept.
 
         A chaser that the new obstacles cover walks out at h per tick towards the nearest
         boundary point (flag ``chaser_in_obstacle``) instead of jumping out of it.
         """
-        self._world = world
-        self._avoider = METHODS[self._config.method](world, self._config)
+        old, self._world = self._world, world
+        method = METHODS[self._config.method]
+        if type(self._avoider) is method and self._avoider.carry(old, world, self._position):
+            self.kept_worlds += 1
+            return
+        self._avoider = method(world, self._config)
 
     def set_config(self, config: PlannerConfig) -> None:
         """Replace the parameters; the method's state starts afresh."""

@@ -37,7 +37,7 @@ from shapely.geometry.base import BaseGeometry
 from shapely.geometry.polygon import orient
 from shapely.ops import unary_union
 
-__all__ = ['BoundaryPos', 'Entry', 'inflation_radius', 'World']
+__all__ = ['BoundaryPos', 'Entry', 'HOLD_TOLERANCE', 'inflation_radius', 'World']
 
 _LOG = logging.getLogger(__name__)
 
@@ -115,6 +115,9 @@ class _Ring:
 _QUAD_SEGS = 10
 #: the buffer distance per metre of robot radius (see :func:`inflation_radius`)
 _WIDEN = (1.0 + 1e-7) / math.cos(0.75 * math.pi / (2 * _QUAD_SEGS))
+#: m^2 of an old obstacle per metre of its boundary that may lie outside the new World that
+#: holds it (:meth:`World.holding`): a mean depth of 1 um, the rounding of the inflation's arcs
+HOLD_TOLERANCE = 1e-6
 
 
 def inflation_radius(radius: float) -> float:
@@ -414,6 +417,36 @@ class World:
     def polyline_free(self, points: Sequence[Point]) -> bool:
         """Return True when no segment of the polyline enters an obstacle interior."""
         return all(self.segment_free(p, q) for p, q in zip(points, points[1:]))
+
+    def holding(self, old: 'World') -> Optional[List[int]]:
+        """
+        Return, for each obstacle of ``old``, the index of the obstacle of this World that holds it.
+
+        None when this World does not hold every obstacle of ``old``: one was removed, moved or
+        shrunk. Held means: a point inside the old obstacle lies inside the new one, and the old
+        obstacle's area outside it is at most :data:`HOLD_TOLERANCE` m^2 per metre of its
+        boundary (the rounding of two inflations of nested polygons). So a World that only
+        grew (a scanner saw more cells, section 21) holds the old one; obstacles merge, so two
+        old obstacles may be held by one new one.
+        """
+        if old is self:
+            return list(range(len(self.obstacles)))
+        if not old.obstacles:
+            return []
+        if not self.obstacles:
+            return None
+        inner = shapely.point_on_surface(old._geoms)
+        left, right = self._tree.query(inner, predicate='within')
+        held: List[Optional[int]] = [None] * len(old.obstacles)
+        for a, b in zip(left.tolist(), right.tolist()):
+            held[a] = int(b)
+        if any(j is None for j in held):
+            return None
+        lost = shapely.area(shapely.difference(old._geoms, self._geoms[np.asarray(held)]))
+        limit = HOLD_TOLERANCE * np.maximum(shapely.length(old._geoms), 1.0)
+        if bool(np.any(lost > limit)):
+            return None
+        return [int(j) for j in held]
 
     # --- boundaries --------------------------------------------------------------------------
 

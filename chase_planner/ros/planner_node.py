@@ -404,6 +404,7 @@ class PlannerNode(Node):
         self._feedback = odom_to_frame(p.odom_origin, x, y, yaw)
         if self._scan is not None:
             self._scan.add_pose(stamp.nanoseconds * 1e-9, *self._feedback)
+            self._take_held_scan()
         self._odom_stamp = stamp
         self._odom_twist = (v, w)
         self._have_feedback = True
@@ -432,6 +433,25 @@ class PlannerNode(Node):
         except (ValueError, TypeError, OverflowError) as exc:   # never a traceback
             self._drop_scan(BadScan('error', f'scan not usable: {exc!r}; dropped'))
             return
+        if result is not None:          # None: held for the odometry of its time
+            self._took_scan(result, now)
+
+    def _take_held_scan(self) -> None:
+        """Integrate the scan held for its pose, now that a pose has come."""
+        try:
+            result = self._scan.take_held()
+        except BadScan as exc:
+            self._drop_scan(exc)
+            return
+        except (ValueError, TypeError, OverflowError) as exc:   # never a traceback
+            self._drop_scan(BadScan('error', f'scan not usable: {exc!r}; dropped'))
+            return
+        if result is not None:
+            self._took_scan(result, self.get_clock().now())
+
+    def _took_scan(self, result: Any, now: Time) -> None:
+        """Count an integrated scan; a changed grid goes to the World builder."""
+        scan = self._scan
         self._counts['scans'] += 1
         if result.changed:
             self._counts['scan_updates'] += 1

@@ -24,6 +24,7 @@ kind its counter is named by: ``rejected_scan_<kind>``.
 
 from array import array
 import bisect
+import math
 from typing import List, Optional, Sequence, Tuple
 
 from chase_planner.core.scan import compose, LocalGrid, Scan, ScanError, ScanResult
@@ -64,6 +65,8 @@ class ScanInput:
         self.grid = LocalGrid(p.scan_window, p.scan_resolution, p.scan_mark_range,
                               p.scan_clear_range, p.scan_target_radius)
         self._poses: List[Tuple[float, float, float, float]] = []
+        #: a scan newer than every pose, held for the pose due within the tolerance
+        self._held: Optional[Tuple[Scan, float, Optional[Sequence[float]]]] = None
         self.scans = 0
         self.last: Optional[ScanResult] = None
 
@@ -77,15 +80,35 @@ class ScanInput:
             del poses[0]
 
     def pose_at(self, t: float) -> Optional[Tuple[float, float, float, float]]:
-        """Return the recorded pose nearest ``t`` if within the tolerance, else None."""
-        best = min(self._poses, key=lambda q: abs(q[0] - t), default=None)
+        """
+        Return the chaser's pose at ``t``: interpolated between the recorded poses around it.
+
+        Between two recorded poses, each within the tolerance of ``t``, the pose is
+        interpolated (linearly, the yaw the short way round), as tf2 interpolates a
+        transform: odometry comes at depth 1 and one dropped message would otherwise place a
+        scan a whole odometry period off (docs/design.md section 24). Else the recorded pose
+        nearest ``t`` if within the tolerance, else None.
+        """
+        poses = self._poses
+        i = bisect.bisect_left(poses, (t, -math.inf, -math.inf, -math.inf))
+        if 0 < i < len(poses):
+            a, b = poses[i - 1], poses[i]
+            if t - a[0] <= self.tolerance and b[0] - t <= self.tolerance and b[0] > a[0]:
+                f = (t - a[0]) / (b[0] - a[0])
+                turn = math.atan2(math.sin(b[3] - a[3]), math.cos(b[3] - a[3]))
+                return (t, a[1] + f * (b[1] - a[1]), a[2] + f * (b[2] - a[2]), a[3] + f * turn)
+        best = min(poses, key=lambda q: abs(q[0] - t), default=None)
         if best is None or abs(best[0] - t) > self.tolerance:
             return None
         return best
 
-    def take(self, msg, now: float, target: Optional[Sequence[float]]) -> ScanResult:
+    def take(self, msg, now: float, target: Optional[Sequence[float]]) -> Optional[ScanResult]:
         """
-        Check a LaserScan and integrate it.
+        Check a LaserScan and integrate it, or hold it for its pose.
+
+        A scan stamped after every pose so far, by at most ``scan_pose_tolerance``, is held
+        (None is returned) until a pose at or after its stamp comes (:meth:`take_held`); a
+        newer scan that comes first replaces it, and the held one is dropped as ``no_pose``.
 
         :param msg: the ``sensor_msgs/LaserScan``
         :param now: the node clock, s
@@ -95,7 +118,8 @@ class ScanInput:
         if self.frame and msg.header.frame_id != self.frame:
             raise BadScan('frame', f'scan in frame {msg.header.frame_id!r}, not scan_frame '
                           f'{self.frame!r}: dropped')
-        stamp = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+        # as the node clock gives a pose's time (Time.nanoseconds * 1e-9): the same float
+        stamp = (msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec) * 1e-9
         age = now - stamp
         if age > self.max_age:
             raise BadScan('old', f'scan stamped {age:.3f} s ago (more than scan_max_age '
@@ -108,6 +132,31 @@ class ScanInput:
                            msg.range_min, msg.range_max, msg.intensities)
         except ScanError as exc:
             raise BadScan(exc.kind, f'{exc}: scan dropped') from None
+        newest = self._poses[-1][0] if self._poses else None
+        if newest is not None and newest < stamp <= newest + self.tolerance:
+            # its pose is due (odometry of the scan's time often comes just after the scan,
+            # section 21.5): hold it, as tf2's message filter holds a scan for its transform
+            dropped, self._held = self._held, (scan, stamp, target)
+            if dropped is not None:
+                raise BadScan('no_pose', f'a newer scan came before a pose for the scan '
+                                         f'stamped {dropped[1]:.3f}: dropped')
+            return None
+        return self._place(scan, stamp, target)
+
+    def take_held(self) -> Optional[ScanResult]:
+        """
+        Integrate the held scan once a pose at or after its stamp has come (call after a pose).
+
+        :returns: its result, or None (no scan held, or its pose has not come yet)
+        :raises BadScan: the held scan is dropped (no pose within the tolerance)
+        """
+        if self._held is None or not self._poses or self._poses[-1][0] < self._held[1]:
+            return None
+        (scan, stamp, target), self._held = self._held, None
+        return self._place(scan, stamp, target)
+
+    def _place(self, scan: Scan, stamp: float,
+               target: Optional[Sequence[float]]) -> ScanResult:
         pose = self.pose_at(stamp)
         if pose is None:
             raise BadScan('no_pose', f'no chaser pose within scan_pose_tolerance '

@@ -73,6 +73,21 @@ class Avoider(ABC):
     def reset(self) -> None:
         """Forget the method's state (obstacles changed, or the chaser was moved)."""
 
+    def carry(self, old: World, new: World, position: Point) -> bool:
+        """
+        Take the new World keeping the method's state, if that state still holds in it.
+
+        :meth:`Pursuer.set_world <chase_planner.core.pursuit.Pursuer.set_world>` asks this
+        first; False (the default: a method with nothing worth keeping, or whose state may not
+        survive) makes it start the method afresh in ``new``. A method that returns True has
+        set ``self.world`` to ``new`` and translated its state (obstacle indices) to it.
+
+        :param old: the World the state was made in.
+        :param new: the World that replaces it.
+        :param position: the chaser's position.
+        """
+        return False
+
     def path_length(self, a: Point, b: Point) -> Optional[float]:
         """
         Return the method's estimate of the free path length from ``a`` to ``b`` (intercept lead).

@@ -89,6 +89,24 @@ class IterativeRecovery(Avoider):
         """Drop any committed detour."""
         self._detour: Optional[Tuple[Point, ...]] = None
 
+    def carry(self, old, new, position: Point) -> bool:
+        """
+        Keep the committed detour when ``new`` only grew ``old`` and the detour is still free.
+
+        The detour (docs/design.md section 21.5) is kept when ``new`` holds every obstacle of
+        ``old`` (:meth:`World.holding`) and neither the segment from the chaser to the detour
+        nor the detour enters an obstacle of ``new``; else the method starts afresh (and
+        recovers again on its next contact).
+        """
+        if self._detour is None:
+            return False            # nothing to keep
+        if new.holding(old) is None:
+            return False
+        if not new.polyline_free((position,) + self._detour):
+            return False
+        self.world = new
+        return True
+
     @property
     def detour(self) -> Tuple[Point, ...]:
         """Return the rest of the committed detour, empty when there is none."""

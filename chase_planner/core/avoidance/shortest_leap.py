@@ -50,6 +50,33 @@ class ShortestLeap(Avoider):
         self._flips = 0
         self._lock: Optional[Tuple[int, int]] = None
 
+    def carry(self, old, new, position: Point) -> bool:
+        """
+        Keep the last direction, the flip count and the lock when ``new`` only grew ``old``.
+
+        With a laser scanner the World changes on most scans, nearly always by cells newly seen
+        (docs/design.md section 21.5); starting afresh on each would forget the pendulum count
+        and release the lock on every scan, and the pendulum of Fig. 3 would come back. The
+        state is kept when ``new`` holds every obstacle of ``old`` (:meth:`World.holding`)
+        and, while locked, the chaser is still on the boundary of the obstacle that holds the
+        locked one (the boundary it follows); the obstacle indices are translated to ``new``
+        (the direction keeps its sense: every ring has the obstacle on its left).
+        """
+        if self._last is None and self._lock is None:
+            return False            # nothing to keep
+        held = new.holding(old)
+        if held is None:
+            return False
+        if self._lock is not None and not new.on_boundary(
+                held[self._lock[0]], position, contact_tolerance(self.config.chaser_step)):
+            return False
+        if self._last is not None:
+            self._last = (held[self._last[0]], self._last[1])
+        if self._lock is not None:
+            self._lock = (held[self._lock[0]], self._lock[1])
+        self.world = new
+        return True
+
     @property
     def locked(self) -> bool:
         """Return True while the pendulum lock is engaged."""
