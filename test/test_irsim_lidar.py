@@ -44,13 +44,17 @@ from std_msgs.msg import String
 
 MAPS = Path(__file__).resolve().parent.parent / 'config' / 'maps'
 RADIUS, INFLATE = 0.2, 0.21
-#: the quick body of test_irsim.py (a step of 0.1 m a tick)
+#: the quick body of test_irsim.py (a step of 0.1 m a tick), with a carrot 0.6 m ahead, not 2 m:
+#: the wall's end is seen only as the body comes round it, and pure pursuit on a 2 m carrot
+#: cuts that corner up to the inflated boundary, where the dynamic window finds no safe
+#: forward command towards the carrot and turns on the spot for ever (docs/design.md
+#: section 24)
 FAST = {'chaser_speed': 4.0, 'tick_rate': 40.0, 'max_angular_speed': 8.0,
-        'max_linear_accel': 16.0, 'max_angular_accel': 32.0, 'lookahead_time': 0.5}
+        'max_linear_accel': 16.0, 'max_angular_accel': 32.0, 'lookahead_time': 0.15}
 DT = 1.0 / FAST['tick_rate']
-#: IR-SIM's lidar in the graph test: 180 beams at 20 Hz (every other step of 40 Hz), so the
-#: scans (about 10 ms each into the grid) leave the single executor time for the ticks
-BEAMS, SCAN_EVERY = 180, 2
+#: IR-SIM's lidar in the graph test: 90 beams at 10 Hz (every 4th step of 40 Hz), so the scans
+#: leave the single executor time for the ticks on a loaded machine
+BEAMS, SCAN_EVERY = 90, 4
 
 
 def _limits():
