@@ -73,7 +73,7 @@ def test_every_part_runs_tiny_to_a_complete_report(tmp_path, domain):
               'intercept': '## Interception', 'fleet': '## Fleets',
               'tracks': '## Recorded tracks', 'exact': '## Exact pursuit',
               'lidar': '## Laser scanner',
-              'irsim': '## IR-SIM'}
+              'irsim': '## IR-SIM:', 'irsim_lidar': '## IR-SIM with no map'}
     for part, section in _sections(report).items():
         heading = section.splitlines()[1]
         assert heading.startswith(titles[part]), (part, heading)

@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """
-The lidar proven in an outside simulator: IR-SIM's own 2D lidar (docs/design.md section 21.5).
+The lidar proven in an outside simulator: IR-SIM's own 2D lidar (docs/design.md section 24).
 
 The plant first: IR-SIM's lidar is built as asked and its readings are REP-117 ranges (a miss
 +inf, a return inside the blind zone -inf, a hit its range). Then an in-process graph (a fresh

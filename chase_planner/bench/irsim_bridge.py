@@ -28,7 +28,7 @@ period), IR-SIM's own kinematics move the robot and IR-SIM's own per-step check 
 
 With a :class:`IrsimLidar` the robot carries IR-SIM's own 2D lidar (a ``sensors: - type:
 lidar2d`` entry), which IR-SIM casts against its obstacles after every step;
-:meth:`IrsimPlant.scan` returns it as REP-117 ranges (docs/design.md section 21.5).
+:meth:`IrsimPlant.scan` returns it as REP-117 ranges (docs/design.md section 24).
 """
 
 import contextlib

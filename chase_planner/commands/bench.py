@@ -66,6 +66,8 @@ PARTS = {
     'lidar': ('chase_planner.bench.lidar', 'run_lidar_bench', 'to_markdown'),
     # bodies judged by IR-SIM, an outside simulator (docs/design.md section 23)
     'irsim': ('chase_planner.bench.irsim', 'run_irsim_bench', 'to_markdown'),
+    # no map: the chase seen by IR-SIM's own lidar (docs/design.md section 24)
+    'irsim_lidar': ('chase_planner.bench.irsim_lidar', 'run_irsim_lidar_bench', 'to_markdown'),
 }
 #: the report when neither --out nor --update-docs is given (ignored by git)
 DEFAULT_OUT = 'chase-bench.md'

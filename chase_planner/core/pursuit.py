@@ -139,7 +139,7 @@ class Pursuer:
         The method keeps its state (Shortest Leap's pendulum count and lock, Iterative
         Recovery's committed detour) when the new World holds every obstacle of the old one
         and the method finds its committed path still valid in it (``Avoider.carry``,
-        docs/design.md section 21.5): a laser scanner grows the World on most scans. Otherwise,
+        docs/design.md section 24): a laser scanner grows the World on most scans. Otherwise,
         and always for another method object than the configured one (``use_avoider``), the
         method starts afresh. ``kept_worlds`` counts the Worlds taken with the state kept.
 

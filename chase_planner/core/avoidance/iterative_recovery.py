@@ -93,7 +93,7 @@ class IterativeRecovery(Avoider):
         """
         Keep the committed detour when ``new`` only grew ``old`` and the detour is still free.
 
-        The detour (docs/design.md section 21.5) is kept when ``new`` holds every obstacle of
+        The detour (docs/design.md section 24) is kept when ``new`` holds every obstacle of
         ``old`` (:meth:`World.holding`) and neither the segment from the chaser to the detour
         nor the detour enters an obstacle of ``new``; else the method starts afresh (and
         recovers again on its next contact).

@@ -55,7 +55,7 @@ class ShortestLeap(Avoider):
         Keep the last direction, the flip count and the lock when ``new`` only grew ``old``.
 
         With a laser scanner the World changes on most scans, nearly always by cells newly seen
-        (docs/design.md section 21.5); starting afresh on each would forget the pendulum count
+        (docs/design.md section 24); starting afresh on each would forget the pendulum count
         and release the lock on every scan, and the pendulum of Fig. 3 would come back. The
         state is kept when ``new`` holds every obstacle of ``old`` (:meth:`World.holding`)
         and, while locked, the chaser is still on the boundary of the obstacle that holds the
