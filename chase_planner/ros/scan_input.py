@@ -135,7 +135,7 @@ class ScanInput:
         newest = self._poses[-1][0] if self._poses else None
         if newest is not None and newest < stamp <= newest + self.tolerance:
             # its pose is due (odometry of the scan's time often comes just after the scan,
-            # section 21.5): hold it, as tf2's message filter holds a scan for its transform
+            # section 24): hold it, as tf2's message filter holds a scan for its transform
             dropped, self._held = self._held, (scan, stamp, target)
             if dropped is not None:
                 raise BadScan('no_pose', f'a newer scan came before a pose for the scan '
