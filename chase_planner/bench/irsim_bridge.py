@@ -32,13 +32,13 @@ lidar2d`` entry), which IR-SIM casts against its obstacles after every step;
 """
 
 import contextlib
+from dataclasses import dataclass
 import io
 import json
 import math
 import os
 from pathlib import Path
 import tempfile
-from dataclasses import dataclass
 from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 from chase_planner.core.kinematics import Command, Limits, steering_angle
@@ -76,8 +76,8 @@ class IrsimLidar:
 
     The beams are ``beams`` evenly spaced over a full turn, symmetric about the robot's
     heading (IR-SIM spreads ``number`` beams over ``angle_range`` centred on the heading, both
-    ends included, so the range asked of it is 2 pi (beams - 1) / beams: no beam twice). IR-SIM's noise is
-    Gaussian on the range of each hit (``std``), with no angle noise.
+    ends included, so the range asked of it is 2 pi (beams - 1) / beams: no beam twice).
+    IR-SIM's noise is Gaussian on the range of each hit (``std``), with no angle noise.
 
     :param beams: beams over the turn.
     :param range_min: IR-SIM's blind zone, m (a return closer reads range_min, flagged invalid).

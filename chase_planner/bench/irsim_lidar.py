@@ -235,16 +235,16 @@ def _f(v: float, fmt: str = '.2f') -> str:
 def to_markdown(r: Dict[str, Any]) -> str:
     """Render the figures as the no-map IR-SIM section of the benchmark report."""
     f, met = _f, irsim._met
-    lines = ['## IR-SIM with no map: the chase seen by IR-SIM\'s lidar '
+    lines = ["## IR-SIM with no map: the chase seen by IR-SIM's lidar "
              '(`chase bench --irsim_lidar`)', '',
              f'IR-SIM {PINNED} ({r["machine"]}), headless, step {1 / irsim.RATE:g} s; a '
              f'{BODY} body of radius {irsim.RADIUS} m (the planner inflates by '
              f'{irsim.RADIUS + irsim.PADDING:g} m), {irsim.SPEED:g} m/s, eps {irsim.EPS} m; the '
-             f'target walks the random walk at {irsim.TARGET_RATIO} of the chaser\'s speed. No '
-             f'map: IR-SIM\'s own lidar ({LIDAR.beams} beams over a turn, {LIDAR.range_max:g} m, '
-             f'no noise) scans every {SCAN_EVERY} steps into the planner\'s local grid (0.1 m '
+             f"target walks the random walk at {irsim.TARGET_RATIO} of the chaser's speed. No "
+             f"map: IR-SIM's own lidar ({LIDAR.beams} beams over a turn, {LIDAR.range_max:g} m, "
+             f"no noise) scans every {SCAN_EVERY} steps into the planner's local grid (0.1 m "
              'cells, 20 m window); the World is rebuilt when its cells changed. Known: the same '
-             f'chase with the map given (`chase bench --irsim`\'s). {r["jobs"]} scenarios (Table '
+             f"chase with the map given (`chase bench --irsim`'s). {r['jobs']} scenarios (Table "
              '1 maps and random worlds of 10 obstacles). Capture rate: of the targets reachable '
              'in the known World; time: median of the runs both captured.', '',
              '| method | reachable runs | captured, no map | capture rate | captured, map known '

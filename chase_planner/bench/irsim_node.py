@@ -22,7 +22,8 @@ commands), and the robot's state is published at once on ``odom`` (nav_msgs/Odom
 ``odom_frame``, placed by the inverse of ``odom_origin``). With a lidar on the plant, IR-SIM's
 scan after the step follows at once on ``scan`` (sensor_msgs/LaserScan in ``scan_frame``,
 REP-117 ranges, the odometry's stamp: the scan was taken at the pose the odometry reports).
-IR-SIM's collision flag is latched in the plant. :func:`measure_latency` times a new odometry message to the ``cmd_vel`` that uses it.
+IR-SIM's collision flag is latched in the plant. :func:`measure_latency` times a new odometry
+message to the ``cmd_vel`` that uses it.
 """
 
 import math

@@ -420,7 +420,7 @@ class World:
 
     def holding(self, old: 'World') -> Optional[List[int]]:
         """
-        Return, for each obstacle of ``old``, the index of the obstacle of this World that holds it.
+        Return, for each obstacle of ``old``, the index of the new obstacle that holds it.
 
         None when this World does not hold every obstacle of ``old``: one was removed, moved or
         shrunk. Held means: a point inside the old obstacle lies inside the new one, and the old
