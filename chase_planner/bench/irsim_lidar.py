@@ -63,8 +63,9 @@ SCAN_EVERY = 2
 #: goals (issue: see the obstacles): capture rate of reachable targets for the best method and
 #: for each of the paper's two, IR-SIM collisions, median time over the map known
 GOALS = {'best': 0.95, 'papers': 0.9, 'ratio': 1.5}
-#: the quick and tiny sizes
-QUICK_MAPS = ('table1_1', 'table1_4')
+#: the quick size: one Table 1 map and a convex and a concave random world (3 jobs; 4 jobs took
+#: 602 s on a loaded machine, load average 12)
+QUICK_MAPS = ('table1_1',)
 QUICK_SEEDS = 1
 QUICK_METHODS = ('shortest_leap', 'iterative_recovery', 'visibility')
 
@@ -214,7 +215,7 @@ def run_irsim_lidar_bench(quick: bool = False, tiny: bool = False,
     """
     Run the no-map IR-SIM part; return its figures (rendered by :func:`to_markdown`).
 
-    :param quick: two Table 1 maps and 2 random worlds, the paper's two and visibility.
+    :param quick: one Table 1 map and 2 random worlds, the paper's two and visibility.
     :param tiny: a smoke test (table1_1, visibility, 60 ticks).
     :param workers: processes for the chases (default: the machine's cores, at most 2).
     """
@@ -223,6 +224,9 @@ def run_irsim_lidar_bench(quick: bool = False, tiny: bool = False,
     rows: List[Dict[str, Any]] = []
     for k, (_, job_rows) in enumerate(run_pool(run_job, jobs, workers, _not_done), 1):
         rows += job_rows
+        for row in job_rows:
+            _LOG.info('irsim_lidar: %s seed %d, %s: %s (map known: %s)', row['scenario'],
+                      row['seed'], row['method'], row['outcome'], row.get('known_outcome'))
         _LOG.info('irsim_lidar: %d/%d jobs', k, len(jobs))
     return {'rows': rows, 'stats': _stats(rows), 'jobs': len(jobs), 'quick': quick,
             'tiny': tiny, 'machine': f'{platform.machine()}, Python {platform.python_version()}'}
@@ -278,4 +282,15 @@ def to_markdown(r: Dict[str, Any]) -> str:
             lines.append(f'| {m}: median time <= {GOALS["ratio"]}x the map known | '
                          f'{f(s["ratio"])}x | {met(s["ratio"] <= GOALS["ratio"])} |')
     lines.append('\n(- : no run to measure it from.)')
+    missed = [x for x in r['rows'] if x['reachable'] and x['outcome'] not in ('captured',)]
+    if missed:
+        lines += ['', '### Reachable targets not captured with no map', '',
+                  '| scenario | seed | method | outcome | map known | World rebuilds (state '
+                  'kept) / scans |', '|---|---|---|---|---|---|']
+        for x in sorted(missed, key=lambda x: (x['method'], x['scenario'], x['seed'])):
+            why = x.get('why', '')
+            lines.append(f'| {x["scenario"]} | {x["seed"]} | {x["method"]} | {x["outcome"]}'
+                         f'{" (" + why + ")" if why else ""} | {x.get("known_outcome", "-")} | '
+                         f'{x.get("seen_changed", "-")} ({x.get("seen_kept", "-")}) / '
+                         f'{x.get("seen_scans", "-")} |')
     return '\n'.join(lines) + '\n'
