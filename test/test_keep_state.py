@@ -13,12 +13,13 @@
 # limitations under the License.
 
 """
-A World that only grew keeps the method's state (docs/design.md section 24).
+A new World that leaves the committed path valid keeps the method's state (design.md sec. 24).
 
-With a laser scanner the World changes on most scans, nearly always by cells newly seen.
-``Pursuer.set_world`` keeps Shortest Leap's pendulum lock and Iterative Recovery's committed
-detour when the new World holds every old obstacle and the committed path is still free in it;
-a World that lost or shrank an obstacle, or covers the committed detour, starts the method
+With a laser scanner the World changes on most scans, by cells newly seen (and, with range
+noise, by cells marked and cleared on an obstacle's face). ``Pursuer.set_world`` keeps
+Shortest Leap's pendulum lock while the locked obstacle has a successor whose boundary the
+chaser is on (within a step), and Iterative Recovery's committed detour when the new World
+holds every old obstacle and the detour is still free in it; otherwise the method starts
 afresh as before.
 """
 
@@ -29,6 +30,14 @@ from shapely.geometry import box
 WALL = box(-3.0, 1.0, 3.0, 1.5)
 FAR = box(10.0, 10.0, 11.0, 11.0)
 TARGET = (0.1, 3.0)
+
+
+def test_successor_is_the_obstacle_covering_most_of_the_old_one():
+    old = World([WALL, FAR])
+    new = World([FAR, box(-3.0, 1.05, 3.0, 1.5), box(20, 20, 21, 21)])
+    assert new.successor(old, 0) == 1 and new.successor(old, 1) == 0
+    assert World([box(-3.0, 1.0, -1.0, 1.5)]).successor(old, 0) is None     # a third of it
+    assert World([FAR]).successor(old, 0) is None
 
 
 def test_holding_maps_each_old_obstacle_to_the_one_that_holds_it():
@@ -77,12 +86,23 @@ def test_shortest_leap_keeps_its_lock_when_the_world_only_grew():
     assert p.avoider is not before and not p.avoider.locked and p.kept_worlds == 1
 
 
-def test_shortest_leap_starts_afresh_when_the_chaser_left_the_locked_boundary():
-    p, _ = _locked()
-    # the wall grew downwards past the chaser's boundary: the lock no longer describes a walk
-    # along the chaser's boundary
-    p.set_world(World([box(-3.0, 0.8, 3.0, 1.5)]))
-    assert p.kept_worlds == 0 and not p.avoider.locked
+def test_shortest_leap_keeps_its_lock_through_noise_on_the_face_and_not_further():
+    p, dx = _locked()
+    # a noisy cell more on the wall's face (the World did not only grow: a corner cell went):
+    # the wall's successor covers it, the chaser is on its boundary, the lock stays
+    noisy = box(-3.0, 1.0, 3.0, 1.5).difference(box(2.9, 1.4, 3.0, 1.5)).union(
+        box(1.5, 0.95, 1.6, 1.0))
+    p.set_world(World([noisy]))
+    assert p.kept_worlds == 1 and p.avoider.locked
+    x = p.position[0]
+    assert (p.tick(TARGET).position[0] - x) * dx > 0
+    # the face moved more than a step h away from the chaser: afresh
+    p.set_world(World([box(-3.0, 1.22, 3.0, 3.0)]))
+    assert p.kept_worlds == 1 and not p.avoider.locked
+    # a World in which no obstacle covers half of the locked one: afresh
+    q, _ = _locked()
+    q.set_world(World([box(-3.0, 1.0, -1.0, 1.5)]))
+    assert q.kept_worlds == 0 and not q.avoider.locked
 
 
 def _detour():

@@ -418,6 +418,20 @@ class World:
         """Return True when no segment of the polyline enters an obstacle interior."""
         return all(self.segment_free(p, q) for p, q in zip(points, points[1:]))
 
+    def successor(self, old: 'World', index: int) -> Optional[int]:
+        """
+        Return the obstacle of this World that covers most of obstacle ``index`` of ``old``.
+
+        None when none covers at least half of it (the obstacle is gone or moved).
+        """
+        p = old.obstacles[index]
+        cands = self._tree.query(p, predicate='intersects')
+        if len(cands) == 0:
+            return None
+        shared = shapely.area(shapely.intersection(self._geoms[cands], p))
+        k = int(np.argmax(shared))
+        return int(cands[k]) if shared[k] >= 0.5 * p.area else None
+
     def holding(self, old: 'World') -> Optional[List[int]]:
         """
         Return, for each obstacle of ``old``, the index of the new obstacle that holds it.

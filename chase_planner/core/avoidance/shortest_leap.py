@@ -52,28 +52,34 @@ class ShortestLeap(Avoider):
 
     def carry(self, old, new, position: Point) -> bool:
         """
-        Keep the last direction, the flip count and the lock when ``new`` only grew ``old``.
+        Keep the last direction, the flip count and the lock while their obstacle is still there.
 
-        With a laser scanner the World changes on most scans, nearly always by cells newly seen
-        (docs/design.md section 24); starting afresh on each would forget the pendulum count
-        and release the lock on every scan, and the pendulum of Fig. 3 would come back. The
-        state is kept when ``new`` holds every obstacle of ``old`` (:meth:`World.holding`)
-        and, while locked, the chaser is still on the boundary of the obstacle that holds the
-        locked one (the boundary it follows); the obstacle indices are translated to ``new``
-        (the direction keeps its sense: every ring has the obstacle on its left).
+        With a laser scanner the World changes on most scans (docs/design.md section 24), by
+        cells newly seen and, with range noise, by cells that a noisy hit marks or a few scans
+        clear on the obstacle's face; starting afresh on each would forget the pendulum count
+        and release the lock scan after scan, and the pendulum of Fig. 3 came back. The state
+        is kept when the obstacle it refers to has a successor in ``new``
+        (:meth:`World.successor`: the obstacle that covers at least half of it) and, while
+        locked, the chaser is within one step h of the successor's boundary (the boundary it
+        follows; the locked walk starts from its nearest point); the obstacle indices are
+        translated to ``new`` (the direction keeps its sense: every ring has the obstacle on
+        its left).
         """
         if self._last is None and self._lock is None:
             return False            # nothing to keep
-        held = new.holding(old)
-        if held is None:
-            return False
+        succ = {}
+        for i in {s[0] for s in (self._last, self._lock) if s is not None}:
+            j = new.successor(old, i)
+            if j is None:
+                return False
+            succ[i] = j
         if self._lock is not None and not new.on_boundary(
-                held[self._lock[0]], position, contact_tolerance(self.config.chaser_step)):
+                succ[self._lock[0]], position, self.config.chaser_step):
             return False
         if self._last is not None:
-            self._last = (held[self._last[0]], self._last[1])
+            self._last = (succ[self._last[0]], self._last[1])
         if self._lock is not None:
-            self._lock = (held[self._lock[0]], self._lock[1])
+            self._lock = (succ[self._lock[0]], self._lock[1])
         self.world = new
         return True
 
