@@ -136,14 +136,22 @@ def run_seen_chase(polygons: Sequence[Any], chaser, target, bounds, method: str,
     return out
 
 
-def suite(quick: bool = False, tiny: bool = False) -> List[irsim.Job]:
-    """Return the jobs: the Table 1 maps and 30 random worlds (fewer for quick and tiny)."""
+def suite(quick: bool = False, tiny: bool = False,
+          random_seeds: Optional[int] = None) -> List[irsim.Job]:
+    """
+    Return the jobs: the Table 1 maps and 30 random worlds (fewer for quick and tiny).
+
+    :param random_seeds: random worlds of each kind in the full size (default 15).
+    """
     if tiny:
         return [irsim.Job('table1_1', 0, map_name='table1_1', max_ticks=60,
                           methods=('visibility',))]
     if not quick:
-        return [irsim.Job(j.scenario, j.seed, j.map_name, j.kind, j.max_ticks, METHODS)
-                for j in irsim.suite()]
+        jobs = [irsim.Job(n, 0, map_name=n, methods=METHODS) for n in irsim.TABLE1]
+        for kind in ('convex', 'concave'):
+            jobs += [irsim.Job(f'random {kind}', s, kind=kind, methods=METHODS) for s in
+                     irsim._usable_seeds(kind, 15 if random_seeds is None else random_seeds)]
+        return jobs
     jobs = [irsim.Job(n, 0, map_name=n, methods=QUICK_METHODS) for n in QUICK_MAPS]
     for kind in ('convex', 'concave'):
         jobs += [irsim.Job(f'random {kind}', s, kind=kind, methods=QUICK_METHODS)
@@ -211,15 +219,17 @@ def _stats(rows: List[Dict[str, Any]]) -> Dict[str, Dict[str, Any]]:
 
 
 def run_irsim_lidar_bench(quick: bool = False, tiny: bool = False,
-                          workers: Optional[int] = None) -> Dict[str, Any]:
+                          workers: Optional[int] = None,
+                          random_seeds: Optional[int] = None) -> Dict[str, Any]:
     """
     Run the no-map IR-SIM part; return its figures (rendered by :func:`to_markdown`).
 
     :param quick: one Table 1 map and 2 random worlds, the paper's two and visibility.
     :param tiny: a smoke test (table1_1, visibility, 60 ticks).
     :param workers: processes for the chases (default: the machine's cores, at most 2).
+    :param random_seeds: random worlds of each kind in the full size (default 15: 30 worlds).
     """
-    jobs = suite(quick, tiny)
+    jobs = suite(quick, tiny, random_seeds)
     workers = workers or min(2, os.cpu_count() or 1)
     rows: List[Dict[str, Any]] = []
     for k, (_, job_rows) in enumerate(run_pool(run_job, jobs, workers, _not_done), 1):
