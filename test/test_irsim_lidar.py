@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """
-The lidar proven in an outside simulator: IR-SIM's own 2D lidar (docs/design.md section 24).
+The lidar proven in an outside simulator: IR-SIM's own 2D lidar (docs/design.md section 25).
 
 The plant first: IR-SIM's lidar is built as asked and its readings are REP-117 ranges (a miss
 +inf, a return inside the blind zone -inf, a hit its range). Then an in-process graph (a fresh
@@ -49,7 +49,7 @@ RADIUS, INFLATE = 0.2, 0.21
 #: the wall's end is seen only as the body comes round it, and pure pursuit on a 2 m carrot
 #: cuts that corner up to the inflated boundary, where the dynamic window finds no safe
 #: forward command towards the carrot and turns on the spot for ever (docs/design.md
-#: section 24)
+#: section 25)
 FAST = {'chaser_speed': 4.0, 'tick_rate': 40.0, 'max_angular_speed': 8.0,
         'max_linear_accel': 16.0, 'max_angular_accel': 32.0, 'lookahead_time': 0.15}
 DT = 1.0 / FAST['tick_rate']
@@ -141,7 +141,7 @@ def test_no_map_a_chase_through_irsim_seen_by_irsims_lidar(context, executor):
         # scan is placed with odometry at depth 1, and where one message was dropped the pose
         # is interpolated, a few cm off on a straight line but more while the body turns on
         # the spot; a cell so misplaced where no later beam crosses it stays, docs/design.md
-        # section 24.2); after capture the robot stands, and the cells of the latest scan's
+        # section 25.2); after capture the robot stands, and the cells of the latest scan's
         # hits away from the target are marked (>= 65)
         assert spin_until(executor, lambda: bridge.cmds[-1].is_zero
                           and planner.last_drive.zero_reason == 'captured')

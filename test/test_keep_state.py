@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """
-A new World that leaves the committed path valid keeps the method's state (design.md sec. 24).
+A new World that leaves the committed path valid keeps the method's state (design.md sec. 25).
 
 With a laser scanner the World changes on most scans, by cells newly seen (and, with range
 noise, by cells marked and cleared on an obstacle's face). ``Pursuer.set_world`` keeps

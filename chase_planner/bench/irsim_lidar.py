@@ -21,7 +21,7 @@ the target) with no map given: IR-SIM's own 2D lidar (:class:`~.irsim_bridge.Irs
 beams, 10 m, at 10 Hz: every other step of the planner's 20 Hz) scans IR-SIM's obstacles, the
 planner's local grid takes each scan at IR-SIM's pose, and when its occupied cells changed the
 World is rebuilt from the grid's cells and given to the method (``Pursuer.set_world``, which
-keeps the method's state when the World only grew, docs/design.md section 24) and to the
+keeps the method's state when the World only grew, docs/design.md section 25) and to the
 controller, as the planner node does. Beside it, the same chase with the map known
 (:func:`chase_planner.bench.irsim.run_chase`, the same target walk). A ``diff_drive`` body,
 every method, the Table 1 maps and 30 random worlds of ``chase bench --irsim``.

@@ -25,7 +25,9 @@ rules, which Regulated Pure Pursuit checks only on a costmap:
   (:func:`~chase_planner.core.kinematics.clamp`);
 - a command is used only when the arc it sweeps over the tick, continued at the same curvature
   for the longer of ``control_horizon`` seconds and its braking distance, enters no (inflated)
-  obstacle of the World (:meth:`Controller.safe`, exact: see :func:`sweep`);
+  obstacle of the World (:meth:`Controller.safe`, exact: see :func:`sweep`; without a sweep
+  when the nearest obstacle is farther than the arc's length, :meth:`Controller.reach`, the
+  same answer at the cost of a distance kept from tick to tick);
 - when neither the pure-pursuit command nor any command of the dynamic window (the commands
   reachable within the accelerations) is safe, the command is the stop
   (:func:`~chase_planner.core.kinematics.brake`), counted in :attr:`Controller.stops`. The stop
@@ -43,7 +45,6 @@ from chase_planner.core.kinematics import (BodyState, brake, braking_distance, c
 from chase_planner.core.world import World
 import numpy as np
 import shapely
-from shapely.ops import substring
 
 __all__ = ['Control', 'Controller', 'holonomic_command', 'sweep', 'Trail']
 
@@ -59,6 +60,12 @@ _GRID_V, _GRID_W = 7, 9
 _FINE = np.array([0.05, 0.2])
 #: the lowest speed the curvature regulation slows to, as a fraction of the largest
 _MIN_REGULATED = 0.25
+#: up to this many obstacles their boxes are scanned, beyond it the STRtree is asked
+_SCAN_LIMIT = 32
+#: segments whose clear test is kept (the one to the aim, the one on to the target)
+_KEEP_SEGMENTS = 4
+#: the dynamic window's candidates swept together, in their order, until one is safe
+_BATCH = 12
 
 
 def sweep(state: BodyState, cmd: Command, duration: float, extra: float) -> List[Any]:
@@ -76,8 +83,27 @@ def sweep(state: BodyState, cmd: Command, duration: float, extra: float) -> List
     :param duration: s, the tick.
     :param extra: m, the length beyond the tick.
     """
-    if cmd.v == 0.0:
+    flat, coords = _sweep_coords(state, cmd, duration, extra)
+    if not coords:
         return []
+    if flat:
+        return [shapely.LineString(np.array(coords))]
+    c = np.array(coords)        # a0, x0, a1, x1, ..., an
+    tris = np.empty((len(coords) // 2, 4, 2))
+    tris[:, 0], tris[:, 1], tris[:, 2], tris[:, 3] = c[0:-1:2], c[1::2], c[2::2], c[0:-1:2]
+    return list(shapely.polygons(tris))
+
+
+def _sweep_coords(state: BodyState, cmd: Command, duration: float,
+                  extra: float) -> Tuple[bool, List[Point]]:
+    """
+    Return :func:`sweep`'s corners: (True, the chord's points) or (False, a0, x0, a1, ...).
+
+    a_i are the ends of the pieces (exact poses of the arc), x_i the meeting point of the
+    tangents at a_i and a_i+1; nothing for a command that does not move.
+    """
+    if cmd.v == 0.0:
+        return True, []
     length = abs(cmd.v) * duration + extra
     k = cmd.curvature
     turn = abs(k) * length
@@ -88,18 +114,15 @@ def sweep(state: BodyState, cmd: Command, duration: float, extra: float) -> List
     half = 0.5 * abs(k) * ds
     tangent = math.tan(half) / abs(k) if k != 0.0 else 0.0
     flat = k == 0.0 or (1.0 - math.cos(half)) / abs(k) < _FLAT
-    sign = 1.0 if cmd.v > 0.0 else -1.0
-    out: List[Any] = []
     if flat:
-        coords = np.array([[p.x, p.y] for p in poses])
-        return [shapely.LineString(coords)]
-    tris = np.empty((n, 4, 2))
-    for i in range(n):
-        a, b = poses[i], poses[i + 1]
-        x = (a.x + sign * tangent * math.cos(a.yaw), a.y + sign * tangent * math.sin(a.yaw))
-        tris[i] = ((a.x, a.y), x, (b.x, b.y), (a.x, a.y))
-    out.extend(shapely.polygons(tris))
-    return out
+        return True, [(p.x, p.y) for p in poses]
+    reach = tangent if cmd.v > 0.0 else -tangent
+    out: List[Point] = []
+    for a in poses[:-1]:
+        out.append((a.x, a.y))
+        out.append((a.x + reach * math.cos(a.yaw), a.y + reach * math.sin(a.yaw)))
+    out.append((poses[-1].x, poses[-1].y))
+    return False, out
 
 
 def holonomic_command(moved: Sequence[Point], yaw: float, dt: float) -> Command:
@@ -115,6 +138,19 @@ def holonomic_command(moved: Sequence[Point], yaw: float, dt: float) -> Command:
     vx, vy = (x1 - x0) / dt, (y1 - y0) / dt
     c, s = math.cos(yaw), math.sin(yaw)
     return Command(c * vx + s * vy, 0.0, -s * vx + c * vy)
+
+
+def _along(pts: Sequence[Point], seg: Sequence[float], s: float, i: int = 0,
+           run: float = 0.0) -> Point:
+    """Return the point ``s`` m along the polyline (its end beyond it), from segment ``i``."""
+    for j in range(i, len(seg)):
+        n = seg[j]
+        if n > 0.0 and run + n >= s:
+            (ax, ay), (bx, by) = pts[j], pts[j + 1]
+            t = max(0.0, (s - run) / n)
+            return (float(ax + t * (bx - ax)), float(ay + t * (by - ay)))
+        run += n
+    return (float(pts[-1][0]), float(pts[-1][1]))
 
 
 class Trail:
@@ -234,6 +270,14 @@ class Controller:
         self.world = world
         self._obstacles = np.array(world.obstacles, dtype=object)
         self._tree = shapely.STRtree(self._obstacles) if len(self._obstacles) else None
+        self._boxes = [tuple(map(float, b)) for b in shapely.bounds(self._obstacles)]
+        # the fast path's caches (docs/design.md section 18.3): a point and its distance to
+        # the nearest obstacle; a segment, whether it is clear, and how far its ends may move
+        # before that can change
+        self._clear_at: Point = (math.nan, math.nan)
+        self._clear = -math.inf
+        self._segs: List[Tuple[Point, Point, bool, float]] = []
+        self.fast = 0
 
     # --- safety -------------------------------------------------------------------------------
 
@@ -262,45 +306,196 @@ class Controller:
             bad[owner[j]] = True
         return bad
 
+    def clearance(self, p: Point) -> float:
+        """
+        Return a lower bound of the distance from ``p`` to the nearest obstacle, m.
+
+        The exact distance (an STRtree nearest query) is kept with the point it was measured
+        at; a point within that distance of it is at least the distance less the move away
+        (the distance to a set is 1-Lipschitz), so the query is repeated only when that bound
+        is not enough (:meth:`safe`). Infinite without obstacles; 0 inside one.
+        """
+        if self._tree is None:
+            return math.inf
+        bound = self._clear - math.dist(p, self._clear_at)
+        return bound if bound > 0.0 else -math.inf
+
+    def _measure(self, p: Point) -> float:
+        """Return the exact distance from ``p`` to the nearest obstacle and keep it."""
+        if self._tree is None:
+            return math.inf
+        _, d = self._tree.query_nearest(shapely.Point(p), return_distance=True)
+        self._clear_at, self._clear = (float(p[0]), float(p[1])), float(d[0])
+        return self._clear
+
+    def reach(self, cmd: Command) -> float:
+        """
+        Return a radius about the start that holds every geometry :func:`sweep` gives, m.
+
+        The arc's length L: every point of the arc is within L of the start, and so is a
+        covering triangle's third corner, which lies a tangent length tan(a / 2) / |k| past the
+        start of its piece (a = |k| ds its turn, ds = L / n): at most tan(a / 2) / |k| <= ds
+        further while a / 2 <= pi / 4 (tan x <= 2 x there), and the piece starts at most
+        L - ds along. Infinite for a piece that turns more (no bound is claimed).
+        """
+        if cmd.v == 0.0:
+            return 0.0
+        length = abs(cmd.v) * self.dt + self.extra_length(cmd)
+        k = abs(cmd.curvature)
+        n = min(_MAX_PIECES, max(1, math.ceil(k * length / _PIECE_ANGLE)))
+        return length if 0.5 * k * length / n <= 0.25 * math.pi else math.inf
+
+    def _clear_of(self, p: Point, radius: float) -> bool:
+        """Return True when every obstacle is farther than ``radius`` from ``p`` (exact)."""
+        # a margin of 1e-9 m and 1e-9 of the radius over the rounding of GEOS and of the poses
+        need = radius + 1e-9 * (1.0 + radius)
+        if self._tree is None:
+            return True
+        moved = math.dist(p, self._clear_at)
+        if self._clear - moved > need:
+            return True
+        if self._clear + moved <= need:     # nor can a new measurement be enough
+            return False
+        return self._measure(p) > need
+
     def safe(self, state: BodyState, cmd: Command) -> bool:
         """
         Return True when holding ``cmd`` for the tick and :meth:`extra_length` beyond is free.
 
         Exact for the arc: the covering geometries of :func:`sweep` meet no obstacle interior
         (they may touch a boundary). A body that stands inside an obstacle has no safe motion.
+        The fast path decides the same without a sweep: when the nearest obstacle is farther
+        from the body than :meth:`reach`, no covering geometry can meet it.
         """
-        if self.world.obstacle_at(state.position) is not None:
+        if self._clear_of(state.position, self.reach(cmd)):
+            self.fast += 1
+            return True
+        return self.safe_exact(state, cmd)
+
+    def safe_exact(self, state: BodyState, cmd: Command) -> bool:
+        """Return :meth:`safe`'s answer by sweeping the arc, without the fast path."""
+        # a body the kept distance puts outside every obstacle is not inside one
+        if self.clearance(state.position) <= 0.0 \
+                and self.world.obstacle_at(state.position) is not None:
             return False
+        flat, coords = _sweep_coords(state, cmd, self.dt, self.extra_length(cmd))
+        if not coords:
+            return True
+        # no obstacle's box meets the corners' box: nothing to sweep (exact, the geometries
+        # lie within the box of their corners)
+        x0, y0 = min(c[0] for c in coords), min(c[1] for c in coords)
+        x1, y1 = max(c[0] for c in coords), max(c[1] for c in coords)
+        if len(self._boxes) > _SCAN_LIMIT:
+            if not len(self._tree.query(shapely.box(x0, y0, x1, y1))):
+                return True
+        elif not any(bx0 <= x1 and bx1 >= x0 and by0 <= y1 and by1 >= y0
+                     for bx0, by0, bx1, by1 in self._boxes):
+            return True
         return not self._unsafe([sweep(state, cmd, self.dt, self.extra_length(cmd))])[0]
+
+    def segment_clear(self, a: Point, b: Point) -> bool:
+        """
+        Return True when segment a-b shares no interior with an obstacle (it may touch one).
+
+        For the tracking path's last segment, to the aim (:func:`~chase_planner.core.sim.
+        tracking_path`). The answer is kept with a slack: a clear segment's distance to the
+        obstacles, or a crossing segment's depth at one of its points inside an obstacle;
+        while each end moves less than that, a segment between the new ends keeps the answer
+        (each of its points is within the larger move of the old segment's point at the same
+        fraction).
+        """
+        for a0, b0, clear, slack in self._segs:
+            if max(math.dist(a, a0), math.dist(b, b0)) < slack:
+                return clear
+        clear, slack = self._segment_measure(a, b)
+        self._segs.insert(0, ((float(a[0]), float(a[1])), (float(b[0]), float(b[1])), clear,
+                              slack))
+        del self._segs[_KEEP_SEGMENTS:]
+        return clear
+
+    def _segment_measure(self, a: Point, b: Point) -> Tuple[bool, float]:
+        """Return whether a-b is clear, and its slack (see :meth:`segment_clear`)."""
+        if self._tree is None:
+            return True, math.inf
+        line = shapely.LineString([a, b])
+        _, d = self._tree.query_nearest(line, return_distance=True)
+        if float(d[0]) > 0.0:
+            return True, float(d[0])
+        slack = 0.0
+        clear = True
+        for i in self._tree.query(line, predicate='intersects').tolist():
+            obstacle = self._obstacles[i]
+            if shapely.touches(line, obstacle):
+                continue
+            clear = False
+            inside = shapely.intersection(line, obstacle)
+            for piece in getattr(inside, 'geoms', [inside]):
+                if piece.length > 0.0:
+                    # the depth of a point of the segment (0 on the boundary: nothing kept)
+                    mid = piece.interpolate(0.5, normalized=True)
+                    slack = max(slack, float(shapely.distance(obstacle.boundary, mid)))
+            break
+        return clear, (slack if not clear else 0.0)
 
     # --- tracking -----------------------------------------------------------------------------
 
     def _carrot(self, state: BodyState, path: Sequence[Point]) -> Optional[Point]:
-        pts = [tuple(map(float, p)) for p in path]
-        while len(pts) > 1 and math.dist(pts[0], pts[1]) < 1e-12:
-            pts.pop(0)
-        if len(pts) < 2:
-            if pts and math.dist(pts[0], state.position) > 1e-9:
-                return pts[0]
-            return None
-        line = shapely.LineString(pts)
-        if line.length < 1e-9:
-            return None
         lim = self.limits
         # a car looks at least two turning radii ahead: it must start a turn before the corner
         far = max(lim.max_speed * self.lookahead_time, 2.0 * lim.min_turning_radius)
         near = max(_MIN_REGULATED * far, lim.max_speed * self.dt, lim.min_turning_radius)
         ld = min(max(abs(state.v) * self.lookahead_time, near), far)
-        # the body's place on the path: the nearest point of its first stretch (a path that
-        # comes back past the body later is not skipped to), as Nav2 prunes its plan
-        reach = min(line.length, 2.0 * far + math.dist(pts[0], state.position))
-        head = line if reach >= line.length else substring(line, 0.0, reach)
-        s0 = head.project(shapely.Point(state.position))
-        p = line.interpolate(min(s0 + ld, line.length))
-        g = line.interpolate(min(s0 + lim.max_speed * self.dt, line.length))
-        self._guide = (g.x, g.y)      # one tick's travel along the path: the search's heading
-        end = (p.x, p.y)
-        return end if math.dist(end, state.position) > 1e-9 else None
+        px, py = state.x, state.y
+        it = iter(path)
+        first = next(it, None)
+        if first is None:
+            return None
+        ax, ay = first[0], first[1]
+        # the body's place on the path: the nearest point of its first stretch, 2 far past
+        # its start's distance to the body (a path that comes back past the body later is not
+        # skipped to), as Nav2 prunes its plan; the path is read no further than the carrot
+        # can lie, a lookahead beyond that stretch
+        reach = 2.0 * far + math.hypot(ax - px, ay - py)
+        enough = reach + far
+        pts = [(ax, ay)]
+        seg: List[float] = []
+        run, best, s0, i0, r0 = 0.0, math.inf, 0.0, 0, 0.0
+        for q in it:
+            bx, by = q[0], q[1]
+            dx, dy = bx - ax, by - ay
+            n = math.hypot(dx, dy)
+            if not seg and n < 1e-12:       # a repeated start
+                ax, ay = bx, by
+                pts[0] = (ax, ay)
+                reach = 2.0 * far + math.hypot(ax - px, ay - py)
+                enough = reach + far
+                continue
+            if n > 0.0 and run < reach:
+                wx, wy = px - ax, py - ay
+                t = (wx * dx + wy * dy) / (n * n)
+                if t <= 0.0:
+                    t = 0.0
+                else:
+                    if t > 1.0:
+                        t = 1.0
+                    if run + t * n > reach:
+                        t = (reach - run) / n
+                d = math.hypot(wx - t * dx, wy - t * dy)
+                if d < best:
+                    best, s0, i0, r0 = d, run + t * n, len(seg), run
+            pts.append(q)
+            seg.append(n)
+            run += n
+            ax, ay = bx, by
+            if run > enough:
+                break
+        if not seg:
+            return pts[0] if math.hypot(ax - px, ay - py) > 1e-9 else None
+        if run < 1e-9:
+            return None
+        p = _along(pts, seg, min(s0 + ld, run), i0, r0)
+        self._guide = _along(pts, seg, min(s0 + lim.max_speed * self.dt, run), i0, r0)
+        return p if math.hypot(p[0] - px, p[1] - py) > 1e-9 else None
 
     def _pursuit(self, state: BodyState, carrot: Point) -> Tuple[Command, str, float]:
         """Return the wanted command toward ``carrot``, its mode and its curvature."""
@@ -333,10 +528,10 @@ class Controller:
         v *= sign
         return Command(v, k * v), mode, k
 
-    def _window(self, state: BodyState) -> List[Command]:
+    def _window(self, state: BodyState, dt: float) -> List[Command]:
         """Return the commands of the dynamic window (within every limit after the last one)."""
         lim, prev = self.limits, state.command
-        dv, dw = lim.max_linear_accel * self.dt, lim.max_angular_accel * self.dt
+        dv, dw = lim.max_linear_accel * dt, lim.max_angular_accel * dt
         steps = np.concatenate([np.linspace(-1.0, 1.0, _GRID_V), _FINE, -_FINE])
         vs = {0.0 if abs(v) < 1e-12 else v
               for v in np.clip(prev.v + dv * steps, lim.min_speed, lim.max_speed).tolist()}
@@ -345,11 +540,12 @@ class Controller:
                       if lim.min_speed <= v <= lim.max_speed)
         ws = [0.0 if abs(w) < 1e-12 else w
               for w in (prev.w + dw * np.linspace(-1.0, 1.0, _GRID_W)).tolist()]
-        out = {clamp(Command(v, w), prev, lim, self.dt) for v in sorted(vs) for w in ws}
-        out.update(clamp(Command(v, 0.0), prev, lim, self.dt) for v in vs)
+        out = {clamp(Command(v, w), prev, lim, dt) for v in sorted(vs) for w in ws}
+        out.update(clamp(Command(v, 0.0), prev, lim, dt) for v in vs)
         return sorted(out, key=lambda c: (c.v, c.w))
 
-    def command(self, state: BodyState, path: Sequence[Point], hold: bool = False) -> Control:
+    def command(self, state: BodyState, path: Sequence[Point], hold: bool = False,
+                dt: Optional[float] = None) -> Control:
         """
         Return this tick's command for a body at ``state`` following ``path``.
 
@@ -357,31 +553,35 @@ class Controller:
         :param path: the tick's plan (the method's step and its committed path) from about
             the body's position.
         :param hold: stop (CAPTURED, UNREACHABLE, TARGET_LOST, ...): brake, not counted.
+        :param dt: s, the time the accelerations allow since the last command (default: the
+            tick). The arc is still checked over a whole tick and beyond (docs/design.md
+            section 24).
         """
         lim, prev = self.limits, state.command
+        a = self.dt if dt is None else max(0.0, float(dt))
         if hold:
-            return Control(brake(prev, lim, self.dt), 'hold')
+            return Control(brake(prev, lim, a), 'hold')
         carrot = self._carrot(state, path)
         if carrot is None:
-            return Control(brake(prev, lim, self.dt), 'arrived')
+            return Control(brake(prev, lim, a), 'arrived')
         wanted, mode, k = self._pursuit(state, carrot)
-        cmd = clamp(wanted, prev, lim, self.dt)
+        cmd = clamp(wanted, prev, lim, a)
         if mode != 'rotate':       # keep the curvature at the speed the acceleration allows
-            cmd = clamp(Command(cmd.v, k * cmd.v), prev, lim, self.dt)
+            cmd = clamp(Command(cmd.v, k * cmd.v), prev, lim, a)
         if self.safe(state, cmd):
             return Control(cmd, mode, carrot)
-        best = self._search(state, carrot)
+        best = self._search(state, carrot, a)
         if best is not None:
             return Control(best, 'search', carrot)
         self.stops += 1
-        return Control(brake(prev, lim, self.dt), 'stop', carrot)
+        return Control(brake(prev, lim, a), 'stop', carrot)
 
-    def _search(self, state: BodyState, carrot: Point) -> Optional[Command]:
+    def _search(self, state: BodyState, carrot: Point, dt: float) -> Optional[Command]:
         """Return the safe command of the dynamic window that gets nearest the carrot."""
         if self.world.obstacle_at(state.position) is not None:
             return None
         # standing still is a stop, not a command found
-        cands = [c for c in self._window(state) if abs(c.v) > 1e-9 or abs(c.w) > 1e-9]
+        cands = [c for c in self._window(state, dt) if abs(c.v) > 1e-9 or abs(c.w) > 1e-9]
 
         def cost(c: Command) -> float:
             end = integrate(state, c, self.dt)
@@ -391,9 +591,22 @@ class Controller:
             return math.dist(end.position, carrot) + 0.1 * off * self.limits.max_speed
 
         cands.sort(key=cost)
-        groups = [sweep(state, c, self.dt, self.extra_length(c)) for c in cands]
-        bad = self._unsafe(groups)
-        for c, b in zip(cands, bad):
-            if not b:
-                return c
+        # the first safe one in that order: the fast path, else the sweeps of a batch at once
+        radius = self.clearance(state.position)
+        if radius == -math.inf:
+            radius = self._measure(state.position)
+        if math.isfinite(radius):
+            radius -= 1e-9 * (1.0 + radius)
+        for start in range(0, len(cands), _BATCH):
+            batch = cands[start:start + _BATCH]
+            fast = [self.reach(c) < radius for c in batch]
+            # sweep only the candidates before the first one the fast path clears
+            upto = fast.index(True) if True in fast else len(batch)
+            groups = [sweep(state, c, self.dt, self.extra_length(c)) for c in batch[:upto]]
+            for c, b in zip(batch, self._unsafe(groups)):
+                if not b:
+                    return c
+            if upto < len(batch):
+                self.fast += 1
+                return batch[upto]
         return None

@@ -86,7 +86,7 @@ class ScanInput:
         Between two recorded poses, each within the tolerance of ``t``, the pose is
         interpolated (linearly, the yaw the short way round), as tf2 interpolates a
         transform: odometry comes at depth 1 and one dropped message would otherwise place a
-        scan a whole odometry period off (docs/design.md section 24). Else the recorded pose
+        scan a whole odometry period off (docs/design.md section 25). Else the recorded pose
         nearest ``t`` if within the tolerance, else None.
         """
         poses = self._poses
@@ -135,7 +135,7 @@ class ScanInput:
         newest = self._poses[-1][0] if self._poses else None
         if newest is not None and newest < stamp <= newest + self.tolerance:
             # its pose is due (odometry of the scan's time often comes just after the scan,
-            # section 24): hold it, as tf2's message filter holds a scan for its transform
+            # section 25): hold it, as tf2's message filter holds a scan for its transform
             dropped, self._held = self._held, (scan, stamp, target)
             if dropped is not None:
                 raise BadScan('no_pose', f'a newer scan came before a pose for the scan '

@@ -54,7 +54,7 @@ class ShortestLeap(Avoider):
         """
         Keep the last direction, the flip count and the lock while their obstacle is still there.
 
-        With a laser scanner the World changes on most scans (docs/design.md section 24), by
+        With a laser scanner the World changes on most scans (docs/design.md section 25), by
         cells newly seen and, with range noise, by cells that a noisy hit marks or a few scans
         clear on the obstacle's face; starting afresh on each would forget the pendulum count
         and release the lock scan after scan, and the pendulum of Fig. 3 came back. The state
