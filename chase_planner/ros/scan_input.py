@@ -39,6 +39,8 @@ KINDS = ('size', 'increment', 'nonfinite', 'range', 'frame', 'old', 'future', 'n
 HISTORY = 200
 #: a pose this much older than the newest means the clock went back, s
 CLOCK_JUMP = 1.0
+#: a scan this close to the newest pose is of its time (stamps rounded to ns and back), s
+SAME_TIME = 1e-6
 
 
 class BadScan(ValueError):
@@ -133,7 +135,7 @@ class ScanInput:
         except ScanError as exc:
             raise BadScan(exc.kind, f'{exc}: scan dropped') from None
         newest = self._poses[-1][0] if self._poses else None
-        if newest is not None and newest < stamp <= newest + self.tolerance:
+        if newest is not None and newest + SAME_TIME < stamp <= newest + self.tolerance:
             # its pose is due (odometry of the scan's time often comes just after the scan,
             # section 25): hold it, as tf2's message filter holds a scan for its transform
             dropped, self._held = self._held, (scan, stamp, target)
