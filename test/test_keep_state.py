@@ -13,7 +13,9 @@
 # limitations under the License.
 
 """
-A new World that leaves the committed path valid keeps the method's state (design.md sec. 25).
+A new World that leaves the committed path valid keeps the method's state.
+
+docs/design.md section 25.3.
 
 With a laser scanner the World changes on most scans, by cells newly seen (and, with range
 noise, by cells marked and cleared on an obstacle's face). ``Pursuer.set_world`` keeps
