@@ -431,6 +431,7 @@ class PlannerNode(Node):
         self._feedback = odom_to_frame(p.odom_origin, x, y, yaw)
         if self._scan is not None:
             self._scan.add_pose(stamp.nanoseconds * 1e-9, *self._feedback)
+            self._take_held_scan()
         self._odom_stamp = stamp
         self._odom_twist = (v, w)
         self._have_feedback = True
@@ -489,6 +490,25 @@ class PlannerNode(Node):
         except (ValueError, TypeError, OverflowError) as exc:   # never a traceback
             self._drop_scan(BadScan('error', f'scan not usable: {exc!r}; dropped'))
             return
+        if result is not None:          # None: held for the odometry of its time
+            self._took_scan(result, now)
+
+    def _take_held_scan(self) -> None:
+        """Integrate the scan held for its pose, now that a pose has come."""
+        try:
+            result = self._scan.take_held()
+        except BadScan as exc:
+            self._drop_scan(exc)
+            return
+        except (ValueError, TypeError, OverflowError) as exc:   # never a traceback
+            self._drop_scan(BadScan('error', f'scan not usable: {exc!r}; dropped'))
+            return
+        if result is not None:
+            self._took_scan(result, self.get_clock().now())
+
+    def _took_scan(self, result: Any, now: Time) -> None:
+        """Count an integrated scan; a changed grid goes to the World builder."""
+        scan = self._scan
         self._counts['scans'] += 1
         snap = scan.snapshot              # the grid after this scan (a copy)
         if result.changed:
@@ -617,6 +637,7 @@ class PlannerNode(Node):
                 # where the command puts the chaser by the next tick (section 21.2)
                 self._scan.add_pose(now.nanoseconds * 1e-9 + 1.0 / p.tick_rate,
                                     *_pose(self._drive.state))
+                self._take_held_scan()
         except Exception as exc:  # noqa: B902  (a failing tick must not stop the node)
             if not self.context.ok():
                 return       # shutting down (Ctrl-C during the tick): nothing to publish to

@@ -28,6 +28,7 @@ dropped scan raises :class:`BadScan` with the kind its counter is named by:
 from array import array
 import bisect
 from dataclasses import dataclass
+import math
 from typing import Any, List, Optional, Sequence, Tuple
 
 from chase_planner.core.grid import Grid
@@ -43,6 +44,8 @@ KINDS = ('size', 'increment', 'nonfinite', 'range', 'frame', 'old', 'future', 'n
 HISTORY = 200
 #: a pose this much older than the newest means the clock went back, s
 CLOCK_JUMP = 1.0
+#: a scan this close to the newest pose is of its time (stamps rounded to ns and back), s
+SAME_TIME = 1e-6
 
 
 class BadScan(ValueError):
@@ -103,6 +106,8 @@ class ScanInput:
         self.grid = LocalGrid(p.scan_window, p.scan_resolution, p.scan_mark_range,
                               p.scan_clear_range, p.scan_target_radius)
         self._poses: List[Tuple[float, float, float, float]] = []
+        #: a scan newer than every pose, held for the pose due within the tolerance
+        self._held: Optional[Tuple[Scan, float, Optional[Sequence[float]], Any]] = None
         self.scans = 0                  # scans integrated
         self.updates = 0                # of them, those that changed the occupied cells
         self.last: Optional[ScanResult] = None
@@ -118,26 +123,47 @@ class ScanInput:
             del poses[0]
 
     def pose_at(self, t: float) -> Optional[Tuple[float, float, float, float]]:
-        """Return the recorded pose nearest ``t`` if within the tolerance, else None."""
-        best = min(self._poses, key=lambda q: abs(q[0] - t), default=None)
+        """
+        Return the chaser's pose at ``t``: interpolated between the recorded poses around it.
+
+        Between two recorded poses, each within the tolerance of ``t``, the pose is
+        interpolated (linearly, the yaw the short way round), as tf2 interpolates a
+        transform: odometry comes at depth 1 and one dropped message would otherwise place a
+        scan a whole odometry period off (docs/design.md section 27). Else the recorded pose
+        nearest ``t`` if within the tolerance, else None.
+        """
+        poses = self._poses
+        i = bisect.bisect_left(poses, (t, -math.inf, -math.inf, -math.inf))
+        if 0 < i < len(poses):
+            a, b = poses[i - 1], poses[i]
+            if t - a[0] <= self.tolerance and b[0] - t <= self.tolerance and b[0] > a[0]:
+                f = (t - a[0]) / (b[0] - a[0])
+                turn = math.atan2(math.sin(b[3] - a[3]), math.cos(b[3] - a[3]))
+                return (t, a[1] + f * (b[1] - a[1]), a[2] + f * (b[2] - a[2]), a[3] + f * turn)
+        best = min(poses, key=lambda q: abs(q[0] - t), default=None)
         if best is None or abs(best[0] - t) > self.tolerance:
             return None
         return best
 
-    def take(self, msg, now: float, target: Optional[Sequence[float]]) -> ScanResult:
+    def take(self, msg, now: float, target: Optional[Sequence[float]]) -> Optional[ScanResult]:
         """
-        Check a LaserScan and integrate it (:meth:`place`, then :meth:`integrate`).
+        Check a LaserScan and integrate it (:meth:`place`, then :meth:`integrate`), or hold it.
+
+        A scan stamped after every pose so far, by at most ``scan_pose_tolerance``, is held
+        (None is returned) until a pose at or after its stamp comes (:meth:`take_held`); a
+        newer scan that comes first replaces it, and the held one is dropped as ``no_pose``.
 
         :param msg: the ``sensor_msgs/LaserScan``
         :param now: the node clock, s
         :param target: the target's sensed position, or None
         :raises BadScan: the scan is dropped (nothing changed)
         """
-        return self.integrate(self.place(msg, now, target))
+        placed = self.place(msg, now, target)
+        return None if placed is None else self.integrate(placed)
 
-    def place(self, msg, now: float, target: Optional[Sequence[float]]) -> Placed:
+    def place(self, msg, now: float, target: Optional[Sequence[float]]) -> Optional[Placed]:
         """
-        Check a LaserScan and place it with the chaser pose nearest its stamp.
+        Check a LaserScan and place it with the chaser pose at its stamp, or hold it (None).
 
         :param msg: the ``sensor_msgs/LaserScan``
         :param now: the node clock, s
@@ -147,7 +173,8 @@ class ScanInput:
         if self.frame and msg.header.frame_id != self.frame:
             raise BadScan('frame', f'scan in frame {msg.header.frame_id!r}, not scan_frame '
                           f'{self.frame!r}: dropped')
-        stamp = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+        # as the node clock gives a pose's time (Time.nanoseconds * 1e-9): the same float
+        stamp = (msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec) * 1e-9
         age = now - stamp
         if age > self.max_age:
             raise BadScan('old', f'scan stamped {age:.3f} s ago (more than scan_max_age '
@@ -160,6 +187,36 @@ class ScanInput:
                            msg.range_min, msg.range_max, msg.intensities)
         except ScanError as exc:
             raise BadScan(exc.kind, f'{exc}: scan dropped') from None
+        newest = self._poses[-1][0] if self._poses else None
+        if newest is not None and newest + SAME_TIME < stamp <= newest + self.tolerance:
+            # its pose is due (odometry of the scan's time often comes just after the scan,
+            # section 27): hold it, as tf2's message filter holds a scan for its transform
+            dropped, self._held = self._held, (scan, stamp, target, msg.header.stamp)
+            if dropped is not None:
+                raise BadScan('no_pose', f'a newer scan came before a pose for the scan '
+                                         f'stamped {dropped[1]:.3f}: dropped')
+            return None
+        return self._place(scan, stamp, target, msg.header.stamp)
+
+    @property
+    def held_stamp(self) -> Optional[float]:
+        """Return the stamp (s) of the scan held for its pose, or None."""
+        return None if self._held is None else self._held[1]
+
+    def take_held(self) -> Optional[ScanResult]:
+        """
+        Integrate the held scan once a pose at or after its stamp has come (call after a pose).
+
+        :returns: its result, or None (no scan held, or its pose has not come yet)
+        :raises BadScan: the held scan is dropped (no pose within the tolerance)
+        """
+        if self._held is None or not self._poses or self._poses[-1][0] < self._held[1]:
+            return None
+        (scan, stamp, target, header), self._held = self._held, None
+        return self.integrate(self._place(scan, stamp, target, header))
+
+    def _place(self, scan: Scan, stamp: float, target: Optional[Sequence[float]],
+               header: Any) -> Placed:
         pose = self.pose_at(stamp)
         if pose is None:
             raise BadScan('no_pose', f'no chaser pose within scan_pose_tolerance '
@@ -167,7 +224,7 @@ class ScanInput:
         _, x, y, yaw = pose
         return Placed(scan, compose((x, y, yaw), self.mount), (x, y),
                       None if target is None else (float(target[0]), float(target[1])),
-                      msg.header.stamp)
+                      header)
 
     def integrate(self, placed: Placed) -> ScanResult:
         """Integrate a placed scan into the local grid; keep the grid after it (``snapshot``)."""

@@ -50,6 +50,39 @@ class ShortestLeap(Avoider):
         self._flips = 0
         self._lock: Optional[Tuple[int, int]] = None
 
+    def carry(self, old, new, position: Point) -> bool:
+        """
+        Keep the last direction, the flip count and the lock while their obstacle is still there.
+
+        With a laser scanner the World changes on most scans (docs/design.md section 27), by
+        cells newly seen and, with range noise, by cells that a noisy hit marks or a few scans
+        clear on the obstacle's face; starting afresh on each would forget the pendulum count
+        and release the lock scan after scan, and the pendulum of Fig. 3 came back. The state
+        is kept when the obstacle it refers to has a successor in ``new``
+        (:meth:`World.successor`: the obstacle that covers at least half of it) and, while
+        locked, the chaser is within one step h of the successor's boundary (the boundary it
+        follows; the locked walk starts from its nearest point); the obstacle indices are
+        translated to ``new`` (the direction keeps its sense: every ring has the obstacle on
+        its left).
+        """
+        if self._last is None and self._lock is None:
+            return False            # nothing to keep
+        succ = {}
+        for i in {s[0] for s in (self._last, self._lock) if s is not None}:
+            j = new.successor(old, i)
+            if j is None:
+                return False
+            succ[i] = j
+        if self._lock is not None and not new.on_boundary(
+                succ[self._lock[0]], position, self.config.chaser_step):
+            return False
+        if self._last is not None:
+            self._last = (succ[self._last[0]], self._last[1])
+        if self._lock is not None:
+            self._lock = (succ[self._lock[0]], self._lock[1])
+        self.world = new
+        return True
+
     @property
     def locked(self) -> bool:
         """Return True while the pendulum lock is engaged."""
