@@ -94,6 +94,9 @@ TOLERANCE = 1e-6
 CANDIDATES = 3
 #: poses tried after the one the planner had the tick before
 FOLLOWERS = 2
+#: a scan-driven run: scanned versions tried older than the one the tick before was
+#: reproduced with, when none from it on reproduces a tick
+OLDER_VERSIONS = 8
 
 #: a target candidate: (index of the recorded pose or None, the point or None for no target)
 Candidate = Tuple[Optional[int], Optional[Tuple[float, float]]]
@@ -617,6 +620,15 @@ class _Replay:
                 best, used = trial, world
             if best[0] <= self.tolerance:
                 break
+        if best[0] > self.tolerance:
+            # the tick before may have been reproduced by a newer version than the planner
+            # had (both gave its command): the planner may still have planned with an older
+            for world in self._scanned_before():
+                trial = self._trials(cmd, world, candidates)
+                if trial[0] < best[0]:
+                    best, used = trial, world
+                if best[0] <= self.tolerance:
+                    break
         pending = self.obstacles.pending(cmd.stamp_ns) if best[0] > self.tolerance else []
         if pending:
             store, world = self.obstacles.with_pending(pending)
@@ -642,6 +654,21 @@ class _Replay:
         lo = obstacles.world_versions.get(id(self._world), 0)
         hi = obstacles.scan_v
         return [obstacles.world_at(v) for v in range(hi - 1, lo, -1)]
+
+    def _scanned_before(self) -> List[Any]:
+        """
+        Return the Worlds of the scanned versions older than the tick before's, newest first.
+
+        Replay keeps the newest version that reproduces a tick, but the planner may have
+        planned with an older one that gave the same command (its World builder lagged: a
+        loaded machine); the next tick shows it. Down to :data:`OLDER_VERSIONS` back.
+        """
+        obstacles = self.obstacles
+        if obstacles.scans is None:
+            return []
+        lo = obstacles.world_versions.get(id(self._world), 0)
+        oldest = max(0, lo - OLDER_VERSIONS)
+        return [obstacles.world_at(v) for v in range(lo - 1, oldest - 1, -1)]
 
     def _resync(self, k: int, cmd: Any, d: float) -> None:
         """Take the recorded position with the method's state afresh (inputs not in the bag)."""
