@@ -47,9 +47,11 @@ the stamp, the local grid), each placed with the poses the planner had when it t
 put it by the next); a grid whose occupied cells changed gives the scanned obstacles a new
 version. The planner built its World off the tick, so a tick may have planned with any version
 between the one of the tick before and the newest logged before its command: they are tried
-newest first. The replayed grid after each scan is compared with the recorded
-``chase/local_grid`` stamped with that scan's stamp (the planner stamps its grid so): cell by
-cell, and a grid that differs makes the run not reproduced.
+newest first; when none reproduces the tick, older ones too (the tick before may have been
+reproduced by a newer version than the planner had, docs/design.md section 27). The replayed
+grid after each scan is compared with the recorded ``chase/local_grid`` stamped with that
+scan's stamp (the planner stamps its grid so): cell by cell, and a grid that differs makes the
+run not reproduced.
 
 The pose the planner has only ever moves forward, mostly one at a time, so those candidates come
 first: in a tick that several of them reproduce (boundary following hardly depends on the
