@@ -66,6 +66,8 @@ PARTS = {
     'lidar': ('chase_planner.bench.lidar', 'run_lidar_bench', 'to_markdown'),
     # bodies judged by IR-SIM, an outside simulator (docs/design.md section 23)
     'irsim': ('chase_planner.bench.irsim', 'run_irsim_bench', 'to_markdown'),
+    # no map: the chase seen by IR-SIM's own lidar (docs/design.md section 27)
+    'irsim_lidar': ('chase_planner.bench.irsim_lidar', 'run_irsim_lidar_bench', 'to_markdown'),
 }
 #: the report when neither --out nor --update-docs is given (ignored by git)
 DEFAULT_OUT = 'chase-bench.md'
@@ -79,10 +81,10 @@ MARK = '<!-- chase bench: {} -->'
 FAILED = '**Not measured: the {part} part failed.**'
 HEADER = ('# Benchmarks\n\nWritten by `{command}`{make}; `--core`, `--nodes`, `--recorder`, '
           '`--methods`, `--geo`, `--grids`, `--intercept`, `--fleet`, `--tracks`, `--exact`, '
-          '`--lidar`, `--irsim` re-run one part and keep the others, `--quick` is a short run, '
-          '`--tiny` a smoke test, and the line under each part names the command that measured '
-          'it. Compare ratios measured in one run: absolute times drift on these shared 2-core '
-          'machines.\n\n'
+          '`--lidar`, `--irsim`, `--irsim_lidar` re-run one part and keep the others, `--quick` '
+          'is a short run, `--tiny` a smoke test, and the line under each part names the command '
+          'that measured it. Compare ratios measured in one run: absolute times drift on these '
+          'shared 2-core machines.\n\n'
           'A part that fails does not stop the others: its section reads "Not measured: the '
           '... part failed." with the error, and `chase bench` exits 1. A run that a method '
           'cannot do (it refuses the world, as `dstar_lite` refuses a grid of more than '

@@ -48,7 +48,7 @@ put it by the next); a grid whose occupied cells changed gives the scanned obsta
 version. The planner built its World off the tick, so a tick may have planned with any version
 between the one of the tick before and the newest logged before its command: they are tried
 newest first; when none reproduces the tick, older ones too (the tick before may have been
-reproduced by a newer version than the planner had, docs/design.md section 27). The replayed
+reproduced by a newer version than the planner had, docs/design.md section 28). The replayed
 grid after each scan is compared with the recorded ``chase/local_grid`` stamped with that
 scan's stamp (the planner stamps its grid so): cell by cell, and a grid that differs makes the
 run not reproduced.
@@ -79,7 +79,7 @@ import json
 import logging
 import math
 from pathlib import Path
-from typing import Any, Dict, List, Optional, Sequence, Tuple
+from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
 
 from chase_planner.core.geometry import MAX_COORDINATE
 from chase_planner.errors import UsageError
@@ -435,6 +435,7 @@ class _Scans:
         self._dropped: Dict[str, int] = {}
         self._next = 0                     # the next recorded scan to take
         self._target = 0                   # targets logged so far
+        self._held: Any = None             # the recorded scan the feed holds for its pose
         self.compared = self.differ = 0
         if run.param_changes:    # the start pose, from when the planner came up
             self._feed.add_pose(run.param_changes[0].log_ns * 1e-9, *params.start, 0.0)
@@ -452,12 +453,12 @@ class _Scans:
         self._drive.tick(result, None, self._params.capture_radius)
         s = self._drive.state
         self._feed.add_pose(at + self._dt, s.x, s.y, s.yaw)
+        if self._held is not None:        # a scan held for its pose, as the planner holds it
+            held, self._held = self._held, None
+            self._took(held, self._feed.take_held)
 
     def advance(self, until_log_ns: int) -> None:
         """Take the recorded scans logged before ``until_log_ns``."""
-        from chase_planner.core.grid import grid_polygons
-        from chase_planner.ros.scan_input import BadScan
-
         scans, targets = self._run.scans, self._targets
         while self._next < len(scans) and scans[self._next].log_ns < until_log_ns:
             s = scans[self._next]
@@ -465,20 +466,33 @@ class _Scans:
             while self._target < len(targets.logs) and targets.logs[self._target] <= s.log_ns:
                 self._target += 1
             target = targets.points[self._target - 1] if self._target else None
-            try:
-                result = self._feed.take(s.value, s.log_ns * 1e-9, target)
-            except BadScan as exc:
-                self._dropped[exc.kind] = self._dropped.get(exc.kind, 0) + 1
-                continue
-            except (ValueError, TypeError, OverflowError):
-                self._dropped['error'] = self._dropped.get('error', 0) + 1
-                continue
-            grid = self._feed.snapshot.grid
-            self.grids.setdefault(s.stamp_ns, []).append(grid)
-            if result.changed:
-                self.logs.append(s.log_ns)
-                self.polygons.append(tuple(grid_polygons(
-                    grid, threshold=100, unknown_is_obstacle=False, name='local grid').polygons))
+            self._took(s, lambda: self._feed.take(s.value, s.log_ns * 1e-9, target))
+
+    def _took(self, s: Any, take: Callable[[], Any]) -> None:
+        """Take the recorded scan ``s`` by ``take`` as the planner does; keep its grid."""
+        from chase_planner.core.grid import grid_polygons
+        from chase_planner.ros.scan_input import BadScan
+
+        result = None
+        try:
+            result = take()
+        except BadScan as exc:
+            self._dropped[exc.kind] = self._dropped.get(exc.kind, 0) + 1
+        except (ValueError, TypeError, OverflowError):
+            self._dropped['error'] = self._dropped.get('error', 0) + 1
+        held = self._feed.held_stamp      # a scan held for its pose (ScanInput.take)
+        if held is None:
+            self._held = None
+        elif held == s.stamp_ns * 1e-9:
+            self._held = s
+        if result is None:
+            return
+        grid = self._feed.snapshot.grid
+        self.grids.setdefault(s.stamp_ns, []).append(grid)
+        if result.changed:
+            self.logs.append(s.log_ns)
+            self.polygons.append(tuple(grid_polygons(
+                grid, threshold=100, unknown_is_obstacle=False, name='local grid').polygons))
 
     def finish(self) -> None:
         """Take the scans after the last command, compare the grids, note what was dropped."""

@@ -238,8 +238,12 @@ class PlannerNode(Node):
 
     def _prepare_world(self, world: World, previous: Optional[World]) -> None:
         """On the World builder thread: the visibility graph of the World the method plans in."""
-        # a body with a margin plans in a World grown by it, made on the tick (no graph here)
-        if self.params.method == Method.VISIBILITY and plan_margin(self._drive.body) <= 0.0:
+        # a body with a margin plans in a World grown by it, made on the tick (no graph here);
+        # scanned Worlds change every few scans, and the tick must not wait for a graph to see
+        # a wall the scan showed (docs/design.md section 26.1)
+        p = self.params
+        if (p.method == Method.VISIBILITY and plan_margin(self._drive.body) <= 0.0
+                and not p.scan_obstacles):
             prepare_graph(world, previous)
 
     # --- state the tests and tools read ---------------------------------------------------
@@ -427,6 +431,7 @@ class PlannerNode(Node):
         self._feedback = odom_to_frame(p.odom_origin, x, y, yaw)
         if self._scan is not None:
             self._scan.add_pose(stamp.nanoseconds * 1e-9, *self._feedback)
+            self._take_held_scan()
         self._odom_stamp = stamp
         self._odom_twist = (v, w)
         self._have_feedback = True
@@ -485,6 +490,25 @@ class PlannerNode(Node):
         except (ValueError, TypeError, OverflowError) as exc:   # never a traceback
             self._drop_scan(BadScan('error', f'scan not usable: {exc!r}; dropped'))
             return
+        if result is not None:          # None: held for the odometry of its time
+            self._took_scan(result, now)
+
+    def _take_held_scan(self) -> None:
+        """Integrate the scan held for its pose, now that a pose has come."""
+        try:
+            result = self._scan.take_held()
+        except BadScan as exc:
+            self._drop_scan(exc)
+            return
+        except (ValueError, TypeError, OverflowError) as exc:   # never a traceback
+            self._drop_scan(BadScan('error', f'scan not usable: {exc!r}; dropped'))
+            return
+        if result is not None:
+            self._took_scan(result, self.get_clock().now())
+
+    def _took_scan(self, result: Any, now: Time) -> None:
+        """Count an integrated scan; a changed grid goes to the World builder."""
+        scan = self._scan
         self._counts['scans'] += 1
         snap = scan.snapshot              # the grid after this scan (a copy)
         if result.changed:
@@ -613,6 +637,7 @@ class PlannerNode(Node):
                 # where the command puts the chaser by the next tick (section 21.2)
                 self._scan.add_pose(now.nanoseconds * 1e-9 + 1.0 / p.tick_rate,
                                     *_pose(self._drive.state))
+                self._take_held_scan()
         except Exception as exc:  # noqa: B902  (a failing tick must not stop the node)
             if not self.context.ok():
                 return       # shutting down (Ctrl-C during the tick): nothing to publish to
