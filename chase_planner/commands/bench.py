@@ -100,7 +100,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         p.add_argument(f'--{part}', action='store_true', help=f'run the {part} benchmark')
     size = p.add_mutually_exclusive_group()
     size.add_argument('--quick', action='store_true',
-                      help='fewer seeds, steps and ticks (the whole run in about a minute)')
+                      help='fewer seeds, steps and ticks (a run of minutes, not hours)')
     size.add_argument('--tiny', action='store_true',
                       help='the smallest run of every part, a smoke test (make test runs it); '
                       'its figures are not measurements')
