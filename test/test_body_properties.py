@@ -34,7 +34,7 @@ from chase_planner.core.sim import run_sim
 from chase_planner.core.target import make_motion
 from chase_planner.core.world import World
 from chase_planner.io.maps import load_map
-from hypothesis import given, HealthCheck, settings, strategies as st
+from hypothesis import example, given, HealthCheck, settings, strategies as st
 import numpy as np
 import pytest
 import shapely
@@ -120,8 +120,23 @@ def test_diff_drive_captures_within_the_bound_on_the_maps(name, method):
     assert res.outcome == 'captured' and res.trace['stops'] == 0, (holo.ticks, bound)
 
 
+# bug0 follows the margin-grown box round its corner; the body, slower to turn, cuts into the
+# margin and stands on the box's edge below the corner with the lookahead point behind it: it
+# turned on the spot to and fro until the bound (178 and 191 ticks; now 129 and 139)
+_BOX = [shapely.box(0.0, 0.0, 0.312, 1.5)]
+_CORNER = (_BOX, 0.0, World(_BOX), (1.5, 4.75), (0.0, 0.0))
+
+
+def _slow_body(turn_and_accel):
+    return BodyParams(kinematics='diff_drive', max_angular_speed=turn_and_accel,
+                      max_linear_accel=turn_and_accel, max_angular_accel=1.0, wheelbase=0.2,
+                      max_steering_angle=0.4, allow_reverse=False, control_horizon=0.0)
+
+
 @given(scenario(), st.sampled_from(sorted(m.value for m in METHODS)),
        bodies(kinematics=st.just('diff_drive')))
+@example(_CORNER, 'bug0', _slow_body(1.0))
+@example(_CORNER, 'bug0', _slow_body(0.8))
 @settings(max_examples=8, deadline=None, suppress_health_check=SLOW)
 def test_diff_drive_captures_within_the_bound(sc, method, body):
     """

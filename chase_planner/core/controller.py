@@ -257,6 +257,7 @@ class Controller:
         self.rotate_angle = float(rotate_angle)
         self.stops = 0
         self._guide: Point = (math.nan, math.nan)
+        self._span: Optional[Tuple[Any, ...]] = None
         self.set_world(world)
 
     @classmethod
@@ -439,8 +440,42 @@ class Controller:
 
     # --- tracking -----------------------------------------------------------------------------
 
+    def _in_sight(self, p: Point, q: Point) -> bool:
+        """Return True when segment p-q enters no obstacle interior."""
+        return math.dist(p, q) < self.clearance(p) or self.segment_clear(p, q)
+
+    def _in_sight_along(self, p: Point, carrot: Point) -> Point:
+        """
+        Return the point the body at ``p`` pursues: the carrot, or the farthest one in sight.
+
+        A lookahead point behind an obstacle corner (the body has cut into the method's margin
+        and stands at the obstacle itself) is pursued through the obstacle: every arc to it is
+        unsafe, and the body turned on the spot to and fro without end (docs/design.md section
+        18.4). Then the farthest of the path's vertices before the carrot, the point one tick's
+        travel along the path and the body's place on the path that is in sight is pursued
+        (the carrot itself when none is).
+        """
+        if self._span is None or self._in_sight(p, carrot):
+            return carrot
+        pts, seg, s0, i0, r0, s1 = self._span
+        cands = [(s0, _along(pts, seg, s0, i0, r0))]
+        sg = min(s0 + self.limits.max_speed * self.dt, s1)
+        cands.append((sg, _along(pts, seg, sg, i0, r0)))
+        run = r0
+        for j in range(i0, len(seg)):
+            run += seg[j]
+            if run >= s1:
+                break
+            if run > s0:
+                cands.append((run, (float(pts[j + 1][0]), float(pts[j + 1][1]))))
+        for _, q in sorted(cands, key=lambda c: -c[0]):
+            if math.dist(p, q) > 1e-9 and self._in_sight(p, q):
+                return q
+        return carrot
+
     def _carrot(self, state: BodyState, path: Sequence[Point]) -> Optional[Point]:
         lim = self.limits
+        self._span = None
         # a car looks at least two turning radii ahead: it must start a turn before the corner
         far = max(lim.max_speed * self.lookahead_time, 2.0 * lim.min_turning_radius)
         near = max(_MIN_REGULATED * far, lim.max_speed * self.dt, lim.min_turning_radius)
@@ -494,6 +529,7 @@ class Controller:
         if run < 1e-9:
             return None
         p = _along(pts, seg, min(s0 + ld, run), i0, r0)
+        self._span = (pts, seg, s0, i0, r0, min(s0 + ld, run))
         self._guide = _along(pts, seg, min(s0 + lim.max_speed * self.dt, run), i0, r0)
         return p if math.hypot(p[0] - px, p[1] - py) > 1e-9 else None
 
@@ -564,6 +600,7 @@ class Controller:
         carrot = self._carrot(state, path)
         if carrot is None:
             return Control(brake(prev, lim, a), 'arrived')
+        carrot = self._in_sight_along(state.position, carrot)
         wanted, mode, k = self._pursuit(state, carrot)
         cmd = clamp(wanted, prev, lim, a)
         if mode != 'rotate':       # keep the curvature at the speed the acceleration allows
