@@ -122,6 +122,23 @@ def test_path_behind_a_diff_drive_turns_on_the_spot_first():
     assert all(c.command.v >= 0.0 for c in controls)
 
 
+def test_a_lookahead_point_behind_a_corner_is_not_pursued_through_it():
+    """
+    The body on a box's edge below its corner, the path round the corner: it drives round.
+
+    The lookahead point lies behind the corner; pursued through the box every arc to it was
+    unsafe and the body turned to and fro on the spot (bug0 in test_body_properties.py). The
+    farthest path point in sight is pursued instead (docs/design.md section 18.4).
+    """
+    b = box(0.0, 0.0, 0.312, 1.5)
+    lim = Limits('diff_drive', 1.0, 1.0, 1.0, 1.0)
+    path = [(0.412, 1.5), (0.4, 1.56), (0.35, 1.6), (0.312, 1.6), (-1.0, 1.6)]
+    states, controls, ctl = drive(World([b]), lim, path, BodyState(0.312, 1.48, 1.2), 40)
+    assert_never_enters([b], states, controls)
+    assert controls[0].carrot == pytest.approx((0.312, 1.6))
+    assert any(s.x < 0.0 and s.y > 1.5 for s in states) and ctl.stops == 0
+
+
 @pytest.mark.parametrize('reverse', [False, True])
 def test_path_behind_a_car(reverse):
     """A car backs up to a path behind it when allowed, else turns forwards at full lock."""

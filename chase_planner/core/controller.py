@@ -446,14 +446,15 @@ class Controller:
 
     def _in_sight_along(self, p: Point, carrot: Point) -> Point:
         """
-        Return the point the body at ``p`` pursues: the carrot, or the farthest one in sight.
+        Return the carrot when it is in sight from ``p``, else the farthest path point in sight.
 
-        A lookahead point behind an obstacle corner (the body has cut into the method's margin
-        and stands at the obstacle itself) is pursued through the obstacle: every arc to it is
-        unsafe, and the body turned on the spot to and fro without end (docs/design.md section
-        18.4). Then the farthest of the path's vertices before the carrot, the point one tick's
-        travel along the path and the body's place on the path that is in sight is pursued
-        (the carrot itself when none is).
+        Asked when the pursuit of the carrot turns on the spot or its arc is unsafe. A carrot
+        behind an obstacle corner (the body has cut into the method's margin and stands at the
+        obstacle itself) is pursued through the obstacle: every arc to it is unsafe, and the
+        body turned on the spot to and fro without end (docs/design.md section 18.4). Then the
+        farthest of the path's vertices before the carrot, the point one tick's travel along
+        the path and the body's place on the path that is in sight is pursued (the carrot
+        itself when none is).
         """
         if self._span is None or self._in_sight(p, carrot):
             return carrot
@@ -600,18 +601,32 @@ class Controller:
         carrot = self._carrot(state, path)
         if carrot is None:
             return Control(brake(prev, lim, a), 'arrived')
-        carrot = self._in_sight_along(state.position, carrot)
-        wanted, mode, k = self._pursuit(state, carrot)
-        cmd = clamp(wanted, prev, lim, a)
-        if mode != 'rotate':       # keep the curvature at the speed the acceleration allows
-            cmd = clamp(Command(cmd.v, k * cmd.v), prev, lim, a)
-        if self.safe(state, cmd):
+        cmd, mode = self._wanted(state, carrot, a)
+        ok = mode != 'rotate' and self.safe(state, cmd)
+        if not ok:
+            # a turn on the spot or an unsafe arc to a lookahead point out of sight: the
+            # farthest path point in sight instead (:meth:`_in_sight_along`)
+            seen = self._in_sight_along(state.position, carrot)
+            if seen != carrot:
+                carrot = seen
+                cmd, mode = self._wanted(state, carrot, a)
+            ok = self.safe(state, cmd)
+        if ok:
             return Control(cmd, mode, carrot)
         best = self._search(state, carrot, a)
         if best is not None:
             return Control(best, 'search', carrot)
         self.stops += 1
         return Control(brake(prev, lim, a), 'stop', carrot)
+
+    def _wanted(self, state: BodyState, carrot: Point, dt: float) -> Tuple[Command, str]:
+        """Return the pursuit command toward ``carrot`` within the limits, and its mode."""
+        lim, prev = self.limits, state.command
+        wanted, mode, k = self._pursuit(state, carrot)
+        cmd = clamp(wanted, prev, lim, dt)
+        if mode != 'rotate':       # keep the curvature at the speed the acceleration allows
+            cmd = clamp(Command(cmd.v, k * cmd.v), prev, lim, dt)
+        return cmd, mode
 
     def _search(self, state: BodyState, carrot: Point, dt: float) -> Optional[Command]:
         """Return the safe command of the dynamic window that gets nearest the carrot."""
