@@ -79,6 +79,7 @@ class Plant:
         x, y, yaw = _inverse(origin, *start)
         self.state = BodyState(x, y, yaw)
         self.cmds = []
+        self.stamps = []                 # each command's header stamp, ns (0 for a Twist)
         self.feed = True
         self.node.create_subscription(TwistStamped if stamped else Twist, 'cmd_vel',
                                       self._on_cmd, qos.CMD_VEL_QOS)
@@ -97,6 +98,12 @@ class Plant:
     def _on_cmd(self, msg):
         t = msg.twist if hasattr(msg, 'twist') else msg
         self.cmds.append(Command(t.linear.x, t.angular.z, t.linear.y))
+        self.stamps.append(Time.from_msg(msg.header.stamp).nanoseconds
+                           if hasattr(msg, 'header') else 0)
+
+    def since(self, t0: int):
+        """Return the commands stamped at or after ``t0`` (ns): published after that moment."""
+        return [c for c, t in zip(self.cmds, self.stamps) if t >= t0]
 
     def _step(self):
         self.state = integrate(self.state, self.cmds[-1] if self.cmds else Command(), self.dt)
@@ -318,9 +325,11 @@ def test_bad_odometry_dropped_counted_and_zero(context, executor, kind):
     plant.odom_pub.publish(_bad(kind, plant))
     assert spin_until(executor, lambda: planner.counts[f'rejected_odom_{kind}'] == 1)
     assert sum(v for k, v in planner.counts.items() if k.startswith('rejected_odom_')) == 1
-    n = len(plant.cmds)
-    assert spin_until(executor, lambda: len(plant.cmds) >= n + 2)
-    assert plant.cmds[-1].is_zero and planner.last_drive.zero_reason == 'bad_odom'
+    # commands published before the bad message may still be on their way: those after it
+    t0 = planner.get_clock().now().nanoseconds
+    assert spin_until(executor, lambda: len(plant.since(t0)) >= 2)
+    assert all(c.is_zero for c in plant.since(t0))
+    assert planner.last_drive.zero_reason == 'bad_odom'
     s = planner.drive.state          # the bad pose was not taken
     assert math.isfinite(s.x) and math.dist(s.position, before.position) < 1.0
     plant.feed = True
@@ -335,10 +344,10 @@ def test_zero_command_at_shutdown(context, executor):
     plant.target = (8.0, 0.0)
     assert spin_until(executor, lambda: plant.cmds and plant.cmds[-1].v > 0.5)
     executor.remove_node(planner)        # no more ticks: only the stop action publishes
-    n = len(plant.cmds)
+    t0 = planner.get_clock().now().nanoseconds   # commands before may still be on their way
     assert planner.hold_at_stop()
-    assert spin_until(executor, lambda: len(plant.cmds) > n)
-    assert plant.cmds[n:] == [Command()]
+    assert spin_until(executor, lambda: plant.since(t0))
+    assert plant.since(t0) == [Command()]
     assert planner.last_drive.zero_reason == 'shutdown'
     planner.destroy_node()
 
