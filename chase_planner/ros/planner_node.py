@@ -119,9 +119,11 @@ class PlannerNode(Node):
         except BaseException:
             self.destroy_node()
             raise
-        # the workers start their jobs between ticks (docs/design.md section 25)
+        # the workers start their jobs between ticks (docs/design.md section 25); not the World
+        # builder of a scanned World: a wall a scan showed must not wait for a gap
         self._window = TickWindow(1.0 / p.tick_rate)
-        self._builder = WorldBuilder(store, p.robot_radius, window=self._window,
+        self._builder = WorldBuilder(store, p.robot_radius,
+                                     window=None if p.scan_obstacles else self._window,
                                      prepare=self._prepare_world)
         self._builder.warm(self._world)
         self._pending_map: Optional[Tuple[str, MapData]] = None
