@@ -32,6 +32,7 @@ from geometry_msgs.msg import (Point as PointMsg, Point32, PolygonInstanceStampe
 from nav_msgs.msg import Odometry, Path
 import numpy as np
 from rclpy.serialization import deserialize_message
+from rclpy.time import Time as RosTime
 from shapely.geometry import Polygon
 from std_msgs.msg import ColorRGBA, String
 from visualization_msgs.msg import Marker, MarkerArray
@@ -136,6 +137,28 @@ def odometry_pose(msg: Odometry, frame_id: str, what: str = 'odometry'
         raise BadInput('nonfinite', f'{what} with a non-finite twist dropped: {twist}')
     return (x, y, quaternion_to_yaw(msg.pose.pose.orientation), float(t.linear.x),
             float(t.angular.z))
+
+
+def odometry_checked(msg: Odometry, frame_id: str, now: Any, timeout: float
+                     ) -> Tuple[float, float, float, float, float, Any]:
+    """
+    Return (x, y, yaw, v, w, stamp) of odometry checked as the planner and the fleet take it.
+
+    :func:`odometry_pose`, and a stamp more than ``timeout`` ahead of ``now`` is refused.
+
+    :param msg: the odometry
+    :param frame_id: the frame it must be in (``odom_frame``)
+    :param now: the node clock's ``rclpy.time.Time`` (its clock type is the stamp's)
+    :param timeout: s, ``odom_timeout``
+    :raises BadInput: as :func:`odometry_pose`, and kind ``future``
+    """
+    x, y, yaw, v, w = odometry_pose(msg, frame_id)
+    stamp = RosTime.from_msg(msg.header.stamp, clock_type=now.clock_type)
+    ahead = (stamp - now).nanoseconds * 1e-9
+    if ahead > timeout:
+        raise BadInput('future', f'odometry stamped {ahead:.3f} s in the future '
+                       f'(more than odom_timeout {timeout:g} s) dropped')
+    return x, y, yaw, v, w, stamp
 
 
 def fill_twist(msg: Any, v: float, vy: float, w: float) -> Any:

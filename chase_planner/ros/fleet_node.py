@@ -367,12 +367,9 @@ class FleetNode(Node):
         """Take chaser i's pose from its odometry, placed in frame_id by ``odom_origin``."""
         p = self.params
         try:
-            x, y, yaw, _, _ = conv.odometry_pose(msg, p.odom_frame)
-            stamp = Time.from_msg(msg.header.stamp, clock_type=self.get_clock().clock_type)
-            ahead = (stamp - self.get_clock().now()).nanoseconds * 1e-9
-            if ahead > p.odom_timeout:
-                raise conv.BadInput('future', f'odometry stamped {ahead:.3f} s in the future '
-                                    f'(more than odom_timeout {p.odom_timeout:g} s) dropped')
+            x, y, yaw, _, _, stamp = conv.odometry_checked(msg, p.odom_frame,
+                                                           self.get_clock().now(),
+                                                           p.odom_timeout)
         except conv.BadInput as exc:
             self.counts[f'rejected_odom_{exc.kind}'] += 1
             self._bad_odom[i] = 'bad_odom'

@@ -26,7 +26,7 @@ from collections import deque
 import math
 import sys
 import time
-from typing import Any, Dict, List, Optional, Tuple
+from typing import Any, Callable, Dict, List, Optional, Tuple
 
 from chase_planner.core.avoidance.visibility import prepare as prepare_graph
 from chase_planner.core.drive import Drive, DriveTick, odom_to_frame
@@ -418,12 +418,9 @@ class PlannerNode(Node):
         """Take the chaser's pose from odometry, placed in frame_id by ``odom_origin``."""
         p = self.params
         try:
-            x, y, yaw, v, w = conv.odometry_pose(msg, p.odom_frame)
-            stamp = Time.from_msg(msg.header.stamp, clock_type=self.get_clock().clock_type)
-            ahead = (stamp - self.get_clock().now()).nanoseconds * 1e-9
-            if ahead > p.odom_timeout:
-                raise conv.BadInput('future', f'odometry stamped {ahead:.3f} s in the future '
-                                    f'(more than odom_timeout {p.odom_timeout:g} s) dropped')
+            x, y, yaw, v, w, stamp = conv.odometry_checked(msg, p.odom_frame,
+                                                           self.get_clock().now(),
+                                                           p.odom_timeout)
         except conv.BadInput as exc:
             self._counts[f'rejected_odom_{exc.kind}'] += 1
             self._bad_feedback = 'bad_odom'
@@ -482,10 +479,17 @@ class PlannerNode(Node):
 
     def _on_scan(self, msg: LaserScan) -> None:
         """Take a scan into the local grid; a changed grid goes to the World builder."""
-        scan = self._scan
         now = self.get_clock().now()
+        self._take_scan(lambda: self._scan.take(msg, now.nanoseconds * 1e-9, self._target))
+
+    def _take_held_scan(self) -> None:
+        """Integrate the scan held for its pose, now that a pose has come."""
+        self._take_scan(self._scan.take_held)
+
+    def _take_scan(self, take: Callable[[], Any]) -> None:
+        """Run ``take`` (a ScanInput call); a bad scan is dropped and counted, never raised."""
         try:
-            result = scan.take(msg, now.nanoseconds * 1e-9, self._target)
+            result = take()
         except BadScan as exc:
             self._drop_scan(exc)
             return
@@ -493,19 +497,6 @@ class PlannerNode(Node):
             self._drop_scan(BadScan('error', f'scan not usable: {exc!r}; dropped'))
             return
         if result is not None:          # None: held for the odometry of its time
-            self._took_scan(result, now)
-
-    def _take_held_scan(self) -> None:
-        """Integrate the scan held for its pose, now that a pose has come."""
-        try:
-            result = self._scan.take_held()
-        except BadScan as exc:
-            self._drop_scan(exc)
-            return
-        except (ValueError, TypeError, OverflowError) as exc:   # never a traceback
-            self._drop_scan(BadScan('error', f'scan not usable: {exc!r}; dropped'))
-            return
-        if result is not None:
             self._took_scan(result, self.get_clock().now())
 
     def _took_scan(self, result: Any, now: Time) -> None:
