@@ -35,7 +35,7 @@ from typing import Any, Callable, Dict, List, Optional, Sequence
 from chase_planner.core.geometry import Point
 from chase_planner.core.params import BodyParams, SCAN_SPECS, spec_of
 from chase_planner.core.pursuit import PlannerConfig, Pursuer
-from chase_planner.core.scan import LocalGrid, ray_cast, Scan
+from chase_planner.core.scan import LocalGrid, Pose, ray_cast, Scan
 from chase_planner.core.sim import SimResult
 from chase_planner.core.status import Outcome, Status
 from chase_planner.core.target import Motion
@@ -117,6 +117,33 @@ class ScanStats:
                 'convert_ms': mean(self.convert), 'build_ms': mean(self.build)}
 
 
+def _scanned(grid: LocalGrid, scan: Scan, sensor: Pose, centre: Point,
+             sensed: Optional[Point], known: Sequence[Polygon], robot_radius: float,
+             stats: ScanStats, clock: Callable[[], float], t0: float,
+             every_scan: bool = False) -> Optional[World]:
+    """
+    Integrate one scan into ``grid`` and return the World it makes, or None if no cell changed.
+
+    :param t0: the clock when the scan began (its cost counts from there)
+    :param every_scan: a World after every scan, changed or not
+    """
+    result = grid.integrate(scan, sensor, centre, target=sensed)
+    t1 = clock()
+    stats.integrate.append(t1 - t0)
+    stats.scans += 1
+    if not (result.changed or every_scan):
+        return None
+    stats.changed += int(result.changed)
+    polys = grid.polygons()
+    t2 = clock()
+    world = World(list(known) + list(polys.polygons), robot_radius)
+    t3 = clock()
+    stats.convert.append(t2 - t1)
+    stats.build.append(t3 - t2)
+    stats.cells, stats.polygons = polys.occupied, len(polys.polygons)
+    return world
+
+
 def run_scan_sim(raw: Sequence[Polygon], known: Sequence[Polygon], config: PlannerConfig,
                  chaser: Point, motion: Motion, max_ticks: int, lidar: Lidar,
                  robot_radius: float = 0.0, seed: int = 0, every_scan: bool = False,
@@ -164,19 +191,9 @@ def run_scan_sim(raw: Sequence[Polygon], known: Sequence[Polygon], config: Plann
         c = pursuer.position
         t0 = clock()
         scan = lidar.scan(raw, (c[0], c[1], 0.0), rng)
-        result = grid.integrate(scan, (c[0], c[1], 0.0), c, target=sensed)
-        t1 = clock()
-        stats.integrate.append(t1 - t0)
-        stats.scans += 1
-        if result.changed or every_scan:
-            stats.changed += int(result.changed)
-            polys = grid.polygons()
-            t2 = clock()
-            world = World(known + list(polys.polygons), robot_radius)
-            t3 = clock()
-            stats.convert.append(t2 - t1)
-            stats.build.append(t3 - t2)
-            stats.cells, stats.polygons = polys.occupied, len(polys.polygons)
+        world = _scanned(grid, scan, (c[0], c[1], 0.0), c, sensed, known, robot_radius, stats,
+                         clock, t0, every_scan)
+        if world is not None:
             pursuer.set_world(world)
         t4 = clock()
         r = pursuer.tick(sensed)
@@ -240,19 +257,9 @@ def _run_scan_body_sim(raw: Sequence[Polygon], known: Sequence[Polygon], config:
         s = drive.state
         sensor = (s.x, s.y, s.yaw)
         t0 = clock()
-        result = grid.integrate(lidar.scan(raw, sensor, rng), sensor, (s.x, s.y), target=sensed)
-        t1 = clock()
-        stats.integrate.append(t1 - t0)
-        stats.scans += 1
-        if result.changed:
-            stats.changed += 1
-            polys = grid.polygons()
-            t2 = clock()
-            world = World(known + list(polys.polygons), robot_radius)
-            t3 = clock()
-            stats.convert.append(t2 - t1)
-            stats.build.append(t3 - t2)
-            stats.cells, stats.polygons = polys.occupied, len(polys.polygons)
+        world = _scanned(grid, lidar.scan(raw, sensor, rng), sensor, (s.x, s.y), sensed, known,
+                         robot_radius, stats, clock, t0)
+        if world is not None:
             pursuer.set_world(drive.plan_world(world))
             drive.set_world(world)
         t4 = clock()
