@@ -147,6 +147,13 @@ def test_after_capture_odometry_brakes_to_zero_and_never_resumes():
     speeds = [c.command.v for c in cmds]
     assert all(b <= a for a, b in zip(speeds, speeds[1:]))     # braking, never resuming
     assert cmds[-1].command.is_zero
+    # braking carried the body out of the capture circle: still captured, still zero
+    drive.observe(TARGET[0] + 2.0 * EPS, TARGET[1], 0.0)
+    d = drive.feedback(captured, TARGET, EPS, t + 0.013)
+    assert d.status is Status.CAPTURED and d.command.is_zero and d.zero_reason == 'captured'
+    # a new chase (the plan no longer CAPTURED) ends it: the body must come within eps again
+    drive.feedback(r, TARGET, EPS, t + 0.026)
+    assert drive.feedback(captured, TARGET, EPS, t + 0.039).status is Status.CHASING
 
 
 @pytest.mark.parametrize('reason', ['shutdown', 'tick_error'])

@@ -123,6 +123,7 @@ class Drive:
         #: a zero reason of :data:`LATCHED` in force ('' when none)
         self.latched = ''
         self._sight: Optional[Tuple[Any, World, List[Point]]] = None
+        self._body_captured = False     # the body itself came within eps of a captured target
 
     @property
     def holonomic(self) -> bool:
@@ -196,11 +197,20 @@ class Drive:
 
     def status_of(self, r: TickResult, target: Optional[Point],
                   capture_radius: float) -> Status:
-        """Return the status to publish for the plan ``r``: a body is CAPTURED only itself."""
+        """
+        Return the status to publish for the plan ``r``: a body is CAPTURED only itself.
+
+        Once the body was within ``capture_radius`` of the target while the plan says CAPTURED,
+        it stays CAPTURED (and holds) while the plan does: braking may carry it out of the
+        capture circle again, which is no reason to turn round and chase a captured target.
+        """
         if self.holonomic or r.status is not Status.CAPTURED:
+            self._body_captured = False
             return r.status
-        body_in = target is not None and dist(self.state.position, target) <= capture_radius
-        return r.status if body_in else Status.CHASING     # the point chaser, not yet the body
+        if not self._body_captured:
+            self._body_captured = (target is not None
+                                   and dist(self.state.position, target) <= capture_radius)
+        return r.status if self._body_captured else Status.CHASING   # the point chaser only
 
     def tick(self, r: TickResult, target: Optional[Point], capture_radius: float,
              now: Optional[float] = None, send: bool = True) -> Optional[DriveTick]:
