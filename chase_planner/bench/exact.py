@@ -44,6 +44,7 @@ import time
 import tracemalloc
 from typing import Any, Dict, List, Optional, Sequence, Tuple
 
+from chase_planner.bench.report import cell as _f
 from chase_planner.bench.worlds import maze_scenario, random_scenario, RandomScenario
 from chase_planner.core.avoidance.visibility import PREBUILD_PAIRS, VisibilityGraph
 from chase_planner.core.avoidance.visibility_lazy import LazyVisibility
@@ -313,10 +314,6 @@ def run_exact_bench(quick: bool = False, tiny: bool = False,
             'seconds': time.perf_counter() - t0,
             'machine': f'{platform.machine()}, Python {platform.python_version()}',
             'turn': TURN, 'command': command or 'chase bench --exact'}
-
-
-def _f(v: float, fmt: str) -> str:
-    return '-' if v is None or (isinstance(v, float) and math.isnan(v)) else format(v, fmt)
 
 
 def to_markdown(result: Dict[str, Any]) -> str:

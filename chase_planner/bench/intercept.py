@@ -53,6 +53,7 @@ import time
 from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
 
 from chase_planner.bench.pool import run_pool
+from chase_planner.bench.report import cell as report_cell
 from chase_planner.bench.worlds import random_scenario
 from chase_planner.core.avoidance.visibility import shortest_length, shortest_path
 from chase_planner.core.estimate import Estimate, Tracker
@@ -573,7 +574,7 @@ def _not_run_summary(rows: List[Dict[str, Any]]) -> List[Dict[str, Any]]:
 
 
 def _f(v: float, fmt: str = '.0f') -> str:
-    return '-' if v is None or (isinstance(v, float) and math.isnan(v)) else format(v, fmt)
+    return report_cell(v, fmt)
 
 
 def to_markdown(result: Dict[str, Any]) -> str:

@@ -37,6 +37,7 @@ from typing import Any, Dict, List, Optional, Sequence
 from chase_planner.bench import irsim
 from chase_planner.bench.irsim_bridge import IrsimLidar, IrsimPlant, PINNED
 from chase_planner.bench.pool import run_pool
+from chase_planner.bench.report import cell as _f
 from chase_planner.core.drive import Drive
 from chase_planner.core.geometry import dist
 from chase_planner.core.kinematics import Limits
@@ -240,10 +241,6 @@ def run_irsim_lidar_bench(quick: bool = False, tiny: bool = False,
         _LOG.info('irsim_lidar: %d/%d jobs', k, len(jobs))
     return {'rows': rows, 'stats': _stats(rows), 'jobs': len(jobs), 'quick': quick,
             'tiny': tiny, 'machine': f'{platform.machine()}, Python {platform.python_version()}'}
-
-
-def _f(v: float, fmt: str = '.2f') -> str:
-    return '-' if isinstance(v, float) and math.isnan(v) else format(v, fmt)
 
 
 def to_markdown(r: Dict[str, Any]) -> str:

@@ -45,6 +45,7 @@ import tracemalloc
 from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 from chase_planner.bench.pool import run_pool
+from chase_planner.bench.report import cell as _f
 from chase_planner.bench.worlds import enclosed_scenario, random_scenario
 from chase_planner.core.pursuit import PlannerConfig
 from chase_planner.core.sim import run_sim
@@ -347,9 +348,6 @@ def _goals(stats: Dict[str, Dict[str, Any]]) -> List[Dict[str, Any]]:
 
 
 # --- report ----------------------------------------------------------------------------------
-
-def _f(v: float, fmt: str = '.2f') -> str:
-    return '-' if v is None or (isinstance(v, float) and math.isnan(v)) else format(v, fmt)
 
 
 def _plots(stats: Dict[str, Dict[str, Any]], rows: List[Row], out_dir: Path,

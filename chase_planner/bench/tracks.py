@@ -37,6 +37,7 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 from chase_planner.bench.intercept import ARMS, METHODS, oracle
 from chase_planner.bench.pool import run_pool
+from chase_planner.bench.report import cell as report_cell
 from chase_planner.core.geometry import dist
 from chase_planner.core.params import PlannerConfig
 from chase_planner.core.sim import run_sim
@@ -267,7 +268,7 @@ def run_track_bench(quick: bool = False, tiny: bool = False, workers: Optional[i
 
 
 def _f(v: float, fmt: str = '.0f') -> str:
-    return '-' if v is None or (isinstance(v, float) and math.isnan(v)) else format(v, fmt)
+    return report_cell(v, fmt)
 
 
 def to_markdown(result: Dict[str, Any]) -> str:
