@@ -175,6 +175,7 @@ def test_timeout_says_so_plans_with_what_it_has_and_leaves_a_late_obstacle(
                                           'start_x': 2.0})
     planner = rig.planner
     assert rig.spin_until(lambda: planner.obstacles_timed_out)
+    assert rig.spin_until(lambda: rig.words())     # the latched first status: maybe on its way
     assert rig.words()[0] == WAITING
     assert 'no obstacle set on /obstacles after' in capfd.readouterr().err
     assert rig.spin_until(lambda: rig.diagnostics() is not None
